@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.18)
+project(qddhand LANGUAGES CXX)
+
+option(QDD_BUILD_PYTHON "Build the qddhand Python extension (pyproject turns this on)" OFF)
+option(QDD_BUILD_TESTS "Build the GoogleTest suite" OFF)
+option(QDD_BUILD_BENCH "Build the Google Benchmark programs" OFF)
+option(QDD_BUILD_HOST "Build host-only C++ (plant, serial, virtual hand)" ON)
+option(QDD_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(QDD_STRICT_CORE "Also compile the core with -fno-exceptions -fno-rtti -Werror" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+if(QDD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/FindEigenAnywhere.cmake)
+
+# Warnings for everything the project compiles itself.
+set(QDD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+add_subdirectory(cpp)
+if(QDD_BUILD_HOST)
+  add_subdirectory(firmware)
+endif()
+if(QDD_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+if(QDD_BUILD_BENCH)
+  add_subdirectory(cpp/bench)
+endif()
+if(QDD_BUILD_PYTHON)
+  add_subdirectory(cpp/bindings)
+endif()

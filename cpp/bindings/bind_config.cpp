@@ -1,0 +1,175 @@
+// HandConfig: the hand description. Fields are reached through the core's field table, so the
+// Python names, units and rules are the C++ ones (cfg.motor.kv, cfg.get("motor.kv")).
+#include <pybind11/stl.h>
+
+#include <cstring>
+#include <vector>
+
+#include "common.hpp"
+
+namespace qdd::py_bind {
+
+namespace {
+
+using Config = HandConfig<double>;
+
+const char* rule_name(FieldRule r) {
+  switch (r) {
+    case FieldRule::kFinite: return "finite";
+    case FieldRule::kNonNegative: return "non_negative";
+    case FieldRule::kPositive: return "positive";
+    case FieldRule::kCount: return "count";
+    case FieldRule::kSwitch: return "switch";
+  }
+  return "?";
+}
+
+std::string rule_text(FieldRule r) {
+  switch (r) {
+    case FieldRule::kFinite: return "must be finite";
+    case FieldRule::kNonNegative: return "must be finite and >= 0";
+    case FieldRule::kPositive: return "must be finite and > 0";
+    case FieldRule::kCount: return "must be a whole number >= 1";
+    case FieldRule::kSwitch: return "must be 0 or 1";
+  }
+  return "?";
+}
+
+const ConfigField<double>& field_or_throw(const std::string& name) {
+  const ConfigField<double>* f = find_config_field<double>(name.c_str());
+  if (!f) throw py::key_error("unknown hand-config field '" + name + "' (see HandConfig.fields())");
+  return *f;
+}
+
+void set_field(Config& c, const std::string& name, const py::object& value) {
+  const ConfigField<double>& f = field_or_throw(name);
+  double v = 0;
+  if (py::isinstance<py::bool_>(value)) {
+    v = value.cast<bool>() ? 1.0 : 0.0;
+  } else {
+    try {
+      v = value.cast<double>();
+    } catch (const py::cast_error&) {
+      throw py::type_error(name + ": expected a number, got " +
+                           std::string(py::str(py::type::of(value).attr("__name__"))));
+    }
+  }
+  if (check_field_value(f.rule, v) != Status::kOk)
+    throw py::value_error(name + " " + rule_text(f.rule) + " (got " + std::to_string(v) + ")");
+  f.ref(c) = v;
+}
+
+std::vector<std::string> section_fields(const std::string& section) {
+  std::size_t n = 0;
+  const ConfigField<double>* fields = config_fields<double>(&n);
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string full = fields[i].name;
+    if (full.compare(0, section.size() + 1, section + ".") == 0)
+      out.push_back(full.substr(section.size() + 1));
+  }
+  return out;
+}
+
+std::vector<std::string> sections() {
+  std::size_t n = 0;
+  const ConfigField<double>* fields = config_fields<double>(&n);
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string full = fields[i].name;
+    const std::string sec = full.substr(0, full.find('.'));
+    if (out.empty() || out.back() != sec) out.push_back(sec);
+  }
+  return out;
+}
+
+// A view of one section of a config, e.g. cfg.motor; reads and writes go to the config.
+struct SectionView {
+  py::object owner;  // keeps the HandConfig alive
+  Config* config;
+  std::string section;
+};
+
+}  // namespace
+
+void bind_config(py::module_& m) {
+  py::class_<SectionView>(m, "HandConfigSection", "One section of a HandConfig (e.g. cfg.motor).")
+      .def("__getattr__", [](const SectionView& s, const std::string& name) {
+        const std::string full = s.section + "." + name;
+        const ConfigField<double>* f = find_config_field<double>(full.c_str());
+        if (!f) throw py::attribute_error("HandConfig has no field '" + full + "'");
+        return f->ref(*s.config); })
+      .def("__setattr__", [](SectionView& s, const std::string& name, const py::object& v) {
+        set_field(*s.config, s.section + "." + name, v); })
+      .def("__dir__", [](const SectionView& s) { return section_fields(s.section); })
+      .def("__repr__", [](const SectionView& s) {
+        std::string r = s.section + "(";
+        bool first = true;
+        for (const auto& f : section_fields(s.section)) {
+          r += (first ? "" : ", ") + f + "=" +
+               std::string(py::repr(py::float_(field_or_throw(s.section + "." + f).ref(*s.config))));
+          first = false;
+        }
+        return r + ")"; });
+
+  auto cls = py::class_<Config>(m, "HandConfigBase",
+      "The hand description (SI units). Sections: finger, hand, transmission, motor, driver, "
+      "encoder, control, contact; e.g. cfg.motor.kv. Defaults are the thesis values and the "
+      "documented assumptions of SPEC section 1.");
+  cls.def(py::init<>())
+      .def("get", [](Config& c, const std::string& name) { return field_or_throw(name).ref(c); },
+           py::arg("name"), "Value of a dotted field, e.g. get('motor.kv').")
+      .def("set", &set_field, py::arg("name"), py::arg("value"),
+           "Sets a dotted field after checking its rule; ValueError naming the field otherwise.")
+      .def("validate", [](const Config& c) {
+        const char* bad = nullptr;
+        const Status s = validate(c, &bad);
+        if (s != Status::kOk) {
+          const ConfigField<double>* f = find_config_field<double>(bad);
+          std::string why = status_reason(s);
+          if (std::strcmp(bad, "finger.theta1_max") == 0) why = "must be greater than finger.theta1_min";
+          else if (std::strcmp(bad, "finger.theta2_max") == 0) why = "must be greater than finger.theta2_min";
+          else if (std::strcmp(bad, "motor.max_temperature") == 0) why = "must be above motor.ambient_temperature";
+          else if (std::strcmp(bad, "control.impedance_rate") == 0)
+            why = "times control.foc_ratio must not exceed driver.pwm_frequency";
+          else if (f && s != Status::kOutOfRange) why = rule_text(f->rule);
+          else if (s == Status::kOutOfRange) why = "is out of its allowed range";
+          throw py::value_error(std::string("HandConfig.") + bad + " " + why +
+                                " (got " + std::to_string(f ? f->ref(const_cast<Config&>(c)) : 0.0) + ")");
+        } },
+           "Checks every field and the relations between them; ValueError naming the field.")
+      .def("copy", [](const Config& c) { return Config(c); })
+      .def_property_readonly("torque_constant", [](const Config& c) { return torque_constant(c); },
+                             "kt = 60 / (2 pi KV) (N m/A).")
+      .def_static("fields", []() {
+        std::size_t n = 0;
+        const ConfigField<double>* fields = config_fields<double>(&n);
+        py::list out;
+        for (std::size_t i = 0; i < n; ++i)
+          out.append(py::make_tuple(fields[i].name, fields[i].unit, rule_name(fields[i].rule)));
+        return out; }, "List of (dotted name, unit, rule) for every field, in register order.")
+      .def_static("sections", &sections, "Section names in order.")
+      .def("__eq__", [](Config& a, Config& b) {
+        std::size_t n = 0;
+        const ConfigField<double>* fields = config_fields<double>(&n);
+        for (std::size_t i = 0; i < n; ++i)
+          if (fields[i].ref(a) != fields[i].ref(b)) return false;
+        return true; })
+      .def(py::pickle(
+          [](Config& c) {
+            std::size_t n = 0;
+            const ConfigField<double>* fields = config_fields<double>(&n);
+            py::dict d;
+            for (std::size_t i = 0; i < n; ++i) d[fields[i].name] = fields[i].ref(c);
+            return d; },
+          [](const py::dict& d) {
+            Config c;
+            for (auto item : d) set_field(c, item.first.cast<std::string>(), py::reinterpret_borrow<py::object>(item.second));
+            return c; }));
+  for (const std::string& sec : sections()) {
+    cls.def_property_readonly(sec.c_str(), [sec](py::object self) {
+      return SectionView{self, self.cast<Config*>(), sec}; });
+  }
+}
+
+}  // namespace qdd::py_bind

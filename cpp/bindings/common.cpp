@@ -1,0 +1,51 @@
+#include "common.hpp"
+
+namespace qdd::py_bind {
+
+std::string status_reason(Status s) {
+  switch (s) {
+    case Status::kOk: return "ok";
+    case Status::kNotFinite: return "must be finite (got NaN or inf)";
+    case Status::kNegative: return "must be >= 0";
+    case Status::kNotPositive: return "must be > 0";
+    case Status::kOutOfRange: return "is out of its allowed range";
+    case Status::kUnreachable: return "is outside the finger's reach";
+    case Status::kJointLimit: return "is reachable only outside the joint limits";
+    case Status::kBufferTooSmall: return "buffer too small";
+    case Status::kUnknownField: return "is not a known field";
+    default: return status_name(s);
+  }
+}
+
+void throw_if_error(Status s, const std::string& what) {
+  if (s != Status::kOk) throw py::value_error(what + " " + status_reason(s));
+}
+
+Vec2d to_vec2(const py::object& obj, const char* name) {
+  Array a = Array::ensure(obj);
+  if (!a) throw py::type_error(std::string(name) + ": expected 2 floats");
+  if (a.size() != 2 || a.ndim() > 1)
+    throw py::value_error(std::string(name) + ": expected shape (2,), got " +
+                          std::to_string(a.size()) + " values in " + std::to_string(a.ndim()) +
+                          " dimension(s)");
+  return Vec2d(a.data()[0], a.data()[1]);
+}
+
+Array from_vec2(const Vec2d& v) {
+  Array out(2);
+  out.mutable_data()[0] = v[0];
+  out.mutable_data()[1] = v[1];
+  return out;
+}
+
+Array from_mat2(const Mat2d& m) {
+  Array out({2, 2});
+  double* o = out.mutable_data();
+  o[0] = m(0, 0);
+  o[1] = m(0, 1);
+  o[2] = m(1, 0);
+  o[3] = m(1, 1);
+  return out;
+}
+
+}  // namespace qdd::py_bind

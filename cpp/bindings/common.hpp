@@ -1,0 +1,61 @@
+#pragma once
+// Shared helpers for the bindings: the one place where core status codes become exceptions,
+// and numpy <-> fixed-size vector conversions with shape checks that name the argument.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <string>
+
+#include "qdd/core.hpp"
+
+namespace qdd::py_bind {
+
+namespace py = pybind11;
+using Vec2d = Vec2<double>;
+using Mat2d = Mat2<double>;
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+//! Raises ValueError "<what>: <reason>" when s is not kOk.
+void throw_if_error(Status s, const std::string& what);
+
+//! A human reason for a status, e.g. "must be finite (got NaN or inf)".
+std::string status_reason(Status s);
+
+//! A (2,) array from any array-like; TypeError/ValueError naming `name` otherwise.
+Vec2d to_vec2(const py::object& obj, const char* name);
+
+//! A (2,) or (2,2)... helpers for outputs.
+Array from_vec2(const Vec2d& v);
+Array from_mat2(const Mat2d& m);
+
+//! Applies f to every row of an (..., 2) array (or a single (2,) vector) and returns an array
+//! of the same shape: how the kinematics and transmission maps accept batches.
+template <class F>
+Array map_rows2(const py::object& obj, const char* name, F&& f) {
+  Array a = Array::ensure(obj);
+  if (!a) throw py::type_error(std::string(name) + ": expected an array of floats");
+  if (a.ndim() < 1 || a.shape(a.ndim() - 1) != 2)
+    throw py::value_error(std::string(name) + ": expected shape (2,) or (N, 2), got a last axis of " +
+                          (a.ndim() < 1 ? std::string("none") : std::to_string(a.shape(a.ndim() - 1))));
+  Array out(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()));
+  const double* in = a.data();
+  double* o = out.mutable_data();
+  const py::ssize_t rows = a.size() / 2;
+  for (py::ssize_t r = 0; r < rows; ++r) {
+    const Vec2d y = f(Vec2d(in[2 * r], in[2 * r + 1]));
+    o[2 * r] = y[0];
+    o[2 * r + 1] = y[1];
+  }
+  return out;
+}
+
+void bind_kinematics(py::module_& m);
+void bind_foc(py::module_& m);
+void bind_config(py::module_& m);
+void bind_controller(py::module_& m);
+
+//! The controller state as a dict of numpy arrays (shared by every backend that reports it).
+py::dict controller_state_dict(const FingerControlState<double>& s);
+
+}  // namespace qdd::py_bind

@@ -1,0 +1,316 @@
+#pragma once
+//! The whole control stack of one finger, as the ESP32 runs it and as the simulated plant drives
+//! it: encoder tracking, the impedance loop, current limits, thermal protection, the
+//! smack-and-snatch trigger, and one FOC loop per motor, scheduled 5:1 (SPEC section 3).
+//!
+//! The caller calls tick() at the FOC rate with raw sensor readings and applies the duties it
+//! returns; every foc_ratio-th tick also runs the impedance loop. Everything is caller-owned and
+//! fixed-size: one FingerController is a few hundred bytes.
+
+#include <cstdint>
+
+#include "qdd/encoder.hpp"
+#include "qdd/foc.hpp"
+#include "qdd/hand_config.hpp"
+#include "qdd/impedance.hpp"
+#include "qdd/transmission.hpp"
+
+namespace qdd {
+
+//! What the impedance loop does.
+enum class ControlMode : std::uint8_t {
+  kIdle = 0,       //!< zero current: the finger is limp (motors coast)
+  kJoint = 1,      //!< joint-space impedance
+  kCartesian = 2,  //!< Cartesian impedance (with force limit and special case)
+};
+
+//! Latched fault bits (cleared only by clear_faults()). While any is set the current references
+//! are zero.
+enum FaultBits : std::uint32_t {
+  kFaultNone = 0,
+  kFaultOverTemperature = 1u << 0,  //!< a winding estimate passed motor.max_temperature
+  kFaultSensor = 1u << 1,           //!< a NaN/inf current reading or an encoder jump
+};
+
+//! Raw readings for one FOC tick.
+template <class T>
+struct FingerSensors {
+  std::uint32_t encoder_raw[2] = {0, 0};  //!< single-turn counts, [0, counts_per_rev)
+  PhaseValues<T> currents[2]{};           //!< measured phase currents (A)
+};
+
+//! Duties for one FOC tick (three phases, two motors), each in [0, 1].
+template <class T>
+struct FingerDuties {
+  PhaseValues<T> motor[2]{};
+};
+
+//! The smack-and-snatch trigger: while armed, when the fingertip has moved farther than
+//! `displacement` (m) from where it was when armed, switch to `then` (a Cartesian command).
+template <class T>
+struct StiffnessTrigger {
+  T displacement = T(0.005);            //!< threshold (m), > 0
+  CartesianImpedanceCommand<T> then{};  //!< command applied when it fires
+};
+
+//! The finger's state and telemetry after the latest tick (SI units).
+template <class T>
+struct FingerControlState {
+  Vec2<T> q{T(0), T(0)};           //!< motor angles (rad)
+  Vec2<T> q_dot{T(0), T(0)};       //!< motor velocities (rad/s)
+  Vec2<T> theta{T(0), T(0)};       //!< joint angles (rad)
+  Vec2<T> theta_dot{T(0), T(0)};   //!< joint velocities (rad/s)
+  Vec2<T> x{T(0), T(0)};           //!< fingertip position, finger frame (m)
+  Vec2<T> x_dot{T(0), T(0)};       //!< fingertip velocity (m/s)
+  Vec2<T> force{T(0), T(0)};       //!< commanded fingertip force (N), Cartesian mode
+  Vec2<T> tau_joint_desired{T(0), T(0)};  //!< impedance-law joint torques before limits (N m)
+  Vec2<T> tau_joint{T(0), T(0)};   //!< joint torques after the motor limits (N m)
+  Vec2<T> tau_motor{T(0), T(0)};   //!< motor torque references after limits (N m)
+  Vec2<T> iq_ref{T(0), T(0)};      //!< i_q references (A)
+  Vec2<T> i_q{T(0), T(0)};         //!< measured i_q (A)
+  Vec2<T> i_d{T(0), T(0)};         //!< measured i_d (A)
+  Vec2<T> u_q{T(0), T(0)};         //!< commanded U_q (V)
+  Vec2<T> u_d{T(0), T(0)};         //!< commanded U_d (V)
+  Vec2<T> temperature{T(25), T(25)};  //!< winding temperature estimates (deg C)
+  std::uint32_t faults = kFaultNone;  //!< FaultBits
+  std::uint32_t ticks = 0;            //!< FOC ticks since configure()
+  std::uint32_t impedance_ticks = 0;  //!< impedance updates since configure()
+  ControlMode mode = ControlMode::kIdle;
+  bool special_case_active = false;  //!< tau* engaged on the last impedance update
+  bool force_limited = false;        //!< the Cartesian force limit clamped
+  bool current_limited = false;      //!< a motor current reference hit motor.max_current
+  bool trigger_armed = false;        //!< a StiffnessTrigger waits
+  bool trigger_fired = false;        //!< the trigger has fired since it was armed
+};
+
+template <class T>
+class FingerController {
+ public:
+  FingerController() { configure(HandConfig<T>{}, nullptr); }
+
+  //! Validates config and resets everything (mode idle, faults cleared, trackers restarted).
+  //! On error nothing changes and *bad_field (if given) names the field.
+  Status configure(const HandConfig<T>& config, const char** bad_field) {
+    const Status s = validate(config, bad_field);
+    if (s != Status::kOk) return s;
+    Transmission<T> tr;
+    Finger2R<T> finger;
+    JointLimits<T> limits;
+    limits.lower = Vec2<T>(config.finger.theta1_min, config.finger.theta2_min);
+    limits.upper = Vec2<T>(config.finger.theta1_max, config.finger.theta2_max);
+    if (Transmission<T>::create(config.transmission.n1, config.transmission.n2, &tr) !=
+            Status::kOk ||
+        Finger2R<T>::create(config.finger.l1, config.finger.l2, limits, &finger) != Status::kOk)
+      return Status::kOutOfRange;  // unreachable after validate(); kept for safety
+    config_ = config;
+    transmission_ = tr;
+    finger_ = finger;
+    kt_ = qdd::torque_constant(config);
+    foc_dt_ = T(1) / (config.control.impedance_rate * config.control.foc_ratio);
+    impedance_dt_ = T(1) / config.control.impedance_rate;
+    foc_ratio_ = static_cast<std::uint32_t>(config.control.foc_ratio);
+    special_.enabled = config.control.special_case != T(0);
+    special_.theta2_threshold = config.control.theta2_threshold;
+    special_.tau_star = config.control.tau_star;
+    for (int m = 0; m < 2; ++m) {
+      FocConfig<T>& f = foc_[m];
+      f.pole_pairs = config.motor.pole_pairs;
+      f.bus_voltage = config.driver.bus_voltage;
+      f.id_control = config.control.id_control != T(0);
+      const T v_limit = svpwm_linear_limit(config.driver.bus_voltage);
+      f.pi_q = {config.control.current_kp, config.control.current_ki, v_limit};
+      f.pi_d = f.pi_q;
+      foc_state_[m] = FocState<T>{};
+      EncoderTracker<T>::create(static_cast<std::uint32_t>(config.encoder.counts_per_rev),
+                                T(0), &encoder_[m]);
+      velocity_[m] = VelocityEstimator<T>{};
+      velocity_[m].set_time_constant(config.control.velocity_filter);
+    }
+    state_ = FingerControlState<T>{};
+    state_.temperature = Vec2<T>(config.motor.ambient_temperature,
+                                 config.motor.ambient_temperature);
+    joint_cmd_ = JointImpedanceCommand<T>{};
+    cart_cmd_ = CartesianImpedanceCommand<T>{};
+    return Status::kOk;
+  }
+
+  //! Calibration: the motor angles (rad) that the given raw encoder readings correspond to, so
+  //! that joint angles come out right (on the hand: from a homing pose; in simulation: the truth).
+  void set_encoder_reference(const std::uint32_t raw[2], const Vec2<T>& q_true) {
+    for (int m = 0; m < 2; ++m) {
+      encoder_[m].reset(raw[m], q_true[m]);
+      velocity_[m].reset(encoder_[m].angle());
+    }
+    referenced_ = true;
+  }
+  //! The electrical angle at encoder zero for motor m (rad), from an alignment run.
+  Status set_electrical_offset(int m, T offset_rad, T direction) {
+    if (m < 0 || m > 1) return Status::kOutOfRange;
+    if (!is_finite(offset_rad)) return Status::kNotFinite;
+    if (direction != T(1) && direction != T(-1)) return Status::kOutOfRange;
+    foc_[m].electrical_offset = offset_rad;
+    foc_[m].direction = direction;
+    return Status::kOk;
+  }
+
+  //! Joint impedance; the command is validated first and not applied on error.
+  Status set_joint_impedance(const JointImpedanceCommand<T>& cmd) {
+    const Status s = cmd.check();
+    if (s != Status::kOk) return s;
+    joint_cmd_ = cmd;
+    state_.mode = ControlMode::kJoint;
+    return Status::kOk;
+  }
+  //! Cartesian impedance; validated first, not applied on error.
+  Status set_cartesian_impedance(const CartesianImpedanceCommand<T>& cmd) {
+    const Status s = cmd.check();
+    if (s != Status::kOk) return s;
+    cart_cmd_ = cmd;
+    state_.mode = ControlMode::kCartesian;
+    return Status::kOk;
+  }
+  //! Zero current references.
+  void set_idle() { state_.mode = ControlMode::kIdle; }
+  //! Arms a stiffness trigger relative to the current fingertip position; validated first.
+  Status arm_trigger(const StiffnessTrigger<T>& trigger) {
+    Status s = check_positive(trigger.displacement);
+    if (s != Status::kOk) return s;
+    s = trigger.then.check();
+    if (s != Status::kOk) return s;
+    trigger_ = trigger;
+    trigger_origin_ = state_.x;
+    state_.trigger_armed = true;
+    state_.trigger_fired = false;
+    return Status::kOk;
+  }
+  //! Disarms a waiting trigger.
+  void disarm_trigger() { state_.trigger_armed = false; }
+  //! Replaces the tau* special-case settings; validated first.
+  Status set_special_case(const SpecialCase<T>& special) {
+    const Status s = special.check();
+    if (s == Status::kOk) special_ = special;
+    return s;
+  }
+  //! Clears latched faults (a persisting cause latches them again on the next tick).
+  void clear_faults() { state_.faults = kFaultNone; }
+
+  //! One FOC tick: sensors in, duties out (always finite, in [0, 1]). Every foc_ratio-th tick
+  //! (the first included) also runs the impedance loop before the current loops.
+  void tick(const FingerSensors<T>& sensors, FingerDuties<T>* duties) {
+    Vec2<T> q;
+    for (int m = 0; m < 2; ++m) q[m] = encoder_[m].update(sensors.encoder_raw[m]);
+    if (!referenced_) {
+      for (int m = 0; m < 2; ++m) velocity_[m].reset(q[m]);
+      referenced_ = true;
+    }
+    if (state_.ticks % foc_ratio_ == 0) update_impedance(q);
+    for (int m = 0; m < 2; ++m) {
+      const T iq_ref = state_.faults != kFaultNone ? T(0) : state_.iq_ref[m];
+      const Status s = foc_step(foc_[m], foc_state_[m], sensors.currents[m], q[m], iq_ref,
+                                foc_dt_, &duties->motor[m]);
+      if (s != Status::kOk) state_.faults |= kFaultSensor;
+      state_.i_q[m] = foc_state_[m].current.q;
+      state_.i_d[m] = foc_state_[m].current.d;
+      state_.u_q[m] = foc_state_[m].voltage.q;
+      state_.u_d[m] = foc_state_[m].voltage.d;
+      update_temperature(m);
+    }
+    ++state_.ticks;
+  }
+
+  const FingerControlState<T>& state() const { return state_; }  //!< latest state
+  const HandConfig<T>& config() const { return config_; }        //!< active configuration
+  const Transmission<T>& transmission() const { return transmission_; }  //!< differential
+  const Finger2R<T>& kinematics() const { return finger_; }     //!< link geometry
+  const JointImpedanceCommand<T>& joint_command() const { return joint_cmd_; }  //!< active
+  const CartesianImpedanceCommand<T>& cartesian_command() const { return cart_cmd_; }  //!< active
+  const SpecialCase<T>& special_case() const { return special_; }  //!< tau* settings
+  T torque_constant() const { return kt_; }     //!< kt (N m/A)
+  T foc_period() const { return foc_dt_; }       //!< FOC tick (s)
+  T impedance_period() const { return impedance_dt_; }  //!< impedance tick (s)
+  std::uint32_t foc_ratio() const { return foc_ratio_; }  //!< FOC ticks per impedance tick
+
+ private:
+  void update_impedance(const Vec2<T>& q) {
+    FingerControlState<T>& st = state_;
+    for (int m = 0; m < 2; ++m) st.q_dot[m] = velocity_[m].update(q[m], impedance_dt_);
+    st.q = q;
+    st.theta = transmission_.joint_angles(q);
+    st.theta_dot = transmission_.joint_velocities(st.q_dot);
+    st.x = finger_.forward(st.theta);
+    st.x_dot = finger_.jacobian(st.theta) * st.theta_dot;
+    if (st.trigger_armed && (st.x - trigger_origin_).norm() > trigger_.displacement) {
+      cart_cmd_ = trigger_.then;
+      st.mode = ControlMode::kCartesian;
+      st.trigger_armed = false;
+      st.trigger_fired = true;
+    }
+    st.special_case_active = false;
+    st.force_limited = false;
+    Vec2<T> tau(T(0), T(0));
+    switch (st.mode) {
+      case ControlMode::kIdle: st.force = Vec2<T>(T(0), T(0)); break;
+      case ControlMode::kJoint:
+        tau = joint_impedance_torque(joint_cmd_, st.theta, st.theta_dot);
+        st.force = Vec2<T>(T(0), T(0));
+        break;
+      case ControlMode::kCartesian: {
+        const CartesianOutput<T> out =
+            cartesian_impedance_torque(finger_, cart_cmd_, special_, st.theta, st.theta_dot);
+        tau = out.tau_joint;
+        st.force = out.force;
+        st.special_case_active = out.special_case_active;
+        st.force_limited = out.force_limited;
+        break;
+      }
+    }
+    st.tau_joint_desired = tau;
+    // Motor current limit (documented clamp): each motor's torque is capped at kt * max_current.
+    Vec2<T> tau_m = transmission_.motor_torques(tau);
+    const T tau_max = kt_ * config_.motor.max_current;
+    st.current_limited = false;
+    for (int m = 0; m < 2; ++m) {
+      const T c = clamp_symmetric(tau_m[m], tau_max);
+      if (c != tau_m[m]) st.current_limited = true;
+      tau_m[m] = c;
+    }
+    if (st.faults != kFaultNone) tau_m = Vec2<T>(T(0), T(0));
+    st.tau_motor = tau_m;
+    st.tau_joint = transmission_.joint_torques(tau_m);
+    st.iq_ref = tau_m / kt_;
+    ++st.impedance_ticks;
+  }
+
+  // Winding temperature from measured current: C dT/dt = 3/2 R |i|^2 - (T - T_amb)/R_th
+  // (amplitude-invariant d-q currents carry 3/2 of the phase power).
+  void update_temperature(int m) {
+    const T i2 = state_.i_q[m] * state_.i_q[m] + state_.i_d[m] * state_.i_d[m];
+    const T power = T(1.5) * config_.motor.phase_resistance * i2;
+    const T loss = (state_.temperature[m] - config_.motor.ambient_temperature) /
+                   config_.motor.thermal_resistance;
+    state_.temperature[m] += foc_dt_ * (power - loss) / config_.motor.thermal_capacitance;
+    if (state_.temperature[m] > config_.motor.max_temperature)
+      state_.faults |= kFaultOverTemperature;
+  }
+
+  HandConfig<T> config_{};
+  Transmission<T> transmission_{};
+  Finger2R<T> finger_{};
+  SpecialCase<T> special_{};
+  FocConfig<T> foc_[2]{};
+  FocState<T> foc_state_[2]{};
+  EncoderTracker<T> encoder_[2]{};
+  VelocityEstimator<T> velocity_[2]{};
+  JointImpedanceCommand<T> joint_cmd_{};
+  CartesianImpedanceCommand<T> cart_cmd_{};
+  StiffnessTrigger<T> trigger_{};
+  Vec2<T> trigger_origin_{T(0), T(0)};
+  FingerControlState<T> state_{};
+  T kt_ = T(0.0265);
+  T foc_dt_ = T(2e-4);
+  T impedance_dt_ = T(1e-3);
+  std::uint32_t foc_ratio_ = 5;
+  bool referenced_ = false;
+};
+
+}  // namespace qdd

@@ -1,0 +1,243 @@
+#pragma once
+//! The hand description: every physical and control parameter in one caller-owned struct, with
+//! the documented defaults of SPEC section 1, and one table of its fields (name, unit, rule) that
+//! serves validation, TOML loading (Python), and the protocol's parameter registers alike.
+//!
+//! Every value is stored in the core's scalar type so that the table is uniform; counts and
+//! switches are marked in the table and validated as whole numbers / 0-1.
+
+#include <cstddef>
+#include <cstring>
+
+#include "qdd/types.hpp"
+
+namespace qdd {
+
+template <class T>
+struct HandConfig {
+  struct Finger {
+    T l1 = T(0.055);           //!< proximal link (m); not in the thesis: chosen, SPEC section 1
+    T l2 = T(0.045);           //!< distal link (m); chosen likewise
+    T theta1_min = T(0);       //!< thesis joint limits (rad)
+    T theta1_max = T(3);
+    T theta2_min = -kPi<T> / T(2);
+    T theta2_max = T(3) * kPi<T> / T(4);
+    T link1_mass = T(0.020);   //!< 3D-printed link with shafts (kg); assumption
+    T link2_mass = T(0.012);   //!< distal link and tip (kg); assumption
+    T joint_friction = T(0.002);  //!< viscous friction at each joint (N m s/rad); assumption
+  } finger;
+  struct Hand {
+    T base_spacing = T(0.08);  //!< distance between the joint-1 axes (m); assumption
+    T base_height = T(0.03);   //!< joint-1 axes above the palm surface (m); assumption
+  } hand;
+  struct Transmission {
+    T n1 = T(2.57);  //!< belt reduction (thesis)
+    T n2 = T(1);     //!< bevel pair into joint 2 (thesis)
+  } transmission;
+  struct Motor {
+    T kv = T(360);                   //!< BDUAV 5010 360KV (rpm/V, thesis); kt = 60/(2 pi kv)
+    T pole_pairs = T(7);             //!< 12N14P outrunner; SPEC section 1
+    T phase_resistance = T(0.20);    //!< per phase (ohm); assumption for a 5010 360KV
+    T phase_inductance = T(80e-6);   //!< per phase, d = q (H); assumption
+    T rotor_inertia = T(3.0e-5);     //!< outrunner bell (kg m^2); assumption from 92 g, 50 mm
+    T viscous_friction = T(1.0e-5);  //!< bearing drag (N m s/rad); assumption
+    T coulomb_friction = T(2.0e-3);  //!< bearing + belt (N m); assumption
+    T cogging_amplitude = T(4.0e-3);  //!< torque ripple amplitude (N m); assumption
+    T cogging_periods = T(84);       //!< ripple periods per revolution: lcm(12 slots, 14 poles)
+    T max_current = T(8);            //!< i_q limit (A); the thesis's 8.2 N tip force needs ~6 A
+    T thermal_resistance = T(6);     //!< winding to ambient (K/W); assumption, no airflow
+    T thermal_capacitance = T(40);   //!< winding + stator (J/K); assumption
+    T max_temperature = T(80);       //!< winding temperature that latches a fault (deg C)
+    T ambient_temperature = T(25);   //!< start and ambient temperature (deg C)
+  } motor;
+  struct Driver {
+    T bus_voltage = T(12);            //!< thesis operating voltage (V)
+    T pwm_frequency = T(20000);       //!< DRV8302 PWM (Hz)
+    T current_sense_gain = T(0.04);   //!< shunt 2 mOhm x gain 20 (V/A); DRV8302 board default
+    T current_offset = T(0.02);       //!< residual offset after calibration (A); assumption
+    T current_noise = T(0.05);        //!< sense noise, standard deviation (A); assumption
+    T adc_bits = T(12);               //!< ESP32 ADC resolution
+    T adc_range = T(3.3);             //!< ADC full scale (V)
+  } driver;
+  struct Encoder {
+    T counts_per_rev = T(16384);  //!< AS5048A, 14 bit (thesis)
+  } encoder;
+  struct Control {
+    T impedance_rate = T(1000);   //!< outer loop (Hz); SPEC suggested default
+    T foc_ratio = T(5);           //!< FOC steps per impedance step (thesis: 5x)
+    T current_kp = T(0.15);       //!< i_q/i_d PI proportional gain (V/A): ~L x 300 Hz x 2 pi
+    T current_ki = T(400);        //!< integral gain (V/(A s)): ~R x 300 Hz x 2 pi
+    T id_control = T(1);          //!< 1: PI on i_d; 0: U_d = 0 (thesis comparison)
+    T velocity_filter = T(0.002); //!< joint velocity low-pass time constant (s)
+    T special_case = T(1);        //!< 1: tau* special case on
+    T theta2_threshold = T(0.05); //!< engage tau* below this theta2 (rad)
+    T tau_star = T(0.03);         //!< tau* (N m)
+    T watchdog_timeout = T(0.2);  //!< no command for this long -> safe state (s)
+    T safe_damping = T(0.02);     //!< joint damping in the safe state (N m s/rad)
+  } control;
+  struct Contact {
+    T stiffness = T(2.0e4);  //!< fixed surface (scale/table) normal stiffness (N/m)
+    T damping = T(40);       //!< its normal damping (N s/m)
+    T friction = T(0.6);     //!< its Coulomb friction coefficient
+  } contact;
+};
+
+//! How a field is validated.
+enum class FieldRule : std::uint8_t {
+  kFinite,       //!< any finite value
+  kNonNegative,  //!< finite, >= 0
+  kPositive,     //!< finite, > 0
+  kCount,        //!< a whole number >= 1
+  kSwitch,       //!< 0 or 1
+};
+
+//! One entry of the field table: "section.name", unit, rule, and where it lives.
+template <class T>
+struct ConfigField {
+  const char* name;            //!< dotted name, e.g. "motor.kv"; also the TOML key path
+  const char* unit;            //!< SI unit, "" for pure numbers
+  FieldRule rule;              //!< validation rule
+  T& (*ref)(HandConfig<T>&);   //!< the field inside a config
+};
+
+#define QDD_CONFIG_FIELD(section, field, unit, rule) \
+  ConfigField<T> { #section "." #field, unit, FieldRule::rule, \
+    [](HandConfig<T>& c) -> T& { return c.section.field; } }
+
+//! The field table (its order is the protocol's register numbering: append, never reorder).
+template <class T>
+inline const ConfigField<T>* config_fields(std::size_t* count) {
+  static const ConfigField<T> kFields[] = {
+      QDD_CONFIG_FIELD(finger, l1, "m", kPositive),
+      QDD_CONFIG_FIELD(finger, l2, "m", kPositive),
+      QDD_CONFIG_FIELD(finger, theta1_min, "rad", kFinite),
+      QDD_CONFIG_FIELD(finger, theta1_max, "rad", kFinite),
+      QDD_CONFIG_FIELD(finger, theta2_min, "rad", kFinite),
+      QDD_CONFIG_FIELD(finger, theta2_max, "rad", kFinite),
+      QDD_CONFIG_FIELD(finger, link1_mass, "kg", kPositive),
+      QDD_CONFIG_FIELD(finger, link2_mass, "kg", kPositive),
+      QDD_CONFIG_FIELD(finger, joint_friction, "N m s/rad", kNonNegative),
+      QDD_CONFIG_FIELD(hand, base_spacing, "m", kPositive),
+      QDD_CONFIG_FIELD(hand, base_height, "m", kFinite),
+      QDD_CONFIG_FIELD(transmission, n1, "", kPositive),
+      QDD_CONFIG_FIELD(transmission, n2, "", kPositive),
+      QDD_CONFIG_FIELD(motor, kv, "rpm/V", kPositive),
+      QDD_CONFIG_FIELD(motor, pole_pairs, "", kCount),
+      QDD_CONFIG_FIELD(motor, phase_resistance, "ohm", kPositive),
+      QDD_CONFIG_FIELD(motor, phase_inductance, "H", kPositive),
+      QDD_CONFIG_FIELD(motor, rotor_inertia, "kg m^2", kPositive),
+      QDD_CONFIG_FIELD(motor, viscous_friction, "N m s/rad", kNonNegative),
+      QDD_CONFIG_FIELD(motor, coulomb_friction, "N m", kNonNegative),
+      QDD_CONFIG_FIELD(motor, cogging_amplitude, "N m", kNonNegative),
+      QDD_CONFIG_FIELD(motor, cogging_periods, "", kCount),
+      QDD_CONFIG_FIELD(motor, max_current, "A", kPositive),
+      QDD_CONFIG_FIELD(motor, thermal_resistance, "K/W", kPositive),
+      QDD_CONFIG_FIELD(motor, thermal_capacitance, "J/K", kPositive),
+      QDD_CONFIG_FIELD(motor, max_temperature, "degC", kFinite),
+      QDD_CONFIG_FIELD(motor, ambient_temperature, "degC", kFinite),
+      QDD_CONFIG_FIELD(driver, bus_voltage, "V", kPositive),
+      QDD_CONFIG_FIELD(driver, pwm_frequency, "Hz", kPositive),
+      QDD_CONFIG_FIELD(driver, current_sense_gain, "V/A", kPositive),
+      QDD_CONFIG_FIELD(driver, current_offset, "A", kFinite),
+      QDD_CONFIG_FIELD(driver, current_noise, "A", kNonNegative),
+      QDD_CONFIG_FIELD(driver, adc_bits, "", kCount),
+      QDD_CONFIG_FIELD(driver, adc_range, "V", kPositive),
+      QDD_CONFIG_FIELD(encoder, counts_per_rev, "", kCount),
+      QDD_CONFIG_FIELD(control, impedance_rate, "Hz", kPositive),
+      QDD_CONFIG_FIELD(control, foc_ratio, "", kCount),
+      QDD_CONFIG_FIELD(control, current_kp, "V/A", kNonNegative),
+      QDD_CONFIG_FIELD(control, current_ki, "V/(A s)", kNonNegative),
+      QDD_CONFIG_FIELD(control, id_control, "", kSwitch),
+      QDD_CONFIG_FIELD(control, velocity_filter, "s", kNonNegative),
+      QDD_CONFIG_FIELD(control, special_case, "", kSwitch),
+      QDD_CONFIG_FIELD(control, theta2_threshold, "rad", kFinite),
+      QDD_CONFIG_FIELD(control, tau_star, "N m", kNonNegative),
+      QDD_CONFIG_FIELD(control, watchdog_timeout, "s", kPositive),
+      QDD_CONFIG_FIELD(control, safe_damping, "N m s/rad", kNonNegative),
+      QDD_CONFIG_FIELD(contact, stiffness, "N/m", kPositive),
+      QDD_CONFIG_FIELD(contact, damping, "N s/m", kNonNegative),
+      QDD_CONFIG_FIELD(contact, friction, "", kNonNegative),
+  };
+  *count = sizeof(kFields) / sizeof(kFields[0]);
+  return kFields;
+}
+
+#undef QDD_CONFIG_FIELD
+
+//! Looks a field up by dotted name; nullptr when unknown.
+template <class T>
+inline const ConfigField<T>* find_config_field(const char* name) {
+  std::size_t n = 0;
+  const ConfigField<T>* fields = config_fields<T>(&n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (std::strcmp(fields[i].name, name) == 0) return &fields[i];
+  return nullptr;
+}
+
+//! Checks one value against a rule.
+template <class T>
+inline Status check_field_value(FieldRule rule, T v) {
+  if (!is_finite(v)) return Status::kNotFinite;
+  switch (rule) {
+    case FieldRule::kFinite: return Status::kOk;
+    case FieldRule::kNonNegative: return v < T(0) ? Status::kNegative : Status::kOk;
+    case FieldRule::kPositive: return v <= T(0) ? Status::kNotPositive : Status::kOk;
+    case FieldRule::kCount:
+      return (v < T(1) || v != std::floor(v)) ? Status::kOutOfRange : Status::kOk;
+    case FieldRule::kSwitch: return (v != T(0) && v != T(1)) ? Status::kOutOfRange : Status::kOk;
+  }
+  return Status::kOutOfRange;
+}
+
+//! Validates every field and the relations between fields. On error, *bad_field (if given)
+//! names the first offending field ("finger.theta1_max" when min >= max, and so on).
+template <class T>
+inline Status validate(const HandConfig<T>& config, const char** bad_field) {
+  std::size_t n = 0;
+  const ConfigField<T>* fields = config_fields<T>(&n);
+  HandConfig<T>& c = const_cast<HandConfig<T>&>(config);  // read only: ref() is shared
+  for (std::size_t i = 0; i < n; ++i) {
+    const Status s = check_field_value(fields[i].rule, fields[i].ref(c));
+    if (s != Status::kOk) {
+      if (bad_field) *bad_field = fields[i].name;
+      return s;
+    }
+  }
+  auto fail = [&](const char* name) {
+    if (bad_field) *bad_field = name;
+    return Status::kOutOfRange;
+  };
+  if (!(config.finger.theta1_min < config.finger.theta1_max)) return fail("finger.theta1_max");
+  if (!(config.finger.theta2_min < config.finger.theta2_max)) return fail("finger.theta2_max");
+  if (!(config.motor.ambient_temperature < config.motor.max_temperature))
+    return fail("motor.max_temperature");
+  if (config.motor.pole_pairs > T(64)) return fail("motor.pole_pairs");
+  if (config.driver.adc_bits > T(24)) return fail("driver.adc_bits");
+  if (config.control.foc_ratio > T(100)) return fail("control.foc_ratio");
+  if (config.encoder.counts_per_rev < T(4) || config.encoder.counts_per_rev > T(1 << 24))
+    return fail("encoder.counts_per_rev");
+  // The FOC loop must run at most as fast as the PWM updates duties.
+  if (config.control.impedance_rate * config.control.foc_ratio > config.driver.pwm_frequency)
+    return fail("control.impedance_rate");
+  return Status::kOk;
+}
+
+//! Torque constant (N m/A) from the KV rating: kt = 60 / (2 pi kv) (SPEC section 1).
+template <class T>
+inline T torque_constant(const HandConfig<T>& config) {
+  return T(60) / (T(2) * kPi<T> * config.motor.kv);
+}
+
+//! A config in another scalar type (double on the host, float on the MCU), field by field.
+template <class To, class From>
+inline HandConfig<To> convert_config(const HandConfig<From>& from) {
+  HandConfig<To> to;
+  std::size_t n = 0;
+  const ConfigField<From>* src = config_fields<From>(&n);
+  const ConfigField<To>* dst = config_fields<To>(&n);
+  HandConfig<From>& f = const_cast<HandConfig<From>&>(from);  // read only
+  for (std::size_t i = 0; i < n; ++i) dst[i].ref(to) = static_cast<To>(src[i].ref(f));
+  return to;
+}
+
+}  // namespace qdd
