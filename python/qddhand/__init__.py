@@ -3,11 +3,18 @@
 The compiled core (kinematics, transmission, impedance and FOC maths, the plant and the serial
 protocol) lives in ``qddhand._core`` and is re-exported as ``qddhand.core``; this package adds
 the Hand API, the configuration file format, the command line and the pytest plugin.
+
+    import qddhand as qh
+    with qh.Hand.simulated() as hand:
+        hand.left.cartesian_impedance([0.0, 0.07], stiffness=200, damping=2)
+        hand.run(0.5)
+        print(hand.left.state.x)
 """
 
 from . import _core as core
 from .config import HandConfig
+from .hand import Finger, FingerState, Hand, Recording
 
 __version__ = core.__version__
 
-__all__ = ["core", "HandConfig", "__version__"]
+__all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "__version__"]
