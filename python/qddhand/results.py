@@ -50,7 +50,13 @@ _RESULTS: Dict[str, Callable[..., Result]] = {}
 _BENCHES: Dict[str, Callable[[], Dict[str, Any]]] = {}
 # Modules that register results or benchmarks when imported; missing ones are skipped so that a
 # partial install (no MuJoCo) still runs the rest.
-_PROVIDERS = ("qddhand.experiments", "qddhand.world.experiments", "qddhand.bench")
+_PROVIDERS = (
+    "qddhand.experiments",        # R1-R6, R16 on the internal plant
+    "qddhand.world.experiments",  # R7-R15 in the MuJoCo world
+    "qddhand.bench",              # simulation and core benchmarks
+    "qddhand.link_bench",         # serial link / virtual hand benchmarks
+    "qddhand.world.bench",        # MuJoCo world benchmark
+)
 
 
 def _load() -> None:
