@@ -1,0 +1,243 @@
+// The link protocol: CRC, COBS, frame round trips, exact payload sizes, robustness of the reader.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "qdd/protocol.hpp"
+#include "qdd/trajectory.hpp"
+
+namespace p = qdd::protocol;
+using qdd::Status;
+
+TEST(Protocol, Crc16CheckValue) {
+  // CRC-16/CCITT-FALSE catalogue check value.
+  const char* s = "123456789";
+  EXPECT_EQ(p::crc16(reinterpret_cast<const std::uint8_t*>(s), 9), 0x29B1);
+}
+
+TEST(Protocol, CobsRoundTripHasNoZeros) {
+  std::mt19937 rng(1);
+  for (std::size_t n : {0u, 1u, 2u, 253u, 254u, 255u, 300u}) {
+    std::vector<std::uint8_t> in(n);
+    for (auto& b : in) b = static_cast<std::uint8_t>(rng() % 4 == 0 ? 0 : rng());
+    std::vector<std::uint8_t> enc(n + n / 254 + 2), dec(n + 1);
+    std::size_t ne = 0, nd = 0;
+    ASSERT_EQ(p::cobs_encode(in.data(), n, enc.data(), enc.size(), &ne), Status::kOk) << n;
+    EXPECT_LE(ne, n + n / 254 + 1);
+    for (std::size_t i = 0; i < ne; ++i) EXPECT_NE(enc[i], 0);
+    ASSERT_EQ(p::cobs_decode(enc.data(), ne, dec.data(), dec.size(), &nd), Status::kOk) << n;
+    ASSERT_EQ(nd, n);
+    EXPECT_EQ(std::memcmp(in.data(), dec.data(), n), 0);
+  }
+}
+
+TEST(Protocol, CobsEncodeRespectsCapacity) {
+  std::uint8_t in[10] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}, out[10];
+  std::size_t n = 0;
+  EXPECT_EQ(p::cobs_encode(in, 10, out, 10, &n), Status::kBufferTooSmall);
+}
+
+TEST(Protocol, PayloadSizesMatchTheDocumentedLayouts) {
+  p::Frame f;
+  EXPECT_TRUE(p::pack(p::MsgType::kHello, 0, p::Hello{}, &f));
+  EXPECT_EQ(f.length, p::kHelloSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kHelloReply, 0, p::HelloReply{}, &f));
+  EXPECT_EQ(f.length, p::kHelloReplySize);
+  EXPECT_TRUE(p::pack(p::MsgType::kJointImpedance, 0, p::JointImpedanceMsg{}, &f));
+  EXPECT_EQ(f.length, p::kJointSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kCartesianImpedance, 0, p::CartesianImpedanceMsg{}, &f));
+  EXPECT_EQ(f.length, p::kCartesianSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kArmTrigger, 0, p::ArmTriggerMsg{}, &f));
+  EXPECT_EQ(f.length, p::kArmTriggerSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kTrajAppend, 0, p::TrajSegmentMsg{}, &f));
+  EXPECT_EQ(f.length, p::kSegmentSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kTrajStart, 0, p::TrajStartMsg{}, &f));
+  EXPECT_EQ(f.length, p::kTrajStartSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kAck, 0, p::AckMsg{}, &f));
+  EXPECT_EQ(f.length, p::kAckSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kTelemetry, 0, p::Telemetry{}, &f));
+  EXPECT_EQ(f.length, p::kTelemetrySize);
+  // 1 kHz telemetry must fit 921600 baud (10 bits per byte) with room for replies.
+  std::uint8_t wire[p::kMaxWire];
+  std::size_t n = 0;
+  ASSERT_EQ(p::encode_frame(f, wire, sizeof(wire), &n), Status::kOk);
+  EXPECT_LE(static_cast<double>(n) * 1000.0, 0.8 * 921600.0 / 10.0);
+}
+
+TEST(Protocol, TelemetryRoundTripWithinQuantisation) {
+  p::Telemetry t;
+  t.time_us = 123456789u;
+  t.ack_seq = 65535;
+  t.q[0] = 12.5f; t.q[1] = -3.25f;
+  t.q_dot[0] = 400.0f; t.q_dot[1] = -0.001f;
+  t.theta[0] = 1.2f; t.theta[1] = -0.4f;
+  t.x[0] = 0.031f; t.x[1] = 0.072f;
+  t.i_q[0] = 7.9994f; t.i_q[1] = -1.2f;
+  t.i_d[0] = 0.0004f; t.i_d[1] = NAN;
+  t.tau_joint[0] = 0.5f; t.tau_joint[1] = -9.0f;  // beyond int16 range: saturates
+  t.tau_motor[0] = 0.21f; t.tau_motor[1] = -0.0001f;
+  t.temperature[0] = 25.0f; t.temperature[1] = 79.99f;
+  t.faults = 0x31; t.flags = 0xA2; t.rx_ok = 7; t.rx_bad = 9;
+  p::Frame f;
+  ASSERT_TRUE(p::pack(p::MsgType::kTelemetry, 42, t, &f));
+  std::uint8_t wire[p::kMaxWire];
+  std::size_t n = 0;
+  ASSERT_EQ(p::encode_frame(f, wire, sizeof(wire), &n), Status::kOk);
+  EXPECT_EQ(wire[n - 1], 0);
+  p::Frame g;
+  ASSERT_EQ(p::decode_frame(wire, n - 1, &g), Status::kOk);
+  EXPECT_EQ(g.type, p::MsgType::kTelemetry);
+  EXPECT_EQ(g.seq, 42);
+  p::Telemetry u;
+  ASSERT_TRUE(p::unpack(g, &u));
+  EXPECT_EQ(u.time_us, t.time_us);
+  EXPECT_EQ(u.ack_seq, t.ack_seq);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(u.q[k], t.q[k]);  // float32 travels exactly
+    EXPECT_EQ(u.q_dot[k], t.q_dot[k]);
+    EXPECT_EQ(u.theta[k], t.theta[k]);
+    EXPECT_EQ(u.x[k], t.x[k]);
+    EXPECT_NEAR(u.i_q[k], t.i_q[k], 0.5e-3);  // half a count
+    EXPECT_NEAR(u.tau_motor[k], t.tau_motor[k], 0.5e-4);
+    EXPECT_NEAR(u.temperature[k], t.temperature[k], 0.5e-2);
+  }
+  EXPECT_NEAR(u.i_d[0], t.i_d[0], 0.5e-3);
+  EXPECT_TRUE(std::isnan(u.i_d[1]));
+  EXPECT_NEAR(u.tau_joint[1], -32767 * p::kTorqueScale, 1e-6);
+  EXPECT_EQ(u.faults, t.faults);
+  EXPECT_EQ(u.flags, t.flags);
+  EXPECT_EQ(u.rx_ok, 7);
+  EXPECT_EQ(u.rx_bad, 9);
+}
+
+TEST(Protocol, UnpackRejectsWrongLength) {
+  p::Frame f;
+  ASSERT_TRUE(p::pack(p::MsgType::kJointImpedance, 1, p::JointImpedanceMsg{}, &f));
+  p::JointImpedanceMsg m;
+  EXPECT_TRUE(p::unpack(f, &m));
+  f.length = static_cast<std::uint8_t>(f.length - 1);
+  EXPECT_FALSE(p::unpack(f, &m));
+  f.length = static_cast<std::uint8_t>(f.length + 2);
+  EXPECT_FALSE(p::unpack(f, &m));
+}
+
+namespace {
+std::vector<std::uint8_t> wire_of(std::uint16_t seq) {
+  p::CartesianImpedanceMsg m;
+  m.x_d[0] = 0.01f * static_cast<float>(seq);
+  p::Frame f;
+  p::pack(p::MsgType::kCartesianImpedance, seq, m, &f);
+  std::vector<std::uint8_t> w(p::kMaxWire);
+  std::size_t n = 0;
+  p::encode_frame(f, w.data(), w.size(), &n);
+  w.resize(n);
+  return w;
+}
+}  // namespace
+
+TEST(Protocol, ReaderDetectsEverySingleBitFlip) {
+  const std::vector<std::uint8_t> w = wire_of(5);
+  for (std::size_t i = 0; i + 1 < w.size(); ++i) {
+    for (int b = 0; b < 8; ++b) {
+      std::vector<std::uint8_t> c = w;
+      c[i] = static_cast<std::uint8_t>(c[i] ^ (1u << b));
+      p::FrameReader r;
+      p::Frame f;
+      Status err = Status::kOk;
+      int frames = 0;
+      for (std::uint8_t byte : c)
+        if (r.push(byte, &f, &err) == p::FrameReader::Result::kFrame) ++frames;
+      EXPECT_EQ(frames, 0) << "byte " << i << " bit " << b;
+    }
+  }
+}
+
+TEST(Protocol, ReaderResynchronisesAfterTruncationAndGarbage) {
+  std::vector<std::uint8_t> stream;
+  std::vector<std::uint8_t> a = wire_of(1), b = wire_of(2), c = wire_of(3);
+  stream.insert(stream.end(), a.begin(), a.begin() + 10);  // truncated, then b's bytes follow
+  stream.insert(stream.end(), b.begin(), b.end());
+  for (int i = 0; i < 500; ++i) stream.push_back(0x55);  // overlong garbage
+  stream.push_back(0);
+  stream.insert(stream.end(), c.begin(), c.end());
+  p::FrameReader r;
+  p::Frame f;
+  Status err = Status::kOk;
+  std::vector<std::uint16_t> seqs;
+  int errors = 0;
+  for (std::uint8_t byte : stream) {
+    const auto res = r.push(byte, &f, &err);
+    if (res == p::FrameReader::Result::kFrame) seqs.push_back(f.seq);
+    if (res == p::FrameReader::Result::kError) ++errors;
+  }
+  // a's head glued to b makes one bad frame; the garbage another; c survives.
+  ASSERT_EQ(seqs.size(), 1u);
+  EXPECT_EQ(seqs[0], 3);
+  EXPECT_EQ(errors, 2);
+}
+
+TEST(Protocol, RandomBytesNeverCrashAndRarelyPass) {
+  std::mt19937 rng(7);
+  p::FrameReader r;
+  p::Frame f;
+  Status err = Status::kOk;
+  int frames = 0, errors = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const std::uint8_t byte = static_cast<std::uint8_t>(rng() % 16 == 0 ? 0 : rng());
+    const auto res = r.push(byte, &f, &err);
+    frames += res == p::FrameReader::Result::kFrame;
+    errors += res == p::FrameReader::Result::kError;
+  }
+  // A 16-bit CRC lets about 1 in 65536 random frames through.
+  EXPECT_GT(errors, 5000);
+  EXPECT_LE(frames, 3);
+}
+
+TEST(Trajectory, CircleAndLinesFollowTheirGeometry) {
+  qdd::TrajectoryPlayer<float, 8> player;
+  qdd::TrajectorySegment<float> circle;
+  circle.kind = qdd::TrajectorySegmentKind::kCircle;
+  circle.duration = 1.0f;
+  circle.point = qdd::Vec2<float>(0.0f, 0.06f);
+  circle.radius = 0.02f;
+  circle.angle0 = 0.0f;
+  circle.angle1 = 2.0f * qdd::kPi<float>;
+  ASSERT_EQ(player.append(circle), Status::kOk);
+  qdd::TrajectorySegment<float> line;
+  line.kind = qdd::TrajectorySegmentKind::kLine;
+  line.duration = 0.5f;
+  line.point = qdd::Vec2<float>(0.02f, 0.08f);
+  ASSERT_EQ(player.append(line), Status::kOk);
+  ASSERT_EQ(player.start(qdd::Vec2<float>(0.02f, 0.06f), false), Status::kOk);
+  for (int i = 0; i < 1000; ++i) {
+    const qdd::Vec2<float> x = player.sample(1e-3f);
+    EXPECT_NEAR((x - circle.point).norm(), 0.02f, 1e-5f);
+  }
+  for (int i = 0; i < 250; ++i) player.sample(1e-3f);  // half the line: mid point
+  EXPECT_NEAR(player.target()[0], 0.02f, 1e-4f);
+  EXPECT_NEAR(player.target()[1], 0.07f, 1e-4f);
+  for (int i = 0; i < 400; ++i) player.sample(1e-3f);
+  EXPECT_FALSE(player.running());
+  EXPECT_NEAR(player.target()[1], 0.08f, 1e-6f);
+}
+
+TEST(Trajectory, RejectsBadSegmentsAndOverflow) {
+  qdd::TrajectoryPlayer<float, 2> player;
+  qdd::TrajectorySegment<float> s;
+  s.duration = 0.0f;
+  EXPECT_EQ(player.append(s), Status::kNotPositive);
+  s.duration = 1.0f;
+  s.kind = qdd::TrajectorySegmentKind::kCircle;
+  EXPECT_EQ(player.append(s), Status::kNotPositive);  // radius 0
+  s.kind = static_cast<qdd::TrajectorySegmentKind>(9);
+  EXPECT_EQ(player.append(s), Status::kOutOfRange);
+  s.kind = qdd::TrajectorySegmentKind::kHold;
+  EXPECT_EQ(player.append(s), Status::kOk);
+  EXPECT_EQ(player.append(s), Status::kOk);
+  EXPECT_EQ(player.append(s), Status::kBufferTooSmall);
+  EXPECT_EQ(player.start(qdd::Vec2<float>(0, 0), false), Status::kOk);
+  EXPECT_EQ(player.append(s), Status::kWrongMode);
+}
