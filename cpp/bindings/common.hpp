@@ -54,6 +54,7 @@ void bind_kinematics(py::module_& m);
 void bind_foc(py::module_& m);
 void bind_config(py::module_& m);
 void bind_controller(py::module_& m);
+void bind_plant(py::module_& m);
 
 //! The controller state as a dict of numpy arrays (shared by every backend that reports it).
 py::dict controller_state_dict(const FingerControlState<double>& s);

@@ -13,5 +13,6 @@ PYBIND11_MODULE(_core, m) {
   bind_foc(m);
   bind_config(m);
   bind_controller(m);
+  bind_plant(m);
   // Areas added by the host libraries register below (plant, serial, virtual hand).
 }

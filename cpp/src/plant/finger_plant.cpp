@@ -1,0 +1,287 @@
+#include "plant/finger_plant.hpp"
+
+#include <cmath>
+
+namespace qdd::sim {
+
+const char* plant_fault_text(PlantFault f) {
+  switch (f) {
+    case PlantFault::kNone: return "no fault";
+    case PlantFault::kNotFinite:
+      return "the plant state became NaN/inf: likely an unstable gain (impedance stiffness or "
+             "damping too high for the 1 kHz loop, or current-loop gains too high for the FOC "
+             "rate) or a non-finite command";
+    case PlantFault::kRunawaySpeed:
+      return "a motor ran away (speed beyond PlantOptions::max_speed): likely an unstable "
+             "impedance loop (damping too high for the loop rate, or stiffness too high with "
+             "the finger detached) or a sign error in a custom controller";
+    case PlantFault::kRunawayCurrent:
+      return "a winding current ran away (beyond PlantOptions::max_current): likely unstable "
+             "current-loop gains (control.current_kp/ki) or a wrong electrical offset";
+  }
+  return "unknown plant fault";
+}
+
+Mat2<double> LinkDynamics::mass_matrix(const Vec2<double>& theta) const {
+  const double lc1 = 0.5 * l1, lc2 = 0.5 * l2;
+  const double i1 = m1 * l1 * l1 / 12.0, i2 = m2 * l2 * l2 / 12.0;
+  const double c2 = std::cos(theta[1]);
+  Mat2<double> m;
+  m(0, 0) = i1 + m1 * lc1 * lc1 + i2 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2);
+  m(0, 1) = i2 + m2 * (lc2 * lc2 + l1 * lc2 * c2);
+  m(1, 0) = m(0, 1);
+  m(1, 1) = i2 + m2 * lc2 * lc2;
+  return m;
+}
+
+Vec2<double> LinkDynamics::coriolis(const Vec2<double>& theta,
+                                    const Vec2<double>& theta_dot) const {
+  const double hh = m2 * l1 * 0.5 * l2 * std::sin(theta[1]);
+  const double w1 = theta_dot[0], w2 = theta_dot[1];
+  return Vec2<double>(-hh * (2.0 * w1 * w2 + w2 * w2), hh * w1 * w1);
+}
+
+Vec2<double> LinkDynamics::gravity(const Vec2<double>& theta, const Vec2<double>& g) const {
+  const double lc1 = 0.5 * l1, lc2 = 0.5 * l2;
+  const double s1 = std::sin(theta[0]), c1 = std::cos(theta[0]);
+  const double s12 = std::sin(theta[0] + theta[1]), c12 = std::cos(theta[0] + theta[1]);
+  // g(theta) = dV/dtheta with V = -sum m_i g . p_ci (centres of mass at mid-link).
+  const Vec2<double> dp1_dt1(-lc1 * s1, lc1 * c1);
+  const Vec2<double> dp2_dt2(-lc2 * s12, lc2 * c12);
+  const Vec2<double> dp2_dt1 = Vec2<double>(-l1 * s1, l1 * c1) + dp2_dt2;
+  return Vec2<double>(-(m1 * g.dot(dp1_dt1) + m2 * g.dot(dp2_dt1)), -m2 * g.dot(dp2_dt2));
+}
+
+void MotorPair::configure(const HandConfig<double>& config, std::uint64_t seed, double h,
+                          bool sensor_noise) {
+  const MotorParams p = MotorParams::from_config(config);
+  for (auto& m : motor_) m.configure(p, h);
+  MotorParams sense = p;
+  if (!sensor_noise) {
+    sense.sense_noise = 0.0;
+    sense.sense_offset = 0.0;
+  }
+  sensor_.configure(sense);
+  rng_.seed_with(seed);
+  cpr_ = static_cast<std::uint32_t>(config.encoder.counts_per_rev);
+  noise_ = sensor_noise;
+}
+
+FingerSensors<double> MotorPair::sense(const Vec2<double>& q) {
+  FingerSensors<double> s;
+  for (int m = 0; m < 2; ++m) {
+    s.encoder_raw[m] = encoder_counts(q[m], cpr_);
+    const PhaseValues<double> truth = motor_[m].phase_currents();
+    s.currents[m] = noise_ ? sensor_.measure(truth, rng_) : truth;
+  }
+  return s;
+}
+
+void MotorPair::apply(const FingerDuties<double>& duties) {
+  for (int m = 0; m < 2; ++m) motor_[m].apply(duties.motor[m]);
+}
+
+void MotorPair::step(const Vec2<double>& q, const Vec2<double>& q_dot) {
+  for (int m = 0; m < 2; ++m) motor_[m].step(q[m], q_dot[m]);
+}
+
+FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint64_t seed,
+                         const PlantOptions& options)
+    : config_(config), options_(options), side_(side) {
+  if (options_.substeps < 1) options_.substeps = 1;
+  Transmission<double>::create(config.transmission.n1, config.transmission.n2, &transmission_);
+  JointLimits<double> limits;
+  limits.lower = Vec2<double>(config.finger.theta1_min, config.finger.theta2_min);
+  limits.upper = Vec2<double>(config.finger.theta1_max, config.finger.theta2_max);
+  Finger2R<double>::create(config.finger.l1, config.finger.l2, limits, &finger_);
+  links_.l1 = config.finger.l1;
+  links_.l2 = config.finger.l2;
+  links_.m1 = config.finger.link1_mass;
+  links_.m2 = config.finger.link2_mass;
+  foc_dt_ = 1.0 / (config.control.impedance_rate * config.control.foc_ratio);
+  h_ = foc_dt_ / options_.substeps;
+  armature_ = transmission_.reflected_inertia(config.motor.rotor_inertia);
+  motors_.configure(config, seed, h_, options_.sensor_noise);
+  set_joint_angles(Vec2<double>(0.5 * kPi<double>, 0.25 * kPi<double>));
+}
+
+void FingerPlant::set_joint_angles(const Vec2<double>& theta) {
+  theta_ = theta;
+  theta_dot_.setZero();
+  for (int m = 0; m < 2; ++m) motors_.motor(m).reset();
+  const Vec2<double> q = transmission_.motor_angles(theta_);
+  motors_.step(q, Vec2<double>::Zero());  // zero currents; refresh the rotor angle
+  shaft_torque_.setZero();
+  contact_force_.setZero();
+  fault_ = PlantFault::kNone;
+}
+
+void FingerPlant::set_motor_angles(const Vec2<double>& q) {
+  set_joint_angles(transmission_.joint_angles(q));
+}
+
+FingerSensors<double> FingerPlant::sense() { return motors_.sense(q()); }
+
+void FingerPlant::apply(const FingerDuties<double>& duties) { motors_.apply(duties); }
+
+Vec2<double> FingerPlant::q() const { return transmission_.motor_angles(theta_); }
+Vec2<double> FingerPlant::q_dot() const { return transmission_.motor_velocities(theta_dot_); }
+Vec2<double> FingerPlant::x() const { return finger_.forward(theta_); }
+Vec2<double> FingerPlant::x_dot() const { return finger_.jacobian(theta_) * theta_dot_; }
+
+void FingerPlant::set_external_force(const Vec2<double>& f) { f_ext_ = f; }
+void FingerPlant::set_external_motor_torque(const Vec2<double>& tau) { tau_motor_ext_ = tau; }
+void FingerPlant::set_surface(const Surface& surface) {
+  options_.surface = surface;
+  const double n = surface.normal.norm();
+  if (n > 0.0) options_.surface.normal = surface.normal / n;
+}
+
+Vec2<double> FingerPlant::motor_torque() const {
+  return Vec2<double>(motors_.motor(0).electromagnetic_torque(),
+                      motors_.motor(1).electromagnetic_torque());
+}
+
+void FingerPlant::advance(double dt) {
+  if (fault_ != PlantFault::kNone) return;
+  long n = std::lround(dt / h_);
+  if (n < 1) n = 1;
+  for (long k = 0; k < n && fault_ == PlantFault::kNone; ++k) substep_once();
+}
+
+Vec2<double> FingerPlant::contact(const Vec2<double>& x, const Vec2<double>& x_dot,
+                                  Mat2<double>* d) const {
+  d->setZero();
+  const Surface& s = options_.surface;
+  if (!s.enabled) return Vec2<double>::Zero();
+  const Vec2<double>& n = s.normal;
+  const double depth = -(x - s.point).dot(n);
+  if (depth <= 0.0) return Vec2<double>::Zero();
+  const double k = config_.contact.stiffness, b = config_.contact.damping;
+  const double v_n = x_dot.dot(n);
+  double f_n = k * depth - b * v_n;
+  if (f_n <= 0.0) return Vec2<double>::Zero();  // the surface pulls never
+  *d += b * n * n.transpose();
+  // Coulomb friction along the surface, regularised: F_t = -mu F_n tanh(v_t / v_s).
+  const Vec2<double> t(-n[1], n[0]);
+  const double v_t = x_dot.dot(t);
+  const double th = std::tanh(v_t / options_.tangential_speed);
+  const double mu = config_.contact.friction;
+  *d += (mu * f_n * (1.0 - th * th) / options_.tangential_speed) * t * t.transpose();
+  return f_n * n - mu * f_n * th * t;
+}
+
+void FingerPlant::substep_once() {
+  const Vec2<double> q = transmission_.motor_angles(theta_);
+  const Vec2<double> q_dot = transmission_.motor_velocities(theta_dot_);
+  motors_.step(q, q_dot);
+  Vec2<double> tau_m, slope;
+  for (int m = 0; m < 2; ++m) {
+    double s = 0.0;
+    const double loss = motors_.motor(m).loss_torque(q[m], q_dot[m], options_.coulomb_speed, &s);
+    tau_m[m] = motors_.motor(m).electromagnetic_torque() - loss;
+    slope[m] = s;
+  }
+  shaft_torque_ = tau_m;
+  time_ += h_;
+  if (options_.hold == MotorHold::kLocked) {
+    theta_dot_.setZero();
+    contact_force_.setZero();
+  } else {
+    const Mat2<double>& g_inv = transmission_.motor_from_joint();
+    Vec2<double> tau = g_inv.transpose() * (tau_m + tau_motor_ext_);
+    Mat2<double> d = g_inv.transpose() * slope.asDiagonal() * g_inv;
+    Mat2<double> mass = armature_;
+    contact_force_.setZero();
+    if (options_.finger_attached) {
+      mass += links_.mass_matrix(theta_);
+      tau -= links_.coriolis(theta_, theta_dot_);
+      if (options_.gravity) tau -= links_.gravity(theta_, options_.gravity_vector);
+      const double bj = config_.finger.joint_friction;
+      tau -= bj * theta_dot_;
+      d(0, 0) += bj;
+      d(1, 1) += bj;
+      // Hard stops: stiff one-sided spring-dampers that only push back into the range.
+      const JointLimits<double>& lim = finger_.limits();
+      for (int j = 0; j < 2; ++j) {
+        double pen = 0.0;
+        if (theta_[j] > lim.upper[j]) pen = theta_[j] - lim.upper[j];
+        if (theta_[j] < lim.lower[j]) pen = theta_[j] - lim.lower[j];
+        if (pen == 0.0) continue;
+        double f = -options_.limit_stiffness * pen - options_.limit_damping * theta_dot_[j];
+        if (f * pen > 0.0) continue;  // a stop never pulls
+        tau[j] += f;
+        d(j, j) += options_.limit_damping;
+      }
+      const Mat2<double> jac = finger_.jacobian(theta_);
+      const Vec2<double> xt = finger_.forward(theta_);
+      const Vec2<double> xd = jac * theta_dot_;
+      Mat2<double> dc;
+      contact_force_ = contact(xt, xd, &dc);
+      tau += jac.transpose() * (f_ext_ + contact_force_);
+      d += jac.transpose() * dc * jac;
+    }
+    // Semi-implicit Euler with the velocity-dependent forces linearised implicitly:
+    // (M + h D) w+ = M w + h (tau + D w),  theta+ = theta + h w+.
+    const Mat2<double> lhs = mass + h_ * d;
+    const Vec2<double> rhs = mass * theta_dot_ + h_ * (tau + d * theta_dot_);
+    const double det = lhs(0, 0) * lhs(1, 1) - lhs(0, 1) * lhs(1, 0);
+    theta_dot_ = Vec2<double>(lhs(1, 1) * rhs[0] - lhs(0, 1) * rhs[1],
+                              lhs(0, 0) * rhs[1] - lhs(1, 0) * rhs[0]) / det;
+    theta_ += h_ * theta_dot_;
+  }
+  // Divergence detection: stop with a cause rather than integrate garbage.
+  const double i0 = motors_.motor(0).current_magnitude(), i1 = motors_.motor(1).current_magnitude();
+  if (!is_finite(theta_) || !is_finite(theta_dot_) || !std::isfinite(i0) || !std::isfinite(i1)) {
+    fault_ = PlantFault::kNotFinite;
+  } else if (i0 > options_.max_current || i1 > options_.max_current) {
+    fault_ = PlantFault::kRunawayCurrent;
+  } else {
+    const Vec2<double> qd = transmission_.motor_velocities(theta_dot_);
+    if (std::fabs(qd[0]) > options_.max_speed || std::fabs(qd[1]) > options_.max_speed)
+      fault_ = PlantFault::kRunawaySpeed;
+  }
+}
+
+FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed)
+    : config_(config), side_(side) {
+  controller_.configure(config, nullptr);  // precondition: config passed validate()
+  h_ = controller_.foc_period() / substeps_;
+  motors_.configure(config, seed, h_, true);
+}
+
+Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>& theta_dot,
+                                  double dt) {
+  const Transmission<double>& tr = controller_.transmission();
+  const Vec2<double> q0 = tr.motor_angles(theta);
+  const Vec2<double> q_dot = tr.motor_velocities(theta_dot);
+  if (!referenced_) {
+    const FingerSensors<double> s = motors_.sense(q0);
+    controller_.set_encoder_reference(s.encoder_raw, q0);
+    referenced_ = true;
+  }
+  const double foc_dt = controller_.foc_period();
+  long ticks = std::lround(dt / foc_dt);
+  if (ticks < 1) ticks = 1;
+  Vec2<double> sum(0.0, 0.0);
+  double t_local = 0.0;
+  FingerDuties<double> duties;
+  for (long k = 0; k < ticks; ++k) {
+    const FingerSensors<double> s = motors_.sense(q0 + t_local * q_dot);
+    controller_.tick(s, &duties);
+    motors_.apply(duties);
+    for (int i = 0; i < substeps_; ++i) {
+      const Vec2<double> q = q0 + t_local * q_dot;
+      motors_.step(q, q_dot);
+      for (int m = 0; m < 2; ++m)
+        sum[m] += motors_.motor(m).electromagnetic_torque() -
+                  motors_.motor(m).loss_torque(q[m], q_dot[m], coulomb_speed_, nullptr);
+      t_local += h_;
+    }
+  }
+  time_ += t_local;
+  const Vec2<double> mean = sum / static_cast<double>(ticks * substeps_);
+  return tr.joint_torques(mean);
+}
+
+}  // namespace qdd::sim

@@ -1,0 +1,217 @@
+#pragma once
+//! The simulated finger (host only): two BLDC motors with their drivers and sensors, the belt
+//! and bevel differential, and the 2R finger's rigid-body dynamics with joint-limit stops, an
+//! external fingertip force and a fixed compliant surface (a scale or a table).
+//!
+//! FingerPlant is the hardware: sense() gives what the MCU reads (raw encoder counts, noisy
+//! quantised phase currents), apply() takes the PWM duties it writes, advance() moves time on.
+//! Whoever drives it runs qdd::FingerController<double> -- the firmware's own control stack --
+//! in between (see HandSim). FingerDrive is the motors, sensors and controller without the
+//! mechanism, for a world simulator (MuJoCo) that owns the finger's dynamics.
+//!
+//! Mechanics, in joint coordinates theta (the transmission is rigid, q = G^-1 theta):
+//!   (M(theta) + G^-T J_r G^-1) theta_dd + C(theta, theta_dot) theta_dot + g(theta)
+//!       = G^-T (kt i_q - cogging - friction) + J^T (F_ext + F_contact) + tau_limits - b_j theta_dot
+//! integrated with a fixed sub-step by semi-implicit Euler whose velocity-dependent forces
+//! (friction, contact damping and friction, stop damping) are linearised implicitly, so the
+//! stiff regularised Coulomb friction stays stable at any sub-step. The currents use the exact
+//! exponential integrator of motor_model.hpp.
+
+#include <cstdint>
+
+#include "plant/motor_model.hpp"
+#include "qdd/core.hpp"
+
+namespace qdd::sim {
+
+//! A fixed half-plane the fingertip can press: free side where (x - point) . normal > 0.
+//! Stiffness, damping and friction come from the hand description (contact.*).
+struct Surface {
+  bool enabled = false;              //!< false: no surface
+  Vec2<double> point{0.0, 0.0};      //!< a point on the surface, finger frame (m)
+  Vec2<double> normal{0.0, 1.0};     //!< unit outward normal (toward the free side)
+};
+
+//! What the motor rotors are doing, for motor-bench experiments with the finger detached.
+enum class MotorHold : std::uint8_t {
+  kFree = 0,    //!< the rotors move under their torques (normal operation)
+  kLocked = 1,  //!< a dynamometer holds both rotors still (torque-vs-current test, R1)
+};
+
+//! Simulation options that are not hand parameters.
+struct PlantOptions {
+  int substeps = 2;              //!< plant sub-steps per FOC period (2 -> 100 us at 5 kHz)
+  bool finger_attached = true;   //!< false: motors run free (thesis's "finger not attached")
+  bool gravity = true;           //!< gravity on the links
+  Vec2<double> gravity_vector{0.0, -9.81};  //!< finger frame (m/s^2): hand upright, fingers up
+  Surface surface{};             //!< a fixed surface (scale, table), off by default
+  MotorHold hold = MotorHold::kFree;  //!< motor-bench mode
+  bool sensor_noise = true;      //!< false: ideal current sensing (no noise/offset/quantisation)
+  double coulomb_speed = 0.01;   //!< Coulomb regularisation speed at the motor (rad/s)
+  double tangential_speed = 1e-3;  //!< surface-friction regularisation speed (m/s)
+  double limit_stiffness = 50.0;   //!< joint-stop stiffness (N m/rad); assumption
+  double limit_damping = 0.05;     //!< joint-stop damping (N m s/rad); assumption
+  double max_speed = 2000.0;       //!< |q_dot| beyond this (rad/s) is called a runaway
+  double max_current = 200.0;      //!< |i| beyond this (A) is called a runaway
+};
+
+//! Why a plant stopped (divergence detection).
+enum class PlantFault : std::uint8_t {
+  kNone = 0,
+  kNotFinite = 1,       //!< NaN/inf in the state
+  kRunawaySpeed = 2,    //!< a motor spun beyond PlantOptions::max_speed
+  kRunawayCurrent = 3,  //!< a winding current beyond PlantOptions::max_current
+};
+
+//! A human sentence naming the likely cause of a plant fault; never null.
+const char* plant_fault_text(PlantFault f);
+
+//! The 2R finger's link dynamics: M(theta), C(theta, theta_dot) theta_dot, g(theta).
+//! Uniform links with the centre of mass at mid-length, tip mass lumped into link 2.
+struct LinkDynamics {
+  double l1 = 0.055, l2 = 0.045;  //!< link lengths (m)
+  double m1 = 0.02, m2 = 0.012;   //!< link masses (kg)
+  //! Inertia matrix (kg m^2).
+  Mat2<double> mass_matrix(const Vec2<double>& theta) const;
+  //! Coriolis and centrifugal torques C theta_dot (N m).
+  Vec2<double> coriolis(const Vec2<double>& theta, const Vec2<double>& theta_dot) const;
+  //! Gravity torques g(theta) (N m) for gravity g_vec (m/s^2) in the finger frame.
+  Vec2<double> gravity(const Vec2<double>& theta, const Vec2<double>& g_vec) const;
+};
+
+//! Two motors with drivers and sensors (shared by FingerPlant and FingerDrive).
+class MotorPair {
+ public:
+  //! Reads the description; h is the electrical sub-step (s).
+  void configure(const HandConfig<double>& config, std::uint64_t seed, double h,
+                 bool sensor_noise);
+  //! Raw counts and measured currents at motor angles q.
+  FingerSensors<double> sense(const Vec2<double>& q);
+  //! Holds duties until the next apply.
+  void apply(const FingerDuties<double>& duties);
+  //! One electrical sub-step at motor angles q and speeds q_dot.
+  void step(const Vec2<double>& q, const Vec2<double>& q_dot);
+  //! Motor m's model.
+  const MotorModel& motor(int m) const { return motor_[m]; }
+  MotorModel& motor(int m) { return motor_[m]; }  //!< mutable (tests)
+
+ private:
+  MotorModel motor_[2]{};
+  CurrentSensor sensor_{};
+  Rng rng_{};
+  std::uint32_t cpr_ = 16384;
+  bool noise_ = true;
+};
+
+class FingerPlant {
+ public:
+  //! A finger at rest at theta = (pi/2, pi/4), zero currents, duties 0.5 (no voltage).
+  FingerPlant(const HandConfig<double>& config, Side side, std::uint64_t seed,
+              const PlantOptions& options = {});
+
+  //! Puts the finger at rest at joint angles theta (rad); currents to zero.
+  void set_joint_angles(const Vec2<double>& theta);
+  //! Puts the rotors at rest at motor angles q (rad) (same as set_joint_angles(G q)).
+  void set_motor_angles(const Vec2<double>& q);
+  //! What the MCU reads now: raw encoder counts and measured phase currents.
+  FingerSensors<double> sense();
+  //! PWM duties, held (zero-order) until the next apply.
+  void apply(const FingerDuties<double>& duties);
+  //! Integrates dt seconds with fixed sub-steps of foc_period / substeps (dt is rounded to
+  //! whole sub-steps, at least one). Does nothing once faulted.
+  void advance(double dt);
+
+  Vec2<double> theta() const { return theta_; }          //!< true joint angles (rad)
+  Vec2<double> theta_dot() const { return theta_dot_; }  //!< true joint velocities (rad/s)
+  Vec2<double> q() const;                                //!< true motor angles (rad)
+  Vec2<double> q_dot() const;                            //!< true motor velocities (rad/s)
+  Vec2<double> x() const;                                //!< true fingertip position (m)
+  Vec2<double> x_dot() const;                            //!< true fingertip velocity (m/s)
+  //! External fingertip force (N, finger frame), held until changed.
+  void set_external_force(const Vec2<double>& f_tip_finger_frame);
+  //! External torques on the rotors (N m), held until changed (motor-bench disturbances).
+  void set_external_motor_torque(const Vec2<double>& tau);
+  //! Force the surface exerts on the fingertip (N, finger frame); zero off contact.
+  Vec2<double> contact_force() const { return contact_force_; }
+  //! Replaces the surface.
+  void set_surface(const Surface& surface);
+  double time() const { return time_; }  //!< simulated time (s)
+
+  //! True electromagnetic motor torques kt i_q (N m).
+  Vec2<double> motor_torque() const;
+  //! Torques the rotors deliver to the transmission (N m): kt i_q minus cogging and friction;
+  //! with MotorHold::kLocked this is what the dynamometer reads.
+  Vec2<double> shaft_torque() const { return shaft_torque_; }
+  //! True i_q and i_d (A) of motor m.
+  double i_q(int m) const { return motors_.motor(m).i_q(); }
+  double i_d(int m) const { return motors_.motor(m).i_d(); }  //!< true i_d (A)
+  //! Latest fault (kNone while healthy).
+  PlantFault fault() const { return fault_; }
+  const PlantOptions& options() const { return options_; }     //!< options in use
+  const HandConfig<double>& config() const { return config_; }  //!< description in use
+  Side side() const { return side_; }                           //!< which finger
+  double foc_period() const { return foc_dt_; }                 //!< FOC period (s)
+  double substep() const { return h_; }                         //!< integration sub-step (s)
+  const Transmission<double>& transmission() const { return transmission_; }  //!< G
+  const Finger2R<double>& kinematics() const { return finger_; }              //!< l1, l2
+  MotorPair& motors() { return motors_; }  //!< the motors (tests)
+
+ private:
+  void substep_once();
+  Vec2<double> contact(const Vec2<double>& x, const Vec2<double>& x_dot, Mat2<double>* d) const;
+
+  HandConfig<double> config_;
+  PlantOptions options_;
+  Side side_;
+  Transmission<double> transmission_{};
+  Finger2R<double> finger_{};
+  LinkDynamics links_{};
+  MotorPair motors_{};
+  Mat2<double> armature_ = Mat2<double>::Zero();  // G^-T J_r G^-1
+  Vec2<double> theta_{0.0, 0.0};
+  Vec2<double> theta_dot_{0.0, 0.0};
+  Vec2<double> f_ext_{0.0, 0.0};
+  Vec2<double> tau_motor_ext_{0.0, 0.0};
+  Vec2<double> contact_force_{0.0, 0.0};
+  Vec2<double> shaft_torque_{0.0, 0.0};
+  double time_ = 0.0;
+  double foc_dt_ = 2e-4;
+  double h_ = 1e-4;
+  PlantFault fault_ = PlantFault::kNone;
+};
+
+//! Motors, sensors and the finger's controller, with the mechanism supplied from outside (the
+//! MuJoCo world): the world passes the joint state, the drive runs the FOC ticks and returns the
+//! joint torques the motors deliver. Rotor inertia is not included: the world adds
+//! Transmission::reflected_inertia as joint armature.
+class FingerDrive {
+ public:
+  FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed);
+  //! The firmware's control stack for this finger (commands go here).
+  FingerController<double>& controller() { return controller_; }
+  const FingerController<double>& controller() const { return controller_; }  //!< read only
+  //! Runs the FOC ticks covering dt (rounded to whole FOC periods, at least one) with the given
+  //! joint state (the angle is advanced by theta_dot inside dt for the encoder readings), and
+  //! returns the mean joint torque (N m) the motors deliver: G^-T (kt i_q - cogging - friction).
+  Vec2<double> advance(const Vec2<double>& theta, const Vec2<double>& theta_dot, double dt);
+  double time() const { return time_; }  //!< drive time (s)
+  //! True i_q (A) of motor m.
+  double i_q(int m) const { return motors_.motor(m).i_q(); }
+  double i_d(int m) const { return motors_.motor(m).i_d(); }  //!< true i_d (A)
+  double foc_period() const { return controller_.foc_period(); }  //!< (s)
+  double impedance_period() const { return controller_.impedance_period(); }  //!< (s)
+  const Transmission<double>& transmission() const { return controller_.transmission(); }  //!< G
+
+ private:
+  HandConfig<double> config_;
+  Side side_;
+  FingerController<double> controller_{};
+  MotorPair motors_{};
+  int substeps_ = 2;
+  double h_ = 1e-4;
+  double coulomb_speed_ = 0.01;
+  double time_ = 0.0;
+  bool referenced_ = false;
+};
+
+}  // namespace qdd::sim

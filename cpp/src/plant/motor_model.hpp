@@ -1,0 +1,230 @@
+#pragma once
+//! One BLDC motor with its driver and current sensing, as the simulated plant sees it.
+//!
+//! Electrical model (stator alpha-beta frame, amplitude-invariant, star winding, no zero
+//! sequence):  L di/dt = v - R i - e,  e = w_e lambda (-sin th_e, cos th_e),
+//! torque = 3/2 p lambda i_q = kt i_q, so lambda = kt / (3/2 p) (power balance: 3/2 e.i = kt i_q w).
+//! Integrated exactly over a sub-step for constant v and e (exponential integrator), so it is
+//! stable for any sub-step, and accurate when the sub-step is short against L/R (0.4 ms).
+
+#include <cmath>
+#include <cstdint>
+
+#include "qdd/core.hpp"
+
+namespace qdd::sim {
+
+//! A small deterministic generator (splitmix64 seeding xoshiro256+), identical on every
+//! platform, with Box-Muller normals: the plant's noise depends only on the seed.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed = 0) { seed_with(seed); }
+  //! Restarts the sequence from a seed.
+  void seed_with(std::uint64_t seed) {
+    std::uint64_t z = seed;
+    for (auto& s : s_) s = splitmix(z);
+    has_spare_ = false;
+  }
+  //! Uniform in (0, 1).
+  double uniform() {
+    const std::uint64_t r = next();
+    return (static_cast<double>(r >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  }
+  //! Standard normal.
+  double normal() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double u1 = uniform(), u2 = uniform();
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    const double a = 2.0 * kPi<double> * u2;
+    spare_ = r * std::sin(a);
+    has_spare_ = true;
+    return r * std::cos(a);
+  }
+
+ private:
+  static std::uint64_t splitmix(std::uint64_t& z) {
+    z += 0x9E3779B97F4A7C15ull;
+    std::uint64_t x = z;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+  }
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t next() {
+    const std::uint64_t result = s_[0] + s_[3];
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
+  std::uint64_t s_[4] = {0, 0, 0, 0};
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
+//! Parameters of one motor and its driver channel, taken from the hand description.
+struct MotorParams {
+  double kt = 0.0265;          //!< torque constant (N m/A), 60/(2 pi KV)
+  double pole_pairs = 7;       //!< electrical/mechanical angle ratio
+  double flux = 0.0;           //!< permanent-magnet flux linkage lambda (Wb) = kt/(1.5 p)
+  double resistance = 0.2;     //!< phase resistance (ohm)
+  double inductance = 80e-6;   //!< phase inductance (H), L_d = L_q
+  double rotor_inertia = 3e-5;  //!< (kg m^2)
+  double viscous = 1e-5;       //!< bearing drag (N m s/rad)
+  double coulomb = 2e-3;       //!< Coulomb friction (N m)
+  double cogging = 4e-3;       //!< cogging ripple amplitude (N m)
+  double cogging_periods = 84;  //!< ripple periods per mechanical revolution
+  double bus_voltage = 12;     //!< DC bus (V)
+  double sense_gain = 0.04;    //!< shunt x amplifier (V/A)
+  double sense_offset = 0.02;  //!< residual offset after calibration (A)
+  double sense_noise = 0.05;   //!< noise standard deviation (A)
+  double adc_bits = 12;        //!< ADC resolution (bits)
+  double adc_range = 3.3;      //!< ADC full scale (V)
+
+  //! From a hand description (SPEC section 1 and the documented assumptions in hand_config.hpp).
+  static MotorParams from_config(const HandConfig<double>& c) {
+    MotorParams p;
+    p.kt = torque_constant(c);
+    p.pole_pairs = c.motor.pole_pairs;
+    p.flux = p.kt / (1.5 * p.pole_pairs);
+    p.resistance = c.motor.phase_resistance;
+    p.inductance = c.motor.phase_inductance;
+    p.rotor_inertia = c.motor.rotor_inertia;
+    p.viscous = c.motor.viscous_friction;
+    p.coulomb = c.motor.coulomb_friction;
+    p.cogging = c.motor.cogging_amplitude;
+    p.cogging_periods = c.motor.cogging_periods;
+    p.bus_voltage = c.driver.bus_voltage;
+    p.sense_gain = c.driver.current_sense_gain;
+    p.sense_offset = c.driver.current_offset;
+    p.sense_noise = c.driver.current_noise;
+    p.adc_bits = c.driver.adc_bits;
+    p.adc_range = c.driver.adc_range;
+    return p;
+  }
+};
+
+//! Electrical state and torque of one motor; the mechanical angle comes from outside.
+class MotorModel {
+ public:
+  MotorModel() = default;
+  //! Sets parameters and the sub-step h (s) the exponential integrator is prepared for.
+  void configure(const MotorParams& p, double h) {
+    p_ = p;
+    h_ = h;
+    decay_ = std::exp(-p.resistance * h / p.inductance);
+    gain_ = (1.0 - decay_) / p.resistance;
+    reset();
+  }
+  //! Zero currents and voltages.
+  void reset() {
+    i_alpha_ = i_beta_ = 0.0;
+    v_ = PhaseValues<double>{};
+  }
+  //! Holds PWM duties (averaged over the PWM period) until the next call.
+  void apply(const PhaseValues<double>& duties) {
+    const auto clamp01 = [](double d) { return d < 0.0 ? 0.0 : (d > 1.0 ? 1.0 : d); };
+    const PhaseValues<double> d{clamp01(duties.a), clamp01(duties.b), clamp01(duties.c)};
+    v_ = phase_voltages(d, p_.bus_voltage);  // duties saturate at the rails: voltage limit
+  }
+  //! Advances the currents by one sub-step at mechanical angle q (rad) and speed w (rad/s).
+  void step(double q, double w) {
+    const double th = p_.pole_pairs * q;
+    const double s = std::sin(th), c = std::cos(th);
+    const double we = p_.pole_pairs * w;
+    const AlphaBeta<double> v = clarke(v_);
+    const double e_alpha = -we * p_.flux * s;
+    const double e_beta = we * p_.flux * c;
+    i_alpha_ = decay_ * i_alpha_ + gain_ * (v.alpha - e_alpha);
+    i_beta_ = decay_ * i_beta_ + gain_ * (v.beta - e_beta);
+    sin_ = s;
+    cos_ = c;
+  }
+  //! Electromagnetic torque (N m) at the angle of the last step: kt i_q.
+  double electromagnetic_torque() const { return p_.kt * i_q(); }
+  //! i_q (A) in the true rotor frame (angle of the last step).
+  double i_q() const { return i_beta_ * cos_ - i_alpha_ * sin_; }
+  //! i_d (A) in the true rotor frame.
+  double i_d() const { return i_alpha_ * cos_ + i_beta_ * sin_; }
+  //! Cogging plus friction torque (N m) opposing the rotor at angle q, speed w; w_s is the
+  //! Coulomb regularisation speed (rad/s). *slope receives d(loss)/dw for implicit damping.
+  double loss_torque(double q, double w, double w_s, double* slope) const {
+    const double t = std::tanh(w / w_s);
+    if (slope) *slope = p_.viscous + p_.coulomb * (1.0 - t * t) / w_s;
+    return p_.cogging * std::sin(p_.cogging_periods * q) + p_.viscous * w + p_.coulomb * t;
+  }
+  //! True phase currents (A).
+  PhaseValues<double> phase_currents() const {
+    return inverse_clarke(AlphaBeta<double>{i_alpha_, i_beta_});
+  }
+  //! Sets the stator currents directly (tests).
+  void set_currents(double i_alpha, double i_beta) {
+    i_alpha_ = i_alpha;
+    i_beta_ = i_beta;
+  }
+  //! Phase voltages (V) now applied.
+  const PhaseValues<double>& phase_voltage() const { return v_; }
+  const MotorParams& params() const { return p_; }  //!< parameters in use
+  //! |i| (A) of the stator current vector.
+  double current_magnitude() const { return std::sqrt(i_alpha_ * i_alpha_ + i_beta_ * i_beta_); }
+
+ private:
+  MotorParams p_{};
+  double h_ = 4e-5;
+  double decay_ = 0.0;
+  double gain_ = 0.0;
+  double i_alpha_ = 0.0, i_beta_ = 0.0;
+  double sin_ = 0.0, cos_ = 1.0;
+  PhaseValues<double> v_{};
+};
+
+//! The DRV8302's two shunt amplifiers into a 12-bit ADC: phases a and b are measured with
+//! offset, Gaussian noise and quantisation; c = -(a + b) as the firmware reconstructs it.
+class CurrentSensor {
+ public:
+  //! Sets parameters; per-phase offsets are +offset on a and -offset on b (a residual error
+  //! after calibration whose sign differs between amplifiers).
+  void configure(const MotorParams& p) {
+    gain_ = p.sense_gain;
+    range_ = p.adc_range;
+    levels_ = std::ldexp(1.0, static_cast<int>(p.adc_bits)) - 1.0;
+    offset_a_ = p.sense_offset;
+    offset_b_ = -p.sense_offset;
+    noise_ = p.sense_noise;
+  }
+  //! One reading of the true currents.
+  PhaseValues<double> measure(const PhaseValues<double>& truth, Rng& rng) const {
+    const double a = quantise(truth.a + offset_a_ + noise_ * rng.normal());
+    const double b = quantise(truth.b + offset_b_ + noise_ * rng.normal());
+    return {a, b, -(a + b)};
+  }
+  //! One ADC conversion of a current (A) around mid-scale, back to amperes.
+  double quantise(double i) const {
+    const double v = gain_ * i + 0.5 * range_;
+    double code = std::nearbyint(v / range_ * levels_);
+    code = code < 0.0 ? 0.0 : (code > levels_ ? levels_ : code);
+    return (code / levels_ * range_ - 0.5 * range_) / gain_;
+  }
+
+ private:
+  double gain_ = 0.04, range_ = 3.3, levels_ = 4095.0;
+  double offset_a_ = 0.0, offset_b_ = 0.0, noise_ = 0.0;
+};
+
+//! The AS5048-class encoder: single-turn raw counts of the true angle, mounted with its zero at
+//! the electrical zero (the controller's default electrical offset 0, direction +1).
+inline std::uint32_t encoder_counts(double q, std::uint32_t cpr) {
+  const double turns = q / (2.0 * kPi<double>);
+  const double frac = turns - std::floor(turns);
+  std::uint32_t raw = static_cast<std::uint32_t>(frac * static_cast<double>(cpr));
+  return raw >= cpr ? raw - cpr : raw;
+}
+
+}  // namespace qdd::sim
