@@ -1,0 +1,372 @@
+// The portable finger firmware over a scripted HAL: handshake, command application, rejection
+// and counting of bad frames, watchdog, telemetry rate, parameter registers, trajectories.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "finger_app.hpp"
+
+namespace p = qdd::protocol;
+using qdd::Status;
+using qdd::firmware::FingerApp;
+
+namespace {
+
+// A motionless finger: fixed encoder counts, zero currents; the clock is set by the test.
+class ScriptedHal : public qdd::firmware::Hal {
+ public:
+  std::uint32_t now_us = 0;
+  std::vector<std::uint8_t> out;
+  std::vector<std::uint8_t> in;
+  qdd::FingerDuties<float> last_duties{};
+  std::uint32_t micros() override { return now_us; }
+  void read_sensors(qdd::FingerSensors<float>* s) override {
+    s->encoder_raw[0] = 1000;
+    s->encoder_raw[1] = 2000;
+  }
+  void write_duties(const qdd::FingerDuties<float>& d) override { last_duties = d; }
+  std::size_t serial_read(std::uint8_t* buf, std::size_t cap) override {
+    const std::size_t n = in.size() < cap ? in.size() : cap;
+    std::copy(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(n), buf);
+    in.erase(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(n));
+    return n;
+  }
+  std::size_t serial_write(const std::uint8_t* buf, std::size_t n) override {
+    out.insert(out.end(), buf, buf + n);
+    return n;
+  }
+};
+
+template <class Msg>
+std::vector<std::uint8_t> wire(p::MsgType type, std::uint16_t seq, const Msg& msg) {
+  p::Frame f;
+  p::pack(type, seq, msg, &f);
+  std::vector<std::uint8_t> w(p::kMaxWire);
+  std::size_t n = 0;
+  p::encode_frame(f, w.data(), w.size(), &n);
+  w.resize(n);
+  return w;
+}
+
+std::vector<std::uint8_t> wire_empty(p::MsgType type, std::uint16_t seq) {
+  p::Frame f;
+  f.type = type;
+  f.seq = seq;
+  f.length = 0;
+  std::vector<std::uint8_t> w(p::kMaxWire);
+  std::size_t n = 0;
+  p::encode_frame(f, w.data(), w.size(), &n);
+  w.resize(n);
+  return w;
+}
+
+class FirmwareTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(app.init(&hal, qdd::HandConfig<float>{}, 1), Status::kOk);
+    const std::uint32_t raw[2] = {1000, 2000};
+    // q chosen so theta = G q = (1.0, 0.8) rad: inside the joint limits.
+    const float n1 = 2.57f;
+    const float t1 = 1.0f, t2 = 0.8f;
+    app.set_encoder_reference(raw, qdd::Vec2<float>(n1 * (t1 + t2), n1 * (t2 - t1)));
+  }
+  void send(const std::vector<std::uint8_t>& w) {
+    hal.in.insert(hal.in.end(), w.begin(), w.end());
+    app.poll();
+  }
+  // Decodes everything the app sent since the last call.
+  std::vector<p::Frame> replies() {
+    std::vector<p::Frame> frames;
+    p::FrameReader r;
+    p::Frame f;
+    Status e;
+    for (std::uint8_t b : hal.out)
+      if (r.push(b, &f, &e) == p::FrameReader::Result::kFrame) frames.push_back(f);
+    hal.out.clear();
+    return frames;
+  }
+  void run(double seconds) {
+    const int ticks = static_cast<int>(std::lround(seconds * 5000.0));
+    for (int i = 0; i < ticks; ++i) {
+      hal.now_us += 200;
+      app.foc_tick();
+      app.poll();
+    }
+  }
+  void handshake() {
+    p::Hello h;
+    h.session_id = 0xABCD1234u;
+    send(wire(p::MsgType::kHello, 1, h));
+    replies();
+  }
+  p::AckMsg last_ack(p::MsgType type = p::MsgType::kAck) {
+    p::AckMsg a;
+    for (const p::Frame& f : replies())
+      if (f.type == type) p::unpack(f, &a);
+    return a;
+  }
+  static p::JointImpedanceMsg joint_cmd() {
+    p::JointImpedanceMsg m;
+    m.theta_d[0] = 1.0f;
+    m.theta_d[1] = 0.8f;
+    m.stiffness[0] = m.stiffness[1] = 0.5f;
+    m.damping[0] = m.damping[1] = 0.01f;
+    return m;
+  }
+  ScriptedHal hal;
+  FingerApp app;
+};
+
+}  // namespace
+
+TEST_F(FirmwareTest, HandshakeReportsVersionsFingerAndSession) {
+  p::Hello h;
+  h.session_id = 77;
+  send(wire(p::MsgType::kHello, 9, h));
+  const auto frames = replies();
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].type, p::MsgType::kHelloReply);
+  EXPECT_EQ(frames[0].seq, 9);
+  p::HelloReply r;
+  ASSERT_TRUE(p::unpack(frames[0], &r));
+  EXPECT_EQ(r.protocol_version, p::kProtocolVersion);
+  EXPECT_EQ(r.firmware_version, qdd::firmware::kFirmwareVersion);
+  EXPECT_EQ(r.finger_id, 1);
+  EXPECT_EQ(r.session_id, 77u);
+  std::size_t count = 0;
+  qdd::config_fields<float>(&count);
+  EXPECT_EQ(r.register_count, count);
+  EXPECT_FLOAT_EQ(r.impedance_rate, 1000.0f);
+}
+
+TEST_F(FirmwareTest, VersionMismatchAndMissingHandshakeAreRefused) {
+  p::Hello h;
+  h.protocol_version = p::kProtocolVersion + 1;
+  send(wire(p::MsgType::kHello, 1, h));
+  p::AckMsg e = last_ack(p::MsgType::kError);
+  EXPECT_EQ(e.status, static_cast<std::uint8_t>(Status::kVersionMismatch));
+  send(wire(p::MsgType::kJointImpedance, 2, joint_cmd()));
+  e = last_ack(p::MsgType::kError);
+  EXPECT_EQ(e.status, static_cast<std::uint8_t>(Status::kWrongMode));
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kIdle);
+}
+
+TEST_F(FirmwareTest, ValidCommandIsAppliedAndAcked) {
+  handshake();
+  send(wire(p::MsgType::kJointImpedance, 5, joint_cmd()));
+  const p::AckMsg a = last_ack();
+  EXPECT_EQ(a.status, 0);
+  EXPECT_EQ(a.command, static_cast<std::uint8_t>(p::MsgType::kJointImpedance));
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kJoint);
+  EXPECT_FLOAT_EQ(app.controller().joint_command().stiffness[0], 0.5f);
+  p::Telemetry t;
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.ack_seq, 5);
+}
+
+TEST_F(FirmwareTest, InvalidValuesAreRefusedNotApplied) {
+  handshake();
+  p::JointImpedanceMsg m = joint_cmd();
+  m.stiffness[1] = -1.0f;
+  send(wire(p::MsgType::kJointImpedance, 3, m));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kNegative));
+  m = joint_cmd();
+  m.theta_d[0] = NAN;
+  send(wire(p::MsgType::kJointImpedance, 4, m));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kNotFinite));
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kIdle);
+  EXPECT_EQ(app.counters().rx_rejected, 2u);
+}
+
+TEST_F(FirmwareTest, CorruptedTruncatedAndRandomFramesAreCountedNeverApplied) {
+  handshake();
+  const auto good = wire(p::MsgType::kJointImpedance, 5, joint_cmd());
+  // Every single-byte corruption of the frame body.
+  int sent = 0;
+  for (std::size_t i = 0; i + 1 < good.size(); ++i) {
+    auto bad = good;
+    bad[i] = static_cast<std::uint8_t>(bad[i] ^ 0x5A);
+    send(bad);
+    ++sent;
+  }
+  // Truncations, each ended by a delimiter.
+  for (std::size_t k = 1; k + 1 < good.size(); k += 3) {
+    std::vector<std::uint8_t> t(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(k));
+    t.push_back(0);
+    send(t);
+    ++sent;
+  }
+  // Random noise.
+  std::uint32_t x = 12345;
+  std::vector<std::uint8_t> noise;
+  for (int i = 0; i < 5000; ++i) {
+    x = x * 1664525u + 1013904223u;
+    noise.push_back(static_cast<std::uint8_t>(x >> 24));
+  }
+  send(noise);
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kIdle);
+  EXPECT_EQ(app.counters().commands_applied, 0u);
+  const auto& c = app.counters();
+  // Each corrupted or truncated frame is counted as bad (CRC or framing); the noise adds more.
+  EXPECT_GE(c.rx_bad_crc + c.rx_bad_frame + c.rx_bad_payload, static_cast<std::uint32_t>(sent));
+  // And the link still works afterwards.
+  send(std::vector<std::uint8_t>{0});
+  send(good);
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kJoint);
+}
+
+TEST_F(FirmwareTest, WatchdogTripsToDampedSafeStateAndLatches) {
+  handshake();
+  send(wire(p::MsgType::kJointImpedance, 5, joint_cmd()));
+  replies();
+  const float timeout = app.controller().config().control.watchdog_timeout;
+  run(0.9 * timeout);
+  EXPECT_EQ(app.firmware_faults(), 0);
+  run(0.2 * timeout + 0.002);
+  EXPECT_EQ(app.firmware_faults() & p::kFwFaultWatchdog, p::kFwFaultWatchdog);
+  EXPECT_TRUE(app.in_safe_state());
+  const auto& cmd = app.controller().joint_command();
+  EXPECT_EQ(cmd.stiffness[0], 0.0f);
+  EXPECT_EQ(cmd.stiffness[1], 0.0f);
+  EXPECT_FLOAT_EQ(cmd.damping[0], app.controller().config().control.safe_damping);
+  // Latched: motion refused until the faults are cleared.
+  send(wire(p::MsgType::kJointImpedance, 6, joint_cmd()));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kFault));
+  send(wire_empty(p::MsgType::kClearFaults, 7));
+  EXPECT_EQ(last_ack().status, 0);
+  send(wire(p::MsgType::kJointImpedance, 8, joint_cmd()));
+  EXPECT_EQ(last_ack().status, 0);
+  EXPECT_FALSE(app.in_safe_state());
+  EXPECT_EQ(app.counters().watchdog_trips, 1u);
+}
+
+TEST_F(FirmwareTest, PingsKeepTheWatchdogFed) {
+  handshake();
+  send(wire(p::MsgType::kJointImpedance, 5, joint_cmd()));
+  for (int i = 0; i < 20; ++i) {
+    run(0.05);
+    send(wire_empty(p::MsgType::kPing, static_cast<std::uint16_t>(10 + i)));
+  }
+  EXPECT_EQ(app.firmware_faults(), 0);
+}
+
+TEST_F(FirmwareTest, TelemetryRateIsADivisorOfTheImpedanceRate) {
+  handshake();
+  p::SetTelemetryMsg m;
+  m.rate_hz = 250.0f;
+  send(wire(p::MsgType::kSetTelemetry, 2, m));
+  EXPECT_EQ(last_ack().status, 0);
+  run(0.1);
+  int n = 0;
+  for (const auto& f : replies()) n += f.type == p::MsgType::kTelemetry;
+  EXPECT_NEAR(n, 25, 1);
+  m.rate_hz = 5000.0f;  // above the impedance rate
+  send(wire(p::MsgType::kSetTelemetry, 3, m));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kOutOfRange));
+}
+
+TEST_F(FirmwareTest, ParameterRegistersFollowTheFieldTable) {
+  handshake();
+  const qdd::ConfigField<float>* f = qdd::find_config_field<float>("control.safe_damping");
+  ASSERT_NE(f, nullptr);
+  std::size_t count = 0;
+  const qdd::ConfigField<float>* fields = qdd::config_fields<float>(&count);
+  const std::uint16_t reg = static_cast<std::uint16_t>(f - fields);
+  p::ParamMsg m;
+  m.reg = reg;
+  m.value = 0.05f;
+  const float q0 = app.controller().state().q[0];
+  send(wire_empty(p::MsgType::kPing, 1));
+  {
+    p::Frame fr;
+    p::Writer w(fr.payload, p::kMaxPayload);
+    m.encode(w, true);
+    fr.type = p::MsgType::kSetParam;
+    fr.seq = 4;
+    fr.length = static_cast<std::uint8_t>(w.size());
+    std::vector<std::uint8_t> bytes(p::kMaxWire);
+    std::size_t n = 0;
+    p::encode_frame(fr, bytes.data(), bytes.size(), &n);
+    bytes.resize(n);
+    replies();
+    send(bytes);
+  }
+  auto frames = replies();
+  ASSERT_EQ(frames.size(), 1u);
+  ASSERT_EQ(frames[0].type, p::MsgType::kParamValue);
+  p::ParamMsg back;
+  p::Reader r(frames[0].payload, frames[0].length);
+  ASSERT_TRUE(back.decode(r, true));
+  EXPECT_EQ(back.reg, reg);
+  EXPECT_FLOAT_EQ(back.value, 0.05f);
+  EXPECT_FLOAT_EQ(app.controller().config().control.safe_damping, 0.05f);
+  EXPECT_FLOAT_EQ(app.controller().state().q[0], q0);  // the encoder reference survived
+  // A value breaking a rule is refused and nothing changes; an unknown register likewise.
+  auto set = [&](std::uint16_t rg, float v) {
+    p::Frame fr;
+    p::Writer w(fr.payload, p::kMaxPayload);
+    p::ParamMsg pm;
+    pm.reg = rg;
+    pm.value = v;
+    pm.encode(w, true);
+    fr.type = p::MsgType::kSetParam;
+    fr.seq = 5;
+    fr.length = static_cast<std::uint8_t>(w.size());
+    std::vector<std::uint8_t> bytes(p::kMaxWire);
+    std::size_t n = 0;
+    p::encode_frame(fr, bytes.data(), bytes.size(), &n);
+    bytes.resize(n);
+    send(bytes);
+    return last_ack(p::MsgType::kError);
+  };
+  EXPECT_EQ(set(reg, -1.0f).status, static_cast<std::uint8_t>(Status::kNegative));
+  EXPECT_FLOAT_EQ(app.controller().config().control.safe_damping, 0.05f);
+  EXPECT_EQ(set(static_cast<std::uint16_t>(count), 1.0f).status,
+            static_cast<std::uint8_t>(Status::kUnknownField));
+  // Not while a motion mode is active.
+  send(wire(p::MsgType::kJointImpedance, 6, joint_cmd()));
+  replies();
+  EXPECT_EQ(set(reg, 0.03f).status, static_cast<std::uint8_t>(Status::kWrongMode));
+}
+
+TEST_F(FirmwareTest, TrajectoryRunsOnTheMcu) {
+  handshake();
+  p::TrajSegmentMsg seg;
+  seg.kind = static_cast<std::uint8_t>(p::SegmentKind::kCircle);
+  seg.duration = 0.5f;
+  seg.point[0] = 0.0f;
+  seg.point[1] = 0.06f;
+  seg.radius = 0.02f;
+  seg.angle0 = 0.0f;
+  seg.angle1 = 6.2831853f;
+  send(wire(p::MsgType::kTrajAppend, 2, seg));
+  EXPECT_EQ(last_ack().status, 0);
+  p::TrajStartMsg start;
+  start.stiffness[0] = start.stiffness[1] = 100.0f;
+  start.damping[0] = start.damping[1] = 1.0f;
+  start.force_limit[0] = start.force_limit[1] = INFINITY;
+  send(wire(p::MsgType::kTrajStart, 3, start));
+  EXPECT_EQ(last_ack().status, 0);
+  for (int i = 0; i < 10; ++i) {
+    run(0.03);
+    send(wire_empty(p::MsgType::kPing, 9));
+    const qdd::Vec2<float> xd = app.controller().cartesian_command().x_d;
+    EXPECT_NEAR((xd - qdd::Vec2<float>(0.0f, 0.06f)).norm(), 0.02f, 1e-4f);
+  }
+  run(0.3);
+  EXPECT_FALSE(app.trajectory().running());
+}
+
+TEST_F(FirmwareTest, FullTransmitBufferDropsWholeFramesWithoutBlocking) {
+  handshake();
+  for (int i = 0; i < 2000; ++i) {
+    const auto w = wire_empty(p::MsgType::kPing, static_cast<std::uint16_t>(i));
+    app.receive(w.data(), w.size());  // no poll(): nothing drains
+  }
+  EXPECT_GT(app.counters().tx_dropped, 0u);
+  EXPECT_LE(app.tx_pending(), qdd::firmware::kTxBufferSize);
+  app.poll();
+  const auto frames = replies();
+  for (const auto& f : frames) EXPECT_EQ(f.type, p::MsgType::kPong);
+}
