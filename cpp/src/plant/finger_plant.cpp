@@ -194,9 +194,28 @@ void FingerPlant::substep_once() {
     Mat2<double> mass = armature_;
     contact_force_.setZero();
     if (options_.finger_attached) {
-      mass += links_.mass_matrix(theta_);
-      tau -= links_.coriolis(theta_, theta_dot_);
-      if (options_.gravity) tau -= links_.gravity(theta_, options_.gravity_vector);
+      // One set of sines and cosines serves M, C, g, the tip position and the Jacobian.
+      const double s1 = std::sin(theta_[0]), c1 = std::cos(theta_[0]);
+      const double s2 = std::sin(theta_[1]), c2 = std::cos(theta_[1]);
+      const double s12 = s1 * c2 + c1 * s2, c12 = c1 * c2 - s1 * s2;
+      const double l1 = links_.l1, l2 = links_.l2, m1 = links_.m1, m2 = links_.m2;
+      const double lc1 = 0.5 * l1, lc2 = 0.5 * l2;
+      const double i1 = m1 * l1 * l1 / 12.0, i2 = m2 * l2 * l2 / 12.0;
+      mass(0, 0) += i1 + m1 * lc1 * lc1 + i2 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2);
+      mass(0, 1) += i2 + m2 * (lc2 * lc2 + l1 * lc2 * c2);
+      mass(1, 0) = mass(0, 1);
+      mass(1, 1) += i2 + m2 * lc2 * lc2;
+      const double hh = m2 * l1 * lc2 * s2;
+      const double w1 = theta_dot_[0], w2 = theta_dot_[1];
+      tau[0] += hh * (2.0 * w1 * w2 + w2 * w2);  // -C theta_dot
+      tau[1] -= hh * w1 * w1;
+      if (options_.gravity) {
+        const Vec2<double>& g = options_.gravity_vector;
+        const Vec2<double> dp1(-lc1 * s1, lc1 * c1), dp22(-lc2 * s12, lc2 * c12);
+        const Vec2<double> dp21 = Vec2<double>(-l1 * s1, l1 * c1) + dp22;
+        tau[0] += m1 * g.dot(dp1) + m2 * g.dot(dp21);  // -g(theta)
+        tau[1] += m2 * g.dot(dp22);
+      }
       const double bj = config_.finger.joint_friction;
       tau -= bj * theta_dot_;
       d(0, 0) += bj;
@@ -213,13 +232,16 @@ void FingerPlant::substep_once() {
         tau[j] += f;
         d(j, j) += options_.limit_damping;
       }
-      const Mat2<double> jac = finger_.jacobian(theta_);
-      const Vec2<double> xt = finger_.forward(theta_);
-      const Vec2<double> xd = jac * theta_dot_;
-      Mat2<double> dc;
-      contact_force_ = contact(xt, xd, &dc);
-      tau += jac.transpose() * (f_ext_ + contact_force_);
-      d += jac.transpose() * dc * jac;
+      if (options_.surface.enabled || f_ext_[0] != 0.0 || f_ext_[1] != 0.0) {
+        Mat2<double> jac;
+        jac << -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12;
+        const Vec2<double> xt(l1 * c1 + l2 * c12, l1 * s1 + l2 * s12);
+        const Vec2<double> xd = jac * theta_dot_;
+        Mat2<double> dc;
+        contact_force_ = contact(xt, xd, &dc);
+        tau += jac.transpose() * (f_ext_ + contact_force_);
+        d += jac.transpose() * dc * jac;
+      }
     }
     // Semi-implicit Euler with the velocity-dependent forces linearised implicitly:
     // (M + h D) w+ = M w + h (tau + D w),  theta+ = theta + h w+.
