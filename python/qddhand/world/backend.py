@@ -1,0 +1,404 @@
+"""MujocoBackend: the hand's own motors and controllers coupled to a MuJoCo world with objects.
+
+MuJoCo integrates the mechanism (links with the reflected rotor inertia as armature, joint
+friction, contacts with the palm, table and objects); :class:`qddhand.core.FingerDrive` -- the
+C++ motors, driver, sensors and the firmware's ``FingerController`` -- turns the measured joint
+angles and velocities into joint torques, sub-stepping its own FOC and impedance loops. Each
+physics step of ``dt`` (a whole number of FOC periods, by default one impedance period) the
+backend hands the drive the joint state, applies the mean torque it returns over the step, and
+reads the contact forces: per-object peaks and break events of fragile objects.
+
+Everything is deterministic for a given seed (the drive's sensor noise is seeded; MuJoCo is
+deterministic).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import mujoco
+import numpy as np
+
+from .. import _core
+from ..config import HandConfig
+from .model import HandPose, Table, build_mjcf, hand_to_world, quat_y, world_to_hand
+from .objects import WorldObject
+
+__all__ = ["MujocoBackend"]
+
+_SIDES = ("left", "right")
+DriveFactory = Callable[[HandConfig, str, int], Any]
+
+
+def _default_drive(config: HandConfig, side: str, seed: int) -> Any:
+    try:
+        cls = _core.FingerDrive
+    except AttributeError:  # pragma: no cover - only before the plant is built in
+        raise RuntimeError("qddhand._core.FingerDrive is not built into this install; "
+                           "rebuild qddhand (pip install -e .) with the plant") from None
+    return cls(config, side, seed)
+
+
+class MujocoBackend:
+    """The :class:`qddhand.hand.Backend` of ``Hand.simulated(world="mujoco", objects=[...])``.
+
+    Options: ``hand_pose=(x, z, phi)`` world pose of the hand frame (m, m, rad; default fingers
+    down, 0.2 m up), ``table`` (a :class:`~qddhand.world.model.Table`, a top height in m, or
+    None), ``theta0`` initial joint angles (rad; (2,) for both fingers or (2, 2) per finger),
+    ``foc_periods_per_step`` physics step in FOC periods (default: one impedance period),
+    ``drive_factory(config, side, seed)`` to replace the C++ drive (tests only).
+
+    Extras beyond the Backend protocol: :meth:`object_pose`, :meth:`object_pose_hand`,
+    :meth:`contact_force`, :attr:`peak_force`, :attr:`events`, :meth:`broken`,
+    :meth:`move_hand`, :meth:`apply_wrench`, :attr:`model`, :attr:`data`.
+    """
+
+    def __init__(self, config: HandConfig, objects: Sequence[WorldObject] = (), seed: int = 0, *,
+                 hand_pose: HandPose = (0.0, 0.2, math.pi), table: Any = None,
+                 theta0: Any = None, foc_periods_per_step: Optional[int] = None,
+                 drive_factory: Optional[DriveFactory] = None, gravity: float = 9.81):
+        if not isinstance(config, HandConfig):
+            raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
+        objects = list(objects)
+        for o in objects:
+            if not isinstance(o, WorldObject):
+                raise TypeError(f"objects: expected qddhand.world objects, got {type(o).__name__}")
+        if isinstance(table, (int, float)):
+            table = Table(top=float(table))
+        if table is not None and not isinstance(table, Table):
+            raise TypeError(f"table: expected None, a height (m) or a Table, got {type(table).__name__}")
+        pose = tuple(float(v) for v in hand_pose)
+        if len(pose) != 3 or not all(math.isfinite(v) for v in pose):
+            raise ValueError(f"hand_pose: expected finite (x, z, phi), got {hand_pose!r}")
+        self.config = config
+        self.objects = {o.name: o for o in objects}
+        self.table = table
+        self.period = 1.0 / config.control.impedance_rate
+        foc_period = self.period / config.control.foc_ratio
+        ratio = int(config.control.foc_ratio)
+        k = ratio if foc_periods_per_step is None else int(foc_periods_per_step)
+        if k < 1 or ratio % k:
+            raise ValueError(f"foc_periods_per_step: must divide control.foc_ratio={ratio}, got {foc_periods_per_step!r}")
+        self.dt = k * foc_period
+        self._steps_per_period = ratio // k
+        factory = drive_factory or _default_drive
+        self._drives = [factory(config, side, int(seed)) for side in _SIDES]
+
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf(
+            config, objects, hand_pose=pose, table=table, timestep=self.dt, gravity=gravity))
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._qadr = [np.array([m.jnt_qposadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
+        self._dadr = [np.array([m.jnt_dofadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
+        self._hand_q = [m.jnt_qposadr[m.joint(n).id] for n in ("hand_x", "hand_z")]
+        self._pose0 = np.array(pose)
+        self._table_mocap = m.body_mocapid[m.body("table").id] if table is not None else -1
+        self._pose = np.array(pose)  # measured
+        self._target = np.array(pose)  # commanded
+        self._motion: Optional[Tuple[float, float, np.ndarray, np.ndarray, bool]] = None
+
+        # Who owns each geom: 0/1 a finger, 2 the palm, 3 the table, 4 + k object k.
+        names = list(self.objects)
+        owner = np.full(m.ngeom, -1, dtype=int)
+        for g in range(m.ngeom):
+            body = m.body(m.geom_bodyid[g]).name
+            if body.startswith("left_"):
+                owner[g] = 0
+            elif body.startswith("right_"):
+                owner[g] = 1
+            elif body == "hand":
+                owner[g] = 2
+            elif body == "table":
+                owner[g] = 3
+            elif body in self.objects:
+                owner[g] = 4 + names.index(body)
+        self._owner = owner
+        self._names = names
+        self._obj_body = [m.body(n).id for n in names]
+        self._turn_qadr = {n: m.jnt_qposadr[m.joint(f"{n}_turn").id] for n in names
+                           if self._has_joint(f"{n}_turn")}
+        self._force = np.zeros((len(names), 5))  # current normal force on object k from owner j
+        self._tip_force = np.zeros((2, 2))  # net contact force on each finger, hand frame (N)
+        self.peak_force: Dict[str, float] = {n: 0.0 for n in names}  #: peak normal force (N)
+        self.peak_finger_force: Dict[str, float] = {n: 0.0 for n in names}  #: from a finger (N)
+        self.events: List[Dict[str, Any]] = []  #: break events {t, object, kind, force, by}
+        self._broken = {n: False for n in names}
+        self._wrenches: List[Tuple[int, float, float, np.ndarray]] = []
+        self._rows: Optional[List[Dict[str, Any]]] = None
+
+        th0 = np.asarray(theta0 if theta0 is not None else self._default_theta0(), dtype=float)
+        th0 = np.broadcast_to(th0, (2, 2)) if th0.shape == (2,) else th0
+        if th0.shape != (2, 2) or not np.isfinite(th0).all():
+            raise ValueError(f"theta0: expected (2,) or (2, 2) finite joint angles (rad), got {theta0!r}")
+        for s in range(2):
+            self.data.qpos[self._qadr[s]] = th0[s]
+        mujoco.mj_forward(self.model, self.data)
+        self._t = 0.0
+
+    # ---------------------------------------------------------------- construction helpers
+    def _has_joint(self, name: str) -> bool:
+        try:
+            self.model.joint(name)
+            return True
+        except KeyError:
+            return False
+
+    def _default_theta0(self) -> np.ndarray:
+        """Open fingers: tips straight out from the bases, 90 mm from the palm's line."""
+        f = _core.Finger2R(self.config.finger.l1, self.config.finger.l2,
+                           [self.config.finger.theta1_min, self.config.finger.theta2_min],
+                           [self.config.finger.theta1_max, self.config.finger.theta2_max])
+        y = 0.85 * (self.config.finger.l1 + self.config.finger.l2)
+        return np.asarray(f.inverse([0.0, y]), dtype=float)
+
+    # ---------------------------------------------------------------- Backend protocol
+    def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
+                            damping: np.ndarray) -> None:
+        self._drives[side].joint_impedance(theta_d, stiffness, damping)
+
+    def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
+                                damping: np.ndarray, force_limit: np.ndarray) -> None:
+        fl = None if np.isinf(force_limit).all() else force_limit
+        self._drives[side].cartesian_impedance(x_d, stiffness, damping, fl)
+
+    def set_idle(self, side: int) -> None:
+        self._drives[side].idle()
+
+    def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
+                    damping: np.ndarray, force_limit: np.ndarray) -> None:
+        fl = None if np.isinf(force_limit).all() else force_limit
+        self._drives[side].arm_trigger(displacement, x_d, stiffness, damping, fl)
+
+    def step(self, periods: int) -> None:
+        n = int(periods)
+        if n < 0:
+            raise ValueError(f"periods: must be >= 0, got {periods!r}")
+        m, d, dt = self.model, self.data, self.dt
+        drives, qadr, dadr = self._drives, self._qadr, self._dadr
+        contacts = bool(self._names) or self.table is not None
+        for _ in range(n):
+            for _ in range(self._steps_per_period):
+                if self._motion is not None:
+                    self._move_base()
+                if self._wrenches:
+                    self._apply_wrenches()
+                for s in (0, 1):
+                    tau = drives[s].advance(d.qpos[qadr[s]], d.qvel[dadr[s]], dt)
+                    d.qfrc_applied[dadr[s]] = tau
+                mujoco.mj_step(m, d)
+                self._t += dt
+                self._pose[0] = self._pose0[0] + d.qpos[self._hand_q[0]]
+                self._pose[1] = self._pose0[1] + d.qpos[self._hand_q[1]]
+                if contacts:
+                    self._read_contacts()
+            if self._rows is not None:
+                self._rows.append(self._row())
+
+    def state(self, side: int) -> Dict[str, Any]:
+        d = self.data
+        theta = d.qpos[self._qadr[side]].copy()
+        theta_dot = d.qvel[self._dadr[side]].copy()
+        out: Dict[str, Any] = {"theta": theta, "theta_dot": theta_dot}
+        out.update(dict(self._drives[side].state))
+        out["t"] = self._t
+        out["theta_true"] = theta
+        out["theta_dot_true"] = theta_dot
+        out["tip_force"] = self._finger_vector(side, self._tip_force[side])
+        return out
+
+    def start_recording(self) -> None:
+        self._rows = []
+
+    def stop_recording(self) -> Dict[str, np.ndarray]:
+        rows, self._rows = self._rows or [], None
+        if not rows:
+            return {}
+        return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+    def time(self) -> float:
+        return self._t
+
+    def close(self) -> None:
+        self._rows = None
+
+    # ---------------------------------------------------------------- world extras
+    @property
+    def hand_pose(self) -> np.ndarray:
+        """Current world pose (x, z, phi) of the hand frame (m, m, rad)."""
+        return self._pose.copy()
+
+    def to_world(self, p_hand: Sequence[float]) -> np.ndarray:
+        """A hand-frame point (m) to world (x, z) (m) at the current hand pose."""
+        return hand_to_world(self._pose, p_hand)
+
+    def to_hand(self, p_world: Sequence[float]) -> np.ndarray:
+        """A world (x, z) point (m) to the hand frame (m) at the current hand pose."""
+        return world_to_hand(self._pose, p_world)
+
+    def move_hand(self, dx: float = 0.0, dz: float = 0.0, duration: float = 0.5, *,
+                  smooth: bool = True) -> None:
+        """Moves the hand base by (dx, dz) in world (m) over ``duration`` (s), starting now; the
+        move runs as the simulation steps (a lift, a smack). ``smooth``: a minimum-jerk profile
+        (zero speed and acceleration at both ends); otherwise constant speed."""
+        if not (math.isfinite(dx) and math.isfinite(dz)):
+            raise ValueError("dx, dz: must be finite (m)")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration: must be finite and > 0 (s), got {duration!r}")
+        start = self._target.copy()
+        self._motion = (self._t, float(duration), start, start + np.array([dx, dz, 0.0]), bool(smooth))
+
+    def moving(self) -> bool:
+        """True while a :meth:`move_hand` is under way."""
+        return self._motion is not None
+
+    def apply_wrench(self, name: str, force: Sequence[float], torque: float = 0.0,
+                     duration: float = 0.5) -> None:
+        """Pushes object ``name`` with ``force`` (hand frame, N) and ``torque`` (N m, about the
+        plane normal, positive from X toward Y) at its centre, from now for ``duration`` (s)."""
+        k = self._index(name)
+        f = np.asarray(force, dtype=float)
+        if f.shape != (2,) or not np.isfinite(f).all() or not math.isfinite(torque):
+            raise ValueError(f"force: expected a finite hand-frame (Fx, Fy) (N), got {force!r}")
+        fw = self._world_vector(f)
+        # torque about the plane normal from X toward Y is about hand -y... in world y terms:
+        # a positive hand-plane angle is a rotation about local -y, which is world -y (phi keeps y).
+        w = np.array([fw[0], 0.0, fw[1], 0.0, -float(torque), 0.0])
+        self._wrenches.append((k, self._t, self._t + float(duration), w))
+
+    def object_pose(self, name: str) -> Tuple[np.ndarray, np.ndarray]:
+        """World position (3,) (m) and quaternion (w, x, y, z) of object ``name``."""
+        b = self._obj_body[self._index(name)]
+        return self.data.xpos[b].copy(), self.data.xquat[b].copy()
+
+    def object_pose_hand(self, name: str) -> np.ndarray:
+        """(X, Y, angle) of object ``name`` in the hand frame (m, m, rad): angle is its turn in
+        the finger plane since t = 0 plus its initial angle."""
+        b = self._obj_body[self._index(name)]
+        p = self.data.xpos[b]
+        xy = self.to_hand([p[0], p[2]])
+        ax = self.data.xmat[b].reshape(3, 3)[:, 0]
+        ex, ey = self._world_vector([1.0, 0.0]), self._world_vector([0.0, 1.0])
+        ang = math.atan2(ax[0] * ey[0] + ax[2] * ey[1], ax[0] * ex[0] + ax[2] * ex[1])
+        return np.array([xy[0], xy[1], ang])
+
+    def object_turn(self, name: str) -> float:
+        """Angle turned by object ``name`` since t = 0 (rad, unwrapped; hinge joint)."""
+        self._index(name)
+        return float(self.data.qpos[self._turn_qadr[name]]) if name in self._turn_qadr else float("nan")
+
+    def contact_force(self, name: str) -> Dict[str, float]:
+        """Current normal contact force on object ``name`` (N) from 'left', 'right', 'palm',
+        'table' and 'objects' (other objects)."""
+        f = self._force[self._index(name)]
+        return {"left": f[0], "right": f[1], "palm": f[2], "table": f[3], "objects": f[4]}
+
+    def reset_peaks(self) -> None:
+        """Restarts the peak-force bookkeeping (break events are kept)."""
+        for n in self._names:
+            self.peak_force[n] = 0.0
+            self.peak_finger_force[n] = 0.0
+
+    def broken(self, name: str) -> bool:
+        """True once a contact force on object ``name`` has passed its break force."""
+        return self._broken[self._names[self._index(name)]]
+
+    # ---------------------------------------------------------------- internals
+    def _index(self, name: str) -> int:
+        try:
+            return self._names.index(name)
+        except ValueError:
+            raise ValueError(f"name: no object {name!r} in this world; objects: {self._names}") from None
+
+    def _world_vector(self, v: Sequence[float]) -> np.ndarray:
+        phi = self._pose[2]
+        return np.array([v[0] * math.cos(phi) + v[1] * math.sin(phi),
+                         -v[0] * math.sin(phi) + v[1] * math.cos(phi)])
+
+    def _hand_vector(self, w: Sequence[float]) -> np.ndarray:
+        phi = self._pose[2]
+        return np.array([w[0] * math.cos(phi) - w[1] * math.sin(phi),
+                         w[0] * math.sin(phi) + w[1] * math.cos(phi)])
+
+    def _finger_vector(self, side: int, v_hand: np.ndarray) -> np.ndarray:
+        return np.array([v_hand[0] if side == 0 else -v_hand[0], v_hand[1]])
+
+    def _move_base(self) -> None:
+        t0, dur, a, b, smooth = self._motion  # type: ignore[misc]
+        u = min(1.0, (self._t + self.dt - t0) / dur)
+        s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u) if smooth else u
+        target = a + s * (b - a)
+        self._target = target
+        self.data.ctrl[0:2] = target[:2] - self._pose0[:2]
+        if u >= 1.0:
+            self._motion = None
+
+    def _apply_wrenches(self) -> None:
+        xf = self.data.xfrc_applied
+        for k, _t0, _t1, _w in self._wrenches:
+            xf[self._obj_body[k]] = 0.0
+        keep = []
+        for k, t0, t1, w in self._wrenches:
+            if self._t < t1:
+                xf[self._obj_body[k]] += w
+                keep.append((k, t0, t1, w))
+        self._wrenches = keep
+
+    def _read_contacts(self) -> None:
+        d = self.data
+        self._force[:] = 0.0
+        self._tip_force[:] = 0.0
+        n = d.ncon
+        if n == 0:
+            return
+        con = d.contact
+        geom = con.geom[:n]
+        adr = con.efc_address[:n]
+        own = self._owner[geom]
+        for i in range(n):
+            a, b = own[i]
+            if adr[i] < 0 or (a < 4 and b < 4 and a > 1 and b > 1):
+                continue
+            fn = d.efc_force[adr[i]]
+            if a >= 4:
+                self._force[a - 4, min(b, 4)] += fn
+            if b >= 4:
+                self._force[b - 4, min(a, 4)] += fn
+            if a <= 1 or b <= 1:
+                frame = con.frame[i]
+                f = fn * frame[0:3] + d.efc_force[adr[i] + 1] * frame[3:6] + d.efc_force[adr[i] + 2] * frame[6:9]
+                fw = np.array([f[0], f[2]])  # force on geom2 (world x, z)
+                if a <= 1:
+                    self._tip_force[a] -= self._hand_vector(fw)
+                if b <= 1:
+                    self._tip_force[b] += self._hand_vector(fw)
+        for k, name in enumerate(self._names):
+            fmax = float(self._force[k].max())
+            if fmax > self.peak_force[name]:
+                self.peak_force[name] = fmax
+            ff = float(max(self._force[k, 0], self._force[k, 1]))
+            if ff > self.peak_finger_force[name]:
+                self.peak_finger_force[name] = ff
+            bf = self.objects[name].break_force
+            if bf is not None and fmax > bf and not self._broken[name]:
+                self._broken[name] = True
+                by = ("left", "right", "palm", "table", "objects")[int(self._force[k].argmax())]
+                self.events.append({"t": self._t, "object": name, "kind": "break", "force": fmax, "by": by})
+        for e in self.events:  # the peak force of a break is its peak while the contact lasts
+            if e["kind"] == "break" and self._t - e["t"] < 0.05:
+                e["force"] = max(e["force"], float(self._force[self._names.index(e["object"])].max()))
+
+    def _row(self) -> Dict[str, Any]:
+        row: Dict[str, Any] = {"t": self._t}
+        for s, sd in enumerate(_SIDES):
+            st = self._drives[s].state
+            for k, v in st.items():
+                if isinstance(v, (bool, int, float, np.ndarray, list, tuple)):
+                    row[f"{sd}.{k}"] = np.asarray(v, dtype=float)
+            row[f"{sd}.theta_true"] = self.data.qpos[self._qadr[s]].copy()
+            row[f"{sd}.tip_force"] = self._finger_vector(s, self._tip_force[s])
+        row["hand_pose"] = self._pose.copy()
+        for k, name in enumerate(self._names):
+            row[f"{name}.pose"] = self.object_pose_hand(name)
+            row[f"{name}.force"] = self._force[k, :4].copy()
+        return row
