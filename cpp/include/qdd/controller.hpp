@@ -179,6 +179,9 @@ class FingerController {
     if (s != Status::kOk) return s;
     trigger_ = trigger;
     trigger_origin_ = state_.x;
+    // Before the first impedance update state_.x is not a measurement yet (it reads (0, 0)):
+    // the origin is then the first measured position, or the trigger would fire at once.
+    trigger_origin_pending_ = state_.impedance_ticks == 0;
     state_.trigger_armed = true;
     state_.trigger_fired = false;
     return Status::kOk;
@@ -239,6 +242,10 @@ class FingerController {
     st.theta_dot = transmission_.joint_velocities(st.q_dot);
     st.x = finger_.forward(st.theta);
     st.x_dot = finger_.jacobian(st.theta) * st.theta_dot;
+    if (trigger_origin_pending_) {
+      trigger_origin_ = st.x;
+      trigger_origin_pending_ = false;
+    }
     if (st.trigger_armed && (st.x - trigger_origin_).norm() > trigger_.displacement) {
       cart_cmd_ = trigger_.then;
       st.mode = ControlMode::kCartesian;
@@ -305,6 +312,7 @@ class FingerController {
   CartesianImpedanceCommand<T> cart_cmd_{};
   StiffnessTrigger<T> trigger_{};
   Vec2<T> trigger_origin_{T(0), T(0)};
+  bool trigger_origin_pending_ = false;
   FingerControlState<T> state_{};
   T kt_ = T(0.0265);
   T foc_dt_ = T(2e-4);

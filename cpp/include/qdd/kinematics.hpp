@@ -77,8 +77,9 @@ class Finger2R {
 
   //! Analytic inverse kinematics. Tries the theta2 > 0 branch first, then theta2 < 0.
   //! Returns kUnreachable when |x| lies outside [|l1 - l2|, l1 + l2], kJointLimit when both
-  //! branches violate the joint limits (then *theta holds the preferred branch, for display),
-  //! kNotFinite for a NaN/inf target. On kOk, *theta lies inside the limits.
+  //! branches violate the joint limits by more than limit_slack() (then *theta holds the
+  //! preferred branch, for display), kNotFinite for a NaN/inf target. On kOk, *theta lies
+  //! inside the limits.
   Status inverse(const Vec2<T>& x, Vec2<T>* theta) const {
     if (!is_finite(x)) return Status::kNotFinite;
     const T r2 = x.squaredNorm();
@@ -89,18 +90,23 @@ class Finger2R {
     c2 = c2 > T(1) ? T(1) : (c2 < T(-1) ? T(-1) : c2);
     const T t2 = std::acos(c2);
     Vec2<T> preferred = solve_branch(x, t2);
-    if (limits_.contains(preferred)) {
+    if (fit_to_limits(&preferred)) {
       *theta = preferred;
       return Status::kOk;
     }
-    const Vec2<T> other = solve_branch(x, -t2);
-    if (limits_.contains(other)) {
+    Vec2<T> other = solve_branch(x, -t2);
+    if (fit_to_limits(&other)) {
       *theta = other;
       return Status::kOk;
     }
     *theta = preferred;
     return Status::kJointLimit;
   }
+
+  //! How far (rad) an inverse() solution may fall outside a limit and still count as on it:
+  //! a pose on a limit comes back a rounding step off, and acos near +-1 keeps only half the
+  //! digits, hence sqrt(eps) (3.5e-4 rad in float, 1.5e-8 rad in double).
+  static T limit_slack() { return std::sqrt(std::numeric_limits<T>::epsilon()); }
 
   //! Fills out[0 .. n1*n2) with fingertip positions on an n1 x n2 grid over the joint limits
   //! (row-major in theta1). Returns kBufferTooSmall when capacity < n1*n2, kOutOfRange when
@@ -120,9 +126,31 @@ class Finger2R {
   }
 
  private:
+  // True when theta is inside the limits or within limit_slack() of them; then clamps it onto
+  // the limit it grazed. A pose farther out is left as it is (reported, never moved).
+  bool fit_to_limits(Vec2<T>* theta) const {
+    const T slack = limit_slack();
+    for (int i = 0; i < 2; ++i) {
+      if (!((*theta)[i] >= limits_.lower[i] - slack && (*theta)[i] <= limits_.upper[i] + slack))
+        return false;
+    }
+    for (int i = 0; i < 2; ++i) {
+      if ((*theta)[i] < limits_.lower[i]) (*theta)[i] = limits_.lower[i];
+      if ((*theta)[i] > limits_.upper[i]) (*theta)[i] = limits_.upper[i];
+    }
+    return true;
+  }
+
+  // theta1 from a difference of two atan2 values lies in (-2 pi, 2 pi), but the thesis range
+  // (0, 3) rad reaches past pi (targets behind the base and below its axis). When the raw angle
+  // misses the limits, its 2 pi-equivalent (the same physical pose) is taken if that one fits;
+  // a pose outside the limits is never moved into them.
   Vec2<T> solve_branch(const Vec2<T>& x, T t2) const {
-    const T t1 = std::atan2(x[1], x[0]) -
-                 std::atan2(l2_ * std::sin(t2), l1_ + l2_ * std::cos(t2));
+    const T two_pi = T(2) * kPi<T>;
+    T t1 = std::atan2(x[1], x[0]) - std::atan2(l2_ * std::sin(t2), l1_ + l2_ * std::cos(t2));
+    const T slack = limit_slack();
+    if (t1 < limits_.lower[0] - slack && t1 + two_pi <= limits_.upper[0] + slack) t1 += two_pi;
+    if (t1 > limits_.upper[0] + slack && t1 - two_pi >= limits_.lower[0] - slack) t1 -= two_pi;
     return Vec2<T>(t1, t2);
   }
 
