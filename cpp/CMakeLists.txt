@@ -16,7 +16,10 @@ if(QDD_STRICT_CORE)
   target_include_directories(qdd_core_strict PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(qdd_core_strict PRIVATE Eigen3::Eigen)
   target_compile_definitions(qdd_core_strict PRIVATE EIGEN_NO_MALLOC EIGEN_NO_IO)
-  target_compile_options(qdd_core_strict PRIVATE ${QDD_WARNINGS} -Werror -fno-exceptions -fno-rtti)
+  # -Wdouble-promotion: the float instantiations must not silently compute in double (the MCU's
+  # FPU is single precision); lib/core_functions.cpp instantiates every core template.
+  target_compile_options(qdd_core_strict PRIVATE ${QDD_WARNINGS} -Werror -Wdouble-promotion
+                                                 -fno-exceptions -fno-rtti)
 endif()
 
 if(QDD_BUILD_HOST)
