@@ -55,6 +55,9 @@ void bind_foc(py::module_& m);
 void bind_config(py::module_& m);
 void bind_controller(py::module_& m);
 void bind_plant(py::module_& m);
+void bind_bench(py::module_& m);    //!< core step timings (bench_core_steps)
+void bind_serial(py::module_& m);   //!< serial client (issue 4)
+void bind_virtual(py::module_& m);  //!< virtual hand (issue 4)
 
 //! The controller state as a dict of numpy arrays (shared by every backend that reports it).
 py::dict controller_state_dict(const FingerControlState<double>& s);

@@ -1,0 +1,100 @@
+// The virtual hand (firmware app over the simulated plant behind two ptys) as _core.VirtualHand.
+#include <pybind11/stl.h>
+
+#include <cmath>
+
+#include "common.hpp"
+#include "virtual_hand.hpp"
+
+namespace qdd::py_bind {
+
+namespace {
+
+using virtual_hand::VirtualHand;
+using virtual_hand::VirtualOptions;
+
+double checked(double v, const char* name, double lo, double hi) {
+  if (!std::isfinite(v) || v < lo || v > hi)
+    throw py::value_error(std::string(name) + ": must be within [" + std::to_string(lo) + ", " +
+                          std::to_string(hi) + "], got " + std::to_string(v));
+  return v;
+}
+
+int side_index(const py::object& side) {
+  if (py::isinstance<py::str>(side)) {
+    const std::string s = side.cast<std::string>();
+    if (s == "left") return 0;
+    if (s == "right") return 1;
+  } else if (py::isinstance<py::int_>(side)) {
+    const int i = side.cast<int>();
+    if (i == 0 || i == 1) return i;
+  }
+  throw py::value_error("side: expected 'left', 'right', 0 or 1");
+}
+
+}  // namespace
+
+void bind_virtual(py::module_& m) {
+  py::class_<VirtualHand>(m, "VirtualHand",
+      "Both fingers' firmware running here on the simulated plant, one pseudo-terminal per "
+      "finger, bytes paced to the baud rate; start() then connect to ports().")
+      .def(py::init([](const HandConfig<double>& config, double baud, double latency,
+                       double drop_rate, double corrupt_rate, double realtime_factor,
+                       std::uint64_t seed, bool gravity) {
+        const char* bad = nullptr;
+        const Status s = validate(config, &bad);
+        if (s != Status::kOk)
+          throw py::value_error(std::string("config: ") + (bad ? bad : "?") + ": " +
+                                status_reason(s));
+        VirtualOptions o;
+        o.baud = checked(baud, "baud", 1200, 1e8);
+        o.latency = checked(latency, "latency", 0, 1);
+        o.drop_rate = checked(drop_rate, "drop_rate", 0, 1);
+        o.corrupt_rate = checked(corrupt_rate, "corrupt_rate", 0, 1);
+        o.realtime_factor = checked(realtime_factor, "realtime_factor", 1e-3, 100);
+        o.seed = seed;
+        o.plant.gravity = gravity;
+        return std::make_unique<VirtualHand>(config, o);
+      }), py::arg("config"), py::arg("baud") = 921600.0, py::arg("latency") = 0.0,
+          py::arg("drop_rate") = 0.0, py::arg("corrupt_rate") = 0.0,
+          py::arg("realtime_factor") = 1.0, py::arg("seed") = 1, py::arg("gravity") = true)
+      .def("start", [](VirtualHand& h) {
+        std::string error;
+        if (!h.start(&error)) throw py::value_error("virtual hand: " + error);
+      })
+      .def("stop", [](VirtualHand& h) {
+        py::gil_scoped_release release;
+        h.stop();
+      }, "Stops both fingers and closes the ptys (a client sees the device vanish).")
+      .def("ports", [](const VirtualHand& h) { return py::make_tuple(h.port(0), h.port(1)); })
+      .def_property_readonly("running", &VirtualHand::running)
+      .def("set_external_force", [](VirtualHand& h, const py::object& side, const py::object& f) {
+        h.set_external_force(side_index(side), to_vec2(f, "force"));
+      }, py::arg("side"), py::arg("force"), "External fingertip force (N, finger frame).")
+      .def("stats", [](const VirtualHand& h, const py::object& side) {
+        const virtual_hand::VirtualStats s = h.stats(side_index(side));
+        py::dict d;
+        d["rx_ok"] = s.app.rx_ok;
+        d["rx_bad_crc"] = s.app.rx_bad_crc;
+        d["rx_bad_frame"] = s.app.rx_bad_frame;
+        d["rx_bad_payload"] = s.app.rx_bad_payload;
+        d["rx_rejected"] = s.app.rx_rejected;
+        d["commands_applied"] = s.app.commands_applied;
+        d["tx_dropped"] = s.app.tx_dropped;
+        d["telemetry_sent"] = s.app.telemetry_sent;
+        d["watchdog_trips"] = s.app.watchdog_trips;
+        d["bytes_to_host"] = s.bytes_to_host;
+        d["bytes_from_host"] = s.bytes_from_host;
+        d["bytes_dropped"] = s.bytes_dropped;
+        d["bytes_corrupted"] = s.bytes_corrupted;
+        d["late_periods"] = s.late_periods;
+        d["time"] = s.time;
+        d["firmware_faults"] = s.firmware_faults;
+        d["controller_faults"] = s.controller_faults;
+        d["mode"] = s.mode;
+        d["theta"] = from_vec2(Vec2d(s.theta[0], s.theta[1]));
+        return d;
+      }, py::arg("side"), "Firmware and link counters of one finger, and its true joint angles.");
+}
+
+}  // namespace qdd::py_bind

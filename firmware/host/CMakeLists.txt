@@ -1,0 +1,11 @@
+# The virtual hand: the firmware app on this machine over the simulated plant and ptys.
+if(TARGET qdd_plant AND TARGET qdd_firmware_app)
+  find_package(Threads REQUIRED)
+  add_library(qdd_virtual_hand STATIC virtual_hand.cpp)
+  target_include_directories(qdd_virtual_hand PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(qdd_virtual_hand PUBLIC qdd_firmware_app qdd_plant Threads::Threads)
+  target_compile_options(qdd_virtual_hand PRIVATE ${QDD_WARNINGS})
+  add_executable(qddhand-virtual-hand main.cpp)
+  target_link_libraries(qddhand-virtual-hand PRIVATE qdd_virtual_hand)
+  target_compile_options(qddhand-virtual-hand PRIVATE ${QDD_WARNINGS})
+endif()

@@ -1,0 +1,154 @@
+"""Checks a lab runs on a real hand before use (issue 4), written against the Hand API only so
+that they run unchanged on the simulated hand, the virtual hand and the hardware.
+
+Motions are small and slow (stiffness <= 1 N m/rad, steps <= 0.2 rad) so that they are safe on
+the real fingers. Tolerances come from the physics: the static gravity deflection tau_g / K of
+the link weights (~0.015 N m at joint 1 for the default masses) and the current-sense noise."""
+
+import numpy as np
+import pytest
+
+import qddhand as qh
+from qddhand.pytest_plugin import require_link
+
+pytestmark = pytest.mark.hil
+
+K = 0.8  # N m/rad
+B = 0.02  # N m s/rad
+GRAVITY_TORQUE = 0.02  # N m: bound on link-weight torque at either joint (default masses)
+
+
+def _hold_here(finger):
+    theta0 = finger.state.theta.copy()
+    finger.joint_impedance(theta0, K, B)
+    return theta0
+
+
+def test_encoder_zero_matches_the_transmission(hand):
+    """Joint angles reported = G q for the reported motor angles, inside the joint limits."""
+    cfg = hand.config
+    tr = qh.core.Transmission(n1=cfg.transmission.n1, n2=cfg.transmission.n2)
+    hand.run(0.02)
+    for finger in hand.fingers:
+        st = finger.state
+        np.testing.assert_allclose(tr.joint_angles(st.q), st.theta, atol=1e-5)
+        assert cfg.finger.theta1_min - 0.2 < st.theta[0] < cfg.finger.theta1_max + 0.2
+        assert cfg.finger.theta2_min - 0.2 < st.theta[1] < cfg.finger.theta2_max + 0.2
+
+
+@pytest.mark.parametrize("joint", [0, 1])
+def test_encoder_direction_follows_commanded_joint(hand, joint):
+    """A positive step in joint j's setpoint moves joint j positive and settles at it."""
+    step = 0.15
+    for finger in hand.fingers:
+        theta0 = _hold_here(finger)
+    hand.run(0.2)
+    targets = []
+    for finger in hand.fingers:
+        theta0 = finger.state.theta.copy()
+        target = theta0.copy()
+        target[joint] += step
+        finger.joint_impedance(target, K, B)
+        targets.append((theta0, target))
+    hand.run(0.6)
+    for finger, (theta0, target) in zip(hand.fingers, targets):
+        st = finger.state
+        moved = st.theta[joint] - theta0[joint]
+        assert moved > 0.5 * step, f"{finger.side}: joint {joint} moved {moved:+.3f} rad"
+        assert abs(st.theta[joint] - target[joint]) < GRAVITY_TORQUE / K + 0.02
+        finger.idle()
+
+
+@pytest.mark.parametrize("joint", [0, 1])
+def test_torque_sign_per_motor(hand, joint):
+    """A joint torque demand gives motor torques tau_q = G^T tau_theta, and each motor's
+    measured i_q has the sign of its torque reference (wiring, phase order, encoder sense)."""
+    cfg = hand.config
+    n1, n2 = cfg.transmission.n1, cfg.transmission.n2
+    for finger in hand.fingers:
+        _hold_here(finger)
+    hand.run(0.1)
+    for finger in hand.fingers:
+        target = finger.state.theta.copy()
+        target[joint] += 0.2
+        finger.joint_impedance(target, 0.4, 0.0)  # 0.08 N m demand, 0.6 A per motor
+    hand.run(0.01)
+    kt = cfg.torque_constant
+    for finger in hand.fingers:
+        st = finger.state
+        g = np.array([[1 / (2 * n1), -1 / (2 * n1)], [1 / (2 * n1 * n2), 1 / (2 * n1 * n2)]])
+        expected_sign = np.sign(g.T @ np.eye(2)[joint])
+        assert np.all(np.sign(st.tau_motor) == expected_sign), (finger.side, st.tau_motor)
+        # i_q follows its reference within the sense noise (0.05 A rms) and loop lag
+        iq_ref = st.tau_motor / kt
+        assert np.all(np.abs(iq_ref) > 0.3)
+        assert np.all(np.sign(st.i_q) == np.sign(iq_ref)), (finger.side, st.i_q, iq_ref)
+        finger.idle()
+
+
+def test_impedance_hold(hand):
+    """Joint impedance holds the pose against the link weights within tau_g / K."""
+    starts = [_hold_here(f) for f in hand.fingers]
+    hand.run(0.5)
+    for finger, theta0 in zip(hand.fingers, starts):
+        err = np.abs(finger.state.theta - theta0)
+        assert np.all(err < GRAVITY_TORQUE / K + 0.01), (finger.side, err)
+    # Cartesian hold: 300 N/m against ~0.3 N of link weight -> ~1 mm
+    xs = []
+    for finger in hand.fingers:
+        x0 = finger.state.x.copy()
+        finger.cartesian_impedance(x0, 300.0, 3.0)
+        xs.append(x0)
+    hand.run(0.5)
+    for finger, x0 in zip(hand.fingers, xs):
+        assert np.linalg.norm(finger.state.x - x0) < 0.004, finger.side
+        finger.idle()
+
+
+def test_current_limit_caps_motor_torque(hand):
+    """A demand far beyond motor.max_current is clamped at kt * max_current per motor."""
+    cfg = hand.config
+    tau_max = cfg.torque_constant * cfg.motor.max_current
+    finger = hand.left
+    _hold_here(finger)
+    hand.run(0.05)
+    target = finger.state.theta.copy()
+    target[1] -= 0.1 if target[1] > 0.3 else -0.1
+    finger.joint_impedance(target, 40.0, 0.0)  # 4 N m demanded at joint 2
+    hand.run(0.005)
+    st = finger.state
+    assert np.all(np.abs(st.tau_motor) <= tau_max * (1 + 1e-3))
+    assert np.max(np.abs(st.tau_motor)) > 0.9 * tau_max
+    assert st.extra["current_limited"]
+    finger.idle()
+    hand.run(0.1)
+
+
+def test_watchdog_trips_within_its_timeout(hand, hand_kind):
+    """With the heartbeat stopped the MCU falls into the damped safe state within
+    control.watchdog_timeout (+ two impedance periods) of the last frame, and stays latched
+    until the faults are cleared."""
+    require_link(hand_kind)
+    from qddhand.remote import DeviceRefusedError, FAULT_WATCHDOG
+
+    backend = hand.backend
+    timeout = hand.config.control.watchdog_timeout
+    finger = hand.left
+    _hold_here(finger)
+    backend.set_heartbeat(False)
+    t_cmd = finger.state.t  # the command is acknowledged: the device saw it before this time
+    with hand.record() as rec:
+        hand.run(timeout + 0.1)
+    faults = rec.data["left.faults"].astype(int)
+    tripped = np.flatnonzero(faults & FAULT_WATCHDOG)
+    assert tripped.size, "watchdog never tripped"
+    t_trip = rec.data["t"][tripped[0]]
+    assert timeout - 0.002 <= t_trip - t_cmd <= timeout + 2 * hand.period + 0.002
+    with pytest.raises(DeviceRefusedError):
+        finger.joint_impedance(finger.state.theta, K, B)
+    backend.set_heartbeat(True)
+    backend.clear_faults(0)
+    finger.joint_impedance(finger.state.theta, K, B)
+    hand.run(0.02)
+    assert not (finger.state.extra["faults"] & FAULT_WATCHDOG)
+    finger.idle()
