@@ -53,8 +53,9 @@ Vec2<double> LinkDynamics::gravity(const Vec2<double>& theta, const Vec2<double>
 }
 
 void MotorPair::configure(const HandConfig<double>& config, std::uint64_t seed, double h,
-                          bool sensor_noise) {
-  const MotorParams p = MotorParams::from_config(config);
+                          bool sensor_noise, double coulomb_scale) {
+  MotorParams p = MotorParams::from_config(config);
+  p.coulomb *= coulomb_scale;
   for (auto& m : motor_) m.configure(p, h);
   MotorParams sense = p;
   if (!sensor_noise) {
@@ -101,7 +102,8 @@ FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint6
   foc_dt_ = 1.0 / (config.control.impedance_rate * config.control.foc_ratio);
   h_ = foc_dt_ / options_.substeps;
   armature_ = transmission_.reflected_inertia(config.motor.rotor_inertia);
-  motors_.configure(config, seed, h_, options_.sensor_noise);
+  const double share = options_.finger_attached ? 0.0 : options_.mechanism_friction_share;
+  motors_.configure(config, seed, h_, options_.sensor_noise, 1.0 - share);
   set_joint_angles(Vec2<double>(0.5 * kPi<double>, 0.25 * kPi<double>));
 }
 

@@ -51,6 +51,9 @@ struct PlantOptions {
   double tangential_speed = 1e-3;  //!< surface-friction regularisation speed (m/s)
   double limit_stiffness = 50.0;   //!< joint-stop stiffness (N m/rad); assumption
   double limit_damping = 0.05;     //!< joint-stop damping (N m s/rad); assumption
+  //! Share of motor.coulomb_friction ("bearing + belt") that belongs to the belt and the
+  //! differential, and so disappears with the finger detached; assumption (half).
+  double mechanism_friction_share = 0.5;
   double max_speed = 2000.0;       //!< |q_dot| beyond this (rad/s) is called a runaway
   double max_current = 200.0;      //!< |i| beyond this (A) is called a runaway
 };
@@ -83,8 +86,9 @@ struct LinkDynamics {
 class MotorPair {
  public:
   //! Reads the description; h is the electrical sub-step (s).
+  //! coulomb_scale multiplies motor.coulomb_friction (1 with the mechanism attached).
   void configure(const HandConfig<double>& config, std::uint64_t seed, double h,
-                 bool sensor_noise);
+                 bool sensor_noise, double coulomb_scale = 1.0);
   //! Raw counts and measured currents at motor angles q.
   FingerSensors<double> sense(const Vec2<double>& q);
   //! Holds duties until the next apply.
