@@ -1,0 +1,249 @@
+"""The serial link end to end against the virtual hand (firmware + plant behind ptys) and
+against scripted fake devices: bad frames are counted and never applied, the client raises
+clear exceptions within bounded time (vanished device, silence, version mismatch, CRC errors),
+telemetry at 1 kHz arrives complete at 921600 baud, registers and MCU trajectories work."""
+
+import math
+import os
+import struct
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import qddhand as qh
+from qddhand import _core
+from qddhand.remote import (DeviceRefusedError, DisconnectedError, LinkError, LinkTimeoutError,
+                            VersionMismatchError)
+from qddhand.virtual import VirtualHand
+
+BYTE_TIME = 10 / 921600  # s per byte at 921600 baud, 8N1
+JOINT = 0x11
+HELLO, HELLO_REPLY, TELEMETRY = 0x01, 0x81, 0xC0
+
+
+@pytest.fixture
+def vh():
+    with VirtualHand() as v:
+        yield v
+
+
+def _joint_payload(theta_d=(1.6, 0.9), k=(0.5, 0.5), b=(0.01, 0.01)):
+    return struct.pack("<6f", *theta_d, *k, *b)
+
+
+def test_protocol_frames_round_trip_and_reject_bad_crc():
+    wire = _core.protocol_encode(JOINT, 513, _joint_payload())
+    assert wire[-1] == 0 and 0 not in wire[:-1]
+    assert len(wire) == _core.PROTOCOL_WIRE_SIZES["joint_impedance"]
+    assert _core.protocol_decode(wire) == (JOINT, 513, _joint_payload())
+    bad = bytearray(wire)
+    bad[5] ^= 0x10
+    with pytest.raises(ValueError):
+        _core.protocol_decode(bytes(bad))
+
+
+def test_bad_frames_are_counted_and_never_applied(vh):
+    f = _core.SerialFinger(vh.ports[0])
+    try:
+        f.ping()
+        time.sleep(0.01)  # the counters are published once per impedance period
+        before = vh.stats(0)
+        good = _core.protocol_encode(JOINT, 700, _joint_payload())
+        sent_bad = 0
+        for i in range(len(good) - 1):  # every single-byte corruption
+            bad = bytearray(good)
+            bad[i] ^= 0x5A
+            f.send_raw(bytes(bad))
+            sent_bad += 1
+        for k in range(1, len(good) - 1, 3):  # truncations, each ended by a delimiter
+            f.send_raw(good[:k] + b"\x00")
+            sent_bad += 1
+        noise = np.random.default_rng(3).integers(0, 256, 4000, dtype=np.uint8).tobytes()
+        f.send_raw(noise + b"\x00")
+        f.ping()  # everything before it has been served once the pong is back
+        time.sleep(0.05)
+        after = vh.stats(0)
+        bad = sum(after[k] - before[k] for k in ("rx_bad_crc", "rx_bad_frame", "rx_bad_payload"))
+        assert bad >= sent_bad
+        assert after["commands_applied"] == before["commands_applied"]
+        assert f.state()["mode"] == 0  # still idle
+        assert f.state()["rx_bad"] >= sent_bad  # reported in telemetry too
+        seq = f.joint_impedance([1.6, 0.9], [0.5, 0.5], [0.01, 0.01])  # link still works
+        assert f.wait_ack(seq, 0.5)["mode"] == 1
+    finally:
+        f.close()
+
+
+def test_telemetry_at_1khz_arrives_complete(vh):
+    f = _core.SerialFinger(vh.ports[0], telemetry_rate=1000.0)
+    try:
+        f.start_recording()
+        time.sleep(1.0)
+        rec = f.stop_recording()
+        n = len(rec["t"])
+        assert 950 <= n <= 1050
+        np.testing.assert_allclose(np.diff(rec["t"]), 1e-3, atol=1e-6)  # device clock
+        assert f.stats()["telemetry_lost"] == 0
+        assert f.stats()["bad_frames"] == 0
+        assert vh.stats(0)["tx_dropped"] == 0
+    finally:
+        f.close()
+
+
+def test_client_survives_the_device_vanishing(vh):
+    hand = vh.connect()
+    hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
+    vh.stop()
+    t0 = time.monotonic()
+    with pytest.raises(DisconnectedError):
+        for _ in range(100):
+            hand.left.joint_impedance([1.6, 0.9], 0.5, 0.01)
+            time.sleep(0.01)
+    with pytest.raises(LinkError):
+        hand.run(0.5)
+    assert time.monotonic() - t0 < 2.0
+    hand.close()
+    hand.close()
+
+
+def test_impaired_link_counts_corruption_and_keeps_running():
+    with VirtualHand(corrupt_rate=2e-3, seed=5) as v:
+        f = _core.SerialFinger(v.ports[0], timeout=0.3)
+        try:
+            time.sleep(0.5)
+            st = f.stats()
+            # ~71 B per telemetry frame: P(frame hit) ~ 13 %; each is dropped by the CRC
+            assert st["bad_frames"] > 10
+            assert st["telemetry_lost"] >= st["bad_frames"] // 2
+            assert v.stats(0)["bytes_corrupted"] > 0
+            assert np.all(np.isfinite(f.state()["theta"]))
+        finally:
+            f.close()
+
+
+def test_registers_follow_the_field_table(vh):
+    with vh.connect() as hand:
+        backend = hand.backend
+        assert backend.get_param(0, "control.safe_damping") == pytest.approx(0.02)
+        assert backend.set_param(0, "control.safe_damping", 0.03) == pytest.approx(0.03)
+        assert backend.get_param(0, "control.safe_damping") == pytest.approx(0.03)
+        with pytest.raises(DeviceRefusedError):
+            backend.set_param(0, "control.safe_damping", -1.0)  # rule: >= 0
+        with pytest.raises(ValueError):
+            backend.set_param(0, "no.such_field", 1.0)
+        hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
+        with pytest.raises(DeviceRefusedError):  # only while idle
+            backend.set_param(0, "control.safe_damping", 0.04)
+
+
+def test_trajectory_runs_on_the_mcu(vh):
+    with vh.connect() as hand:
+        backend = hand.backend
+        c = np.array([0.0, 0.06])
+        r = 0.02
+        segs = [{"kind": "line", "duration": 0.3, "point": c + [r, 0.0]},
+                {"kind": "circle", "duration": 1.0, "point": c, "radius": r, "angle0": 0.0,
+                 "angle1": 2 * math.pi}]
+        backend.run_trajectory(0, segs, stiffness=400.0, damping=4.0)
+        hand.run(0.4)
+        with hand.record() as rec:
+            hand.run(0.8)
+        x = rec.data["left.x"]
+        dist = np.linalg.norm(x - c, axis=1)
+        assert np.all(np.abs(dist - r) < 0.01)  # SPEC R4: tracking error < 1 cm
+        angles = np.unwrap(np.arctan2(x[:, 1] - c[1], x[:, 0] - c[0]))
+        assert angles[-1] - angles[0] > 0.6 * 2 * math.pi * 0.8  # it goes round
+
+
+class FakeDevice:
+    """A scripted device on a pty: answers Hello with `reply(seq, payload)` frames."""
+
+    def __init__(self, reply):
+        self.master, slave = os.openpty()
+        self.path = os.ttyname(slave)
+        self._slave = slave
+        self._reply = reply
+        self._stop = False
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        buf = b""
+        os.set_blocking(self.master, False)
+        while not self._stop:
+            try:
+                buf += os.read(self.master, 4096)
+            except (BlockingIOError, OSError):
+                time.sleep(0.002)
+                continue
+            while b"\x00" in buf:
+                frame, buf = buf.split(b"\x00", 1)
+                if not frame:
+                    continue
+                try:
+                    t, seq, payload = _core.protocol_decode(frame)
+                except ValueError:
+                    continue
+                for out in self._reply(t, seq, payload):
+                    os.write(self.master, out)
+
+    def close(self):
+        self._stop = True
+        self._thread.join(1.0)
+        os.close(self.master)
+        os.close(self._slave)
+
+
+def _hello_reply(seq, payload, version=1, finger=0):
+    _, session = struct.unpack("<HI", payload)
+    body = struct.pack("<HIBIHf", version, 0x000100, finger, session, 49, 1000.0)
+    return _core.protocol_encode(HELLO_REPLY, seq, body)
+
+
+def test_version_mismatch_raises():
+    dev = FakeDevice(lambda t, seq, p: [_hello_reply(seq, p, version=99)] if t == HELLO else [])
+    try:
+        with pytest.raises(VersionMismatchError):
+            _core.SerialFinger(dev.path, timeout=0.3)
+    finally:
+        dev.close()
+
+
+def test_silent_device_times_out_within_its_bound():
+    dev = FakeDevice(lambda t, seq, p: [])
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(LinkTimeoutError):
+            _core.SerialFinger(dev.path, timeout=0.2)
+        assert time.monotonic() - t0 < 0.6
+        assert issubclass(LinkTimeoutError, TimeoutError)
+    finally:
+        dev.close()
+
+
+def test_corrupted_replies_are_counted_not_believed():
+    def reply(t, seq, p):
+        if t == HELLO:
+            return [_hello_reply(seq, p)]
+        ack = _core.protocol_encode(0x83, seq, bytes([t, 0, 0]))
+        tel = bytearray(_core.protocol_encode(TELEMETRY, 1, bytes(64)))
+        tel[10] ^= 0x01  # CRC must catch it
+        return [ack, bytes(tel)]
+
+    dev = FakeDevice(reply)
+    try:
+        f = _core.SerialFinger(dev.path, timeout=0.3, heartbeat=0.0)
+        f.ping()
+        time.sleep(0.05)
+        assert f.stats()["bad_frames"] >= 2
+        assert f.state() is None
+        f.close()
+    finally:
+        dev.close()
+
+
+def test_missing_port_is_a_clear_error():
+    with pytest.raises(LinkError, match="cannot open"):
+        qh.Hand.connect("/dev/does-not-exist-0", "/dev/does-not-exist-1")
