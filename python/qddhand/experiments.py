@@ -262,13 +262,15 @@ def r4_circle(plot: Optional[str] = None, quick: bool = False, seed: int = 0) ->
     cured_ok = osc_cured < osc[sweep[-1]] / 3
     passed = bool(base_max < 0.01 and falls and oscillates and cured_ok and mean_detached < mean_err[0])
     if plot:
-        fig, ax = plots.figure(ncols=3, size=(4.6, 4.4))
+        fig, ax = plots.figure(ncols=2, nrows=2, size=(4.8, 4.4))
         plots.path_plot(ax[0, 0], path, [(f"k = {sweep[0]:.0f} N/m", runs[sweep[0]]["left.x"])],
                         f"R4 base: max error {base_max * 1000:.1f} mm")
-        plots.path_plot(ax[0, 1], path, [(f"k = {k:.0f}", runs[k]["left.x"]) for k in sweep] +
+        plots.path_plot(ax[0, 1], path, [(f"k = {k:.0f}", runs[k]["left.x"]) for k in sweep[:-1]] +
                         [(f"k = {sweep[-1]:.0f}, b = {cure_damping}", cured["left.x"])],
                         f"stiffness sweep, b = {damping} N s/m")
-        plots.path_plot(ax[0, 2], path, [("finger", runs[sweep[0]]["left.x"]),
+        plots.path_plot(ax[1, 0], path, [(f"k = {sweep[-1]:.0f}, b = {damping}", runs[sweep[-1]]["left.x"])],
+                        "highest stiffness: oscillation")
+        plots.path_plot(ax[1, 1], path, [("finger", runs[sweep[0]]["left.x"]),
                                          ("motors only", detached["left.x"])], "finger vs motors only")
         plots.save(fig, plot)
     metrics: Dict[str, Any] = {

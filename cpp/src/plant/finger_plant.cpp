@@ -164,12 +164,13 @@ Vec2<double> FingerPlant::contact(const Vec2<double>& x, const Vec2<double>& x_d
   double f_n = k * depth - b * v_n;
   if (f_n <= 0.0) return Vec2<double>::Zero();  // the surface pulls never
   *d += b * n * n.transpose();
-  // Coulomb friction along the surface, regularised: F_t = -mu F_n tanh(v_t / v_s).
+  // Coulomb friction along the surface, regularised: F_t = -mu F_n sgn_s(v_t / v_s).
   const Vec2<double> t(-n[1], n[0]);
   const double v_t = x_dot.dot(t);
-  const double th = std::tanh(v_t / options_.tangential_speed);
+  double slope = 0.0;
+  const double th = MotorModel::smooth_sign(v_t / options_.tangential_speed, &slope);
   const double mu = config_.contact.friction;
-  *d += (mu * f_n * (1.0 - th * th) / options_.tangential_speed) * t * t.transpose();
+  *d += (mu * f_n * slope / options_.tangential_speed) * t * t.transpose();
   return f_n * n - mu * f_n * th * t;
 }
 
