@@ -188,7 +188,8 @@ def force_closure_grasp(hand: Hand, center: Any, half_width: float, *, obj: Opti
                         depth: float = 0.012, stiffness: Any = (400.0, 400.0), damping: Any = (6.0, 6.0),
                         force_limit: Any = None, gap: float = 0.008, approach_time: float = 0.3,
                         close_time: float = 0.4, hold_time: float = 0.3, lift: float = 0.03,
-                        lift_time: float = 0.5, tip_radius: float = TIP_RADIUS,
+                        lift_time: float = 0.5, tip_radius: float = TIP_RADIUS, settle_time: float = 0.15,
+                        close_speed: Optional[float] = None,
                         name: str = "force_closure") -> GraspResult:
     """Force-closure grasp: the desired fingertip points lie ``depth`` (m) inside the object at
     its centre height, so each finger squeezes with about stiffness_x x depth (N); friction holds
@@ -202,12 +203,20 @@ def force_closure_grasp(hand: Hand, center: Any, half_width: float, *, obj: Opti
     pre_l, pre_r = _pinch_points(c, w, -gap, tip_radius)
     in_l, in_r = _pinch_points(c, w, depth, tip_radius)
     with hand.record() as rec:
+        # Approach unlimited (a clamped force also clamps the damping), settle, then close.
         _stream(hand, lambda s: (_lerp(start[0], pre_l, s), _lerp(start[1], pre_r, s)),
-                approach_time, stiffness, damping, force_limit, tracker)
+                approach_time, stiffness, damping, None, tracker)
+        _hold(hand, settle_time, tracker)
         if world is not None and hasattr(world, "reset_peaks"):
             world.reset_peaks()
-        _stream(hand, lambda s: (_lerp(pre_l, in_l, s), _lerp(pre_r, in_r, s)),
-                close_time, stiffness, damping, force_limit, tracker)
+        tracker.peak = 0.0
+        if close_speed is None:
+            _stream(hand, lambda s: (_lerp(pre_l, in_l, s), _lerp(pre_r, in_r, s)),
+                    close_time, stiffness, damping, force_limit, tracker)
+        else:  # constant slow speed all the way in: the tips meet the object at that speed
+            dist = float(in_l[0] - pre_l[0])
+            _stream(hand, lambda s: (pre_l + [s * dist, 0.0], pre_r - [s * dist, 0.0]),
+                    dist / close_speed, stiffness, damping, force_limit, tracker)
         _hold(hand, hold_time, tracker)
         pose0 = world.object_pose_hand(obj) if world is not None else None
         lifted = _lift(hand, lift, lift_time, tracker)
@@ -219,17 +228,17 @@ def force_closure_grasp(hand: Hand, center: Any, half_width: float, *, obj: Opti
 
 def fragile_grasp(hand: Hand, center: Any, half_width: float, force_limit: float, *,
                   obj: Optional[str] = None, stiffness: Any = (400.0, 400.0), damping: Any = (6.0, 6.0),
-                  close_time: float = 0.8, **kw: Any) -> GraspResult:
+                  close_speed: float = 0.025, close_time: float = 0.2, **kw: Any) -> GraspResult:
     """Force-limited grasp of a fragile object of unknown size: the desired points lie at the
     object's centre (deep inside), and the controller caps the closing force |F_x| at
-    ``force_limit`` (N), so the squeeze is the limit whatever the size. Closes slowly so that
-    the fingertips arrive with little momentum."""
+    ``force_limit`` (N), so the squeeze is the limit whatever the size. The set points cross the
+    approach gap at ``close_speed`` (m/s) so that the fingertips arrive with little momentum."""
     if not (math.isfinite(force_limit) and force_limit > 0):
         raise ValueError(f"force_limit: must be finite and > 0 (N), got {force_limit!r}")
     c, w = _check_center(center, half_width)
     return force_closure_grasp(hand, c, w, obj=obj, depth=w + TIP_RADIUS - 0.002, stiffness=stiffness,
                                damping=damping, force_limit=(force_limit, 1e3), close_time=close_time,
-                               name="fragile", **kw)
+                               close_speed=close_speed, name="fragile", **kw)
 
 
 def form_closure_grasp(hand: Hand, theta_d: Any, *, obj: Optional[str] = None,
@@ -356,6 +365,8 @@ def _manipulate(name: str, hand: Hand, center: Any, half_width: float, dy_left: 
     in_l, in_r = _pinch_points(c, w, depth, tip_radius)
     pose0 = world.object_pose_hand(obj) if world is not None else None
     tips0 = _tips_hand(hand)
+    # Start from where the tips are along Y (a held object need not be centred between them).
+    in_l[1], in_r[1] = tips0[0, 1], tips0[1, 1]
     with hand.record() as rec:
         _stream(hand, lambda s: (_lerp(in_l, in_l + [0, dy_left], s), _lerp(in_r, in_r + [0, dy_right], s)),
                 seconds, stiffness, damping, None, tracker)
@@ -373,11 +384,11 @@ def _manipulate(name: str, hand: Hand, center: Any, half_width: float, dy_left: 
 def rotate_ball(hand: Hand, center: Any, radius: float, *, angle: float = 0.6, obj: Optional[str] = None,
                 depth: float = 0.01, stiffness: Any = (400.0, 400.0), damping: Any = (6.0, 6.0),
                 seconds: float = 1.0) -> GraspResult:
-    """In-hand rotation of a held ball by rolling contact: the fingertips' set points move in
-    opposite directions along Y by radius x angle / ... so that a ball rolling without slip
-    turns by ``angle`` (rad); its centre stays."""
-    d = radius * angle  # each tip moves d: contact points move +-d, the ball turns 2d / 2r
-    return _manipulate("rotate_ball", hand, center, radius, +d, -d, obj=obj, depth=depth,
+    """In-hand rotation of a held ball by rolling contact: the fingertips' set points move
+    radius x angle (m) in opposite directions along Y, so that a ball rolling without slip turns
+    by ``angle`` (rad, positive from hand X toward hand Y) while its centre stays."""
+    d = radius * angle  # the left tip moves -d, the right +d: the ball turns 2d / 2r
+    return _manipulate("rotate_ball", hand, center, radius, -d, +d, obj=obj, depth=depth,
                        stiffness=stiffness, damping=damping, seconds=seconds)
 
 
@@ -434,15 +445,16 @@ def turn_cylinder(hand: Hand, center: Any, radius: float, *, cycles: int = 3, st
 
 def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: float = 0.02,
                       obj: Optional[str] = None, depth: float = 0.006, stiffness: Any = (400.0, 400.0),
-                      damping: Any = (6.0, 6.0), seconds: float = 1.0, grasp: bool = True) -> GraspResult:
+                      damping: Any = (6.0, 6.0), seconds: float = 1.0, grasp: bool = True,
+                      lift: float = 0.02) -> GraspResult:
     """Extrinsic dexterity with the palm (thesis section 4.5): holding the object in the
     fingertips, move both set points ``travel`` (m) toward the palm with the X stiffness halved,
     so the palm stops the object and it slides relative to the fingertips. ``grasp``: first
-    close on it with :func:`force_closure_grasp` (no lift)."""
+    close on it with :func:`force_closure_grasp` and lift it by ``lift`` (m) off its support."""
     c, w = _check_center(center, half_width)
     k = np.broadcast_to(np.asarray(stiffness, dtype=float), (2,))
     if grasp:
-        force_closure_grasp(hand, c, w, obj=obj, depth=depth, stiffness=tuple(k), damping=damping, lift=0.0)
+        force_closure_grasp(hand, c, w, obj=obj, depth=depth, stiffness=tuple(k), damping=damping, lift=lift)
     world = _world(hand, obj)
     tracker = _Tracker(hand)
     t0 = hand.t

@@ -111,12 +111,14 @@ def chip(*, pos: Tuple[float, float] = (0.0, 0.07), name: str = "chip", break_fo
                        break_force=break_force, rgba=(0.9, 0.75, 0.3, 1.0), **kw)
 
 
-def egg(*, pos: Tuple[float, float] = (0.0, 0.07), name: str = "egg", break_force: float = 3.0,
-        **kw) -> WorldObject:
-    """A hen's egg (44 x 57 mm, 58 g, smooth shell, friction 0.7); lying with its long axis out of
-    the plane. ``break_force`` 3 N is far below a real shell's ~30 N static strength: a simulated
-    egg that makes the force limit matter at this hand's forces (up to 8.2 N)."""
-    return WorldObject(name, "ellipsoid", (0.022, 0.022, 0.0285), 0.058, pos,
+def egg(*, quail: bool = False, pos: Tuple[float, float] = (0.0, 0.07), name: str = "egg",
+        break_force: float = 3.0, **kw) -> WorldObject:
+    """A hen's egg (44 x 57 mm, 58 g, smooth shell, friction 0.7), or with ``quail=True`` a
+    quail's egg (26 x 33 mm, 11 g); lying with its long axis out of the plane. ``break_force``
+    3 N is far below a real shell's strength (~30 N for a hen's egg): a simulated egg that makes
+    the force limit matter at this hand's forces (up to 8.2 N)."""
+    size, mass = ((0.013, 0.013, 0.0165), 0.011) if quail else ((0.022, 0.022, 0.0285), 0.058)
+    return WorldObject(name, "ellipsoid", size, mass, pos,
                        friction=kw.pop("friction", 0.7), break_force=break_force,
                        rgba=(0.96, 0.92, 0.8, 1.0), **kw)
 

@@ -1,0 +1,470 @@
+"""Results R7-R15 (SPEC section 5): grasps and in-hand manipulation in the MuJoCo world.
+
+Each ``run(plot=None, quick=False)`` builds its world, runs a grasp of :mod:`qddhand.grasps` on
+the hand's own motors and controllers (``Hand.simulated(world="mujoco")``), judges the measured
+outcome against the SPEC's criterion and optionally draws it. Tolerances come from physics: a
+held object may sag by the fingers' compliance, a force-limited finger may press harder than its
+limit by the Coulomb friction of its motors reflected to the fingertip.
+
+Geometry of the default hand (l1 = 55 mm, l2 = 45 mm, bases 80 mm apart and 30 mm above the
+palm, theta2 > 0 preferred): the elbows point toward the other finger, so the fingertips meet
+objects near full reach, about 120 mm from the palm, and objects up to about 45 mm across fit
+between them (the worlds below are laid out for that). R14 needs the fingertips near the palm,
+which this branch cannot reach without the elbows colliding; it runs elbow-out, with the tau*
+special case switched off (documented in its metrics).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .. import _core, grasps
+from ..config import HandConfig
+from ..hand import Hand
+from ..results import Result, register
+from . import objects as ob
+from .model import TIP_RADIUS, Table
+
+__all__ = ["make_hand", "tip_friction_force", "GRASP_Y"]
+
+GRASP_Y = 0.12  #: hand-frame Y of the fingertip grasp zone (m): near full reach, see above
+_DOWN = math.pi  #: hand pose angle with the fingers pointing down (grasping from overhead)
+
+
+def make_hand(objs: Sequence[ob.WorldObject], *, config: Optional[HandConfig] = None,
+              table: Any = None, height: float = 0.2, phi: float = _DOWN, seed: int = 0,
+              **options: Any) -> Hand:
+    """A MuJoCo hand with ``objs`` (placed in the hand frame), the hand frame's origin at world
+    height ``height`` (m) and turned by ``phi`` (rad) about world y."""
+    return Hand.simulated(config, world="mujoco", objects=list(objs), table=table,
+                          hand_pose=(0.0, height, phi), seed=seed, **options)
+
+
+def _on_stand(o: ob.WorldObject, y: float, half_height: float, half_width: float = 0.012,
+              **kw: Any) -> Hand:
+    """Object ``o`` at hand (0, y), fingers down, resting on a narrow stand (the fingertips
+    reach past its sides)."""
+    top = 0.0
+    return make_hand([o.at(0.0, y)], table=Table(top, -half_width, half_width),
+                     height=top + half_height + y, **kw)
+
+
+def tip_friction_force(config: HandConfig, x_finger: Sequence[float]) -> float:
+    """Largest fingertip force along X (N) that the motors' Coulomb friction can hold at the
+    finger-frame point ``x_finger`` (m): friction torques +-f_c on both motors, through the
+    transmission (tau_theta = G^-T tau_q) and the Jacobian (F = J^-T tau_theta)."""
+    f = config.finger
+    finger = _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
+    theta = np.asarray(finger.inverse(list(x_finger)), dtype=float)
+    j = np.asarray(finger.jacobian(theta), dtype=float)
+    g_inv = np.asarray(_core.Transmission(config.transmission.n1, config.transmission.n2).G_inv)
+    fc = config.motor.coulomb_friction
+    best = 0.0
+    for s1 in (-1, 1):
+        for s2 in (-1, 1):
+            tau = g_inv.T @ np.array([s1 * fc, s2 * fc])
+            best = max(best, abs(float(np.linalg.solve(j.T, tau)[0])))
+    return best
+
+
+def _figure(hand: Hand, data: Dict[str, np.ndarray], title: str, plot: str,
+            series: Sequence[tuple], ylabel: str, limits: Sequence[float] = (),
+            xlim=(-70, 70), ylim=None) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plot import draw_world
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
+    draw_world(a, hand.backend)
+    a.set_xlim(*xlim)
+    a.set_ylim(*(ylim or (180, -10)))
+    a.set_title("end of run (hand frame; palm at Y = 0)")
+    for t, y, lab in series:
+        b.plot(t, y, label=lab)
+    for lim in limits:
+        b.axhline(lim, color="r", ls="--", lw=1)
+    b.set_xlabel("time (s)")
+    b.set_ylabel(ylabel)
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(plot, dpi=110)
+    plt.close(fig)
+    return plot
+
+
+def _obj_force(data: Dict[str, np.ndarray], name: str) -> tuple:
+    f = data.get(f"{name}.force")
+    if f is None or not len(f):
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    return data["t"], f[:, 0], f[:, 1]
+
+
+# ------------------------------------------------------------------------------------------ R7
+@register("R7")
+def run_r7(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """Force-closure grasps (desired points inside the object) hold objects against gravity by
+    friction while the hand lifts them 30 mm."""
+    cases = [ob.ball(0.02, 0.03), ob.box(0.015, 0.015, 0.015, 0.03)]
+    if not quick:  # a bar standing along Y (a marker pen, 24 x 60 mm)
+        cases.append(ob.box(0.012, 0.03, 0.01, 0.02, name="bar", friction=0.7))
+    metrics: Dict[str, Any] = {}
+    ok = True
+    last = None
+    for o in cases:
+        half_h = o.size[1] if o.kind in ("box", "ellipsoid") else o.size[0]
+        hand = _on_stand(o, GRASP_Y, half_h)
+        res = grasps.force_closure_grasp(hand, (0.0, GRASP_Y), o.half_width, obj=o.name)
+        weight = o.mass * 9.81
+        # Sag allowed: the object's weight on the two fingertips' Y springs, plus 3 mm of rolling.
+        sag_tol = weight / (2 * 400.0) + 0.003
+        held = bool(res.held and abs(res.object_shift[1]) <= sag_tol)
+        metrics[o.name] = {"held": held, "shift_mm": float(res.object_shift[1] * 1e3),
+                           "sag_tolerance_mm": sag_tol * 1e3, "peak_force_n": res.peak_force,
+                           "weight_n": weight, "tips_blocked": res.tips_blocked}
+        ok &= held
+        last = (hand, res, o.name)
+    out = Result("R7", ok, metrics, "each object held (both fingers in contact, off the stand) with "
+                 "sag <= weight/(2 ky) + 3 mm during a 30 mm lift")
+    if plot and last:
+        hand, res, name = last
+        t, fl, fr = _obj_force(res.data, name)
+        y = res.data[f"{name}.pose"][:, 1] * 1e3 if f"{name}.pose" in res.data else np.zeros(0)
+        out.plot = _figure(hand, res.data, "R7 force-closure grasp and lift", plot,
+                           [(t, fl, f"{name}: left normal force (N)"), (t, fr, "right (N)"),
+                            (t, (res.data["hand_pose"][:, 1] - res.data["hand_pose"][0, 1]) * 1e3 / 10,
+                             "hand lift (cm)")], "force (N) / lift (cm)")
+    return out
+
+
+# ------------------------------------------------------------------------------------------ R8
+_FRAGILE = {  # factory, half height on the stand, force limit (N)
+    "card": (ob.card, 0.00015, 0.3),
+    "chip": (ob.chip, 0.00075, 0.5),
+    "egg": (ob.egg, 0.022, 1.5),
+}
+
+
+@register("R8")
+def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """Fragile objects (card, chip, egg) grasped with a closing-force limit: the peak contact
+    force stays at the limit (within the motors' friction at the tip) and nothing breaks, while
+    the same grasp without the limit breaks the chip and the egg."""
+    metrics: Dict[str, Any] = {}
+    ok = True
+    shown = None
+    names = ["card", "chip", "egg"] if not quick else ["chip", "egg"]
+    cfg = HandConfig.thesis()
+    for name in names:
+        make, half_h, limit = _FRAGILE[name]
+        o = make()
+        hand = _on_stand(o, GRASP_Y, half_h)
+        x_tip = _core.HandFrame(cfg.hand.base_spacing, cfg.hand.base_height).to_finger(
+            "left", [-(o.half_width + TIP_RADIUS), GRASP_Y])
+        tol = tip_friction_force(cfg, x_tip)
+        res = grasps.fragile_grasp(hand, (0.0, GRASP_Y), o.half_width, limit, obj=o.name)
+        hand2 = _on_stand(make(), GRASP_Y, half_h)
+        raw = grasps.force_closure_grasp(hand2, (0.0, GRASP_Y), o.half_width, obj=o.name,
+                                         depth=o.half_width + TIP_RADIUS - 0.002)
+        within = res.peak_force <= limit + tol
+        good = bool(within and not res.broken and res.held)
+        must_break = name in ("chip", "egg")
+        metrics[name] = {"limit_n": limit, "peak_force_n": res.peak_force, "friction_tolerance_n": tol,
+                         "broken": res.broken, "held": res.held,
+                         "unlimited_peak_force_n": raw.peak_force, "unlimited_broken": raw.broken,
+                         "break_force_n": o.break_force}
+        ok &= good and (raw.broken or not must_break)
+        if name == "egg" or shown is None:
+            shown = (hand, res, name, limit, tol)
+    out = Result("R8", ok, metrics, "with the limit: peak <= limit + motor friction at the tip, not "
+                 "broken, held; without it the chip and the egg break")
+    if plot and shown:
+        hand, res, name, limit, tol = shown
+        t, fl, fr = _obj_force(res.data, name)
+        out.plot = _figure(hand, res.data, f"R8 force-limited grasp of the {name}", plot,
+                           [(t, fl, "left normal force"), (t, fr, "right normal force")],
+                           "contact force (N)", limits=[limit, limit + tol])
+    return out
+
+
+# ------------------------------------------------------------------------------------------ R9
+@register("R9")
+def run_r9(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """Form closure in joint space: with the fingers up, both proximal links close over a
+    low-friction 60 mm ball (mu = 0.1) lying on the palm; pulled away from the palm and sideways
+    harder than friction could resist, it stays enclosed."""
+    r = 0.03  # a 60 mm ball: the proximal links reach it before the elbows meet
+    hand = make_hand([ob.ball(r, 0.05, friction=0.1).at(0.0, r)], height=0.1, phi=0.0)
+    theta_d = [0.9, 1.0]  # past the contact (theta1 ~ 1.1): the links press on the ball
+    res = grasps.form_closure_grasp(hand, theta_d, obj="ball", stiffness=1.0, damping=0.03,
+                                    lift=0.0, center=(0.0, r), half_width=r)
+    b = hand.backend
+    p0 = b.object_pose_hand("ball")
+    c0 = b.contact_force("ball")
+    # What friction alone could resist: mu times all the normal forces on the ball.
+    friction_cap = 0.1 * (c0["left"] + c0["right"] + c0["palm"])
+    pull = 1.5 * friction_cap + 0.5
+    pulls = [(0.0, pull), (pull, 0.0), (-pull, 0.0)]
+    if quick:
+        pulls = pulls[:2]
+    moves: List[float] = []
+    back: List[float] = []
+    with hand.record() as rec:
+        for f in pulls:
+            b.apply_wrench("ball", f, 0.0, 0.4)
+            hand.run(0.4)
+            moves.append(float(np.linalg.norm(b.object_pose_hand("ball")[:2] - p0[:2])))
+            hand.run(0.3)
+            back.append(float(np.linalg.norm(b.object_pose_hand("ball")[:2] - p0[:2])))
+    # Enclosed: pulled harder than friction could hold, the ball moves only by the links'
+    # compliance (under a third of its radius) and returns when released (within 1 mm).
+    ok = bool(max(moves) < r / 3 and max(back) < 0.001 and res.tips_blocked)
+    metrics = {"max_move_mm": max(moves) * 1e3, "moves_mm": [m * 1e3 for m in moves],
+               "returned_within_mm": max(back) * 1e3,
+               "pulls_n": [list(p) for p in pulls], "friction": 0.1,
+               "friction_could_hold_n": friction_cap,
+               "contact_n": {k: float(v) for k, v in b.contact_force("ball").items()},
+               "joint_error_rad": res.metrics.get("joint_error")}
+    out = Result("R9", ok, metrics, "pulled by 1.5 x what friction could hold (mu = 0.1), the ball "
+                 "moves < r/3 and returns within 1 mm: held by the links' faces and the palm")
+    if plot:
+        t = rec.data["t"]
+        out.plot = _figure(hand, rec.data, "R9 form closure in joint space (fingers up)", plot,
+                           [(t, rec.data["ball.pose"][:, 0] * 1e3, "ball X (mm)"),
+                            (t, rec.data["ball.pose"][:, 1] * 1e3, "ball Y (mm)")], "ball position (mm)",
+                           ylim=(-10, 130))
+    return out
+
+
+# ------------------------------------------------------------------------------------------ R10
+@register("R10")
+def run_r10(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """External wrench on pliers held in a fingertip grasp: pushed sideways and twisted, the
+    pliers roll on the fingertips but the grasp is kept."""
+    p = ob.pliers()
+    half_len, r = p.size[1], p.size[2]
+    yc = GRASP_Y + half_len - 0.012  # grasped near the ends of the handles
+    top = 0.0
+    height = top + yc + half_len + 3 * r
+    hand = make_hand([p.at(0.0, yc)], table=Table(top, -0.05, 0.05), height=height)
+    res = grasps.force_closure_grasp(hand, (0.0, GRASP_Y), p.half_width, obj="pliers", depth=0.008,
+                                     lift=0.03)
+    b = hand.backend
+    wrenches = [((1.0, 0.0), 0.0), ((0.0, 0.0), 0.02), ((-1.0, 0.0), 0.0)]
+    if quick:
+        wrenches = wrenches[:2]
+    kept = True
+    with hand.record() as rec:
+        for f, tq in wrenches:
+            b.apply_wrench("pliers", f, tq, 0.4)
+            for _ in range(8):
+                hand.run(0.05)
+                c = b.contact_force("pliers")
+                kept &= bool(c["left"] > 0 and c["right"] > 0 and c["table"] == 0)
+            hand.run(0.4)
+    pose = b.object_pose_hand("pliers")
+    c = b.contact_force("pliers")
+    kept &= bool(c["left"] > 0 and c["right"] > 0 and c["table"] == 0)
+    ok = bool(res.held and kept)
+    out = Result("R10", ok, {"held_before": res.held, "kept_throughout": kept,
+                             "wrenches": [[list(f), tq] for f, tq in wrenches],
+                             "final_shift_mm": ((pose[:2] - np.array([0.0, yc])) * 1e3).tolist(),
+                             "final_turn_rad": float(pose[2])},
+                 "both fingertips keep contact and the pliers stay off the table through each wrench")
+    if plot:
+        t = rec.data["t"]
+        out.plot = _figure(hand, rec.data, "R10 external wrench on pliers", plot,
+                           [(t, rec.data["pliers.force"][:, 0], "left normal (N)"),
+                            (t, rec.data["pliers.force"][:, 1], "right normal (N)"),
+                            (t, rec.data["pliers.pose"][:, 2] * 10, "turn (0.1 rad)")], "N / 0.1 rad",
+                           ylim=(260, -10))
+    return out
+
+
+# ------------------------------------------------------------------------------------------ R11
+def _dwell(data: Dict[str, np.ndarray], speed: float = 0.01) -> float:
+    """Time (s) the hand base moves slower than ``speed`` (m/s) between the start and the end of
+    its stroke."""
+    z = data["hand_pose"][:, 1]
+    t = data["t"]
+    v = np.abs(np.gradient(z, t))
+    moving = np.nonzero(v > speed)[0]
+    if len(moving) < 2:
+        return float("inf")
+    seg = v[moving[0]:moving[-1]]
+    return float(np.count_nonzero(seg <= speed) * (t[1] - t[0]))
+
+
+@register("R11")
+def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """Smack-and-snatch: with zero stiffness the fingertips hit the table, the controller's own
+    displacement trigger closes them, and the hand goes straight back up -- a ball at table
+    heights the controller is not told, and a (quail's) egg at a third of the speed with a force
+    limit, unbroken."""
+    metrics: Dict[str, Any] = {}
+    ok = True
+    tops = [0.0, 0.006] if quick else [0.0, 0.006, 0.012]
+    shown = None
+    for top in tops:
+        o = ob.ball(0.015, 0.02)
+        h = make_hand([o.at(0.0, 0.15 - (top + 0.015))], table=Table(top), height=0.15)
+        res = grasps.smack_and_snatch(h, obj="ball", stroke=0.034, rise=0.0, close=0.0, spread=0.027,
+                                      stiffness=200.0, speed=0.3)
+        dwell = _dwell(res.data)
+        good = bool(res.held and res.time_to_trigger is not None and res.time_to_trigger < 0.03 and dwell < 0.05)
+        metrics[f"ball_table_{top * 1e3:.0f}mm"] = {
+            "held": res.held, "time_to_trigger_s": res.time_to_trigger, "dwell_s": dwell,
+            "peak_force_n": res.peak_force, "speed_m_s": 0.3}
+        ok &= good
+        shown = shown or (h, res)
+    for top in tops[:2] if not quick else tops[:1]:
+        o = ob.egg(quail=True)
+        r = o.size[1]
+        h = make_hand([o.at(0.0, 0.15 - (top + r))], table=Table(top), height=0.15)
+        res = grasps.smack_and_snatch(h, obj="egg", stroke=0.034, rise=0.0, close=0.0, spread=0.025,
+                                      stiffness=200.0, damping=40.0, speed=0.1, force_limit=1.5)
+        good = bool(res.held and not res.broken and res.time_to_trigger is not None)
+        metrics[f"egg_table_{top * 1e3:.0f}mm"] = {
+            "held": res.held, "broken": res.broken, "time_to_trigger_s": res.time_to_trigger,
+            "peak_force_n": res.peak_force, "force_limit_n": 1.5, "speed_m_s": 0.1,
+            "dwell_s": _dwell(res.data)}
+        ok &= good
+    out = Result("R11", ok, metrics, "ball held at every table height, trigger < 30 ms after contact, "
+                 "hand dwell < 50 ms; egg held unbroken at 0.1 m/s with a 1.5 N limit")
+    if plot and shown:
+        h, res = shown
+        t = res.data["t"]
+        out.plot = _figure(h, res.data, "R11 smack-and-snatch of a ball", plot,
+                           [(t, (res.data["hand_pose"][:, 1] - res.data["hand_pose"][0, 1]) * 100, "hand height (cm)"),
+                            (t, res.data["left.trigger_fired"] * 1.0, "left trigger fired"),
+                            (t, res.data["ball.force"][:, 0] / 10, "left force (10 N)")], "",
+                           ylim=(200, -10))
+    return out
+
+
+# ------------------------------------------------------------------------------------------ R12
+@register("R12")
+def run_r12(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """In-hand rotation and translation of a ball by rolling contact: set points moving in
+    opposite directions turn it, moving together translate it, and it stays held."""
+    r, y = 0.015, 0.118
+    metrics: Dict[str, Any] = {}
+    ok = True
+    shown = None
+    cases = [("rotate", 0.4), ("rotate", -0.4), ("translate", 0.006)]
+    if quick:
+        cases = [("rotate", 0.4), ("translate", 0.006)]
+    for kind, amount in cases:
+        h = _on_stand(ob.ball(r, 0.02), y, r, half_width=0.008)
+        g = grasps.force_closure_grasp(h, (0.0, y), r, obj="ball", depth=0.008, lift=0.03)
+        c = h.backend.object_pose_hand("ball")[:2]
+        if kind == "rotate":
+            res = grasps.rotate_ball(h, c, r, angle=amount, obj="ball", depth=0.008)
+            dy = res.metrics["tip_moves"]
+            rolling = (dy[1] - dy[0]) / (2 * r)  # the angle rolling without slip would give
+            ratio = res.metrics["rotation"] / rolling if abs(rolling) > 1e-6 else 0.0
+            good = bool(g.held and res.held and ratio > 0.5 and abs(res.metrics["translation"]) < 0.003)
+            metrics[f"rotate_{amount:+.1f}rad"] = {"rotation_rad": res.metrics["rotation"],
+                                                  "rolling_estimate_rad": rolling, "ratio": ratio,
+                                                  "centre_move_mm": res.metrics["translation"] * 1e3,
+                                                  "held": res.held}
+        else:
+            res = grasps.translate_ball(h, c, r, distance=amount, obj="ball", depth=0.008)
+            moved = res.metrics["translation"]
+            good = bool(g.held and res.held and moved / amount > 0.5 and abs(res.metrics["rotation"]) < 0.1)
+            metrics[f"translate_{amount * 1e3:+.0f}mm"] = {"translation_mm": moved * 1e3,
+                                                          "commanded_mm": amount * 1e3,
+                                                          "rotation_rad": res.metrics["rotation"],
+                                                          "held": res.held}
+        ok &= good
+        shown = shown or (h, res)
+    out = Result("R12", ok, metrics, "rotation > 0.5 x the rolling-without-slip angle with the centre "
+                 "within 3 mm; translation > 0.5 x commanded; held throughout")
+    if plot and shown:
+        h, res = shown
+        t = res.data["t"]
+        out.plot = _figure(h, res.data, "R12 in-hand rotation of a ball", plot,
+                           [(t, res.data["ball.pose"][:, 2], "ball angle (rad)"),
+                            (t, res.data["ball.pose"][:, 1] * 10 - 1.18, "ball Y - 118 mm (cm)")], "")
+    return out
+
+
+# ------------------------------------------------------------------------------------------ R13
+@register("R13")
+def run_r13(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """Turning a cylinder on a fixed axis (a 40 mm screwdriver handle; a bottle cap alike): the
+    fingertips' set-point rectangles cut its cross-section and the rolling contacts turn it."""
+    metrics: Dict[str, Any] = {}
+    ok = True
+    cases = [("screwdriver", 0.02, 0.002)] + ([] if quick else [("bottle_cap", 0.02, 0.006)])
+    cycles = 2 if quick else 3
+    shown = None
+    for name, radius, axis_friction in cases:
+        y = 0.122
+        h = make_hand([ob.cylinder(radius, axis_friction=axis_friction, name=name).at(0.0, y)])
+        res = grasps.turn_cylinder(h, (0.0, y), radius, obj=name, stroke=0.008, depth=0.005,
+                                   cycles=cycles, stiffness=500.0)
+        turn = res.metrics["turn"]
+        good = bool(abs(turn) > 0.1 * cycles and abs(turn) > 0.25 * res.metrics["rolling_estimate"])
+        metrics[name] = {"turn_rad": turn, "rolling_estimate_rad": res.metrics["rolling_estimate"],
+                         "cycles": cycles, "axis_friction_n_m": axis_friction,
+                         "peak_force_n": res.peak_force}
+        ok &= good
+        shown = shown or (h, res, name)
+    out = Result("R13", ok, metrics, "|turn| > 0.1 rad per cycle and > 0.25 x the rolling estimate")
+    if plot and shown:
+        h, res, name = shown
+        t = res.data["t"]
+        out.plot = _figure(h, res.data, "R13 turning a screwdriver handle", plot,
+                           [(t, res.data[f"{name}.pose"][:, 2], "turn (rad)"),
+                            (t, res.data[f"{name}.force"][:, 0] / 5, "left force (5 N)")], "")
+    return out
+
+
+# ------------------------------------------------------------------------------------------ R14
+def _ik_elbow_out(config: HandConfig, x: float, y: float) -> List[float]:
+    l1, l2 = config.finger.l1, config.finger.l2
+    c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+    t2 = -math.acos(max(-1.0, min(1.0, c2)))
+    t1 = math.atan2(y, x) - math.atan2(l2 * math.sin(t2), l1 + l2 * math.cos(t2))
+    return [t1, t2]
+
+
+@register("R14")
+def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """Pushing a held pencil against the palm with the X stiffness halved: the palm stops it and
+    it slides relative to the fingertips. Runs elbow-out with the tau* special case off (the
+    default hand's elbow-in branch cannot bring the tips near the palm, see the module notes).
+    A card is too short to reach the palm from where this hand can pinch it."""
+    cfg = HandConfig.thesis()
+    cfg.control.special_case = 0
+    o = ob.pencil()
+    half = o.size[1] + o.size[0]
+    yc = half + 0.0015
+    yt = 0.105
+    frame = _core.HandFrame(cfg.hand.base_spacing, cfg.hand.base_height)
+    th = [_ik_elbow_out(cfg, *frame.to_finger(s, [(-1 if s == "left" else 1) * 0.02, yt]))
+          for s in ("left", "right")]
+    height = 0.2
+    h = make_hand([o.at(0.0, yc)], config=cfg, table=Table(height - yc - half), height=height, theta0=th)
+    res = grasps.push_against_palm(h, (0.0, yt), o.size[0], obj="pencil", travel=0.01, depth=0.004)
+    slide = res.metrics.get("slide", 0.0)
+    ok = bool(res.held and slide > 0.003 and res.metrics.get("palm_force", 0.0) >= 0.0)
+    metrics = {"slide_mm": slide * 1e3, "tip_move_mm": res.metrics["tip_move"] * 1e3,
+               "object_move_mm": res.metrics.get("object_move", 0.0) * 1e3,
+               "palm_force_n": res.metrics.get("palm_force"), "held": res.held,
+               "branch": "elbow-out, special_case=0", "card": "not reachable with this geometry"}
+    out = Result("R14", ok, metrics, "the pencil slides > 3 mm relative to the fingertips and stays held")
+    if plot:
+        t = res.data["t"]
+        out.plot = _figure(h, res.data, "R14 pushing a pencil against the palm", plot,
+                           [(t, res.data["pencil.pose"][:, 1] * 1e3 - yc * 1e3, "pencil Y change (mm)"),
+                            (t, res.data["pencil.force"][:, 2], "palm force (N)")], "", ylim=(200, -10))
+    return out
