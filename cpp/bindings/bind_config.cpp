@@ -35,6 +35,9 @@ std::string rule_text(FieldRule r) {
   return "?";
 }
 
+// A value as Python prints it (1e-09, nan, 0.055), not std::to_string's fixed six decimals.
+std::string number_text(double v) { return py::repr(py::float_(v)).cast<std::string>(); }
+
 const ConfigField<double>& field_or_throw(const std::string& name) {
   const ConfigField<double>* f = find_config_field<double>(name.c_str());
   if (!f) throw py::key_error("unknown hand-config field '" + name + "' (see HandConfig.fields())");
@@ -45,6 +48,9 @@ void set_field(Config& c, const std::string& name, const py::object& value) {
   const ConfigField<double>& f = field_or_throw(name);
   double v = 0;
   if (py::isinstance<py::bool_>(value)) {
+    // true/false only mean 1/0 for switches; a bool for a physical value is a typo.
+    if (f.rule != FieldRule::kSwitch)
+      throw py::type_error(name + ": expected a number, got bool");
     v = value.cast<bool>() ? 1.0 : 0.0;
   } else {
     try {
@@ -55,7 +61,7 @@ void set_field(Config& c, const std::string& name, const py::object& value) {
     }
   }
   if (check_field_value(f.rule, v) != Status::kOk)
-    throw py::value_error(name + " " + rule_text(f.rule) + " (got " + std::to_string(v) + ")");
+    throw py::value_error(name + " " + rule_text(f.rule) + " (got " + number_text(v) + ")");
   f.ref(c) = v;
 }
 
@@ -135,7 +141,7 @@ void bind_config(py::module_& m) {
           else if (f && s != Status::kOutOfRange) why = rule_text(f->rule);
           else if (s == Status::kOutOfRange) why = "is out of its allowed range";
           throw py::value_error(std::string("HandConfig.") + bad + " " + why +
-                                " (got " + std::to_string(f ? f->ref(const_cast<Config&>(c)) : 0.0) + ")");
+                                " (got " + number_text(f ? f->ref(const_cast<Config&>(c)) : 0.0) + ")");
         } },
            "Checks every field and the relations between them; ValueError naming the field.")
       .def("copy", [](const Config& c) { return Config(c); })

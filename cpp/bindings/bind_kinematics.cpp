@@ -182,7 +182,8 @@ void bind_kinematics(py::module_& m) {
           throw_if_error(check_non_negative(c.damping), "damping");
           throw_if_error(c.check(), "force_limit");
           SpecialCase<double> sc{special_case, theta2_threshold, tau_star};
-          throw_if_error(sc.check(), "tau_star/theta2_threshold");
+          if (!is_finite(theta2_threshold)) throw_if_error(Status::kNotFinite, "theta2_threshold");
+          throw_if_error(sc.check(), "tau_star");
           const CartesianOutput<double> out = cartesian_impedance_torque(
               f, c, sc, to_vec2(theta, "theta"), to_vec2(theta_dot, "theta_dot"));
           py::dict d;

@@ -7,6 +7,7 @@ attribute and a protocol register all name the same value: ``[motor] kv = 360`` 
 
 from __future__ import annotations
 
+import copy as _copy
 import os
 import sys
 from typing import Any, Mapping
@@ -91,6 +92,11 @@ class HandConfig(_core.HandConfigBase):
                 comment = f"  # {unit}" if unit else ""
                 lines.append(f"{key} = {value!r}{comment}")
         return "\n".join(lines) + "\n"
+
+    def copy(self) -> "HandConfig":
+        """An independent copy, of the same class (the base's copy() would drop to
+        ``_core.HandConfigBase`` and lose from_toml/to_toml)."""
+        return _copy.deepcopy(self)
 
     def __repr__(self) -> str:
         return f"HandConfig(kv={self.motor.kv}, n1={self.transmission.n1}, l1={self.finger.l1}, l2={self.finger.l2})"

@@ -1,0 +1,632 @@
+"""Typed stub of ``qddhand._core``, the compiled half of qddhand (pybind11 over the C++ core).
+
+Every quantity is SI: m, rad, N, N m, A, V, s (rates in Hz). Array arguments accept anything
+numpy can convert (``ArrayLike``) and are checked for shape; bad input raises ``ValueError`` or
+``TypeError`` naming the argument. Functions marked "(..., 2)" accept one vector of shape (2,) or
+a batch (N, 2) and return the same shape.
+
+Whoever adds a binding extends this file: ``tests/python/test_stub.py`` names what is missing.
+"""
+
+from typing import Any, ClassVar, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+
+FloatArray = NDArray[np.float64]
+#: A scalar gain applied to both axes, or one value per axis (2,).
+Gains = Union[float, ArrayLike]
+#: A finger: "left"/"right" or 0/1.
+SideLike = Union[str, int]
+
+# --------------------------------------------------------------------------------------------
+# Transmission, kinematics, hand frame (bind_kinematics.cpp; SPEC section 2)
+# --------------------------------------------------------------------------------------------
+
+class Transmission:
+    """Belt + bevel differential of one finger: theta = G q, tau_q = G^T tau_theta (SPEC 2)."""
+
+    def __init__(self, n1: float = 2.57, n2: float = 1.0) -> None:
+        """n1: belt reduction (> 0); n2: bevel ratio into joint 2 (> 0). ValueError naming it."""
+    @property
+    def n1(self) -> float:
+        """Belt reduction motor -> differential input (dimensionless)."""
+    @property
+    def n2(self) -> float:
+        """Bevel-pair ratio into joint 2 (dimensionless)."""
+    @property
+    def G(self) -> FloatArray:
+        """G (2, 2): joint angles (rad) from motor angles (rad)."""
+    @property
+    def G_inv(self) -> FloatArray:
+        """G^-1 (2, 2): motor angles (rad) from joint angles (rad)."""
+    def joint_angles(self, q: ArrayLike) -> FloatArray:
+        """Joint angles (rad) from motor angles q (rad), (..., 2)."""
+    def motor_angles(self, theta: ArrayLike) -> FloatArray:
+        """Motor angles (rad) from joint angles (rad), (..., 2)."""
+    def joint_velocities(self, q_dot: ArrayLike) -> FloatArray:
+        """Joint velocities (rad/s) from motor velocities (rad/s), (..., 2)."""
+    def motor_velocities(self, theta_dot: ArrayLike) -> FloatArray:
+        """Motor velocities (rad/s) from joint velocities (rad/s), (..., 2)."""
+    def motor_torques(self, tau_joint: ArrayLike) -> FloatArray:
+        """Motor torques (N m) giving joint torques tau_joint (N m): G^T tau, (..., 2)."""
+    def joint_torques(self, tau_motor: ArrayLike) -> FloatArray:
+        """Joint torques (N m) from motor torques (N m): G^-T tau, (..., 2)."""
+    def reflected_inertia(self, rotor_inertia: float) -> FloatArray:
+        """Joint-space inertia (kg m^2, (2, 2)) of two rotors of rotor_inertia (kg m^2, > 0)."""
+    def __repr__(self) -> str: ...
+
+class Finger2R:
+    """Planar 2R finger: forward kinematics, Jacobian, analytic inverse (theta2 > 0 preferred)."""
+
+    def __init__(
+        self,
+        l1: float = 0.055,
+        l2: float = 0.045,
+        theta_min: Optional[ArrayLike] = None,
+        theta_max: Optional[ArrayLike] = None,
+    ) -> None:
+        """l1, l2: link lengths (m, > 0); theta_min/theta_max: joint limits (rad, (2,)),
+        the thesis limits (0, -pi/2) .. (3, 3 pi/4) by default."""
+    @property
+    def l1(self) -> float:
+        """Proximal link length (m)."""
+    @property
+    def l2(self) -> float:
+        """Distal link length (m)."""
+    @property
+    def theta_min(self) -> FloatArray:
+        """Lower joint limits (rad, (2,))."""
+    @property
+    def theta_max(self) -> FloatArray:
+        """Upper joint limits (rad, (2,))."""
+    def forward(self, theta: ArrayLike) -> FloatArray:
+        """Fingertip position (m, finger frame) from joint angles (rad), (..., 2)."""
+    def elbow(self, theta: ArrayLike) -> FloatArray:
+        """Joint-2 position (m) from joint angles (rad), (..., 2)."""
+    def jacobian(self, theta: ArrayLike) -> FloatArray:
+        """J(theta) (m/rad, (2, 2)) with x_dot = J theta_dot."""
+    def inverse(self, x: ArrayLike) -> FloatArray:
+        """Joint angles (rad, (2,)) reaching x (m) inside the limits, theta2 > 0 preferred.
+        ValueError when x is unreachable or reachable only outside the joint limits."""
+    def within_limits(self, theta: ArrayLike) -> bool:
+        """True when theta (rad, (2,)) lies inside the joint limits (bounds included)."""
+    def sample_workspace(self, n1: int = 60, n2: int = 60) -> FloatArray:
+        """Fingertip positions (m, (n1*n2, 2)) on an n1 x n2 grid over the joint limits."""
+
+class HandFrame:
+    """Hand frame: origin at the palm centre, X from left base to right base, Y away from the
+    palm. The right finger frame is mirrored so both finger X axes point inward."""
+
+    def __init__(self, spacing: float = 0.08, base_height: float = 0.03) -> None:
+        """spacing: distance between the joint-1 axes (m, > 0); base_height: their height
+        above the palm (m, finite)."""
+    @property
+    def spacing(self) -> float:
+        """Base spacing (m)."""
+    @property
+    def base_height(self) -> float:
+        """Joint-1 height above the palm (m)."""
+    def base(self, side: str) -> FloatArray:
+        """Joint-1 axis position (m, (2,)) of side "left"/"right" in the hand frame."""
+    def to_hand(self, side: str, p_finger: ArrayLike) -> FloatArray:
+        """Points (m) from a finger frame to the hand frame, (..., 2)."""
+    def to_finger(self, side: str, p_hand: ArrayLike) -> FloatArray:
+        """Points (m) from the hand frame to a finger frame, (..., 2)."""
+    @staticmethod
+    def vector_to_hand(side: str, v: ArrayLike) -> FloatArray:
+        """Directions (forces N, velocities m/s) finger -> hand, (..., 2); self-inverse."""
+
+def joint_impedance_torque(
+    theta_d: ArrayLike,
+    stiffness: ArrayLike,
+    damping: ArrayLike,
+    theta: ArrayLike,
+    theta_dot: ArrayLike,
+) -> FloatArray:
+    """tau = K (theta_d - theta) - B theta_dot (N m, (2,)); theta_d, theta in rad, theta_dot in
+    rad/s, K in N m/rad, B in N m s/rad (diagonals, finite, >= 0)."""
+
+def cartesian_impedance_torque(
+    finger: Finger2R,
+    x_d: ArrayLike,
+    stiffness: ArrayLike,
+    damping: ArrayLike,
+    theta: ArrayLike,
+    theta_dot: ArrayLike,
+    force_limit: Optional[Gains] = None,
+    special_case: bool = True,
+    theta2_threshold: float = 0.05,
+    tau_star: float = 0.03,
+) -> Dict[str, Any]:
+    """Cartesian impedance: F = Kx (x_d - x) - Bx x_dot (x_d in m, Kx in N/m, Bx in N s/m)
+    clamped per axis to force_limit (N; one value for both axes, (2,), or None), tau = J^T F,
+    and tau_2 = tau_star (N m) while theta2 < theta2_threshold (rad). Returns a dict with
+    tau_joint (N m, (2,)), force (N, (2,)), special_case_active, force_limited."""
+
+# --------------------------------------------------------------------------------------------
+# FOC maths (bind_foc.cpp; SPEC section 3)
+# --------------------------------------------------------------------------------------------
+
+def clarke(abc: ArrayLike) -> FloatArray:
+    """Amplitude-invariant Clarke: (..., 3) phase values (a, b, c) (A or V) -> (..., 2)
+    (alpha, beta)."""
+
+def inverse_clarke(alpha_beta: ArrayLike) -> FloatArray:
+    """Inverse Clarke (zero-sequence free): (..., 2) -> (..., 3)."""
+
+def park(alpha_beta: ArrayLike, theta_e: ArrayLike) -> FloatArray:
+    """Park: (..., 2) (alpha, beta) and electrical angle(s) (rad; one, or one per row) ->
+    (..., 2) (d, q)."""
+
+def inverse_park(dq: ArrayLike, theta_e: ArrayLike) -> FloatArray:
+    """Inverse Park: (..., 2) (d, q) and electrical angle(s) (rad) -> (..., 2) (alpha, beta)."""
+
+def svpwm(v_alpha_beta: ArrayLike, v_bus: float) -> FloatArray:
+    """Space-vector modulation: (..., 2) voltage vectors (V) on a v_bus (V, > 0) bus -> (..., 3)
+    duties in [0, 1]. Vectors beyond v_bus/sqrt(3) are scaled onto that circle."""
+
+def phase_voltages(duties: ArrayLike, v_bus: float) -> FloatArray:
+    """Zero-sequence-free phase voltages (V, (..., 3)) that duties (..., 3) apply on v_bus (V)."""
+
+def svpwm_linear_limit(v_bus: float) -> float:
+    """Largest voltage vector (V) SVPWM makes without clipping: v_bus / sqrt(3)."""
+
+class PiController:
+    """PI controller with output limit and conditional-integration anti-windup."""
+
+    def __init__(self, kp: float, ki: float, limit: float) -> None:
+        """kp (>= 0, output per unit error), ki (>= 0, output per unit error per s),
+        limit (> 0): |output| <= limit, and the integrator is held within it."""
+    def step(self, error: float, dt: float) -> float:
+        """One step with error (finite) over dt (s, > 0); returns the limited output."""
+    def reset(self) -> None:
+        """Zeroes the integrator."""
+    @property
+    def integral(self) -> float:
+        """The integral term (output units)."""
+    @property
+    def kp(self) -> float:
+        """Proportional gain."""
+    @property
+    def ki(self) -> float:
+        """Integral gain (per s)."""
+    @property
+    def limit(self) -> float:
+        """Output limit."""
+
+# --------------------------------------------------------------------------------------------
+# Hand description (bind_config.cpp); qddhand.HandConfig subclasses HandConfigBase
+# --------------------------------------------------------------------------------------------
+
+class HandConfigSection:
+    """One section of a HandConfig (e.g. cfg.motor): attribute reads and writes reach the
+    config; writes are checked against the field's rule (ValueError naming the field)."""
+
+    def __getattr__(self, name: str) -> float: ...
+    def __setattr__(self, name: str, value: float) -> None: ...
+    def __dir__(self) -> List[str]: ...
+    def __repr__(self) -> str: ...
+
+class HandConfigBase:
+    """The hand description (SI units). Sections: finger, hand, transmission, motor, driver,
+    encoder, control, contact; e.g. cfg.motor.kv. Defaults are the thesis values and the
+    documented assumptions of SPEC section 1."""
+
+    def __init__(self) -> None: ...
+    def get(self, name: str) -> float:
+        """Value of a dotted field, e.g. get("motor.kv") (in the field's SI unit)."""
+    def set(self, name: str, value: float) -> None:
+        """Sets a dotted field after checking its rule; KeyError for an unknown field,
+        TypeError for a non-number, ValueError naming the field for a bad value."""
+    def validate(self) -> None:
+        """Checks every field and the relations between them; ValueError naming the field."""
+    def copy(self) -> "HandConfigBase":
+        """An independent copy."""
+    @property
+    def torque_constant(self) -> float:
+        """kt = 60 / (2 pi KV) (N m/A)."""
+    @staticmethod
+    def fields() -> List[Tuple[str, str, str]]:
+        """(dotted name, SI unit, rule) for every field, in protocol register order."""
+    @staticmethod
+    def sections() -> List[str]:
+        """Section names in order."""
+    @property
+    def finger(self) -> HandConfigSection:
+        """Links (m), joint limits (rad), link masses (kg), joint friction (N m s/rad)."""
+    @property
+    def hand(self) -> HandConfigSection:
+        """Base spacing and height (m)."""
+    @property
+    def transmission(self) -> HandConfigSection:
+        """Belt reduction n1 and bevel ratio n2."""
+    @property
+    def motor(self) -> HandConfigSection:
+        """KV (rpm/V), pole pairs, R (ohm), L (H), inertia (kg m^2), friction, cogging,
+        current limit (A), thermal model (K/W, J/K, degC)."""
+    @property
+    def driver(self) -> HandConfigSection:
+        """Bus (V), PWM (Hz), current sensing (V/A, A), ADC."""
+    @property
+    def encoder(self) -> HandConfigSection:
+        """Counts per revolution."""
+    @property
+    def control(self) -> HandConfigSection:
+        """Loop rates (Hz), current PI gains, switches, tau* (rad, N m), watchdog (s)."""
+    @property
+    def contact(self) -> HandConfigSection:
+        """Fixed-surface stiffness (N/m), damping (N s/m), friction coefficient."""
+    def __eq__(self, other: object) -> bool: ...
+    def __getstate__(self) -> Dict[str, float]: ...
+    def __setstate__(self, state: Dict[str, float]) -> None: ...
+
+# --------------------------------------------------------------------------------------------
+# The per-finger control stack (bind_controller.cpp)
+# --------------------------------------------------------------------------------------------
+
+class ControlMode:
+    """What the impedance loop does."""
+
+    IDLE: ClassVar["ControlMode"]
+    JOINT: ClassVar["ControlMode"]
+    CARTESIAN: ClassVar["ControlMode"]
+    __members__: ClassVar[Dict[str, "ControlMode"]]
+    def __init__(self, value: int) -> None: ...
+    def __int__(self) -> int: ...
+    def __index__(self) -> int: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __getstate__(self) -> int: ...
+    def __setstate__(self, state: int) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+
+#: Fault bit: a winding temperature estimate passed motor.max_temperature (latched).
+FAULT_OVER_TEMPERATURE: int
+#: Fault bit: a NaN/inf current reading (latched).
+FAULT_SENSOR: int
+
+class FingerController:
+    """The control stack of one finger as the firmware runs it: call tick() at the FOC rate
+    with raw encoder counts and phase currents; apply the duties it returns."""
+
+    def __init__(self, config: HandConfigBase) -> None:
+        """ValueError naming the offending config field."""
+    def set_encoder_reference(self, raw: Sequence[int], q: ArrayLike) -> None:
+        """Declares that raw encoder counts (2,) correspond to motor angles q (rad, (2,))."""
+    def joint_impedance(self, theta_d: ArrayLike, stiffness: Gains, damping: Gains) -> None:
+        """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
+    def cartesian_impedance(
+        self, x_d: ArrayLike, stiffness: Gains, damping: Gains, force_limit: Optional[Gains] = None
+    ) -> None:
+        """Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m),
+        force_limit (N per axis, None for none)."""
+    def idle(self) -> None:
+        """Zero current references (limp)."""
+    def clear_faults(self) -> None:
+        """Clears latched faults (a persisting cause latches them again)."""
+    def tick(self, encoder_raw: Sequence[int], currents: ArrayLike) -> FloatArray:
+        """One FOC tick: raw counts (2,) and phase currents (A, (2, 3)); returns duties (2, 3)
+        in [0, 1]."""
+    @property
+    def state(self) -> Dict[str, Any]:
+        """Latest state (SI units): q, q_dot, theta, theta_dot, x, x_dot, force,
+        tau_joint_desired, tau_joint, tau_motor, iq_ref, i_q, i_d, u_q, u_d, temperature
+        (degC), faults, ticks, mode, special_case_active, force_limited, current_limited,
+        trigger_armed, trigger_fired."""
+    @property
+    def torque_constant(self) -> float:
+        """kt (N m/A)."""
+    @property
+    def foc_period(self) -> float:
+        """FOC tick (s)."""
+    @property
+    def impedance_period(self) -> float:
+        """Impedance tick (s)."""
+
+# --------------------------------------------------------------------------------------------
+# Simulated plant (bind_plant.cpp)
+# --------------------------------------------------------------------------------------------
+
+class FingerDrive:
+    """Motors, drivers, sensors and the finger's FingerController with the mechanism supplied
+    from outside: advance(theta, theta_dot, dt) runs the FOC ticks covering dt and returns the
+    mean joint torques (N m) the motors deliver (rotor inertia not included)."""
+
+    def __init__(self, config: HandConfigBase, side: str = "left", seed: int = 0) -> None: ...
+    def advance(self, theta: ArrayLike, theta_dot: ArrayLike, dt: float) -> FloatArray:
+        """Runs round(dt / foc_period) FOC ticks (at least one) at joint state theta (rad),
+        theta_dot (rad/s); returns the mean joint torques (N m, (2,))."""
+    def joint_impedance(self, theta_d: ArrayLike, stiffness: Gains, damping: Gains) -> None:
+        """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
+    def cartesian_impedance(
+        self, x_d: ArrayLike, stiffness: Gains, damping: Gains, force_limit: Optional[Gains] = None
+    ) -> None:
+        """Cartesian impedance (finger frame): x_d (m), stiffness (N/m), damping (N s/m),
+        force_limit (N, None for none)."""
+    def arm_trigger(
+        self,
+        displacement: float,
+        x_d: ArrayLike,
+        stiffness: Gains,
+        damping: Gains,
+        force_limit: Optional[Gains] = None,
+    ) -> None:
+        """Smack-and-snatch: once the tip moved more than displacement (m), switch to this
+        Cartesian command (m, N/m, N s/m, N)."""
+    def idle(self) -> None:
+        """Zero current (limp)."""
+    def clear_faults(self) -> None:
+        """Clears latched faults."""
+    @property
+    def state(self) -> Dict[str, Any]:
+        """The controller's state (dict of numpy arrays, SI units) plus true currents."""
+    @property
+    def time(self) -> float:
+        """Drive time (s)."""
+    @property
+    def foc_period(self) -> float:
+        """FOC period (s)."""
+    @property
+    def impedance_period(self) -> float:
+        """Impedance period (s)."""
+
+class HandSim:
+    """The simulated two-finger hand: two plants (motors, driver, sensors, finger dynamics),
+    each under its own FingerController, run and recorded in C++. Sides are "left"/"right" or
+    0/1; SI units."""
+
+    def __init__(
+        self,
+        config: HandConfigBase,
+        seed: int = 0,
+        substeps: int = 2,
+        finger_attached: bool = True,
+        gravity: bool = True,
+        gravity_vector: ArrayLike = (0.0, -9.81),
+        hold: str = "free",
+        sensor_noise: bool = True,
+    ) -> None:
+        """gravity_vector in m/s^2 (finger frame); substeps: plant steps per FOC tick."""
+    def run(self, periods: int) -> None:
+        """Runs impedance periods in C++; RuntimeError naming the likely cause on divergence."""
+    def joint_impedance(
+        self, side: SideLike, theta_d: ArrayLike, stiffness: Gains, damping: Gains
+    ) -> None:
+        """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
+    def cartesian_impedance(
+        self,
+        side: SideLike,
+        x_d: ArrayLike,
+        stiffness: Gains,
+        damping: Gains,
+        force_limit: Optional[Gains] = None,
+    ) -> None:
+        """Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m),
+        force_limit (N, None for none)."""
+    def arm_trigger(
+        self,
+        side: SideLike,
+        displacement: float,
+        x_d: ArrayLike,
+        stiffness: Gains,
+        damping: Gains,
+        force_limit: Optional[Gains] = None,
+    ) -> None:
+        """Smack-and-snatch trigger: past displacement (m), switch to this Cartesian command."""
+    def idle(self, side: SideLike) -> None:
+        """Zero current (limp)."""
+    def clear_faults(self, side: SideLike) -> None:
+        """Clears latched faults."""
+    def set_special_case(
+        self, side: SideLike, enabled: bool, theta2_threshold: float = 0.05, tau_star: float = 0.03
+    ) -> None:
+        """tau* special case: threshold (rad), tau_star (N m)."""
+    def set_joint_angles(self, side: SideLike, theta: ArrayLike) -> None:
+        """Puts a finger at rest at theta (rad), re-homed."""
+    def set_external_force(self, side: SideLike, force: ArrayLike) -> None:
+        """Fingertip force (N, finger frame), held."""
+    def set_external_motor_torque(self, side: SideLike, torque: ArrayLike) -> None:
+        """Torques on the rotors (N m), held."""
+    def set_surface(self, side: SideLike, point: ArrayLike, normal: ArrayLike) -> None:
+        """A fixed surface through point (m) with outward normal, finger frame."""
+    def clear_surface(self, side: SideLike) -> None:
+        """Removes the surface."""
+    def set_trajectory(self, side: SideLike, x_d: ArrayLike) -> None:
+        """One desired fingertip position (m, (N, 2)) per impedance period, from the next run()."""
+    def clear_trajectory(self, side: SideLike) -> None:
+        """Drops the remaining trajectory."""
+    def trajectory_remaining(self, side: SideLike) -> int:
+        """Trajectory periods not yet used."""
+    def start_recording(self, capacity: int) -> None:
+        """Preallocates capacity rows and starts recording."""
+    def stop_recording(self) -> Dict[str, FloatArray]:
+        """Stops recording; dict of numpy arrays, one row per impedance period."""
+    def state(self, side: SideLike) -> Dict[str, Any]:
+        """Controller state plus plant truth (dict of numpy arrays, SI units)."""
+    @property
+    def recording(self) -> bool:
+        """True while recording."""
+    @property
+    def rows(self) -> int:
+        """Rows recorded so far."""
+    @property
+    def time(self) -> float:
+        """Hand time (s)."""
+    @property
+    def period(self) -> float:
+        """Impedance period (s)."""
+    @property
+    def foc_period(self) -> float:
+        """FOC period (s)."""
+    @property
+    def substep(self) -> float:
+        """Plant integration sub-step (s)."""
+    @property
+    def torque_constant(self) -> float:
+        """kt (N m/A)."""
+
+# --------------------------------------------------------------------------------------------
+# Link protocol, serial client and virtual hand (bind_serial.cpp, bind_virtual.cpp)
+# --------------------------------------------------------------------------------------------
+
+#: Protocol version spoken by this build (checked in the handshake).
+PROTOCOL_VERSION: int
+#: Bytes on the wire per message type, e.g. {"telemetry": 71, ...}.
+PROTOCOL_WIRE_SIZES: Dict[str, int]
+
+def protocol_encode(type: int, seq: int, payload: bytes) -> bytes:
+    """One frame on the wire (COBS + CRC-16 + 0x00 delimiter), for tests and tools."""
+
+def protocol_decode(wire: bytes) -> Tuple[int, int, bytes]:
+    """(type, seq, payload) of one frame; ValueError on a bad frame or CRC."""
+
+class LinkError(ConnectionError):
+    """A serial-link failure."""
+
+class LinkTimeoutError(LinkError, TimeoutError):
+    """No answer within the allowed time."""
+
+class DisconnectedError(LinkError):
+    """The device went away (port closed or vanished)."""
+
+class DeviceRefusedError(LinkError, ValueError):
+    """The device refused a command (validation, mode or latched fault)."""
+
+class VersionMismatchError(LinkError):
+    """The device speaks another protocol version."""
+
+class SerialFinger:
+    """One finger over its serial port (real or virtual): handshake, commands acknowledged by
+    the MCU, telemetry in a reader thread, heartbeat for the MCU watchdog."""
+
+    def __init__(
+        self,
+        port: str,
+        baud: float = 921600.0,
+        timeout: float = 0.5,
+        heartbeat: float = 0.05,
+        telemetry_rate: float = 1000.0,
+        session_id: int = 0,
+    ) -> None:
+        """baud (bit/s), timeout (s), heartbeat period (s), telemetry_rate (Hz)."""
+    def close(self) -> None:
+        """Closes the port."""
+    @property
+    def connected(self) -> bool:
+        """True while the link is up."""
+    @property
+    def port(self) -> str:
+        """The port path."""
+    @property
+    def device(self) -> Dict[str, Any]:
+        """What the device reported in the handshake."""
+    def ping(self) -> float:
+        """Round trip of a ping (s)."""
+    def joint_impedance(self, theta_d: ArrayLike, stiffness: Gains, damping: Gains) -> int:
+        """Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq."""
+    def cartesian_impedance(
+        self, x_d: ArrayLike, stiffness: Gains, damping: Gains, force_limit: Optional[Gains]
+    ) -> int:
+        """Cartesian impedance (m, N/m, N s/m, N); returns the command's seq."""
+    def arm_trigger(
+        self,
+        displacement: float,
+        x_d: ArrayLike,
+        stiffness: Gains,
+        damping: Gains,
+        force_limit: Optional[Gains],
+    ) -> int:
+        """Smack-and-snatch trigger: past displacement (m), this Cartesian command; seq."""
+    def disarm_trigger(self) -> int:
+        """Disarms a waiting trigger; seq."""
+    def idle(self) -> int:
+        """Zero current; seq."""
+    def clear_faults(self) -> int:
+        """Clears latched faults; seq."""
+    def set_telemetry(self, rate_hz: float) -> int:
+        """Telemetry rate (Hz, 0 = off); seq."""
+    def set_heartbeat(self, on: bool) -> None:
+        """Turns the watchdog heartbeat on or off (off: fault-injection tests)."""
+    def set_kinematics(self, n1: float, n2: float, l1: float, l2: float) -> None:
+        """Transmission ratios and link lengths (m) used to interpret telemetry."""
+    def get_param(self, reg: int) -> float:
+        """Reads register reg (index into HandConfig.fields()), in its SI unit."""
+    def set_param(self, reg: int, value: float) -> float:
+        """Writes register reg (idle mode only); returns the value the device holds."""
+    def trajectory_append(
+        self,
+        kind: str,
+        duration: float,
+        point: ArrayLike,
+        radius: float = 0.0,
+        angle0: float = 0.0,
+        angle1: float = 0.0,
+    ) -> int:
+        """Appends a segment (duration s, point m, radius m, angles rad) to the MCU's ring; seq."""
+    def trajectory_clear(self) -> int:
+        """Empties the MCU's trajectory ring; seq."""
+    def trajectory_start(
+        self, stiffness: Gains, damping: Gains, force_limit: Optional[Gains], loop: bool = False
+    ) -> int:
+        """Plays the ring under Cartesian impedance (N/m, N s/m, N); seq."""
+    def state(self) -> Optional[Dict[str, Any]]:
+        """Latest telemetry as a dict (SI units), None before the first frame."""
+    def wait_ack(self, seq: int, timeout: float) -> Dict[str, Any]:
+        """Waits (timeout s) for telemetry whose ack_seq reached seq; returns that telemetry."""
+    def wait_device_time(self, t: float, timeout: float) -> None:
+        """Waits (timeout s) until the device clock passes t (s)."""
+    def start_recording(self) -> None:
+        """Starts recording telemetry."""
+    def stop_recording(self) -> Dict[str, FloatArray]:
+        """Stops recording; dict of numpy arrays, one row per telemetry frame."""
+    def stats(self) -> Dict[str, Any]:
+        """Link counters."""
+    def send_raw(self, data: bytes) -> None:
+        """Writes raw bytes (fault-injection tests)."""
+
+class VirtualHand:
+    """Both fingers' firmware running here on the simulated plant, one pseudo-terminal per
+    finger, bytes paced to the baud rate; start() then connect to ports()."""
+
+    def __init__(
+        self,
+        config: HandConfigBase,
+        baud: float = 921600.0,
+        latency: float = 0.0,
+        drop_rate: float = 0.0,
+        corrupt_rate: float = 0.0,
+        realtime_factor: float = 1.0,
+        seed: int = 1,
+        gravity: bool = True,
+    ) -> None:
+        """baud (bit/s), latency (s), drop/corrupt rates (per byte or frame, 0..1)."""
+    def start(self) -> None:
+        """Starts both fingers."""
+    def stop(self) -> None:
+        """Stops both fingers and closes the ptys (a client sees the device vanish)."""
+    def ports(self) -> Tuple[str, str]:
+        """(left, right) pseudo-terminal paths."""
+    @property
+    def running(self) -> bool:
+        """True between start() and stop()."""
+    def set_external_force(self, side: SideLike, force: ArrayLike) -> None:
+        """External fingertip force (N, finger frame)."""
+    def stats(self, side: SideLike) -> Dict[str, Any]:
+        """Firmware and link counters of one finger, and its true joint angles (rad)."""
+
+# --------------------------------------------------------------------------------------------
+# Core step timings (bind_bench.cpp)
+# --------------------------------------------------------------------------------------------
+
+def bench_core_steps(n: int = 100000) -> Dict[str, float]:
+    """Times n steps (1 <= n <= 1e8) each of foc_step, joint and Cartesian impedance, and
+    FingerController.tick, in float and double, with std::chrono inside C++. Returns mean ns
+    per step: foc_step_float_ns, foc_step_double_ns, joint_impedance_float_ns,
+    joint_impedance_double_ns, cartesian_impedance_float_ns, cartesian_impedance_double_ns,
+    controller_tick_float_ns, controller_tick_double_ns, plus n."""
