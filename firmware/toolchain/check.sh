@@ -35,20 +35,19 @@ MAIN_SOURCE="$ROOT/firmware/toolchain/mcu_main.cpp"
 
 rm -rf "$OUT"
 mkdir -p "$OUT/obj"
-compile() {  # source -> object, named after its folder so that equal basenames do not collide
-  local src=$1 rel obj
-  rel=${src#"$ROOT"/}
-  obj="$OUT/obj/$(echo "${rel%.cpp}" | tr '/' '_').o"
-  "$CXX" "${FLAGS[@]}" "${DEFS[@]}" "${INCS[@]}" -c "$src" -o "$obj"
-  echo "$obj"
-}
-
 echo "compiler: $("$CXX" --version | head -n1)"
 echo "flags:    ${FLAGS[*]}"
 OBJECTS=()
 for src in "${CORE_SOURCES[@]}" "${APP_SOURCES[@]}" "$MAIN_SOURCE"; do
-  echo "  CXX ${src#"$ROOT"/}"
-  OBJECTS+=("$(compile "$src")")
+  rel=${src#"$ROOT"/}
+  obj="$OUT/obj/${rel//\//_}"  # named after its folder: equal basenames do not collide
+  obj="${obj%.cpp}.o"
+  echo "  CXX $rel"
+  if ! "$CXX" "${FLAGS[@]}" "${DEFS[@]}" "${INCS[@]}" -c "$src" -o "$obj"; then
+    echo "check.sh: $rel does not compile for the Cortex-M4F (flags above)" >&2
+    exit 1
+  fi
+  OBJECTS+=("$obj")
 done
 
 LINK=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 --specs=nosys.specs
@@ -83,3 +82,5 @@ if [ -n "$doubles" ]; then
   exit 1
 fi
 echo "float only: no double-precision helpers linked"
+ram=$("$NM" -S --radix=d "$OUT/mcu_main.elf" | awk '$4 == "g_finger_controller" { print $2 + 0 }')
+echo "FingerController<float> state: ${ram:-?} bytes RAM per finger"

@@ -15,10 +15,13 @@ volatile std::uint32_t g_encoder_source = 0;  // stands in for an SPI read of th
 
 }  // namespace
 
+// At namespace scope (as firmware keeps it), so check.sh can report its RAM from the symbol.
+qdd::FingerController<float> g_finger_controller;
+
 int main() {
   using namespace qdd;
   HandConfig<float> config;
-  FingerController<float> controller;
+  FingerController<float>& controller = g_finger_controller;
   const char* bad_field = nullptr;
   if (controller.configure(config, &bad_field) != Status::kOk) return 1;
 
