@@ -227,7 +227,7 @@ def force_closure_grasp(hand: Hand, center: Any, half_width: float, *, obj: Opti
 
 
 def fragile_grasp(hand: Hand, center: Any, half_width: float, force_limit: float, *,
-                  obj: Optional[str] = None, stiffness: Any = (400.0, 400.0), damping: Any = (6.0, 6.0),
+                  obj: Optional[str] = None, stiffness: Any = (400.0, 400.0), damping: Any = (15.0, 15.0),
                   close_speed: float = 0.025, close_time: float = 0.2, **kw: Any) -> GraspResult:
     """Force-limited grasp of a fragile object of unknown size: the desired points lie at the
     object's centre (deep inside), and the controller caps the closing force |F_x| at
@@ -285,13 +285,14 @@ def smack_and_snatch(hand: Hand, *, spread: float = 0.034, reach: float = 0.12, 
                      rise: float = 0.01, displacement: float = 0.004, stiffness: Any = (400.0, 400.0),
                      damping: Any = (6.0, 6.0), force_limit: Any = None, speed: float = 0.3,
                      stroke: float = 0.06, lift: float = 0.06, obj: Optional[str] = None,
-                     free_damping: float = 0.5) -> GraspResult:
+                     free_damping: float = 0.5, smooth: bool = False) -> GraspResult:
     """Smack-and-snatch (thesis section 4.4): the fingertips wait ``spread`` (m) either side of
     the centre line at ``reach`` (m) from the palm with zero stiffness; the hand comes down at
     ``speed`` (m/s) and goes straight back up without pausing (world backends move the base;
     elsewhere the arm does). When a fingertip is displaced by ``displacement`` (m) -- the table or
     the object pushing it -- the trigger, run by the controller, switches it to a grasp: set points
-    ``close`` (m) inward past the centre line and ``rise`` (m) toward the palm."""
+    ``close`` (m) inward past the centre line and ``rise`` (m) toward the palm. ``smooth``: the
+    base's strokes start and end at rest (minimum jerk) instead of at constant speed."""
     world = _world(hand, obj)
     tracker = _Tracker(hand)
     t0 = hand.t
@@ -326,13 +327,13 @@ def smack_and_snatch(hand: Hand, *, spread: float = 0.034, reach: float = 0.12, 
 
         moved = hasattr(hand.backend, "move_hand")
         if moved:
-            hand.backend.move_hand(0.0, -stroke, down, smooth=True)
+            hand.backend.move_hand(0.0, -stroke, down, smooth=smooth)
         for _ in range(int(round(down / _CMD_DT))):
             hand.run(_CMD_DT)
             tracker.sample()
             watch()
         if moved:  # straight back up: no pause at the bottom
-            hand.backend.move_hand(0.0, stroke + lift, (stroke + lift) / speed, smooth=True)
+            hand.backend.move_hand(0.0, stroke + lift, (stroke + lift) / speed, smooth=smooth)
         for _ in range(int(round(((stroke + lift) / speed + 0.2) / _CMD_DT))):
             hand.run(_CMD_DT)
             tracker.sample()
@@ -345,7 +346,7 @@ def smack_and_snatch(hand: Hand, *, spread: float = 0.034, reach: float = 0.12, 
     res = _finish("smack_and_snatch", hand, world, obj, tracker, pose0, t0, 0.0, 0.0,
                   tol=stroke + lift + 0.05, fired=[t is not None for t in fired],
                   t_contact=None if contact[0] is None else contact[0] - t_smack,
-                  t_fired=[None if t is None else t - t_smack for t in fired])
+                  t_fired=[None if t is None else t - t_smack for t in fired], t_bottom=down)
     if world is not None and pose0 is not None:
         # Held: the object went up with the hand (it no longer touches the table).
         res.held = bool(world.contact_force(obj)["table"] == 0.0 and not world.broken(obj)

@@ -114,6 +114,7 @@ class MujocoBackend:
             elif body in self.objects:
                 owner[g] = 4 + names.index(body)
         self._owner = owner
+        self._owner_list = owner.tolist()
         self._names = names
         self._obj_body = [m.body(n).id for n in names]
         self._turn_qadr = {n: m.jnt_qposadr[m.joint(f"{n}_turn").id] for n in names
@@ -124,9 +125,12 @@ class MujocoBackend:
         self.peak_finger_force: Dict[str, float] = {n: 0.0 for n in names}  #: from a finger (N)
         self.events: List[Dict[str, Any]] = []  #: break events {t, object, kind, force, by}
         self._broken = {n: False for n in names}
+        self._break = [self.objects[n].break_force for n in names]
         self._wrenches: List[Tuple[int, float, float, np.ndarray]] = []
         self._rows: Optional[List[Dict[str, Any]]] = None
 
+        f = config.finger
+        self._finger = _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
         th0 = np.asarray(theta0 if theta0 is not None else self._default_theta0(), dtype=float)
         th0 = np.broadcast_to(th0, (2, 2)) if th0.shape == (2,) else th0
         if th0.shape != (2, 2) or not np.isfinite(th0).all():
@@ -201,6 +205,10 @@ class MujocoBackend:
         theta_dot = d.qvel[self._dadr[side]].copy()
         out: Dict[str, Any] = {"theta": theta, "theta_dot": theta_dot}
         out.update(dict(self._drives[side].state))
+        if not out.get("ticks", 1):  # before the first FOC tick the sensors have read nothing:
+            out["theta"], out["theta_dot"] = theta, theta_dot  # report the mechanism's state
+            out["x"] = np.asarray(self._finger.forward(theta), dtype=float)
+            out["x_dot"] = np.asarray(self._finger.jacobian(theta), dtype=float) @ theta_dot
         out["t"] = self._t
         out["theta_true"] = theta
         out["theta_dot_true"] = theta_dot
@@ -345,48 +353,70 @@ class MujocoBackend:
         self._wrenches = keep
 
     def _read_contacts(self) -> None:
+        # Plain Python over a handful of contacts: cheaper than numpy on arrays this small.
         d = self.data
-        self._force[:] = 0.0
-        self._tip_force[:] = 0.0
+        force, tip = self._force, self._tip_force
         n = d.ncon
+        force.fill(0.0)
+        tip.fill(0.0)
         if n == 0:
             return
         con = d.contact
-        geom = con.geom[:n]
-        adr = con.efc_address[:n]
-        own = self._owner[geom]
+        owner = self._owner_list
+        geoms = con.geom[:n].tolist()
+        adrs = con.efc_address[:n].tolist()
+        efc = d.efc_force
+        frames = None
+        c, s_ = math.cos(self._pose[2]), math.sin(self._pose[2])
         for i in range(n):
-            a, b = own[i]
-            if adr[i] < 0 or (a < 4 and b < 4 and a > 1 and b > 1):
+            g1, g2 = geoms[i]
+            a, b = owner[g1], owner[g2]
+            adr = adrs[i]
+            if adr < 0 or not (a <= 1 or b <= 1 or a >= 4 or b >= 4):
                 continue
-            fn = d.efc_force[adr[i]]
+            fn = float(efc[adr])
             if a >= 4:
-                self._force[a - 4, min(b, 4)] += fn
+                force[a - 4, b if b < 4 else 4] += fn
             if b >= 4:
-                self._force[b - 4, min(a, 4)] += fn
+                force[b - 4, a if a < 4 else 4] += fn
             if a <= 1 or b <= 1:
-                frame = con.frame[i]
-                f = fn * frame[0:3] + d.efc_force[adr[i] + 1] * frame[3:6] + d.efc_force[adr[i] + 2] * frame[6:9]
-                fw = np.array([f[0], f[2]])  # force on geom2 (world x, z)
+                if frames is None:
+                    frames = con.frame[:n]
+                fr = frames[i]
+                t1, t2 = float(efc[adr + 1]), float(efc[adr + 2])
+                fx = fn * fr[0] + t1 * fr[3] + t2 * fr[6]  # force on geom2, world x
+                fz = fn * fr[2] + t1 * fr[5] + t2 * fr[8]  # world z
+                hx, hy = c * fx - s_ * fz, s_ * fx + c * fz
                 if a <= 1:
-                    self._tip_force[a] -= self._hand_vector(fw)
+                    tip[a, 0] -= hx
+                    tip[a, 1] -= hy
                 if b <= 1:
-                    self._tip_force[b] += self._hand_vector(fw)
+                    tip[b, 0] += hx
+                    tip[b, 1] += hy
+        if not self._names:
+            return
         for k, name in enumerate(self._names):
-            fmax = float(self._force[k].max())
+            row = force[k]
+            fmax = float(row.max())
             if fmax > self.peak_force[name]:
                 self.peak_force[name] = fmax
-            ff = float(max(self._force[k, 0], self._force[k, 1]))
+            ff = float(row[0] if row[0] > row[1] else row[1])
             if ff > self.peak_finger_force[name]:
                 self.peak_finger_force[name] = ff
-            bf = self.objects[name].break_force
+            bf = self._break[k]
             if bf is not None and fmax > bf and not self._broken[name]:
                 self._broken[name] = True
-                by = ("left", "right", "palm", "table", "objects")[int(self._force[k].argmax())]
+                by = ("left", "right", "palm", "table", "objects")[int(row.argmax())]
                 self.events.append({"t": self._t, "object": name, "kind": "break", "force": fmax, "by": by})
-        for e in self.events:  # the peak force of a break is its peak while the contact lasts
-            if e["kind"] == "break" and self._t - e["t"] < 0.05:
-                e["force"] = max(e["force"], float(self._force[self._names.index(e["object"])].max()))
+            if self._broken[name]:
+                for e in self.events:  # a break's peak force: its peak while the contact lasts
+                    if e["object"] == name and e["kind"] == "break" and self._t - e["t"] < 0.05:
+                        e["force"] = max(e["force"], fmax)
+
+    def _world_to_hand_rot(self) -> np.ndarray:
+        phi = self._pose[2]
+        c, s = math.cos(phi), math.sin(phi)
+        return np.array([[c, -s], [s, c]])
 
     def _row(self) -> Dict[str, Any]:
         row: Dict[str, Any] = {"t": self._t}

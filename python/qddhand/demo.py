@@ -1,0 +1,141 @@
+"""``qddhand demo --plot grasp.png``: the main job in one run.
+
+A ball of 40 mm lies on a stand under the hand. Both fingers -- the thesis's motors, drivers,
+encoders and the firmware's controllers, coupled to MuJoCo -- close on it in a force-closure
+grasp (Cartesian impedance with the desired points inside the ball) and the hand lifts it 30 mm.
+The figure shows the world before, during and after, the contact forces and the commanded
+forces over time, and the fingertip paths; the terminal gets what happened.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Optional
+
+import numpy as np
+
+__all__ = ["main", "run_demo"]
+
+
+def run_demo(plot: Optional[str] = "grasp.png", *, quiet: bool = False) -> dict:
+    """Runs the demo grasp; writes the figure to ``plot`` (PNG) unless None; returns the facts."""
+    from . import _core, grasps
+    from .hand import Hand
+    from .world import Table, ball
+    from .world.experiments import GRASP_Y
+
+    r = 0.02
+    t_wall = time.perf_counter()
+    hand = Hand.simulated(world="mujoco", objects=[ball(r, 0.03).at(0.0, GRASP_Y)],
+                          table=Table(0.0, -0.012, 0.012), hand_pose=(0.0, r + GRASP_Y, math.pi))
+    backend = hand.backend
+    snaps = []
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:  # pragma: no cover - matplotlib is a dependency
+        plt = None
+    if plot and plt is not None:
+        snaps.append(_snapshot(backend))
+    res = grasps.force_closure_grasp(hand, (0.0, GRASP_Y), r, obj="ball", depth=0.012,
+                                     stiffness=(400.0, 400.0), damping=(6.0, 6.0), lift=0.03)
+    if plot and plt is not None:
+        snaps.append(_snapshot(backend))
+    wall = time.perf_counter() - t_wall
+    d = res.data
+    facts = {
+        "held": bool(res.held),
+        "peak_contact_force_n": float(res.peak_force),
+        "commanded_peak_force_n": float(res.command_peak_force),
+        "lift_mm": float((d["hand_pose"][-1, 1] - d["hand_pose"][0, 1]) * 1e3),
+        "ball_slip_mm": float(res.object_shift[1] * 1e3),
+        "simulated_s": float(d["t"][-1] - d["t"][0]),
+        "wall_s": wall,
+    }
+    if plot and plt is not None:
+        _figure(plt, backend, snaps, d, facts, plot, _core)
+    if not quiet:
+        print(f"qddhand demo: force-closure grasp of a 40 mm, 30 g ball in MuJoCo, lifted "
+              f"{facts['lift_mm']:.0f} mm")
+        print(f"  held: {'yes' if facts['held'] else 'NO'}  (ball slipped {facts['ball_slip_mm']:+.2f} mm "
+              f"relative to the hand)")
+        print(f"  peak contact force: {facts['peak_contact_force_n']:.2f} N per fingertip "
+              f"(commanded peak {facts['commanded_peak_force_n']:.2f} N)")
+        print(f"  {facts['simulated_s']:.2f} s simulated in {facts['wall_s']:.2f} s")
+        if plot:
+            print(f"  figure: {plot}")
+    return facts
+
+
+def _snapshot(backend) -> dict:
+    """Everything needed to redraw the world later: geom poses and the hand pose."""
+    return {"xpos": backend.data.geom_xpos.copy(), "xmat": backend.data.geom_xmat.copy(),
+            "pose": backend.hand_pose, "t": backend.time()}
+
+
+class _Frozen:
+    """A backend stand-in holding a snapshot, for draw_world."""
+
+    def __init__(self, backend, snap):
+        import types
+
+        from .world.model import world_to_hand
+
+        self.model = backend.model
+        self.data = types.SimpleNamespace(geom_xpos=snap["xpos"], geom_xmat=snap["xmat"])
+        self._pose = snap["pose"]
+        self.objects = {}
+        self.to_hand = lambda p: world_to_hand(self._pose, p)
+
+
+def _figure(plt, backend, snaps, d, facts, path, core) -> None:
+    from .world.plot import draw_world
+
+    fig = plt.figure(figsize=(12, 5.2))
+    gs = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.1, 1.6])
+    titles = ["before: ball on its stand", "after: grasped and lifted 30 mm"]
+    for k, snap in enumerate(snaps[:2]):
+        ax = fig.add_subplot(gs[:, k])
+        draw_world(ax, _Frozen(backend, snap), label=False)
+        ax.set_xlim(-65, 65)
+        ax.set_ylim(175, -10)
+        ax.set_title(titles[k], fontsize=10)
+        ax.text(0, -4, "palm", ha="center", va="bottom", fontsize=8)
+    t = d["t"] - d["t"][0]
+    ax = fig.add_subplot(gs[0, 2])
+    ax.plot(t, d["ball.force"][:, 0], label="left fingertip: contact normal force")
+    ax.plot(t, d["ball.force"][:, 1], "--", label="right fingertip")
+    ax.plot(t, np.abs(d["left.force"][:, 0]), ":", label="left controller: commanded |F_x|")
+    ax.set_ylabel("force (N)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    lift = (d["hand_pose"][:, 1] - d["hand_pose"][0, 1]) * 1e3
+    ax2 = ax.twinx()
+    ax2.plot(t, lift, color="0.5", lw=1)
+    ax2.set_ylabel("hand lift (mm)", color="0.4")
+    ax = fig.add_subplot(gs[1, 2])
+    frame = core.HandFrame(backend.config.hand.base_spacing, backend.config.hand.base_height)
+    for side, style in (("left", "-"), ("right", "--")):
+        x = np.array([frame.to_hand(side, p) for p in d[f"{side}.x"]]) * 1e3
+        ax.plot(t, x[:, 0], style, label=f"{side} tip X")
+    ball = d["ball.pose"] * 1e3
+    ax.plot(t, ball[:, 0] - 0.0, color="C3", label="ball X")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("hand X (mm)")
+    ax.legend(fontsize=7, ncol=3, loc="center right")
+    ax.grid(alpha=0.3)
+    held = "held" if facts["held"] else "DROPPED"
+    fig.suptitle(f"qddhand: force-closure grasp in MuJoCo -- {held}, peak fingertip force "
+                 f"{facts['peak_contact_force_n']:.2f} N, ball slip {facts['ball_slip_mm']:+.2f} mm")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(plot: Optional[str] = "grasp.png") -> int:
+    """CLI entry: 0 when the ball was held, 1 otherwise."""
+    facts = run_demo(plot)
+    return 0 if facts["held"] else 1

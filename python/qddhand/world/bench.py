@@ -1,0 +1,57 @@
+"""Benchmark of the MuJoCo world: real-time factor with one object, on one core.
+
+Two figures: the hand holding a ball (contacts active, both FingerDrives sub-stepping their FOC
+and impedance loops every 1 ms physics step) and the same world with nothing touching.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Dict
+
+from ..results import register_bench
+from . import objects as ob
+from .model import Table
+
+__all__ = ["world_bench"]
+
+
+def _rtf(hand: Any, seconds: float) -> float:
+    t0 = time.perf_counter()
+    hand.run(seconds)
+    return seconds / (time.perf_counter() - t0)
+
+
+@register_bench("world")
+def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
+    """Real-time factors (simulated s per wall-clock s) of the MuJoCo world with one object."""
+    from ..hand import Hand
+    from .experiments import GRASP_Y
+
+    r = 0.02
+    hand = Hand.simulated(world="mujoco", objects=[ob.ball(r).at(0.0, GRASP_Y)],
+                          table=Table(0.0, -0.012, 0.012), hand_pose=(0.0, r + GRASP_Y, 3.141592653589793))
+    for k, x in ((0, -1), (1, 1)):
+        finger = hand.fingers[k]
+        # Desired points 12 mm inside the ball: a steady force-closure grasp.
+        tip = [x * (r + 0.008 - 0.012), GRASP_Y]
+        from .. import _core
+
+        frame = _core.HandFrame(hand.config.hand.base_spacing, hand.config.hand.base_height)
+        finger.cartesian_impedance(frame.to_finger(finger.side, tip), 400.0, 6.0)
+    hand.run(0.5)
+    holding = _rtf(hand, seconds)
+    contacts = int(hand.backend.data.ncon)
+    free = Hand.simulated(world="mujoco", objects=[ob.ball(r).at(0.0, 0.3)])
+    for f in free.fingers:
+        f.cartesian_impedance([0.0, 0.085], 300.0, 4.0)
+    free.run(0.2)
+    idle = _rtf(free, seconds)
+    return {
+        "rtf_holding_ball": round(holding, 1),
+        "rtf_no_contact": round(idle, 1),
+        "physics_step_s": hand.backend.dt,
+        "contacts_while_holding": contacts,
+        "us_per_simulated_ms": round(1e3 / holding, 1),
+        "goal_rtf": 20,
+    }
