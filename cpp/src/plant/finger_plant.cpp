@@ -8,13 +8,14 @@ const char* plant_fault_text(PlantFault f) {
   switch (f) {
     case PlantFault::kNone: return "no fault";
     case PlantFault::kNotFinite:
-      return "the plant state became NaN/inf: likely an unstable gain (impedance stiffness or "
-             "damping too high for the 1 kHz loop, or current-loop gains too high for the FOC "
-             "rate) or a non-finite command";
+      return "the plant state became NaN/inf: likely a contact or stop stiffness too high for "
+             "the integration sub-step (contact.stiffness; raise substeps) or an unstable gain "
+             "(impedance stiffness/damping too high for the impedance rate)";
     case PlantFault::kRunawaySpeed:
-      return "a motor ran away (speed beyond PlantOptions::max_speed): likely an unstable "
-             "impedance loop (damping too high for the loop rate, or stiffness too high with "
-             "the finger detached) or a sign error in a custom controller";
+      return "a motor ran away (speed beyond PlantOptions::max_speed, far above the motors' "
+             "no-load speed): likely a contact or stop stiffness too high for the integration "
+             "sub-step (contact.stiffness; raise substeps), or an external force or torque too "
+             "large for the finger";
     case PlantFault::kRunawayCurrent:
       return "a winding current ran away (beyond PlantOptions::max_current): likely unstable "
              "current-loop gains (control.current_kp/ki) or a wrong electrical offset";

@@ -1,0 +1,85 @@
+"""Results R1-R6 and R16 (SPEC section 5) on the internal simulated hand: each passes its own
+criteria, its metrics are measured (they move when the experiment changes), it writes its
+figure, and the CLI prints the SPEC's JSON form."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from qddhand import cli, experiments, results
+
+SINGLE = ["R1", "R2", "R3", "R4", "R5", "R6", "R16"]
+
+
+@pytest.fixture(scope="module")
+def quick_results() -> dict:
+    return {rid: results.get(rid)(quick=True) for rid in SINGLE}
+
+
+@pytest.mark.parametrize("rid", SINGLE)
+def test_result_passes_its_criteria(quick_results: dict, rid: str) -> None:
+    res = quick_results[rid]
+    assert res.id == rid
+    assert res.passed, f"{rid} failed: {res.metrics}"
+
+
+def test_r1_slope_is_kt(quick_results: dict) -> None:
+    m = quick_results["R1"].metrics
+    for k in ("slope_motor1", "slope_motor2"):
+        assert m[k] == pytest.approx(m["kt"], rel=0.02)
+
+
+def test_r2_pi_lowers_id(quick_results: dict) -> None:
+    m = quick_results["R2"].metrics
+    assert m["id_rms_with_pi"] < 0.5 * m["id_rms_without_pi"]
+
+
+def test_r3_slope_follows_the_commanded_stiffness() -> None:
+    # Not a constant: another commanded stiffness gives another slope, within the same 3 %.
+    res = experiments.r3_stiffness(quick=True, stiffness=150.0)
+    assert res.metrics["slope"] == pytest.approx(150.0, rel=0.03)
+    assert res.metrics["force_max_n"] >= 8.2
+
+
+def test_r4_error_falls_with_stiffness(quick_results: dict) -> None:
+    m = quick_results["R4"].metrics
+    err = m["mean_error_m"][:-1] + [m["cured_mean_error_m"]]
+    assert all(a > b for a, b in zip(err, err[1:]))
+    assert m["base_max_error_m"] < 0.01
+    assert m["oscillation_m"][-1] > 3 * m["oscillation_m"][0]  # the highest stiffness rings
+    assert m["cured_oscillation_m"] < m["oscillation_m"][-1] / 3  # more damping cures it
+    assert m["motors_only_mean_error_m"] < m["mean_error_m"][0]
+
+
+def test_r6_without_special_case_is_stuck(quick_results: dict) -> None:
+    m = quick_results["R6"].metrics
+    assert m["theta2_final_without"] < 0 < m["theta2_final_with"]
+    assert m["tau_star_engaged_fraction"] > 0
+
+
+def test_results_write_their_figures(tmp_path) -> None:
+    for rid in ("R1", "R16"):
+        path = tmp_path / f"{rid}.png"
+        res = results.get(rid)(plot=str(path), quick=True)
+        assert path.stat().st_size > 1000
+        assert res.plot == str(path)
+
+
+def test_cli_reproduce_prints_json(capsys) -> None:
+    rc = cli.main(["reproduce", "R3", "--json", "--quick"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert out["id"] == "R3" and out["passed"] is True
+    assert out["metrics"]["slope"] == pytest.approx(100.0, rel=0.03)
+
+
+def test_paths_have_the_thesis_shapes() -> None:
+    c = experiments.circle_path(2 * np.pi)
+    np.testing.assert_allclose(np.linalg.norm(c - [0.0, 0.06], axis=1), 0.02, rtol=1e-12)
+    r = experiments.rectangle_path(8.0, 1.0)
+    assert r[:, 0].min() == pytest.approx(-0.02) and r[:, 1].max() == pytest.approx(0.075, abs=1e-4)
+    step = np.linalg.norm(np.diff(r, axis=0), axis=1)
+    assert step.max() < 2.5 * np.median(step)  # constant speed, no jumps
