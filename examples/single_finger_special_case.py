@@ -1,0 +1,28 @@
+"""R6: The tau* special case: stuck on the theta2 < 0 branch without it, recovered with it.
+
+    python examples/single_finger_special_case.py [--plot FILE] [--quick]
+
+Runs the registered result (the same function as ``qddhand reproduce R6`` and the test),
+prints its measured metrics and whether they meet the SPEC's criteria, and writes its figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from qddhand import results
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plot", default="single_finger_special_case.png", help="figure file (PNG)")
+    ap.add_argument("--quick", action="store_true", help="shorter run")
+    args = ap.parse_args()
+    res = results.get("R6")(plot=args.plot, quick=args.quick)
+    print(json.dumps(res.to_json(), indent=2))
+    print("R6", "PASS" if res.passed else "FAIL", "- figure:", res.plot)
+
+
+if __name__ == "__main__":
+    main()
