@@ -371,14 +371,28 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
     pts = fk.sample_workspace(n, n)
     left = frame.to_hand("left", pts)
     right = frame.to_hand("right", pts)
-    # Overlap: cells of a 2 mm grid that both clouds reach.
-    cell = 0.002
-    cells = lambda p: set(map(tuple, np.floor(p / cell).astype(int)))
-    cl, cr = cells(left), cells(right)
-    shared = cl & cr
-    area_shared = len(shared) * cell * cell
-    area_left = len(cl) * cell * cell
-    passed = bool(area_shared > 0.0 and len(shared) >= 25)
+    # Overlap: points of a regular hand-frame grid that both fingers reach inside their joint
+    # limits (the core's inverse kinematics decides), so the area does not depend on sampling.
+    cell = 0.004 if quick else 0.002
+    span = cfg.finger.l1 + cfg.finger.l2
+    xs = np.arange(-0.5 * cfg.hand.base_spacing - span, 0.5 * cfg.hand.base_spacing + span, cell)
+    ys = np.arange(cfg.hand.base_height - span, cfg.hand.base_height + span, cell)
+    grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+
+    def reach(side: str) -> np.ndarray:
+        ok = np.zeros(len(grid), dtype=bool)
+        for i, p in enumerate(frame.to_finger(side, grid)):
+            try:
+                fk.inverse(p)
+                ok[i] = True
+            except ValueError:
+                pass
+        return ok
+
+    in_left, in_right = reach("left"), reach("right")
+    area_left = float(in_left.sum()) * cell * cell
+    area_shared = float((in_left & in_right).sum()) * cell * cell
+    passed = bool(area_shared > 0.0 and (in_left & in_right).sum() >= 25)
     if plot:
         fig, ax = plots.figure(size=(6.0, 5.0))
         a = ax[0, 0]
@@ -395,5 +409,5 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
         a.set_title(f"R16: workspaces, shared {area_shared * 1e4:.1f} cm^2")
         plots.save(fig, plot)
     return Result("R16", passed, {"shared_area_m2": area_shared, "left_area_m2": area_left,
-                                  "shared_fraction": area_shared / area_left, "samples": int(len(pts))},
+                                  "shared_fraction": area_shared / area_left, "grid_cell_m": cell},
                   criteria="the two workspaces overlap (shared area > 0)", plot=plot)
