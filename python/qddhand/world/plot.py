@@ -14,6 +14,10 @@ import numpy as np
 __all__ = ["draw_world"]
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
 def _hull(points: np.ndarray) -> np.ndarray:
     """Convex hull (monotone chain) of (n, 2) points, counter-clockwise."""
     pts = np.unique(np.round(points, 9), axis=0)
@@ -24,7 +28,7 @@ def _hull(points: np.ndarray) -> np.ndarray:
     def half(seq: np.ndarray) -> list:
         out: list = []
         for p in seq:
-            while len(out) >= 2 and np.cross(out[-1] - out[-2], p - out[-2]) <= 0:
+            while len(out) >= 2 and _cross(out[-1] - out[-2], p - out[-2]) <= 0:
                 out.pop()
             out.append(p)
         return out

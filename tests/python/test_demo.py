@@ -1,0 +1,13 @@
+"""The main demo: `qddhand demo --plot grasp.png` grasps and lifts a ball and draws it."""
+
+from qddhand import cli, demo
+
+
+def test_demo_holds_the_ball_and_writes_a_picture(tmp_path, capsys):
+    path = tmp_path / "grasp.png"
+    assert cli.main(["demo", "--plot", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "held: yes" in out and "peak contact force" in out
+    assert path.stat().st_size > 20_000  # a real figure, not an empty canvas
+    facts = demo.run_demo(None, quiet=True)
+    assert facts["held"] and facts["lift_mm"] > 25 and abs(facts["ball_slip_mm"]) < 3

@@ -1,0 +1,68 @@
+"""Results R7-R15 in the MuJoCo world (quick runs): each passes its SPEC criterion, and the
+metrics behind the verdict say what the criterion says."""
+
+import json
+
+import pytest
+
+from qddhand import cli, results
+
+
+def _run(rid):
+    res = results.get(rid)(quick=True)
+    assert res.passed, f"{rid}: {res.metrics}"
+    return res.metrics
+
+
+def test_r7_objects_held_by_friction():
+    m = _run("R7")
+    for name in ("ball", "box"):
+        assert m[name]["held"] and abs(m[name]["shift_mm"]) <= m[name]["sag_tolerance_mm"]
+
+
+def test_r8_force_limit_keeps_fragile_objects_whole_and_matters():
+    m = _run("R8")
+    for name in ("chip", "egg"):
+        assert m[name]["peak_force_n"] <= m[name]["limit_n"] + m[name]["friction_tolerance_n"]
+        assert not m[name]["broken"]
+        assert m[name]["unlimited_broken"]  # the same grasp without the limit breaks it
+        assert m[name]["unlimited_peak_force_n"] > m[name]["break_force_n"]
+
+
+def test_r9_form_closure_holds_beyond_friction():
+    m = _run("R9")
+    assert min(abs(p[0]) + abs(p[1]) for p in m["pulls_n"]) > m["friction_could_hold_n"]
+    assert m["max_move_mm"] < 10.0
+
+
+def test_r10_pliers_wrench():
+    assert _run("R10")["kept_throughout"]
+
+
+def test_r11_smack_and_snatch():
+    m = _run("R11")
+    balls = [v for k, v in m.items() if k.startswith("ball")]
+    assert len(balls) >= 2 and all(v["held"] and v["fired_before_bottom"] for v in balls)
+    assert all(not v["broken"] for k, v in m.items() if k.startswith("egg"))
+
+
+def test_r12_ball_rotates_and_translates():
+    m = _run("R12")
+    rot = [v for k, v in m.items() if k.startswith("rotate")]
+    assert rot and all(v["ratio"] > 0.5 for v in rot)
+
+
+def test_r13_cylinder_turns():
+    m = _run("R13")
+    assert abs(m["screwdriver"]["turn_rad"]) > 0.2
+
+
+def test_r14_pencil_slides_against_the_palm():
+    m = _run("R14")
+    assert m["slide_mm"] > 3.0 and m["held"]
+
+
+def test_cli_reproduce_json(capsys):
+    rc = cli.main(["reproduce", "R7", "--json", "--quick"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["id"] == "R7" and out["passed"] is True

@@ -1,0 +1,146 @@
+"""The MuJoCo world: model generated from the hand description, frames, contacts, events."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import qddhand as qh
+from qddhand.world import MujocoBackend, Table, ball, box, build_mjcf, egg, objects as ob
+
+CFG = qh.HandConfig.thesis()
+
+
+class ZeroDrive:
+    """A drive that applies no torque (the fingers are limp): isolates the world's physics."""
+
+    foc_period = 2e-4
+    impedance_period = 1e-3
+
+    def __init__(self, config, side, seed):
+        self.state = {"ticks": 0}
+
+    def advance(self, theta, theta_dot, dt):
+        return np.zeros(2)
+
+    def joint_impedance(self, *a):
+        pass
+
+    cartesian_impedance = idle = arm_trigger = joint_impedance
+
+
+def _tip_hand(backend, side):
+    p = backend.data.site(f"{side}_tip").xpos
+    return backend.to_hand([p[0], p[2]])
+
+
+def test_model_follows_the_hand_description():
+    cfg = CFG.copy()
+    cfg.finger.l1 = 0.06
+    cfg.finger.link1_mass = 0.03
+    cfg.motor.rotor_inertia = 4e-5
+    m = mujoco.MjModel.from_xml_string(build_mjcf(cfg))
+    tr = qh.core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
+    arm = np.diag(np.asarray(tr.reflected_inertia(cfg.motor.rotor_inertia)))
+    for side in ("left", "right"):
+        j1, j2 = m.joint(f"{side}_j1"), m.joint(f"{side}_j2")
+        assert m.dof_armature[j1.dofadr[0]] == pytest.approx(arm[0])
+        assert m.dof_armature[j2.dofadr[0]] == pytest.approx(arm[1])
+        assert m.jnt_range[j1.id] == pytest.approx([cfg.finger.theta1_min, cfg.finger.theta1_max])
+        assert m.jnt_range[j2.id] == pytest.approx([cfg.finger.theta2_min, cfg.finger.theta2_max])
+        assert m.dof_damping[j1.dofadr[0]] == pytest.approx(cfg.finger.joint_friction)
+        assert m.body(f"{side}_link2").pos[0] == pytest.approx(0.06)
+        assert m.body(f"{side}_link1").mass[0] == pytest.approx(0.03)
+
+
+@pytest.mark.parametrize("phi", [math.pi, 0.0, 1.0])
+def test_fingertips_sit_where_the_kinematics_put_them(phi):
+    th = {"left": [0.7, 0.9], "right": [1.3, 0.4]}
+    b = MujocoBackend(CFG, [], theta0=[th["left"], th["right"]], hand_pose=(0.1, 0.3, phi),
+                      drive_factory=ZeroDrive)
+    frame = qh.core.HandFrame(CFG.hand.base_spacing, CFG.hand.base_height)
+    finger = qh.core.Finger2R(CFG.finger.l1, CFG.finger.l2, [0, -1.5], [3, 2.3])
+    for side in ("left", "right"):
+        expect = frame.to_hand(side, finger.forward(th[side]))
+        assert _tip_hand(b, side) == pytest.approx(expect, abs=1e-9)
+
+
+def test_ball_at_rest_on_the_table_carries_its_weight():
+    o = ball(0.02, 0.05).at(0.0, 0.15)
+    b = MujocoBackend(CFG, [o], table=Table(0.0, -0.05, 0.05), hand_pose=(0.0, 0.2, math.pi),
+                      drive_factory=ZeroDrive)
+    b.step(600)
+    pos, _ = b.object_pose("ball")
+    assert pos[2] == pytest.approx(0.02, abs=1e-3)  # resting on the top (soft contact: < 1 mm)
+    assert b.contact_force("ball")["table"] == pytest.approx(0.05 * 9.81, rel=0.02)
+
+
+def test_applied_wrench_accelerates_a_free_object_by_newton():
+    b = MujocoBackend(CFG, [box(mass=0.04).at(0.0, 0.3)], gravity=0.0, drive_factory=ZeroDrive)
+    v0 = b.object_pose_hand("box")[:2]
+    b.apply_wrench("box", [1.0, 0.5], 0.0, 0.1)
+    b.step(100)
+    moved = b.object_pose_hand("box")[:2] - v0
+    # x = F t^2 / (2 m): 1 N for 0.1 s on 40 g -> 125 mm along X, 62.5 mm along Y.
+    assert moved == pytest.approx([0.125, 0.0625], rel=0.03)
+
+
+def test_hand_base_follows_move_hand():
+    b = MujocoBackend(CFG, [], drive_factory=ZeroDrive)
+    p0 = b.hand_pose
+    b.move_hand(0.01, 0.03, 0.3)
+    b.step(500)
+    assert b.hand_pose - p0 == pytest.approx([0.01, 0.03, 0.0], abs=5e-4)
+    assert not b.moving()
+
+
+def test_fragile_object_records_a_break_event_with_its_peak_force():
+    e = egg(break_force=1.0).at(0.0, 0.12)
+    hand = qh.Hand.simulated(world="mujoco", objects=[e], table=Table(0.0, -0.01, 0.01),
+                             hand_pose=(0.0, 0.142, math.pi))
+    frame = qh.core.HandFrame(CFG.hand.base_spacing, CFG.hand.base_height)
+    for f, sx in zip(hand.fingers, (-1, 1)):
+        f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.01, 0.12]), 400, 6)
+    hand.run(0.6)
+    b = hand.backend
+    assert b.broken("egg")
+    ev = [x for x in b.events if x["object"] == "egg"]
+    assert len(ev) == 1 and ev[0]["kind"] == "break" and ev[0]["force"] > 1.0
+    assert ev[0]["by"] in ("left", "right")
+    assert b.peak_force["egg"] >= ev[0]["force"] - 1e-9
+
+
+def test_same_seed_same_run_and_the_hand_api_works():
+    def run(seed):
+        hand = qh.Hand.simulated(world="mujoco", objects=[ball().at(0.0, 0.3)], seed=seed)
+        hand.left.cartesian_impedance([0.01, 0.08], 300, 4)
+        hand.right.joint_impedance([1.0, 1.0], 1.0, 0.03)
+        with hand.record() as rec:
+            hand.run(0.2)
+        return hand, rec.data
+
+    h1, d1 = run(3)
+    h2, d2 = run(3)
+    assert np.array_equal(d1["left.theta"], d2["left.theta"])
+    assert len(d1["t"]) == 200 and d1["t"][-1] == pytest.approx(0.2)
+    s = h1.left.state
+    assert isinstance(s, qh.FingerState) and s.x == pytest.approx([0.01, 0.08], abs=0.01)
+    assert h1.right.state.theta == pytest.approx([1.0, 1.0], abs=0.05)
+    assert "tip_force" in s.extra and "ball.pose" in d1
+
+
+def test_bad_input_is_refused_naming_the_argument():
+    with pytest.raises(ValueError, match="mass"):
+        ob.WorldObject("x", "sphere", (0.01,), -1.0)
+    with pytest.raises(ValueError, match="kind"):
+        ob.WorldObject("x", "blob", (0.01,), 1.0)
+    with pytest.raises(ValueError, match="names"):
+        build_mjcf(CFG, [ball(), ball()])
+    with pytest.raises(ValueError, match="foc_periods_per_step"):
+        MujocoBackend(CFG, [], foc_periods_per_step=2, drive_factory=ZeroDrive)
+    with pytest.raises(TypeError, match="objects"):
+        qh.Hand.simulated(world="mujoco", objects=["ball"])
+    b = MujocoBackend(CFG, [ball()], drive_factory=ZeroDrive)
+    with pytest.raises(ValueError, match="name"):
+        b.object_pose("nothing")
