@@ -15,7 +15,7 @@
 namespace qdd::sim {
 
 //! A small deterministic generator (splitmix64 seeding xoshiro256+), identical on every
-//! platform, with Box-Muller normals: the plant's noise depends only on the seed.
+//! platform, with polar-method normals: the plant's noise depends only on the seed.
 class Rng {
  public:
   explicit Rng(std::uint64_t seed = 0) { seed_with(seed); }
@@ -30,18 +30,22 @@ class Rng {
     const std::uint64_t r = next();
     return (static_cast<double>(r >> 11) + 0.5) * (1.0 / 9007199254740992.0);
   }
-  //! Standard normal.
+  //! Standard normal (Marsaglia's polar method: no trigonometry, two per accepted pair).
   double normal() {
     if (has_spare_) {
       has_spare_ = false;
       return spare_;
     }
-    const double u1 = uniform(), u2 = uniform();
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    const double a = 2.0 * kPi<double> * u2;
-    spare_ = r * std::sin(a);
+    double u, v, s;
+    do {
+      u = 2.0 * uniform() - 1.0;
+      v = 2.0 * uniform() - 1.0;
+      s = u * u + v * v;
+    } while (s >= 1.0 || s == 0.0);
+    const double f = std::sqrt(-2.0 * std::log(s) / s);
+    spare_ = v * f;
     has_spare_ = true;
-    return r * std::cos(a);
+    return u * f;
   }
 
  private:
