@@ -482,13 +482,14 @@ def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: flo
 def pick_coin(hand: Hand, *, press: float = 0.004, slide: float = 0.04, stiffness: Any = (300.0, 300.0),
               damping: Any = (5.0, 5.0), seconds: float = 1.5, obj: Optional[str] = None,
               coin_center: Any = None, coin_radius: float = 0.012, coin_half_thickness: float = 0.000875,
-              catch: Any = None) -> GraspResult:
+              catch: Any = None, retreat: float = 0.03) -> GraspResult:
     """Picking a coin off a table edge (thesis section 4.6). The hand is turned so that the
     right finger's X points at the table top: the right fingertip presses the coin with a
     constant force (its set point ``press`` (m) below the coin's top face, along X) while its
     set point slides ``slide`` (m) toward the palm (-Y), over the table edge; the left finger
     waits below the edge at ``catch`` (hand frame) and closes on the coin as it comes off, so
-    the coin ends pinched between the fingertips."""
+    the coin ends pinched between the fingertips; then the hand backs away ``retreat`` (m) from
+    the table (world backends; elsewhere the arm does)."""
     world = _world(hand, obj)
     tracker = _Tracker(hand)
     t0 = hand.t
@@ -511,9 +512,14 @@ def pick_coin(hand: Hand, *, press: float = 0.004, slide: float = 0.04, stiffnes
                 damping, None, tracker)
         # Close the left finger up against the coin's lower face (pinch).
         end_r = top - [0, slide]
-        pinch_l = np.array([end_r[0] - TIP_RADIUS + 0.006, end_r[1]])
+        pinch_l = np.array([end_r[0] - 2 * TIP_RADIUS - 2 * coin_half_thickness + press, end_r[1]])
         _stream(hand, lambda s: (_lerp(catch_pt, pinch_l, s), end_r), 0.6, stiffness, damping, None, tracker)
         _hold(hand, 0.3, tracker)
+        b = hand.backend
+        if retreat > 0 and hasattr(b, "move_hand"):  # take it away from the table (toward the palm)
+            phi = float(b.hand_pose[2])
+            b.move_hand(-retreat * math.sin(phi), -retreat * math.cos(phi), 0.5)
+            _hold(hand, 0.7, tracker)
     tips = _tips_hand(hand)
     res = GraspResult("pick_coin", None, None, tracker.peak, None, None, False, duration=hand.t - t0)
     if world is not None:

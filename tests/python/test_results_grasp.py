@@ -66,3 +66,10 @@ def test_cli_reproduce_json(capsys):
     rc = cli.main(["reproduce", "R7", "--json", "--quick"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["id"] == "R7" and out["passed"] is True
+
+
+def test_r15_coin_ends_between_the_fingertips():
+    m = _run("R15")
+    case = m["wait_15mm_below"]
+    assert case["held"] and case["between_tips"] and case["table_force_n"] == 0.0
+    assert case["left_force_n"] > 0.0 and case["right_force_n"] > 0.0

@@ -474,3 +474,58 @@ def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
                            [(t, res.data["pencil.pose"][:, 1] * 1e3 - yc * 1e3, "pencil Y change (mm)"),
                             (t, res.data["pencil.force"][:, 2], "palm force (N)")], "", ylim=(200, -10))
     return out
+
+
+# ------------------------------------------------------------------------------------------ R15
+def _coin_hand(edge: float, wait_x: float, config: HandConfig) -> Hand:
+    """The hand turned a quarter turn (phi = -pi/2: hand X up, fingers toward -x) beside a table
+    whose top is level with the hand frame's origin: the right finger above the top, the left
+    one below it, past the edge at hand Y = ``edge`` (m)."""
+    finger = _core.Finger2R(config.finger.l1, config.finger.l2,
+                            [config.finger.theta1_min, config.finger.theta2_min],
+                            [config.finger.theta1_max, config.finger.theta2_max])
+    frame = _core.HandFrame(config.hand.base_spacing, config.hand.base_height)
+    c = ob.coin(friction=0.9)  # a rubber fingertip on the coin; the table top decides the rest
+    y0 = 0.115
+    start_r = [2 * c.size[0] + TIP_RADIUS + 0.003, y0]
+    th = [list(finger.inverse(frame.to_finger("left", [wait_x, 0.09]))),
+          _ik_elbow_out(config, *frame.to_finger("right", start_r))]
+    height = 0.2
+    return make_hand([c.at(c.size[0], y0)], config=config, table=Table(height, -0.3, -edge, friction=0.3),
+                     height=height, phi=-math.pi / 2, theta0=th)
+
+
+@register("R15")
+def run_r15(plot: Optional[str] = None, quick: bool = False) -> Result:
+    """Picking a coin off a table edge: the upper fingertip presses the coin onto the table with
+    a constant force (its set point below the coin's face) and drags it over the edge; the lower
+    fingertip, waiting below the edge, closes on it; the hand backs away with the coin pinched.
+    The pressing finger runs elbow-out (special case off) so it can reach toward the palm."""
+    cfg = HandConfig.thesis()
+    cfg.control.special_case = 0
+    metrics: Dict[str, Any] = {}
+    ok = True
+    shown = None
+    for wait_x in ([-0.015] if quick else [-0.015, -0.012]):
+        h = _coin_hand(0.105, wait_x, cfg)
+        res = grasps.pick_coin(h, obj="coin", slide=0.023, catch=[wait_x, 0.09])
+        m = dict(res.metrics)
+        good = bool(res.held and m["between"])
+        metrics[f"wait_{-wait_x * 1e3:.0f}mm_below"] = {
+            "held": res.held, "between_tips": m["between"], "left_force_n": m["left_force"],
+            "right_force_n": m["right_force"], "table_force_n": m["table_force"],
+            "coin_moved_mm": (res.object_shift[:2] * 1e3).tolist(), "peak_force_n": res.peak_force}
+        ok &= good
+        shown = shown or (h, res)
+    metrics["branch"] = "pressing finger elbow-out, special_case=0"
+    out = Result("R15", ok, metrics, "after the hand backs away the coin is pinched by both fingertips, "
+                 "between them, off the table")
+    if plot and shown:
+        h, res = shown
+        t = res.data["t"]
+        out.plot = _figure(h, res.data, "R15 picking a coin off a table edge (hand turned: X up)", plot,
+                           [(t, res.data["coin.force"][:, 0], "left (lower) tip force (N)"),
+                            (t, res.data["coin.force"][:, 1], "right (upper) tip force (N)"),
+                            (t, res.data["coin.force"][:, 3], "table force (N)")], "force (N)",
+                           ylim=(180, -10))
+    return out

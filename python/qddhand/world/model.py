@@ -52,7 +52,9 @@ class Table:
     top: float = 0.0
     x_min: float = -0.3
     x_max: float = 0.3
-    friction: Optional[float] = None  #: None: config.contact.friction
+    #: Coulomb friction of the top; it decides every contact with the table (None:
+    #: config.contact.friction)
+    friction: Optional[float] = None
 
     def __post_init__(self) -> None:
         for name in ("top", "x_min", "x_max"):
@@ -198,7 +200,7 @@ def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
         cx, hx = (table.x_min + table.x_max) / 2, (table.x_max - table.x_min) / 2
         table_xml = f"""
     <body name="table" mocap="true" pos="{_v(cx, 0, table.top)}">
-      <geom name="table" type="box" size="{_v(hx, 0.15, 0.02)}" pos="0 0 -0.02"
+      <geom name="table" type="box" size="{_v(hx, 0.15, 0.02)}" pos="0 0 -0.02" priority="1"
             friction="{mu:.9g} 0.005 0.0001" rgba="0.55 0.45 0.35 1"/>
     </body>"""
     exclude = "\n".join(f'<exclude body1="hand" body2="{sd}_link1"/>' for sd in _SIDES)
