@@ -30,8 +30,8 @@ def main() -> None:
         path = np.c_[0.02 * np.cos(t), 0.02 * np.sin(t) + 0.06]  # m, finger frame
         finger = hand.left
         hand.backend.set_joint_angles(0, qh.core.Finger2R().inverse(path[0]))  # start on the path
-        finger.cartesian_impedance(path[0], stiffness=args.stiffness, damping=args.damping)
-        hand.backend.set_trajectory(0, path)  # one x_d per 1 kHz period, followed in C++
+        # One x_d per 1 kHz period; the simulated hand follows it in C++.
+        finger.follow(path, stiffness=args.stiffness, damping=args.damping)
         with hand.record() as rec:
             hand.run(args.seconds)
     x = rec.data["left.x"]  # measured by the encoders

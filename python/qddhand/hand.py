@@ -122,6 +122,7 @@ class Finger:
         self._hand._backend.set_joint_impedance(
             self._side, _pair(theta_d, "theta_d"), _pair(stiffness, "stiffness", non_negative=True),
             _pair(damping, "damping", non_negative=True))
+        self._hand._paths.pop(self._side, None)
 
     def cartesian_impedance(self, x_d: Any, stiffness: Any, damping: Any,
                             force_limit: Any = None) -> None:
@@ -135,10 +136,35 @@ class Finger:
         self._hand._backend.set_cartesian_impedance(
             self._side, _pair(x_d, "x_d"), _pair(stiffness, "stiffness", non_negative=True),
             _pair(damping, "damping", non_negative=True), fl)
+        self._hand._paths.pop(self._side, None)
 
     def idle(self) -> None:
         """Zero current: the finger goes limp."""
+        self._hand._paths.pop(self._side, None)
         self._hand._backend.set_idle(self._side)
+
+    def follow(self, x_d: Any, stiffness: Any, damping: Any, force_limit: Any = None) -> int:
+        """Cartesian impedance along a path: one desired fingertip position (m, finger frame)
+        per impedance period, shape (N, 2), consumed by the next N periods of
+        :meth:`Hand.step` / :meth:`Hand.run`. Backends that can follow a path themselves (the
+        simulated hand: in C++) get it whole; others get one command per period. Returns N.
+        """
+        path = np.asarray(x_d, dtype=float)
+        if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0:
+            raise ValueError(f"x_d: expected shape (N, 2) with N >= 1 (m), got {path.shape}")
+        if not np.isfinite(path).all():
+            raise ValueError("x_d: must be finite")
+        self.cartesian_impedance(path[0], stiffness, damping, force_limit)
+        backend = self._hand._backend
+        if hasattr(backend, "set_trajectory"):
+            backend.set_trajectory(self._side, path)
+            self._hand._paths.pop(self._side, None)
+        else:
+            fl = np.array([np.inf, np.inf]) if force_limit is None else _pair(
+                force_limit, "force_limit", non_negative=True, allow_inf=True)
+            self._hand._paths[self._side] = [path, 0, _pair(stiffness, "stiffness"),
+                                             _pair(damping, "damping"), fl]
+        return len(path)
 
     def arm_trigger(self, displacement: float, x_d: Any, stiffness: Any, damping: Any,
                     force_limit: Any = None) -> None:
@@ -187,6 +213,9 @@ class Hand:
     def __init__(self, backend: Backend):
         self._backend = backend
         self.fingers: Tuple[Finger, Finger] = (Finger(self, 0), Finger(self, 1))
+        # Paths fed one period at a time (backends without set_trajectory): side -> [path,
+        # next row, stiffness, damping, force limit].
+        self._paths: Dict[int, list] = {}
 
     @classmethod
     def simulated(cls, config: Optional[HandConfig] = None, *, world: str = "internal",
@@ -248,7 +277,24 @@ class Hand:
 
     def step(self) -> None:
         """Advance one impedance period."""
-        self._backend.step(1)
+        if self._paths:
+            self._step_paths(1)
+        else:
+            self._backend.step(1)
+
+    def _step_paths(self, periods: int) -> None:
+        """Periods with per-period path commands from :meth:`Finger.follow`."""
+        for _ in range(periods):
+            if not self._paths:
+                self._backend.step(1)
+                continue
+            for side, p in list(self._paths.items()):
+                path, i, k, b, fl = p
+                self._backend.set_cartesian_impedance(side, path[i], k, b, fl)
+                p[1] = i + 1
+                if p[1] >= len(path):
+                    del self._paths[side]
+            self._backend.step(1)
 
     def run(self, seconds: float) -> None:
         """Advance ``seconds`` (rounded to whole periods). Simulation: as fast as it computes;
@@ -257,7 +303,9 @@ class Hand:
         if not np.isfinite(s) or s < 0:
             raise ValueError(f"seconds: must be finite and >= 0, got {seconds!r}")
         n = int(round(s / self.period))
-        if n:
+        if n and self._paths:
+            self._step_paths(n)
+        elif n:
             self._backend.step(n)
 
     def record(self) -> Recording:

@@ -91,3 +91,37 @@ def test_config_from_toml_reaches_the_plant(tmp_path) -> None:
         assert hand.period == pytest.approx(2e-3)
         hand.run(0.1)
         assert hand.t == pytest.approx(0.1, abs=1e-9)
+
+
+class _NoTrajectory:
+    """A backend proxy without set_trajectory: Hand.follow must feed the path per period."""
+
+    def __init__(self, inner):
+        self._inner = inner
+        self.config, self.period = inner.config, inner.period
+
+    def __getattr__(self, name):
+        if name == "set_trajectory":
+            raise AttributeError(name)
+        return getattr(self._inner, name)
+
+
+def test_follow_is_the_same_in_cpp_and_fed_per_period() -> None:
+    from qddhand.sim import SimBackend
+
+    t = np.arange(400) * 1e-3
+    path = np.c_[0.02 * np.cos(t), 0.02 * np.sin(t) + 0.06]
+    runs = []
+    for wrap in (False, True):
+        be = SimBackend(qh.HandConfig.thesis(), 2)
+        hand = qh.Hand(_NoTrajectory(be) if wrap else be)
+        assert hand.left.follow(path, stiffness=300, damping=2) == len(path)
+        with hand.record() as rec:
+            hand.run(0.5)  # 400 path periods, then 100 holding the last point
+        runs.append(rec.data)
+    np.testing.assert_array_equal(runs[0]["left.x_desired"], runs[1]["left.x_desired"])
+    np.testing.assert_array_equal(runs[0]["left.x"], runs[1]["left.x"])
+    np.testing.assert_allclose(runs[0]["left.x_desired"][:400], path)
+    np.testing.assert_allclose(runs[0]["left.x_desired"][-1], path[-1])
+    with pytest.raises(ValueError, match="x_d"):
+        hand.left.follow(np.zeros((3, 3)), 100, 1)
