@@ -241,3 +241,16 @@ TEST(Trajectory, RejectsBadSegmentsAndOverflow) {
   EXPECT_EQ(player.start(qdd::Vec2<float>(0, 0), false), Status::kOk);
   EXPECT_EQ(player.append(s), Status::kWrongMode);
 }
+
+TEST(Trajectory, TinySegmentsAreRefusedAndSamplingIsBounded) {
+  // Found by the fuzzer: a looping ring of 1e-38 s segments spun forever in one sample().
+  qdd::TrajectoryPlayer<float, 4> player;
+  qdd::TrajectorySegment<float> s;
+  s.duration = 1e-38f;
+  EXPECT_EQ(player.append(s), Status::kOutOfRange);
+  s.duration = static_cast<float>(qdd::kMinSegmentDuration);
+  for (int i = 0; i < 4; ++i) ASSERT_EQ(player.append(s), Status::kOk);
+  ASSERT_EQ(player.start(qdd::Vec2<float>(0, 0), true), Status::kOk);
+  for (int i = 0; i < 100; ++i) player.sample(1.0f);  // returns: at most two passes per call
+  EXPECT_TRUE(player.running());
+}

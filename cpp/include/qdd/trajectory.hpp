@@ -18,6 +18,10 @@ enum class TrajectorySegmentKind : std::uint8_t {
   kCircle = 2,  //!< arc about centre `point`, radius, from angle0 to angle1 at constant rate
 };
 
+//! Shortest accepted segment (s): keeps the per-period work bounded (found by fuzzing: a
+//! looping ring of 1e-38 s segments would spin forever inside one impedance period).
+constexpr double kMinSegmentDuration = 1e-4;
+
 //! One segment.
 template <class T>
 struct TrajectorySegment {
@@ -34,6 +38,7 @@ struct TrajectorySegment {
       return Status::kNotFinite;
     const Status s = check_positive(duration);
     if (s != Status::kOk) return s;
+    if (duration < T(kMinSegmentDuration)) return Status::kOutOfRange;
     if (kind == TrajectorySegmentKind::kCircle) return check_positive(radius);
     if (kind != TrajectorySegmentKind::kHold && kind != TrajectorySegmentKind::kLine)
       return Status::kOutOfRange;
@@ -99,7 +104,12 @@ class TrajectoryPlayer {
   Vec2<T> sample(T dt) {
     if (!running_) return current_;
     t_ += dt;
-    while (running_ && t_ >= segments_[index_].duration) {
+    // Bounded: at most two passes over the ring per sample, whatever dt is.
+    for (std::size_t guard = 0; running_ && t_ >= segments_[index_].duration; ++guard) {
+      if (guard > 2 * Capacity + 2) {
+        t_ = T(0);
+        break;
+      }
       t_ -= segments_[index_].duration;
       segment_start_ = segments_[index_].end(segment_start_);
       if (++index_ >= count_) {
