@@ -174,3 +174,27 @@ def test_finger_drive_contract_for_world_simulators() -> None:
         _core.FingerDrive(cfg, "middle", 0)
     with pytest.raises(ValueError, match="dt"):
         d.advance([1.4, 0.9], [0.0, 0.0], 0.0)
+
+
+def test_sub_step_is_converged() -> None:
+    # The default sub-step (2 per FOC period, 100 us against L/R = 0.4 ms, exact exponential
+    # for the currents) against a four times finer one: the same motion to a small fraction of
+    # the tracking error, so results do not depend on the integrator.
+    runs = {}
+    for sub in (2, 8):
+        be = SimBackend(qh.HandConfig.thesis(), 0, substeps=sub, sensor_noise=False)
+        t = np.arange(1500) * 1e-3
+        path = np.c_[0.02 * np.cos(2 * t), 0.02 * np.sin(2 * t) + 0.06]
+        be.set_joint_angles(0, _core.Finger2R().inverse(path[0]))
+        be.set_cartesian_impedance(0, path[0], pair(500), pair(2), INF2)
+        be.set_trajectory(0, path)
+        be.start_recording(1500)
+        be.step(1500)
+        runs[sub] = be.stop_recording()
+    err = {k: np.linalg.norm(r["left.x"] - r["left.x_desired"], axis=1) for k, r in runs.items()}
+    # Stick-slip makes single instants sensitive, so compare the motion on average and the
+    # error statistics the results use.
+    diff = np.linalg.norm(runs[2]["left.x_true"] - runs[8]["left.x_true"], axis=1).mean()
+    assert diff < 0.1 * err[8].mean()
+    assert err[2].mean() == pytest.approx(err[8].mean(), rel=0.03)
+    assert err[2].max() == pytest.approx(err[8].max(), rel=0.03)
