@@ -14,7 +14,18 @@ the Hand API, the configuration file format, the command line and the pytest plu
 from . import _core as core
 from .config import HandConfig
 from .hand import Finger, FingerState, Hand, Recording
+from . import grasps
 
 __version__ = core.__version__
 
-__all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "__version__"]
+__all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "grasps", "world",
+           "__version__"]
+
+
+def __getattr__(name: str):
+    # qh.world (objects, Table, MujocoBackend) is imported on first use: it loads MuJoCo.
+    if name == "world":
+        import importlib
+
+        return importlib.import_module(".world", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
