@@ -154,8 +154,9 @@ def _finish(name: str, hand: Hand, world: Any, obj: Optional[str], tracker: _Tra
     tips = _tips_hand(hand)
     gap = float(tips[1, 0] - tips[0, 0])
     # The object keeps the tips apart: their gap stays wider than the set points' gap by more
-    # than half the commanded squeeze.
-    blocked = gap > setpoint_gap + 0.5 * max(2 * w - setpoint_gap, 0.0) * 0.5
+    # than half of the squeeze (set points inside the object: surface gap 2 (w + r_tip)).
+    surface_gap = 2.0 * (w + TIP_RADIUS)
+    blocked = gap > setpoint_gap + 0.5 * max(surface_gap - setpoint_gap, 0.0)
     held: Optional[bool]
     shift = peak = broken = None
     events: List[Dict[str, Any]] = []

@@ -222,7 +222,15 @@ class MujocoBackend:
         rows, self._rows = self._rows or [], None
         if not rows:
             return {}
-        return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+        out: Dict[str, np.ndarray] = {}
+        for k, v in rows[0].items():
+            if isinstance(v, dict):  # a drive's state: its numeric entries, "<side>.<name>"
+                for name, x in v.items():
+                    if isinstance(x, (bool, int, float, np.ndarray, np.generic)):
+                        out[f"{k}.{name}"] = np.array([r[k][name] for r in rows], dtype=float)
+            else:
+                out[k] = np.array([r[k] for r in rows], dtype=float)
+        return out
 
     def time(self) -> float:
         return self._t
@@ -419,15 +427,13 @@ class MujocoBackend:
         return np.array([[c, -s], [s, c]])
 
     def _row(self) -> Dict[str, Any]:
-        row: Dict[str, Any] = {"t": self._t}
+        # Kept raw here (one per period, on the hot path); flattened in stop_recording.
+        d = self.data
+        row: Dict[str, Any] = {"t": self._t, "hand_pose": self._pose.copy()}
         for s, sd in enumerate(_SIDES):
-            st = self._drives[s].state
-            for k, v in st.items():
-                if isinstance(v, (bool, int, float, np.ndarray, list, tuple)):
-                    row[f"{sd}.{k}"] = np.asarray(v, dtype=float)
-            row[f"{sd}.theta_true"] = self.data.qpos[self._qadr[s]].copy()
+            row[sd] = self._drives[s].state
+            row[f"{sd}.theta_true"] = d.qpos[self._qadr[s]].copy()
             row[f"{sd}.tip_force"] = self._finger_vector(s, self._tip_force[s])
-        row["hand_pose"] = self._pose.copy()
         for k, name in enumerate(self._names):
             row[f"{name}.pose"] = self.object_pose_hand(name)
             row[f"{name}.force"] = self._force[k, :4].copy()
