@@ -470,9 +470,13 @@ def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
     out = Result("R14", ok, metrics, "the pencil slides > 3 mm relative to the fingertips and stays held")
     if plot:
         t = res.data["t"]
-        out.plot = _figure(h, res.data, "R14 pushing a pencil against the palm", plot,
-                           [(t, res.data["pencil.pose"][:, 1] * 1e3 - yc * 1e3, "pencil Y change (mm)"),
-                            (t, res.data["pencil.force"][:, 2], "palm force (N)")], "", ylim=(200, -10))
+        tip_y = 0.5 * (res.data["left.x"][:, 1] + res.data["right.x"][:, 1]) + cfg.hand.base_height
+        out.plot = _figure(h, res.data, "R14 pushing a pencil against the palm (X stiffness halved)", plot,
+                           [(t, (res.data["pencil.pose"][:, 1] - res.data["pencil.pose"][0, 1]) * 1e3,
+                             "pencil Y change (mm)"),
+                            (t, (tip_y - tip_y[0]) * 1e3, "fingertips' Y change (mm)"),
+                            (t, res.data["pencil.force"][:, 2], "palm force (N)")], "mm / N",
+                           ylim=(200, -10))
     return out
 
 
