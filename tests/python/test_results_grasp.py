@@ -23,7 +23,7 @@ def test_r7_objects_held_by_friction():
 def test_r8_force_limit_keeps_fragile_objects_whole_and_matters():
     m = _run("R8")
     for name in ("chip", "egg"):
-        assert m[name]["peak_force_n"] <= m[name]["limit_n"] + m[name]["friction_tolerance_n"]
+        assert m[name]["peak_force_n"] <= m[name]["limit_n"] + m[name]["tolerance_n"]
         assert not m[name]["broken"]
         assert m[name]["unlimited_broken"]  # the same grasp without the limit breaks it
         assert m[name]["unlimited_peak_force_n"] > m[name]["break_force_n"]

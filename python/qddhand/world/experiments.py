@@ -28,7 +28,7 @@ from ..results import Result, register
 from . import objects as ob
 from .model import TIP_RADIUS, Table
 
-__all__ = ["make_hand", "tip_friction_force", "GRASP_Y"]
+__all__ = ["make_hand", "tip_friction_force", "finger_weight_at_tip", "GRASP_Y"]
 
 GRASP_Y = 0.12  #: hand-frame Y of the fingertip grasp zone (m): near full reach, see above
 _DOWN = math.pi  #: hand pose angle with the fingers pointing down (grasping from overhead)
@@ -68,6 +68,20 @@ def tip_friction_force(config: HandConfig, x_finger: Sequence[float]) -> float:
             tau = g_inv.T @ np.array([s1 * fc, s2 * fc])
             best = max(best, abs(float(np.linalg.solve(j.T, tau)[0])))
     return best
+
+
+def finger_weight_at_tip(hand: Hand, side: int) -> float:
+    """|F_x| (N) the finger's own weight adds at its fingertip in its present pose: the links'
+    gravity torques (MuJoCo's bias forces with the finger at rest) through J^-T. The impedance
+    law neglects gravity (SPEC section 3), so a force-limited finger presses by this much more
+    or less than its limit."""
+    b = hand.backend
+    th = b.data.qpos[b._qadr[side]]
+    f = hand.config.finger
+    finger = _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
+    tau = b.data.qfrc_bias[b._dadr[side]]
+    j = np.asarray(finger.jacobian(list(th)), dtype=float)
+    return abs(float(np.linalg.solve(j.T, tau)[0]))
 
 
 def _figure(hand: Hand, data: Dict[str, np.ndarray], title: str, plot: str,
@@ -170,21 +184,23 @@ def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
             "left", [-(o.half_width + TIP_RADIUS), GRASP_Y])
         tol = tip_friction_force(cfg, x_tip)
         res = grasps.fragile_grasp(hand, (0.0, GRASP_Y), o.half_width, limit, obj=o.name)
+        tol += finger_weight_at_tip(hand, 0)
         hand2 = _on_stand(make(), GRASP_Y, half_h)
         raw = grasps.force_closure_grasp(hand2, (0.0, GRASP_Y), o.half_width, obj=o.name,
                                          depth=o.half_width + TIP_RADIUS - 0.002)
         within = res.peak_force <= limit + tol
         good = bool(within and not res.broken and res.held)
         must_break = name in ("chip", "egg")
-        metrics[name] = {"limit_n": limit, "peak_force_n": res.peak_force, "friction_tolerance_n": tol,
+        metrics[name] = {"limit_n": limit, "peak_force_n": res.peak_force, "tolerance_n": tol,
+                         "settled_force_n": float(np.mean(res.data[f"{o.name}.force"][-200:, :2])),
                          "broken": res.broken, "held": res.held,
                          "unlimited_peak_force_n": raw.peak_force, "unlimited_broken": raw.broken,
                          "break_force_n": o.break_force}
         ok &= good and (raw.broken or not must_break)
         if name == "egg" or shown is None:
             shown = (hand, res, name, limit, tol)
-    out = Result("R8", ok, metrics, "with the limit: peak <= limit + motor friction at the tip, not "
-                 "broken, held; without it the chip and the egg break")
+    out = Result("R8", ok, metrics, "with the limit: peak <= limit + (motor friction + finger weight) "
+                 "at the tip, not broken, held; without it the chip and the egg break")
     if plot and shown:
         hand, res, name, limit, tol = shown
         t, fl, fr = _obj_force(res.data, name)
