@@ -43,6 +43,7 @@ Status FingerApp::init(Hal* hal, const HandConfig<float>& config, std::uint8_t f
   handshaken_ = false;
   telemetry_divider_ = 0;
   telemetry_count_ = 0;
+  telemetry_due_ = false;
   last_rx_us_ = hal_->micros();
   return Status::kOk;
 }
@@ -101,8 +102,11 @@ void FingerApp::impedance_tick_checks() {
     if (outside) enter_safe_state(p::kFwFaultJointLimit);
   }
   if (telemetry_divider_ != 0 && ++telemetry_count_ >= telemetry_divider_) {
+    // Snapshot now, queue in poll() after the replies of this period: a reply never waits
+    // behind the telemetry frame of its own period (0.77 ms at 921600 baud).
     telemetry_count_ = 0;
-    send_telemetry();
+    fill_telemetry(&pending_telemetry_);
+    telemetry_due_ = true;
   }
 }
 
@@ -126,6 +130,10 @@ void FingerApp::poll() {
     const std::size_t n = hal_->serial_read(buf, sizeof(buf));
     if (n == 0) break;
     receive(buf, n);
+  }
+  if (telemetry_due_) {
+    telemetry_due_ = false;
+    send_telemetry();
   }
   flush();
 }
@@ -416,10 +424,8 @@ void FingerApp::fill_telemetry(p::Telemetry* t) const {
 }
 
 void FingerApp::send_telemetry() {
-  p::Telemetry t;
-  fill_telemetry(&t);
   const std::uint32_t dropped = counters_.tx_dropped;
-  reply_msg(p::MsgType::kTelemetry, tx_seq_++, t);
+  reply_msg(p::MsgType::kTelemetry, tx_seq_++, pending_telemetry_);
   if (counters_.tx_dropped == dropped) ++counters_.telemetry_sent;
 }
 

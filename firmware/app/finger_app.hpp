@@ -51,7 +51,8 @@ class FingerApp {
   void set_encoder_reference(const std::uint32_t raw[2], const Vec2<float>& q);
 
   //! One FOC period: sensors -> controller -> duties; every foc_ratio-th tick also samples the
-  //! trajectory, runs the watchdog and limit checks, and sends telemetry when due.
+  //! trajectory, runs the watchdog and limit checks, and snapshots telemetry when due (queued
+  //! by the next poll(), after that period's replies).
   void foc_tick();
   //! Reads whatever the HAL has received and serves complete frames; flushes queued output.
   void poll();
@@ -98,6 +99,8 @@ class FingerApp {
   std::uint32_t session_id_ = 0;
   std::uint32_t telemetry_divider_ = 0;
   std::uint32_t telemetry_count_ = 0;
+  protocol::Telemetry pending_telemetry_{};  // snapshot taken at the impedance tick
+  bool telemetry_due_ = false;               // queued by the next poll()
   std::uint16_t tx_seq_ = 0;
   std::uint16_t ack_seq_ = 0;
   std::uint8_t finger_id_ = 0;

@@ -215,10 +215,12 @@ class VirtualFinger final : public firmware::Hal {
     while (!stop_.load()) {
       pump_from_host();
       app_.foc_tick();
-      app_.poll();
       plant_.apply(duties_);
       plant_.advance(foc_dt);
       time_ += foc_dt;
+      // Serve what arrived during this period at its end (as the MCU's main loop would),
+      // so that replies leave in the same period.
+      app_.poll();
       pump_to_host(foc_dt);
       if (++tick % ratio == 0) publish();
       // Pace each FOC period against the wall clock; never try to catch up a long stall.

@@ -1,0 +1,163 @@
+"""Link benchmarks (``qddhand bench``): the binary protocol over the virtual hand at 921600 baud.
+
+Figures: ping and command round trips (median, p99), command -> first telemetry reflecting it,
+sustained telemetry rate per finger with both fingers streaming (and whether anything was
+lost), link utilisation, and bytes per command + telemetry cycle next to the same values in
+SimpleFOC's ASCII Commander / monitor format. Goals (issue 4): round trip <= 1 ms median,
+1 kHz telemetry per finger sustained with nothing lost.
+
+The virtual hand paces bytes at 10 bits per byte and runs the firmware against the wall clock,
+so the round trips include serialisation, the firmware's 5 kHz polling and the host's reader
+thread; a USB-UART bridge adds its own latency on real hardware (typically 1 ms per USB frame
+unless its latency timer is lowered).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Dict, List, Sequence
+
+import numpy as np
+
+from . import _core
+from .results import register_bench
+
+__all__ = ["link_bench", "simplefoc_ascii_bytes", "binary_cycle_bytes"]
+
+BAUD = 921600.0
+BYTES_PER_S = BAUD / 10.0  # 8N1
+
+
+def _ascii_number(v: float, decimals: int = 4) -> str:
+    """How Arduino's ``Serial.print(float, decimals)`` renders a value."""
+    return f"{v:.{decimals}f}"
+
+
+def simplefoc_ascii_bytes(command: Sequence[float], telemetry: Sequence[float],
+                          command_ids: str = "ABCDEF") -> Dict[str, int]:
+    """Bytes SimpleFOC's ASCII tools would use for the same values.
+
+    Commander: one line ``<id><value>\\n`` per value (its parser takes one value per command
+    letter), values printed with 4 decimals. Monitor (``motor.monitor()``): values separated by
+    ``\\t`` with ``monitor_decimals = 4``, one ``\\r\\n``-terminated line per motor; we put the
+    finger's values on the two motors' lines, half each.
+    """
+    cmd = "".join(f"{command_ids[i % len(command_ids)]}{_ascii_number(v)}\n"
+                  for i, v in enumerate(command))
+    half = (len(telemetry) + 1) // 2
+    lines = [telemetry[:half], telemetry[half:]]
+    mon = "".join("\t".join(_ascii_number(v) for v in line) + "\r\n" for line in lines)
+    return {"command": len(cmd.encode()), "telemetry": len(mon.encode())}
+
+
+def binary_cycle_bytes() -> Dict[str, int]:
+    """Wire bytes of one joint-impedance command, its ack and one telemetry frame."""
+    s = _core.PROTOCOL_WIRE_SIZES
+    return {"command": int(s["joint_impedance"]), "ack": int(s["ack"]),
+            "telemetry": int(s["telemetry"])}
+
+
+def _sleep_us(us: float) -> None:
+    time.sleep(us * 1e-6)  # not a busy wait: the virtual hand's threads need the cores
+
+
+def _stats(x: List[float]) -> Dict[str, float]:
+    a = np.asarray(x) * 1e3
+    return {"median_ms": float(np.median(a)), "p99_ms": float(np.percentile(a, 99)),
+            "max_ms": float(np.max(a))}
+
+
+def _telemetry_values(st: Dict[str, Any]) -> List[float]:
+    vals: List[float] = [st["t"] * 1e6, float(st["ack_seq"])]
+    for k in ("q", "q_dot", "theta", "x", "i_q", "i_d", "tau_joint", "tau_motor",
+              "temperature"):
+        vals.extend(float(v) for v in st[k])
+    vals += [float(st["faults"]), float(st["flags"]), float(st["rx_ok"]), float(st["rx_bad"])]
+    return vals
+
+
+@register_bench("link")
+def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any]:
+    """Runs the link benchmark against a fresh virtual hand; returns the figures."""
+    from .virtual import VirtualHand
+
+    out: Dict[str, Any] = {"baud": BAUD}
+    with VirtualHand() as vh:
+        left_port, right_port = vh.ports
+        fingers = [_core.SerialFinger(p, telemetry_rate=1000.0) for p in (left_port, right_port)]
+        try:
+            f = fingers[0]
+            time.sleep(0.05)
+            st = f.state()
+            theta = np.asarray(st["theta"])
+            # Requests at random phase to the 1 kHz telemetry, as a client's would be (back to
+            # back they phase-lock to it and every one waits behind a telemetry frame).
+            rng = np.random.default_rng(0)
+            ping = []
+            for _ in range(samples):
+                _sleep_us(rng.uniform(0, 1000))
+                ping.append(f.ping())
+            ack, to_tel = [], []
+            for i in range(samples):
+                _sleep_us(rng.uniform(0, 1000))
+                target = theta + (0.0, 0.002 * (i % 2))
+                t0 = time.perf_counter()
+                host0 = time.monotonic()
+                seq = f.joint_impedance(target, [0.5, 0.5], [0.01, 0.01])
+                ack.append(time.perf_counter() - t0)
+                tel = f.wait_ack(seq, 0.5)
+                # host_time is the reader thread's steady clock at receipt (same clock)
+                to_tel.append(float(tel["host_time"]) - host0)
+            f.idle()
+            out["ping_round_trip"] = _stats(ping)
+            out["command_ack_round_trip"] = _stats(ack)
+            out["command_to_telemetry"] = _stats(to_tel)
+
+            # Sustained telemetry at 1 kHz on both fingers, with commands at 100 Hz.
+            before = [g.stats() for g in fingers]
+            for g in fingers:
+                g.start_recording()
+            t_end = time.monotonic() + stream_seconds
+            while time.monotonic() < t_end:
+                fingers[1].joint_impedance(np.asarray(fingers[1].state()["theta"]),
+                                           [0.5, 0.5], [0.01, 0.01])
+                time.sleep(0.01)
+            recs = [g.stop_recording() for g in fingers]
+            after = [g.stats() for g in fingers]
+            per = []
+            for side, (rec, b, a) in enumerate(zip(recs, before, after)):
+                t = rec["t"]
+                span = float(t[-1] - t[0]) if len(t) > 1 else float("nan")
+                bytes_rx = a["bytes_rx"] - b["bytes_rx"]
+                wall = stream_seconds
+                per.append({
+                    "telemetry_hz": (len(t) - 1) / span if span > 0 else 0.0,
+                    "lost": int(a["telemetry_lost"] - b["telemetry_lost"]),
+                    "bad_frames": int(a["bad_frames"] - b["bad_frames"]),
+                    "device_tx_dropped": int(vh.stats(side)["tx_dropped"]),
+                    "utilisation_device_to_host": bytes_rx / (wall * BYTES_PER_S),
+                })
+            out["stream"] = {"left": per[0], "right": per[1], "seconds": stream_seconds}
+
+            bin_b = binary_cycle_bytes()
+            ascii_b = simplefoc_ascii_bytes([*target, 0.5, 0.5, 0.01, 0.01],
+                                            _telemetry_values(fingers[0].state()))
+            bin_cycle = bin_b["command"] + bin_b["ack"] + bin_b["telemetry"]
+            ascii_cycle = ascii_b["command"] + ascii_b["telemetry"]
+            out["bytes_per_cycle"] = {
+                "binary": bin_b, "binary_total": bin_cycle,
+                "simplefoc_ascii": ascii_b, "simplefoc_ascii_total": ascii_cycle,
+                "ratio_ascii_over_binary": ascii_cycle / bin_cycle,
+                "max_telemetry_hz_binary": BYTES_PER_S / bin_b["telemetry"],
+                "max_telemetry_hz_ascii": BYTES_PER_S / ascii_b["telemetry"],
+            }
+            out["goals"] = {
+                "round_trip_median_le_1ms": out["command_ack_round_trip"]["median_ms"] <= 1.0,
+                "telemetry_1khz_nothing_lost": all(
+                    p["telemetry_hz"] >= 995 and p["lost"] == 0 and p["device_tx_dropped"] == 0
+                    for p in per),
+            }
+        finally:
+            for g in fingers:
+                g.close()
+    return out
