@@ -97,6 +97,23 @@ TEST(MotorModel, TorqueIsKtTimesIq) {
   EXPECT_NEAR(p.kt, 60.0 / (2 * kPiD * 360.0), 1e-15);
 }
 
+TEST(MotorModel, CoggingRippleHasItsPeriodAndAmplitude) {
+  // 84 ripple periods per revolution (lcm of 12 slots, 14 poles), amplitude from the config,
+  // whether computed from the electrical angle (fast path) or directly.
+  MotorParams p = MotorParams::from_config(thesis());
+  p.coulomb = 0;
+  p.viscous = 0;
+  MotorModel m;
+  m.configure(p, 1e-4);
+  for (double q = -3.0; q < 3.0; q += 0.0173) {
+    m.step(q, 0.0);
+    const double fast = m.loss_torque(q, 0.0, 0.01, nullptr);
+    ASSERT_NEAR(fast, p.cogging * std::sin(84.0 * q), 1e-12);
+    // One ripple period on (not the step's angle, so computed directly): the same torque.
+    ASSERT_NEAR(m.loss_torque(q + 2 * kPiD / 84.0, 0.0, 0.01, nullptr), fast, 1e-12);
+  }
+}
+
 TEST(Sensors, CurrentSenseResolutionAndKirchhoff) {
   const HandConfig<double> c = thesis();
   MotorParams p = MotorParams::from_config(c);

@@ -125,6 +125,9 @@ class MotorModel {
     h_ = h;
     decay_ = std::exp(-p.resistance * h / p.inductance);
     gain_ = (1.0 - decay_) / p.resistance;
+    const double ratio = p.cogging_periods / p.pole_pairs;
+    cog_multiple_ = (ratio == std::floor(ratio) && ratio >= 1.0 && ratio <= 64.0)
+                        ? static_cast<int>(ratio) : 0;
     reset();
   }
   //! Zero currents and voltages.
@@ -150,6 +153,7 @@ class MotorModel {
     i_beta_ = decay_ * i_beta_ + gain_ * (v.beta - e_beta);
     sin_ = s;
     cos_ = c;
+    q_ = q;
   }
   //! Electromagnetic torque (N m) at the angle of the last step: kt i_q.
   double electromagnetic_torque() const { return p_.kt * i_q(); }
@@ -163,7 +167,27 @@ class MotorModel {
     double d = 0.0;
     const double sgn = smooth_sign(w / w_s, &d);
     if (slope) *slope = p_.viscous + p_.coulomb * d / w_s;
-    return p_.cogging * std::sin(p_.cogging_periods * q) + p_.viscous * w + p_.coulomb * sgn;
+    return p_.cogging * cogging_sine(q) + p_.viscous * w + p_.coulomb * sgn;
+  }
+  //! sin(cogging_periods q). When the ripple count is a multiple of the pole pairs (84 = 12 x 7
+  //! here) and q is the angle of the last step, it is the imaginary part of (cos + j sin)^m of
+  //! the electrical angle already computed there: a few multiplications instead of a sine.
+  double cogging_sine(double q) const {
+    if (cog_multiple_ > 0 && q == q_) {
+      double re = 1.0, im = 0.0, br = cos_, bi = sin_;
+      for (int m = cog_multiple_; m > 0; m >>= 1) {  // binary powering
+        if (m & 1) {
+          const double t = re * br - im * bi;
+          im = re * bi + im * br;
+          re = t;
+        }
+        const double t = br * br - bi * bi;
+        bi = 2.0 * br * bi;
+        br = t;
+      }
+      return im;
+    }
+    return std::sin(p_.cogging_periods * q);
   }
   //! The regularised sign u / sqrt(1 + u^2) (as smooth as tanh, a third of its cost);
   //! *derivative receives its slope (1 + u^2)^(-3/2).
@@ -194,6 +218,8 @@ class MotorModel {
   double gain_ = 0.0;
   double i_alpha_ = 0.0, i_beta_ = 0.0;
   double sin_ = 0.0, cos_ = 1.0;
+  double q_ = 0.0;        // mechanical angle of the last step (rad)
+  int cog_multiple_ = 0;  // cogging_periods / pole_pairs when whole, else 0
   PhaseValues<double> v_{};
 };
 
