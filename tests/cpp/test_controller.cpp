@@ -162,6 +162,36 @@ TYPED_TEST(ControllerTest, SensorFaultLatchesAndZeroesTheCurrents) {
   EXPECT_GT(c.state().iq_ref.norm(), T(0.1));  // the command is back
 }
 
+// A single-turn reading that moves more than an eighth of a turn between two ticks is a glitch
+// (an SPI error, a loose magnet), not motion: it latches the sensor fault. Fast real motion and
+// a deliberate re-reference do not.
+TYPED_TEST(ControllerTest, EncoderJumpLatchesSensorFault) {
+  using T = TypeParam;
+  FakeFinger<T> finger;
+  FingerController<T> c;
+  const Vec2<T> theta(T(1.0), T(0.6));
+  finger.attach(c, theta);
+  FingerDuties<T> d;
+  FingerSensors<T> s = finger.sensors(theta);
+  // The motors' no-load speed, 72 rev/s, is 236 counts per 5 kHz tick: sweep at 300 counts.
+  for (int k = 0; k < 200; ++k) {
+    s.encoder_raw[0] = (s.encoder_raw[0] + 300u) % 16384u;
+    c.tick(s, &d);
+  }
+  EXPECT_EQ(c.state().faults, 0u);
+  const std::uint32_t raw[2] = {5u, 9000u};  // re-homing elsewhere is not a jump
+  c.set_encoder_reference(raw, Vec2<T>(T(3), T(-1)));
+  s.encoder_raw[0] = raw[0];
+  s.encoder_raw[1] = raw[1];
+  c.tick(s, &d);
+  EXPECT_EQ(c.state().faults, 0u);
+  s.encoder_raw[1] = (raw[1] + 16384u / 4u) % 16384u;  // a quarter turn in one tick
+  c.tick(s, &d);
+  EXPECT_NE(c.state().faults & kFaultSensor, 0u);
+  for (int k = 0; k < 10; ++k) c.tick(s, &d);
+  EXPECT_EQ(c.state().iq_ref, Vec2<T>(T(0), T(0)));  // latched: the currents stay zero
+}
+
 // The winding estimate follows C dT/dt = 3/2 R |i|^2 - (T - T_amb) / R_th and latches the
 // over-temperature fault where the analytic curve crosses max_temperature.
 TYPED_TEST(ControllerTest, ThermalEstimateAndOverTemperatureFault) {

@@ -127,6 +127,7 @@ class FingerController {
       velocity_[m].set_time_constant(config.control.velocity_filter);
     }
     state_ = FingerControlState<T>{};
+    last_q_valid_ = false;  // the trackers restart
     state_.temperature = Vec2<T>(config.motor.ambient_temperature,
                                  config.motor.ambient_temperature);
     joint_cmd_ = JointImpedanceCommand<T>{};
@@ -142,6 +143,7 @@ class FingerController {
       velocity_[m].reset(encoder_[m].angle());
     }
     referenced_ = true;
+    last_q_valid_ = false;  // a deliberate re-reference is not a jump
   }
   //! The electrical angle at encoder zero for motor m (rad), from an alignment run.
   Status set_electrical_offset(int m, T offset_rad, T direction) {
@@ -202,6 +204,14 @@ class FingerController {
   void tick(const FingerSensors<T>& sensors, FingerDuties<T>* duties) {
     Vec2<T> q;
     for (int m = 0; m < 2; ++m) q[m] = encoder_[m].update(sensors.encoder_raw[m]);
+    // An encoder jump: more than an eighth of a motor turn in one tick is a glitch, not motion
+    // (the no-load speed, kv x bus = 72 rev/s, moves a motor 0.015 turn per 5 kHz tick).
+    const T jump = T(2) * kPi<T> / T(8);
+    if (last_q_valid_ &&
+        (std::abs(q[0] - last_q_[0]) > jump || std::abs(q[1] - last_q_[1]) > jump))
+      state_.faults |= kFaultSensor;
+    last_q_ = q;
+    last_q_valid_ = true;
     if (!referenced_) {
       for (int m = 0; m < 2; ++m) velocity_[m].reset(q[m]);
       referenced_ = true;
@@ -319,6 +329,8 @@ class FingerController {
   T impedance_dt_ = T(1e-3);
   std::uint32_t foc_ratio_ = 5;
   bool referenced_ = false;
+  Vec2<T> last_q_{T(0), T(0)};  // previous tick's motor angles, for the jump check
+  bool last_q_valid_ = false;
 };
 
 }  // namespace qdd
