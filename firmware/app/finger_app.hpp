@@ -49,6 +49,10 @@ class FingerApp {
   Status init(Hal* hal, const HandConfig<float>& config, std::uint8_t finger_id);
   //! Encoder calibration (homing pose on the hand, the truth in simulation).
   void set_encoder_reference(const std::uint32_t raw[2], const Vec2<float>& q);
+  //! Motor m's electrical angle at q = 0 (rad) and encoder direction (+1/-1), from alignment.
+  Status set_electrical_offset(int m, float offset_rad, float direction) {
+    return controller_.set_electrical_offset(m, offset_rad, direction);
+  }
 
   //! One FOC period: sensors -> controller -> duties; every foc_ratio-th tick also samples the
   //! trajectory, runs the watchdog and limit checks, and snapshots telemetry when due (queued

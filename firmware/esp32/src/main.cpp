@@ -1,0 +1,85 @@
+// Finger firmware entry point on the ESP32: boots the HAL, aligns the motors, references the
+// encoders at the homing pose, then runs the portable FingerApp: foc_tick() at the FOC rate
+// (5 kHz default) paced by the microsecond clock, poll() (serial) in between. Both run in the
+// one Arduino loop task, so the app's buffers are never shared with an interrupt.
+#include <Arduino.h>
+
+#include <cmath>
+
+#include "board.hpp"
+#include "esp32_hal.hpp"
+#include "finger_app.hpp"
+
+#ifndef QDD_FINGER_ID
+#define QDD_FINGER_ID 0
+#endif
+
+namespace {
+
+Esp32Hal hal;
+qdd::firmware::FingerApp app;
+qdd::HandConfig<float> config;  // the documented defaults; the PC overwrites registers
+std::uint32_t next_tick_us = 0;
+std::uint32_t foc_period_us = 200;
+
+// Homing pose (rad): the finger is placed against its homing block at power-up. Chosen as the
+// plant's and the virtual hand's start pose so that all three start alike.
+constexpr float kHomeTheta1 = 1.5707963f, kHomeTheta2 = 0.7853982f;
+
+// Raw-count difference b - a wrapped to [-8192, 8192) (AS5048A, 14 bit).
+long count_delta(std::uint32_t a, std::uint32_t b) {
+  long d = static_cast<long>(b) - static_cast<long>(a);
+  if (d >= 8192) d -= 16384;
+  if (d < -8192) d += 16384;
+  return d;
+}
+
+}  // namespace
+
+void setup() {
+  Serial.setRxBufferSize(1024);
+  Serial.setTxBufferSize(1024);
+  Serial.begin(board::kBaud);
+  if (!hal.begin(config.driver.bus_voltage, config.driver.pwm_frequency)) {
+    while (true) delay(1000);  // no driver: never enable the gates
+  }
+  if (app.init(&hal, config, QDD_FINGER_ID) != qdd::Status::kOk) {
+    hal.disable();
+    while (true) delay(1000);
+  }
+  // Reference the encoders at the homing pose: q = G^-1 theta (transmission.hpp).
+  qdd::FingerSensors<float> s0;
+  hal.read_sensors(&s0);
+  const qdd::Transmission<float>& tr = app.controller().transmission();
+  const qdd::Vec2<float> q0 = tr.motor_angles(qdd::Vec2<float>(kHomeTheta1, kHomeTheta2));
+  app.set_encoder_reference(s0.encoder_raw, q0);
+  // Electrical zero of each motor: hold a d-axis voltage at electrical angle 0 and read where
+  // the rotor settles; FocConfig computes theta_e = pp q - offset, so offset = pp q_there.
+  for (int m = 0; m < 2; ++m) {
+    hal.apply_voltage(m, 1.0f, 0.0f);
+    delay(500);
+    qdd::FingerSensors<float> s;
+    hal.read_sensors(&s);
+    hal.apply_voltage(m, 0.0f, 0.0f);
+    const float q_there =
+        q0[m] + static_cast<float>(count_delta(s0.encoder_raw[m], s.encoder_raw[m])) *
+                    (6.28318530718f / 16384.0f);
+    app.set_electrical_offset(m, std::fmod(config.motor.pole_pairs * q_there, 6.28318530718f),
+                              1.0f);
+  }
+  foc_period_us = static_cast<std::uint32_t>(
+      1e6f / (config.control.impedance_rate * config.control.foc_ratio) + 0.5f);
+  next_tick_us = micros();
+}
+
+void loop() {
+  const std::uint32_t now = micros();
+  if (static_cast<std::int32_t>(now - next_tick_us) >= 0) {
+    next_tick_us += foc_period_us;
+    // A long stall (flash write, debugger) must not trigger a burst of catch-up ticks.
+    if (static_cast<std::int32_t>(now - next_tick_us) > static_cast<std::int32_t>(10 * foc_period_us))
+      next_tick_us = now + foc_period_us;
+    app.foc_tick();
+  }
+  app.poll();
+}
