@@ -32,6 +32,12 @@ struct FakeFinger {
     for (int m = 0; m < 2; ++m) s.encoder_raw[m] = raw(static_cast<double>(q[m]));
     return s;
   }
+  // attach() at the pose most tests use, theta = (1.0, 0.6) rad; returns that pose.
+  Vec2<T> attach_at_rest(FingerController<T>& c) const {
+    const Vec2<T> theta(T(1.0), T(0.6));
+    attach(c, theta);
+    return theta;
+  }
   // Configures c and tells it which motor angles the current readings mean.
   void attach(FingerController<T>& c, const Vec2<T>& theta) const {
     ASSERT_EQ(c.configure(config, nullptr), Status::kOk);
@@ -39,6 +45,17 @@ struct FakeFinger {
     c.set_encoder_reference(s.encoder_raw, tr.motor_angles(theta));
   }
 };
+
+// A joint-impedance command: set point (rad), stiffness (N m/rad), damping (N m s/rad).
+template <class T>
+JointImpedanceCommand<T> joint_command(const Vec2<T>& theta_d, const Vec2<T>& stiffness,
+                                       const Vec2<T>& damping = Vec2<T>(T(0), T(0))) {
+  JointImpedanceCommand<T> cmd;
+  cmd.theta_d = theta_d;
+  cmd.stiffness = stiffness;
+  cmd.damping = damping;
+  return cmd;
+}
 
 // Tolerance on a joint angle read through the 14-bit encoders: one count on each motor,
 // through G (entries 1 / (2 n1)), plus the scalar's rounding.
@@ -77,12 +94,9 @@ TYPED_TEST(ControllerTest, JointImpedanceBecomesMotorCurrents) {
   using T = TypeParam;
   FakeFinger<T> finger;
   FingerController<T> c;
-  const Vec2<T> theta(T(1.0), T(0.6));
-  finger.attach(c, theta);
-  JointImpedanceCommand<T> cmd;
-  cmd.theta_d = Vec2<T>(T(1.1), T(0.5));
-  cmd.stiffness = Vec2<T>(T(0.5), T(0.3));
-  cmd.damping = Vec2<T>(T(0.01), T(0.01));
+  const Vec2<T> theta = finger.attach_at_rest(c);
+  const JointImpedanceCommand<T> cmd = joint_command(
+      Vec2<T>(T(1.1), T(0.5)), Vec2<T>(T(0.5), T(0.3)), Vec2<T>(T(0.01), T(0.01)));
   ASSERT_EQ(c.set_joint_impedance(cmd), Status::kOk);
   FingerDuties<T> d;
   c.tick(finger.sensors(theta), &d);
@@ -102,11 +116,10 @@ TYPED_TEST(ControllerTest, CurrentLimitClampsAndFlags) {
   using T = TypeParam;
   FakeFinger<T> finger;
   FingerController<T> c;
-  const Vec2<T> theta(T(1.0), T(0.6));
-  finger.attach(c, theta);
-  JointImpedanceCommand<T> cmd;
-  cmd.theta_d = Vec2<T>(T(2.0), T(-0.4));
-  cmd.stiffness = Vec2<T>(T(50), T(50));  // ~50 N m at the joints: far beyond the motors
+  const Vec2<T> theta = finger.attach_at_rest(c);
+  // ~50 N m at the joints: far beyond the motors.
+  const JointImpedanceCommand<T> cmd =
+      joint_command(Vec2<T>(T(2.0), T(-0.4)), Vec2<T>(T(50), T(50)));
   ASSERT_EQ(c.set_joint_impedance(cmd), Status::kOk);
   FingerDuties<T> d;
   c.tick(finger.sensors(theta), &d);
@@ -128,11 +141,9 @@ TYPED_TEST(ControllerTest, SensorFaultLatchesAndZeroesTheCurrents) {
   using T = TypeParam;
   FakeFinger<T> finger;
   FingerController<T> c;
-  const Vec2<T> theta(T(1.0), T(0.6));
-  finger.attach(c, theta);
-  JointImpedanceCommand<T> cmd;
-  cmd.theta_d = Vec2<T>(T(1.2), T(0.7));
-  cmd.stiffness = Vec2<T>(T(0.5), T(0.5));
+  const Vec2<T> theta = finger.attach_at_rest(c);
+  const JointImpedanceCommand<T> cmd =
+      joint_command(Vec2<T>(T(1.2), T(0.7)), Vec2<T>(T(0.5), T(0.5)));
   ASSERT_EQ(c.set_joint_impedance(cmd), Status::kOk);
   FingerSensors<T> s = finger.sensors(theta);
   s.currents[0].b = std::numeric_limits<T>::quiet_NaN();
@@ -169,8 +180,7 @@ TYPED_TEST(ControllerTest, EncoderJumpLatchesSensorFault) {
   using T = TypeParam;
   FakeFinger<T> finger;
   FingerController<T> c;
-  const Vec2<T> theta(T(1.0), T(0.6));
-  finger.attach(c, theta);
+  const Vec2<T> theta = finger.attach_at_rest(c);
   FingerDuties<T> d;
   FingerSensors<T> s = finger.sensors(theta);
   // The motors' no-load speed, 72 rev/s, is 236 counts per 5 kHz tick: sweep at 300 counts.
