@@ -93,7 +93,6 @@ class MujocoBackend:
         self._dadr = [np.array([m.jnt_dofadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
         self._hand_q = [m.jnt_qposadr[m.joint(n).id] for n in ("hand_x", "hand_z")]
         self._pose0 = np.array(pose)
-        self._table_mocap = m.body_mocapid[m.body("table").id] if table is not None else -1
         self._pose = np.array(pose)  # measured
         self._target = np.array(pose)  # commanded
         self._motion: Optional[Tuple[float, float, np.ndarray, np.ndarray, bool]] = None
@@ -277,8 +276,8 @@ class MujocoBackend:
         if f.shape != (2,) or not np.isfinite(f).all() or not math.isfinite(torque):
             raise ValueError(f"force: expected a finite hand-frame (Fx, Fy) (N), got {force!r}")
         fw = self._world_vector(f)
-        # torque about the plane normal from X toward Y is about hand -y... in world y terms:
-        # a positive hand-plane angle is a rotation about local -y, which is world -y (phi keeps y).
+        # A positive hand-plane angle turns about the hand body's -y, which is world -y (the hand
+        # only turns about y), so the torque goes on world -y.
         w = np.array([fw[0], 0.0, fw[1], 0.0, -float(torque), 0.0])
         self._wrenches.append((k, self._t, self._t + float(duration), w))
 
@@ -330,11 +329,6 @@ class MujocoBackend:
         phi = self._pose[2]
         return np.array([v[0] * math.cos(phi) + v[1] * math.sin(phi),
                          -v[0] * math.sin(phi) + v[1] * math.cos(phi)])
-
-    def _hand_vector(self, w: Sequence[float]) -> np.ndarray:
-        phi = self._pose[2]
-        return np.array([w[0] * math.cos(phi) - w[1] * math.sin(phi),
-                         w[0] * math.sin(phi) + w[1] * math.cos(phi)])
 
     def _finger_vector(self, side: int, v_hand: np.ndarray) -> np.ndarray:
         return np.array([v_hand[0] if side == 0 else -v_hand[0], v_hand[1]])
@@ -420,11 +414,6 @@ class MujocoBackend:
                 for e in self.events:  # a break's peak force: its peak while the contact lasts
                     if e["object"] == name and e["kind"] == "break" and self._t - e["t"] < 0.05:
                         e["force"] = max(e["force"], fmax)
-
-    def _world_to_hand_rot(self) -> np.ndarray:
-        phi = self._pose[2]
-        c, s = math.cos(phi), math.sin(phi)
-        return np.array([[c, -s], [s, c]])
 
     def _row(self) -> Dict[str, Any]:
         # Kept raw here (one per period, on the hot path); flattened in stop_recording.
