@@ -88,3 +88,10 @@ def test_bad_geometry_is_refused():
             grasps.fragile_grasp(hand, (0.0, 0.1), 0.02, 0.0)
         with pytest.raises(ValueError, match="theta_d"):
             grasps.form_closure_grasp(hand, [1.0, 2.0, 3.0])
+
+
+def test_grasp_on_the_internal_plant_runs_and_finds_nothing_between_the_fingers():
+    with qh.Hand.simulated() as hand:  # the C++ plant: real finger dynamics, no objects
+        res = grasps.force_closure_grasp(hand, (0.0, 0.12), 0.02, obj="ball", lift=0.03)
+    assert res.held is False and res.tips_blocked is False and res.peak_force is None
+    assert res.metrics["lifted"] is False  # that base cannot move: the arm would lift
