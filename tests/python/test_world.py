@@ -144,3 +144,20 @@ def test_bad_input_is_refused_naming_the_argument():
     b = MujocoBackend(CFG, [ball()], drive_factory=ZeroDrive)
     with pytest.raises(ValueError, match="name"):
         b.object_pose("nothing")
+
+
+def test_one_ms_physics_step_is_converged_against_a_foc_period_step():
+    # The same steady squeeze with the physics stepped every impedance period (1 ms) and every
+    # FOC period (0.2 ms): the contact force must agree within 3 %.
+    def squeeze(k):
+        hand = qh.Hand.simulated(world="mujoco", objects=[ball(0.02).at(0.0, 0.12)], gravity=0.0,
+                                 foc_periods_per_step=k)
+        frame = qh.core.HandFrame(CFG.hand.base_spacing, CFG.hand.base_height)
+        for f, sx in zip(hand.fingers, (-1, 1)):
+            f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.016, 0.12]), 300, 6)
+        hand.run(0.6)
+        return hand.backend.contact_force("ball")["left"]
+
+    coarse, fine = squeeze(5), squeeze(1)
+    assert coarse == pytest.approx(300 * 0.012, rel=0.15)  # kx x depth, less friction
+    assert coarse == pytest.approx(fine, rel=0.03)
