@@ -29,7 +29,9 @@ BYTES_PER_S = BAUD / 10.0  # 8N1
 
 
 def _ascii_number(v: float, decimals: int = 4) -> str:
-    """How Arduino's ``Serial.print(float, decimals)`` renders a value."""
+    """How Arduino's ``Serial.print`` renders a value: ints as ints, floats with 4 decimals."""
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
     return f"{v:.{decimals}f}"
 
 
@@ -67,12 +69,12 @@ def _stats(x: List[float]) -> Dict[str, float]:
             "max_ms": float(np.max(a))}
 
 
-def _telemetry_values(st: Dict[str, Any]) -> List[float]:
-    vals: List[float] = [st["t"] * 1e6, float(st["ack_seq"])]
+def _telemetry_values(st: Dict[str, Any]) -> List[Any]:
+    vals: List[Any] = [int(round(st["t"] * 1e6)), int(st["ack_seq"])]
     for k in ("q", "q_dot", "theta", "x", "i_q", "i_d", "tau_joint", "tau_motor",
               "temperature"):
         vals.extend(float(v) for v in st[k])
-    vals += [float(st["faults"]), float(st["flags"]), float(st["rx_ok"]), float(st["rx_bad"])]
+    vals += [int(st["faults"]), int(st["flags"]), int(st["rx_ok"]), int(st["rx_bad"])]
     return vals
 
 
