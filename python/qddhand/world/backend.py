@@ -91,6 +91,11 @@ class MujocoBackend:
         m = self.model
         self._qadr = [np.array([m.jnt_qposadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
         self._dadr = [np.array([m.jnt_dofadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
+        # Each finger's two joints are consecutive: slices give views, not copies, per step.
+        for s in range(2):
+            assert self._qadr[s][1] == self._qadr[s][0] + 1 and self._dadr[s][1] == self._dadr[s][0] + 1
+        self._qslice = [slice(int(q[0]), int(q[0]) + 2) for q in self._qadr]
+        self._dslice = [slice(int(v[0]), int(v[0]) + 2) for v in self._dadr]
         self._hand_q = [m.jnt_qposadr[m.joint(n).id] for n in ("hand_x", "hand_z")]
         self._pose0 = np.array(pose)
         self._pose = np.array(pose)  # measured
@@ -178,7 +183,7 @@ class MujocoBackend:
         if n < 0:
             raise ValueError(f"periods: must be >= 0, got {periods!r}")
         m, d, dt = self.model, self.data, self.dt
-        drives, qadr, dadr = self._drives, self._qadr, self._dadr
+        drives, qs, ds = self._drives, self._qslice, self._dslice
         contacts = bool(self._names) or self.table is not None
         for _ in range(n):
             for _ in range(self._steps_per_period):
@@ -187,8 +192,7 @@ class MujocoBackend:
                 if self._wrenches:
                     self._apply_wrenches()
                 for s in (0, 1):
-                    tau = drives[s].advance(d.qpos[qadr[s]], d.qvel[dadr[s]], dt)
-                    d.qfrc_applied[dadr[s]] = tau
+                    d.qfrc_applied[ds[s]] = drives[s].advance(d.qpos[qs[s]], d.qvel[ds[s]], dt)
                 mujoco.mj_step(m, d)
                 self._t += dt
                 self._pose[0] = self._pose0[0] + d.qpos[self._hand_q[0]]

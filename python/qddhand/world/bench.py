@@ -16,10 +16,12 @@ from .model import Table
 __all__ = ["world_bench"]
 
 
-def _rtf(hand: Any, seconds: float) -> float:
-    t0 = time.perf_counter()
+def _rtf(hand: Any, seconds: float) -> tuple:
+    """(wall-clock, CPU-time) real-time factors: on a shared machine the CPU figure is the one
+    that says what one core does."""
+    t0, c0 = time.perf_counter(), time.process_time()
     hand.run(seconds)
-    return seconds / (time.perf_counter() - t0)
+    return seconds / (time.perf_counter() - t0), seconds / (time.process_time() - c0)
 
 
 @register_bench("world")
@@ -48,10 +50,12 @@ def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
     free.run(0.2)
     idle = _rtf(free, seconds)
     return {
-        "rtf_holding_ball": round(holding, 1),
-        "rtf_no_contact": round(idle, 1),
+        "rtf_holding_ball": round(holding[0], 1),
+        "rtf_holding_ball_cpu": round(holding[1], 1),
+        "rtf_no_contact": round(idle[0], 1),
+        "rtf_no_contact_cpu": round(idle[1], 1),
         "physics_step_s": hand.backend.dt,
         "contacts_while_holding": contacts,
-        "us_per_simulated_ms": round(1e3 / holding, 1),
+        "cpu_us_per_simulated_ms": round(1e3 / holding[1], 1),
         "goal_rtf": 20,
     }
