@@ -109,7 +109,18 @@ void bind_foc(py::module_& m) {
       .def_property_readonly("integral", [](const PiController& c) { return c.state.integral; })
       .def_property_readonly("kp", [](const PiController& c) { return c.config.kp; })
       .def_property_readonly("ki", [](const PiController& c) { return c.config.ki; })
-      .def_property_readonly("limit", [](const PiController& c) { return c.config.limit; });
+      .def_property_readonly("limit", [](const PiController& c) { return c.config.limit; })
+      .def(py::pickle(  // gains, limit and the integrator: a pickled loop resumes where it was
+          [](const PiController& c) {
+            return py::make_tuple(c.config.kp, c.config.ki, c.config.limit, c.state.integral);
+          },
+          [](const py::tuple& st) {
+            PiController c;
+            c.config = {st[0].cast<double>(), st[1].cast<double>(), st[2].cast<double>()};
+            throw_if_error(c.config.check(), "pickled PiController");
+            c.state.integral = clamp_symmetric(st[3].cast<double>(), c.config.limit);
+            return c;
+          }));
 }
 
 }  // namespace qdd::py_bind

@@ -67,6 +67,14 @@ void bind_kinematics(py::module_& m) {
         throw_if_error(check_positive(j), "rotor_inertia");
         return from_mat2(t.reflected_inertia(j)); }, py::arg("rotor_inertia"),
         "Joint-space inertia (kg m^2, 2x2) of two rotors of the given inertia.")
+      .def(py::pickle(
+          [](const Transmission<double>& t) { return py::make_tuple(t.n1(), t.n2()); },
+          [](const py::tuple& st) {
+            Transmission<double> t;
+            throw_if_error(Transmission<double>::create(st[0].cast<double>(), st[1].cast<double>(), &t),
+                           "pickled Transmission");
+            return t;
+          }))
       .def("__repr__", [](const Transmission<double>& t) {
         return "Transmission(n1=" + std::to_string(t.n1()) + ", n2=" + std::to_string(t.n2()) + ")"; });
 
@@ -115,7 +123,18 @@ void bind_kinematics(py::module_& m) {
         auto* p = reinterpret_cast<Vec2d*>(out.mutable_data());
         throw_if_error(f.sample_workspace(n1, n2, p, n1 * n2), "workspace");
         return out; }, py::arg("n1") = 60, py::arg("n2") = 60,
-        "Fingertip positions (m, (n1*n2, 2)) on a grid over the joint limits.");
+        "Fingertip positions (m, (n1*n2, 2)) on a grid over the joint limits.")
+      .def(py::pickle(
+          [](const Finger2R<double>& f) {
+            return py::make_tuple(f.l1(), f.l2(), from_vec2(f.limits().lower), from_vec2(f.limits().upper));
+          },
+          [](const py::tuple& st) {
+            Finger2R<double> f;
+            throw_if_error(Finger2R<double>::create(st[0].cast<double>(), st[1].cast<double>(),
+                                                    limits_from(st[2], st[3]), &f),
+                           "pickled Finger2R");
+            return f;
+          }));
 
   py::class_<HandFrame<double>>(m, "HandFrame",
       "Hand frame: origin at the palm centre, X from left base to right base, Y away from the "
@@ -127,6 +146,14 @@ void bind_kinematics(py::module_& m) {
              throw_if_error(HandFrame<double>::create(spacing, base_height, &h), "base_height");
              return h;
            }), py::arg("spacing") = 0.08, py::arg("base_height") = 0.03)
+      .def(py::pickle(
+          [](const HandFrame<double>& h) { return py::make_tuple(h.spacing(), h.base_height()); },
+          [](const py::tuple& st) {
+            HandFrame<double> h;
+            throw_if_error(HandFrame<double>::create(st[0].cast<double>(), st[1].cast<double>(), &h),
+                           "pickled HandFrame");
+            return h;
+          }))
       .def_property_readonly("spacing", &HandFrame<double>::spacing)
       .def_property_readonly("base_height", &HandFrame<double>::base_height)
       .def("base", [](const HandFrame<double>& h, const std::string& side) {

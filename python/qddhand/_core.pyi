@@ -56,6 +56,8 @@ class Transmission:
         """Joint torques (N m) from motor torques (N m): G^-T tau, (..., 2)."""
     def reflected_inertia(self, rotor_inertia: float) -> FloatArray:
         """Joint-space inertia (kg m^2, (2, 2)) of two rotors of rotor_inertia (kg m^2, > 0)."""
+    def __getstate__(self) -> Tuple[float, float]: ...
+    def __setstate__(self, state: Tuple[float, float]) -> None: ...
     def __repr__(self) -> str: ...
 
 class Finger2R:
@@ -95,6 +97,8 @@ class Finger2R:
         """True when theta (rad, (2,)) lies inside the joint limits (bounds included)."""
     def sample_workspace(self, n1: int = 60, n2: int = 60) -> FloatArray:
         """Fingertip positions (m, (n1*n2, 2)) on an n1 x n2 grid over the joint limits."""
+    def __getstate__(self) -> Tuple[float, float, FloatArray, FloatArray]: ...
+    def __setstate__(self, state: Tuple[float, float, FloatArray, FloatArray]) -> None: ...
 
 class HandFrame:
     """Hand frame: origin at the palm centre, X from left base to right base, Y away from the
@@ -118,6 +122,8 @@ class HandFrame:
     @staticmethod
     def vector_to_hand(side: str, v: ArrayLike) -> FloatArray:
         """Directions (forces N, velocities m/s) finger -> hand, (..., 2); self-inverse."""
+    def __getstate__(self) -> Tuple[float, float]: ...
+    def __setstate__(self, state: Tuple[float, float]) -> None: ...
 
 def joint_impedance_torque(
     theta_d: ArrayLike,
@@ -196,6 +202,8 @@ class PiController:
     @property
     def limit(self) -> float:
         """Output limit."""
+    def __getstate__(self) -> Tuple[float, float, float, float]: ...
+    def __setstate__(self, state: Tuple[float, float, float, float]) -> None: ...
 
 # --------------------------------------------------------------------------------------------
 # Hand description (bind_config.cpp); qddhand.HandConfig subclasses HandConfigBase

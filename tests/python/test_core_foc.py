@@ -4,6 +4,7 @@ duties and line-to-line voltages, and the PI's saturation without windup."""
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -65,6 +66,8 @@ def test_pi_saturates_and_recovers_without_windup() -> None:
     assert out[-1] == 6.0
     assert pi.integral <= 6.0  # unguarded it would hold 400 * 10 * 1 = 4000
     assert pi.step(-0.5, 2e-4) < 6.0  # leaves saturation on the first opposite error
+    resumed = pickle.loads(pickle.dumps(pi))  # gains and integrator travel together
+    assert (resumed.kp, resumed.ki, resumed.limit, resumed.integral) == (pi.kp, pi.ki, pi.limit, pi.integral)
     pi.reset()
     assert pi.integral == 0.0
     # In its linear range it is exactly kp e + ki sum(e dt).

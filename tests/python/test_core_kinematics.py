@@ -4,6 +4,7 @@ the physics they implement, and errors naming the argument."""
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -189,3 +190,14 @@ def test_hand_frame_errors() -> None:
         core.HandFrame().base("middle")
     with pytest.raises(ValueError, match=r"^p_finger: expected shape"):
         core.HandFrame().to_hand("left", [1.0, 2.0, 3.0])
+
+
+def test_geometry_objects_pickle() -> None:
+    t = pickle.loads(pickle.dumps(core.Transmission(3.0, 1.5)))
+    assert (t.n1, t.n2) == (3.0, 1.5)
+    f = pickle.loads(pickle.dumps(core.Finger2R(0.05, 0.04, theta_min=[0.1, -1.0], theta_max=[2.5, 2.0])))
+    assert (f.l1, f.l2) == (0.05, 0.04)
+    np.testing.assert_array_equal(f.theta_min, [0.1, -1.0])
+    np.testing.assert_array_equal(f.theta_max, [2.5, 2.0])
+    h = pickle.loads(pickle.dumps(core.HandFrame(0.1, 0.02)))
+    assert (h.spacing, h.base_height) == (0.1, 0.02)
