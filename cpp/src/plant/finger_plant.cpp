@@ -300,13 +300,22 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
       const Vec2<double> q = q0 + t_local * q_dot;
       motors_.step(q, q_dot);
       for (int m = 0; m < 2; ++m)
-        sum[m] += motors_.motor(m).electromagnetic_torque() -
-                  motors_.motor(m).loss_torque(q[m], q_dot[m], coulomb_speed_, nullptr);
+        sum[m] += motors_.motor(m).electromagnetic_torque() - motors_.motor(m).cogging_torque(q[m]);
       t_local += h_;
     }
   }
   time_ += t_local;
-  const Vec2<double> mean = sum / static_cast<double>(ticks * substeps_);
+  Vec2<double> mean = sum / static_cast<double>(ticks * substeps_);
+  // Friction, applied by a world that integrates explicitly over t_local: capped at the torque
+  // that stops the rotor within the step (J_r |w| / dt), so that the stiff regularised Coulomb
+  // law can slow a rotor to rest but never flip its velocity back and forth (chatter).
+  const double j_r = config_.motor.rotor_inertia;
+  for (int m = 0; m < 2; ++m) {
+    double f = motors_.motor(m).friction_torque(q_dot[m], coulomb_speed_);
+    const double cap = j_r * std::fabs(q_dot[m]) / t_local;
+    if (std::fabs(f) > cap) f = f > 0.0 ? cap : -cap;
+    mean[m] -= f;
+  }
   return tr.joint_torques(mean);
 }
 

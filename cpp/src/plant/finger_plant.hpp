@@ -196,7 +196,9 @@ class FingerDrive {
   const FingerController<double>& controller() const { return controller_; }  //!< read only
   //! Runs the FOC ticks covering dt (rounded to whole FOC periods, at least one) with the given
   //! joint state (the angle is advanced by theta_dot inside dt for the encoder readings), and
-  //! returns the mean joint torque (N m) the motors deliver: G^-T (kt i_q - cogging - friction).
+  //! returns the mean joint torque (N m) the motors deliver: G^-T (kt i_q - cogging - friction),
+  //! with each rotor's friction capped at J_r |q_dot| / dt (it may stop a rotor within the
+  //! world's step, never reverse it: explicit coupling stays chatter-free).
   Vec2<double> advance(const Vec2<double>& theta, const Vec2<double>& theta_dot, double dt);
   double time() const { return time_; }  //!< drive time (s)
   //! True i_q (A) of motor m.

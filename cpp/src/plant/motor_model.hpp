@@ -169,6 +169,13 @@ class MotorModel {
     if (slope) *slope = p_.viscous + p_.coulomb * d / w_s;
     return p_.cogging * cogging_sine(q) + p_.viscous * w + p_.coulomb * sgn;
   }
+  //! Viscous plus regularised Coulomb friction (N m) at speed w (rad/s); w_s as above.
+  double friction_torque(double w, double w_s) const {
+    double d = 0.0;
+    return p_.viscous * w + p_.coulomb * smooth_sign(w / w_s, &d);
+  }
+  //! Cogging torque (N m) at mechanical angle q (rad).
+  double cogging_torque(double q) const { return p_.cogging * cogging_sine(q); }
   //! sin(cogging_periods q). When the ripple count is a multiple of the pole pairs (84 = 12 x 7
   //! here) and q is the angle of the last step, it is the imaginary part of (cos + j sin)^m of
   //! the electrical angle already computed there: a few multiplications instead of a sine.
