@@ -238,6 +238,9 @@ TYPED_TEST(KinematicsTest, HandFrameMirrorsTheFingers) {
 TYPED_TEST(KinematicsTest, HandFrameCreateValidates) {
   using T = TypeParam;
   HandFrame<T> h;
+  const HandConfig<T> defaults;  // the default frame is the default hand's
+  EXPECT_EQ(h.spacing(), defaults.hand.base_spacing);
+  EXPECT_EQ(h.base_height(), defaults.hand.base_height);
   ASSERT_EQ(HandFrame<T>::create(T(0.1), T(0.02), &h), Status::kOk);
   EXPECT_EQ(HandFrame<T>::create(T(0), T(0.02), &h), Status::kNotPositive);
   EXPECT_EQ(HandFrame<T>::create(T(0.1), std::numeric_limits<T>::quiet_NaN(), &h),

@@ -205,8 +205,8 @@ class HandFrame {
   }
 
  private:
-  T spacing_ = T(0.08);
-  T base_height_ = T(0.0);
+  T spacing_ = T(0.08);       // the HandConfig defaults hand.base_spacing and
+  T base_height_ = T(0.03);   // hand.base_height, as the Python HandFrame() has them
 };
 
 }  // namespace qdd
