@@ -164,7 +164,9 @@ class SerialBackend:
         now = self.time()
         base = now if self._target is None or self._target < now - 0.1 else self._target
         self._target = base + n * self.period
-        wait = self._target - now + self._timeout
+        # Bounded, with slack for a device clock that runs late (a loaded host slows the
+        # virtual hand; real hardware keeps time).
+        wait = 2.0 * (self._target - now) + self._timeout + 0.5
         self._fingers[0].wait_device_time(self._target - 0.5 * self.period, max(wait, 0.0))
 
     def state(self, side: int) -> Dict[str, Any]:
@@ -190,7 +192,12 @@ class SerialBackend:
             des = rec["desired"][:n]
             out[f"{side}.theta_desired"] = np.where((kind == 1)[:, None], des, np.nan)
             out[f"{side}.x_desired"] = np.where((kind == 2)[:, None], des, np.nan)
-            out[f"{side}.mode"] = (rec["flags"][:n].astype(int) & 3).astype(float)
+            flags = rec["flags"][:n].astype(int)
+            out[f"{side}.mode"] = (flags & 3).astype(float)
+            for bit, name in ((2, "special_case_active"), (3, "force_limited"),
+                              (4, "current_limited"), (6, "trigger_fired"),
+                              (7, "trajectory_running")):
+                out[f"{side}.{name}"] = ((flags >> bit) & 1).astype(float)
             out[f"{side}.faults"] = rec["faults"][:n]
             out[f"{side}.t_device"] = rec["t"][:n]
         return out

@@ -114,13 +114,14 @@ def test_current_limit_caps_motor_torque(hand):
     hand.run(0.05)
     target = finger.state.theta.copy()
     target[1] -= 0.1 if target[1] > 0.3 else -0.1
-    finger.joint_impedance(target, 40.0, 0.0)  # 4 N m demanded at joint 2
-    hand.run(0.005)
-    st = finger.state
-    assert np.all(np.abs(st.tau_motor) <= tau_max * (1 + 1e-3))
-    assert np.max(np.abs(st.tau_motor)) > 0.9 * tau_max
-    assert st.extra["current_limited"]
-    finger.idle()
+    with hand.record() as rec:
+        finger.joint_impedance(target, 40.0, 0.0)  # 4 N m demanded at joint 2
+        hand.run(0.01)
+        finger.idle()
+    tau = np.abs(rec.data["left.tau_motor"])
+    assert np.all(tau <= tau_max * (1 + 1e-3))
+    assert tau.max() > 0.99 * tau_max
+    assert np.any(rec.data["left.current_limited"] > 0)
     hand.run(0.1)
 
 

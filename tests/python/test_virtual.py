@@ -247,3 +247,33 @@ def test_corrupted_replies_are_counted_not_believed():
 def test_missing_port_is_a_clear_error():
     with pytest.raises(LinkError, match="cannot open"):
         qh.Hand.connect("/dev/does-not-exist-0", "/dev/does-not-exist-1")
+
+
+def test_stiffness_trigger_fires_on_the_mcu():
+    """Smack-and-snatch over the link: the MCU switches stiffness when the fingertip is pushed
+    past the threshold; afterwards the stiff spring holds it near x0 (0.5 N / 300 N/m = 1.7 mm).
+    Gravity off: a 20 N/m spring would sag 15 mm under the links' 0.3 N."""
+    with VirtualHand(gravity=False) as v, v.connect() as hand:
+        finger = hand.left
+        finger.joint_impedance([1.6, 0.9], 0.8, 0.02)
+        hand.run(0.3)
+        x0 = finger.state.x.copy()
+        finger.cartesian_impedance(x0, 20.0, 0.5)
+        hand.run(0.1)
+        finger.arm_trigger(0.003, x0, 300.0, 3.0)
+        hand.run(0.05)
+        assert finger.state.extra["trigger_armed"] and not finger.state.extra["trigger_fired"]
+        v.set_external_force(0, [-0.5, 0.0])  # would push 25 mm against 20 N/m
+        hand.run(0.6)
+        st = finger.state
+        assert st.extra["trigger_fired"] and not st.extra["trigger_armed"]
+        assert np.linalg.norm(st.x - x0) < 0.003 + 0.5 / 300.0
+
+
+def test_cli_prints_the_two_ports(capsys):
+    from qddhand import virtual
+
+    assert virtual.main(["--duration", "0.2"]) == 0
+    out = capsys.readouterr().out
+    lines = [l.split()[-1] for l in out.splitlines() if l.startswith(("left", "right"))]
+    assert len(lines) == 2 and all(p.startswith("/dev/") for p in lines)
