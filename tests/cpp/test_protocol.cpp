@@ -30,7 +30,9 @@ TEST(Protocol, CobsRoundTripHasNoZeros) {
     for (std::size_t i = 0; i < ne; ++i) EXPECT_NE(enc[i], 0);
     ASSERT_EQ(p::cobs_decode(enc.data(), ne, dec.data(), dec.size(), &nd), Status::kOk) << n;
     ASSERT_EQ(nd, n);
-    EXPECT_EQ(std::memcmp(in.data(), dec.data(), n), 0);
+    if (n > 0) {
+      EXPECT_EQ(std::memcmp(in.data(), dec.data(), n), 0);
+    }
   }
 }
 
