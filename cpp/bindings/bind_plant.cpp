@@ -171,6 +171,7 @@ void bind_plant(py::module_& m) {
              s["t"] = d.time();
              s["i_q_true"] = from_vec2(Vec2d(d.i_q(0), d.i_q(1)));
              s["i_d_true"] = from_vec2(Vec2d(d.i_d(0), d.i_d(1)));
+             s["temperature_true"] = from_vec2(d.winding_temperature());
              return s;
            }, "The controller's state (dict of numpy arrays, SI units) plus true currents.")
       .def_property_readonly("foc_period", &FingerDrive::foc_period, "FOC period (s).")
@@ -282,6 +283,7 @@ void bind_plant(py::module_& m) {
              d["shaft_torque"] = from_vec2(p.shaft_torque());
              d["i_q_true"] = from_vec2(Vec2d(p.i_q(0), p.i_q(1)));
              d["i_d_true"] = from_vec2(Vec2d(p.i_d(0), p.i_d(1)));
+             d["temperature_true"] = from_vec2(p.winding_temperature());
              d["x_desired"] = from_vec2(h.controller(s).cartesian_command().x_d);
              d["theta_desired"] = from_vec2(h.controller(s).joint_command().theta_d);
              return d;

@@ -198,3 +198,45 @@ def test_sub_step_is_converged() -> None:
     assert diff < 0.1 * err[8].mean()
     assert err[2].mean() == pytest.approx(err[8].mean(), rel=0.03)
     assert err[2].max() == pytest.approx(err[8].max(), rel=0.03)
+
+
+def _locked_at(current: float) -> SimBackend:
+    """Rotors on the dynamometer, both asked for ``current`` (A) of i_q."""
+    be = SimBackend(qh.HandConfig.thesis(), 0, hold="locked", finger_attached=False)
+    be.step(1)
+    kt = be.sim.torque_constant
+    tr = _core.Transmission(be.config.transmission.n1, be.config.transmission.n2)
+    tau = tr.joint_torques(np.array([kt * current, kt * current]))
+    be.set_joint_impedance(0, be.state(0)["theta"] + tau, pair(1.0), pair(0.0))
+    return be
+
+
+def test_windings_heat_and_the_estimate_trails_the_copper() -> None:
+    # 6 A held for 100 s: the true winding heats as C dT/dt = 3/2 R(T) i^2 - (T - T_amb)/R_th
+    # with copper's R(T); the controller's estimate uses the nominal R, so it rises less, by at
+    # most the resistance rise.
+    be = _locked_at(6.0)
+    be.step(100_000)
+    s = be.state(0)
+    m = be.config.motor
+    rise_true = s["temperature_true"] - m.ambient_temperature
+    rise_est = s["temperature"] - m.ambient_temperature
+    tau_th = m.thermal_resistance * m.thermal_capacitance
+    p0 = 1.5 * m.phase_resistance * 6.0 ** 2
+    first_order = p0 * m.thermal_resistance * (1 - np.exp(-100.0 / tau_th))
+    np.testing.assert_allclose(rise_est, first_order, rtol=0.03)  # the estimator's own model
+    assert np.all(rise_true > rise_est)
+    assert np.all(rise_true < rise_est * (1 + 0.00393 * rise_true) * 1.03)
+
+
+def test_thermal_protection_latches_and_cuts_the_current() -> None:
+    be = _locked_at(8.0)  # at motor.max_current: the estimate passes 80 C after ~2.6 min
+    for _ in range(40):
+        be.step(5000)
+        if be.state(0)["faults"]:
+            break
+    s = be.state(0)
+    assert s["faults"] & _core.FAULT_OVER_TEMPERATURE
+    assert s["temperature_true"].max() > be.config.motor.max_temperature - 5.0  # really hot
+    be.step(50)
+    np.testing.assert_allclose(be.state(0)["i_q_true"], 0.0, atol=0.1)  # offsets only

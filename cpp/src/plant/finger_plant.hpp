@@ -149,6 +149,10 @@ class FingerPlant {
   //! True i_q and i_d (A) of motor m.
   double i_q(int m) const { return motors_.motor(m).i_q(); }
   double i_d(int m) const { return motors_.motor(m).i_d(); }  //!< true i_d (A)
+  //! True winding temperatures (deg C) of both motors.
+  Vec2<double> winding_temperature() const {
+    return Vec2<double>(motors_.motor(0).temperature(), motors_.motor(1).temperature());
+  }
   //! Latest fault (kNone while healthy).
   PlantFault fault() const { return fault_; }
   const PlantOptions& options() const { return options_; }     //!< options in use
@@ -204,6 +208,10 @@ class FingerDrive {
   //! True i_q (A) of motor m.
   double i_q(int m) const { return motors_.motor(m).i_q(); }
   double i_d(int m) const { return motors_.motor(m).i_d(); }  //!< true i_d (A)
+  //! True winding temperatures (deg C) of both motors.
+  Vec2<double> winding_temperature() const {
+    return Vec2<double>(motors_.motor(0).temperature(), motors_.motor(1).temperature());
+  }
   double foc_period() const { return controller_.foc_period(); }  //!< (s)
   double impedance_period() const { return controller_.impedance_period(); }  //!< (s)
   const Transmission<double>& transmission() const { return controller_.transmission(); }  //!< G

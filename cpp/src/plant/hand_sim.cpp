@@ -29,6 +29,7 @@ const char* signal_name(Signal s) {
     case Signal::kIqTrue: return "i_q_true";
     case Signal::kIdTrue: return "i_d_true";
     case Signal::kShaftTorque: return "shaft_torque";
+    case Signal::kTemperatureTrue: return "temperature_true";
     case Signal::kCount: break;
   }
   return "?";
@@ -138,6 +139,7 @@ Vec2<double> HandSim::value(int side, Signal sig) const {
     case Signal::kIqTrue: return Vec2<double>(pl.i_q(0), pl.i_q(1));
     case Signal::kIdTrue: return Vec2<double>(pl.i_d(0), pl.i_d(1));
     case Signal::kShaftTorque: return pl.shaft_torque();
+    case Signal::kTemperatureTrue: return pl.winding_temperature();
     case Signal::kCount: break;
   }
   return Vec2<double>::Zero();

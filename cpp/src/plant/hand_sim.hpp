@@ -24,6 +24,7 @@ enum class Signal : std::uint8_t {
   kTheta, kThetaDot, kX, kXDot, kQ, kQDot, kIq, kId, kTemperature,
   // truth (the plant's state, which hardware cannot see)
   kThetaTrue, kThetaDotTrue, kXTrue, kContactForce, kIqTrue, kIdTrue, kShaftTorque,
+  kTemperatureTrue,
   kCount
 };
 //! The Python-side name of a signal, e.g. "x_desired".

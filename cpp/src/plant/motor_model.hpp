@@ -1,5 +1,6 @@
 #pragma once
-//! One BLDC motor with its driver and current sensing, as the simulated plant sees it.
+//! One BLDC motor with its driver and current sensing, as the simulated plant sees it, with
+//! its winding temperature (copper resistance rises with it; the controller only estimates it).
 //!
 //! Electrical model (stator alpha-beta frame, amplitude-invariant, star winding, no zero
 //! sequence):  L di/dt = v - R i - e,  e = w_e lambda (-sin th_e, cos th_e),
@@ -91,6 +92,11 @@ struct MotorParams {
   double sense_noise = 0.05;   //!< noise standard deviation (A)
   double adc_bits = 12;        //!< ADC resolution (bits)
   double adc_range = 3.3;      //!< ADC full scale (V)
+  double thermal_resistance = 6;    //!< winding to ambient (K/W)
+  double thermal_capacitance = 40;  //!< winding + stator (J/K)
+  double ambient = 25;              //!< ambient and start temperature (deg C)
+  //! Copper's resistance rise per kelvin above ambient (1/K); physical constant 0.00393.
+  double resistance_tempco = 0.00393;
 
   //! From a hand description (SPEC section 1 and the documented assumptions in hand_config.hpp).
   static MotorParams from_config(const HandConfig<double>& c) {
@@ -111,6 +117,9 @@ struct MotorParams {
     p.sense_noise = c.driver.current_noise;
     p.adc_bits = c.driver.adc_bits;
     p.adc_range = c.driver.adc_range;
+    p.thermal_resistance = c.motor.thermal_resistance;
+    p.thermal_capacitance = c.motor.thermal_capacitance;
+    p.ambient = c.motor.ambient_temperature;
     return p;
   }
 };
@@ -123,8 +132,8 @@ class MotorModel {
   void configure(const MotorParams& p, double h) {
     p_ = p;
     h_ = h;
-    decay_ = std::exp(-p.resistance * h / p.inductance);
-    gain_ = (1.0 - decay_) / p.resistance;
+    temperature_ = p.ambient;
+    set_resistance(p.resistance);
     const double ratio = p.cogging_periods / p.pole_pairs;
     cog_multiple_ = (ratio == std::floor(ratio) && ratio >= 1.0 && ratio <= 64.0)
                         ? static_cast<int>(ratio) : 0;
@@ -134,6 +143,8 @@ class MotorModel {
   void reset() {
     i_alpha_ = i_beta_ = 0.0;
     v_ = PhaseValues<double>{};
+    temperature_ = p_.ambient;
+    set_resistance(p_.resistance);
   }
   //! Holds PWM duties (averaged over the PWM period) until the next call.
   void apply(const PhaseValues<double>& duties) {
@@ -154,7 +165,19 @@ class MotorModel {
     sin_ = s;
     cos_ = c;
     q_ = q;
+    // Winding temperature: C dT/dt = 3/2 R(T) |i|^2 - (T - T_amb)/R_th (time constant ~4 min,
+    // explicit Euler is exact enough); R(T) follows copper. The integrator's coefficients are
+    // refreshed only when R has moved by 0.1 %, so the exponential is rarely recomputed.
+    const double i2 = i_alpha_ * i_alpha_ + i_beta_ * i_beta_;
+    temperature_ += h_ * (1.5 * r_ * i2 - (temperature_ - p_.ambient) / p_.thermal_resistance) /
+                    p_.thermal_capacitance;
+    const double r = p_.resistance * (1.0 + p_.resistance_tempco * (temperature_ - p_.ambient));
+    if (std::fabs(r - r_) > 1e-3 * p_.resistance) set_resistance(r);
   }
+  //! True winding temperature (deg C).
+  double temperature() const { return temperature_; }
+  //! Phase resistance now (ohm), at the winding temperature.
+  double resistance() const { return r_; }
   //! Electromagnetic torque (N m) at the angle of the last step: kt i_q.
   double electromagnetic_torque() const { return p_.kt * i_q(); }
   //! i_q (A) in the true rotor frame (angle of the last step).
@@ -219,8 +242,16 @@ class MotorModel {
   double current_magnitude() const { return std::sqrt(i_alpha_ * i_alpha_ + i_beta_ * i_beta_); }
 
  private:
+  void set_resistance(double r) {
+    r_ = r;
+    decay_ = std::exp(-r * h_ / p_.inductance);
+    gain_ = (1.0 - decay_) / r;
+  }
+
   MotorParams p_{};
   double h_ = 4e-5;
+  double r_ = 0.2;
+  double temperature_ = 25.0;
   double decay_ = 0.0;
   double gain_ = 0.0;
   double i_alpha_ = 0.0, i_beta_ = 0.0;
