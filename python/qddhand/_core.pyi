@@ -15,11 +15,11 @@ from numpy.typing import ArrayLike, NDArray
 
 __version__: str
 
-FloatArray = NDArray[np.float64]
+_FloatArray = NDArray[np.float64]
 #: A scalar gain applied to both axes, or one value per axis (2,).
-Gains = Union[float, ArrayLike]
+_Gains = Union[float, ArrayLike]
 #: A finger: "left"/"right" or 0/1.
-SideLike = Union[str, int]
+_SideLike = Union[str, int]
 
 # --------------------------------------------------------------------------------------------
 # Transmission, kinematics, hand frame (bind_kinematics.cpp; SPEC section 2)
@@ -37,24 +37,24 @@ class Transmission:
     def n2(self) -> float:
         """Bevel-pair ratio into joint 2 (dimensionless)."""
     @property
-    def G(self) -> FloatArray:
+    def G(self) -> _FloatArray:
         """G (2, 2): joint angles (rad) from motor angles (rad)."""
     @property
-    def G_inv(self) -> FloatArray:
+    def G_inv(self) -> _FloatArray:
         """G^-1 (2, 2): motor angles (rad) from joint angles (rad)."""
-    def joint_angles(self, q: ArrayLike) -> FloatArray:
+    def joint_angles(self, q: ArrayLike) -> _FloatArray:
         """Joint angles (rad) from motor angles q (rad), (..., 2)."""
-    def motor_angles(self, theta: ArrayLike) -> FloatArray:
+    def motor_angles(self, theta: ArrayLike) -> _FloatArray:
         """Motor angles (rad) from joint angles (rad), (..., 2)."""
-    def joint_velocities(self, q_dot: ArrayLike) -> FloatArray:
+    def joint_velocities(self, q_dot: ArrayLike) -> _FloatArray:
         """Joint velocities (rad/s) from motor velocities (rad/s), (..., 2)."""
-    def motor_velocities(self, theta_dot: ArrayLike) -> FloatArray:
+    def motor_velocities(self, theta_dot: ArrayLike) -> _FloatArray:
         """Motor velocities (rad/s) from joint velocities (rad/s), (..., 2)."""
-    def motor_torques(self, tau_joint: ArrayLike) -> FloatArray:
+    def motor_torques(self, tau_joint: ArrayLike) -> _FloatArray:
         """Motor torques (N m) giving joint torques tau_joint (N m): G^T tau, (..., 2)."""
-    def joint_torques(self, tau_motor: ArrayLike) -> FloatArray:
+    def joint_torques(self, tau_motor: ArrayLike) -> _FloatArray:
         """Joint torques (N m) from motor torques (N m): G^-T tau, (..., 2)."""
-    def reflected_inertia(self, rotor_inertia: float) -> FloatArray:
+    def reflected_inertia(self, rotor_inertia: float) -> _FloatArray:
         """Joint-space inertia (kg m^2, (2, 2)) of two rotors of rotor_inertia (kg m^2, > 0)."""
     def __getstate__(self) -> Tuple[float, float]: ...
     def __setstate__(self, state: Tuple[float, float]) -> None: ...
@@ -79,26 +79,26 @@ class Finger2R:
     def l2(self) -> float:
         """Distal link length (m)."""
     @property
-    def theta_min(self) -> FloatArray:
+    def theta_min(self) -> _FloatArray:
         """Lower joint limits (rad, (2,))."""
     @property
-    def theta_max(self) -> FloatArray:
+    def theta_max(self) -> _FloatArray:
         """Upper joint limits (rad, (2,))."""
-    def forward(self, theta: ArrayLike) -> FloatArray:
+    def forward(self, theta: ArrayLike) -> _FloatArray:
         """Fingertip position (m, finger frame) from joint angles (rad), (..., 2)."""
-    def elbow(self, theta: ArrayLike) -> FloatArray:
+    def elbow(self, theta: ArrayLike) -> _FloatArray:
         """Joint-2 position (m) from joint angles (rad), (..., 2)."""
-    def jacobian(self, theta: ArrayLike) -> FloatArray:
+    def jacobian(self, theta: ArrayLike) -> _FloatArray:
         """J(theta) (m/rad, (2, 2)) with x_dot = J theta_dot."""
-    def inverse(self, x: ArrayLike) -> FloatArray:
+    def inverse(self, x: ArrayLike) -> _FloatArray:
         """Joint angles (rad, (2,)) reaching x (m) inside the limits, theta2 > 0 preferred.
         ValueError when x is unreachable or reachable only outside the joint limits."""
     def within_limits(self, theta: ArrayLike) -> bool:
         """True when theta (rad, (2,)) lies inside the joint limits (bounds included)."""
-    def sample_workspace(self, n1: int = 60, n2: int = 60) -> FloatArray:
+    def sample_workspace(self, n1: int = 60, n2: int = 60) -> _FloatArray:
         """Fingertip positions (m, (n1*n2, 2)) on an n1 x n2 grid over the joint limits."""
-    def __getstate__(self) -> Tuple[float, float, FloatArray, FloatArray]: ...
-    def __setstate__(self, state: Tuple[float, float, FloatArray, FloatArray]) -> None: ...
+    def __getstate__(self) -> Tuple[float, float, _FloatArray, _FloatArray]: ...
+    def __setstate__(self, state: Tuple[float, float, _FloatArray, _FloatArray]) -> None: ...
 
 class HandFrame:
     """Hand frame: origin at the palm centre, X from left base to right base, Y away from the
@@ -113,14 +113,14 @@ class HandFrame:
     @property
     def base_height(self) -> float:
         """Joint-1 height above the palm (m)."""
-    def base(self, side: str) -> FloatArray:
+    def base(self, side: str) -> _FloatArray:
         """Joint-1 axis position (m, (2,)) of side "left"/"right" in the hand frame."""
-    def to_hand(self, side: str, p_finger: ArrayLike) -> FloatArray:
+    def to_hand(self, side: str, p_finger: ArrayLike) -> _FloatArray:
         """Points (m) from a finger frame to the hand frame, (..., 2)."""
-    def to_finger(self, side: str, p_hand: ArrayLike) -> FloatArray:
+    def to_finger(self, side: str, p_hand: ArrayLike) -> _FloatArray:
         """Points (m) from the hand frame to a finger frame, (..., 2)."""
     @staticmethod
-    def vector_to_hand(side: str, v: ArrayLike) -> FloatArray:
+    def vector_to_hand(side: str, v: ArrayLike) -> _FloatArray:
         """Directions (forces N, velocities m/s) finger -> hand, (..., 2); self-inverse."""
     def __getstate__(self) -> Tuple[float, float]: ...
     def __setstate__(self, state: Tuple[float, float]) -> None: ...
@@ -131,7 +131,7 @@ def joint_impedance_torque(
     damping: ArrayLike,
     theta: ArrayLike,
     theta_dot: ArrayLike,
-) -> FloatArray:
+) -> _FloatArray:
     """tau = K (theta_d - theta) - B theta_dot (N m, (2,)); theta_d, theta in rad, theta_dot in
     rad/s, K in N m/rad, B in N m s/rad (diagonals, finite, >= 0)."""
 
@@ -142,7 +142,7 @@ def cartesian_impedance_torque(
     damping: ArrayLike,
     theta: ArrayLike,
     theta_dot: ArrayLike,
-    force_limit: Optional[Gains] = None,
+    force_limit: Optional[_Gains] = None,
     special_case: bool = True,
     theta2_threshold: float = 0.05,
     tau_star: float = 0.03,
@@ -156,25 +156,25 @@ def cartesian_impedance_torque(
 # FOC maths (bind_foc.cpp; SPEC section 3)
 # --------------------------------------------------------------------------------------------
 
-def clarke(abc: ArrayLike) -> FloatArray:
+def clarke(abc: ArrayLike) -> _FloatArray:
     """Amplitude-invariant Clarke: (..., 3) phase values (a, b, c) (A or V) -> (..., 2)
     (alpha, beta)."""
 
-def inverse_clarke(alpha_beta: ArrayLike) -> FloatArray:
+def inverse_clarke(alpha_beta: ArrayLike) -> _FloatArray:
     """Inverse Clarke (zero-sequence free): (..., 2) -> (..., 3)."""
 
-def park(alpha_beta: ArrayLike, theta_e: ArrayLike) -> FloatArray:
+def park(alpha_beta: ArrayLike, theta_e: ArrayLike) -> _FloatArray:
     """Park: (..., 2) (alpha, beta) and electrical angle(s) (rad; one, or one per row) ->
     (..., 2) (d, q)."""
 
-def inverse_park(dq: ArrayLike, theta_e: ArrayLike) -> FloatArray:
+def inverse_park(dq: ArrayLike, theta_e: ArrayLike) -> _FloatArray:
     """Inverse Park: (..., 2) (d, q) and electrical angle(s) (rad) -> (..., 2) (alpha, beta)."""
 
-def svpwm(v_alpha_beta: ArrayLike, v_bus: float) -> FloatArray:
+def svpwm(v_alpha_beta: ArrayLike, v_bus: float) -> _FloatArray:
     """Space-vector modulation: (..., 2) voltage vectors (V) on a v_bus (V, > 0) bus -> (..., 3)
     duties in [0, 1]. Vectors beyond v_bus/sqrt(3) are scaled onto that circle."""
 
-def phase_voltages(duties: ArrayLike, v_bus: float) -> FloatArray:
+def phase_voltages(duties: ArrayLike, v_bus: float) -> _FloatArray:
     """Zero-sequence-free phase voltages (V, (..., 3)) that duties (..., 3) apply on v_bus (V)."""
 
 def svpwm_linear_limit(v_bus: float) -> float:
@@ -307,10 +307,10 @@ class FingerController:
         """ValueError naming the offending config field."""
     def set_encoder_reference(self, raw: Sequence[int], q: ArrayLike) -> None:
         """Declares that raw encoder counts (2,) correspond to motor angles q (rad, (2,))."""
-    def joint_impedance(self, theta_d: ArrayLike, stiffness: Gains, damping: Gains) -> None:
+    def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
         """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
     def cartesian_impedance(
-        self, x_d: ArrayLike, stiffness: Gains, damping: Gains, force_limit: Optional[Gains] = None
+        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains] = None
     ) -> None:
         """Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m),
         force_limit (N per axis, None for none)."""
@@ -318,7 +318,7 @@ class FingerController:
         """Zero current references (limp)."""
     def clear_faults(self) -> None:
         """Clears latched faults (a persisting cause latches them again)."""
-    def tick(self, encoder_raw: Sequence[int], currents: ArrayLike) -> FloatArray:
+    def tick(self, encoder_raw: Sequence[int], currents: ArrayLike) -> _FloatArray:
         """One FOC tick: raw counts (2,) and phase currents (A, (2, 3)); returns duties (2, 3)
         in [0, 1]."""
     @property
@@ -347,13 +347,13 @@ class FingerDrive:
     mean joint torques (N m) the motors deliver (rotor inertia not included)."""
 
     def __init__(self, config: HandConfigBase, side: str = "left", seed: int = 0) -> None: ...
-    def advance(self, theta: ArrayLike, theta_dot: ArrayLike, dt: float) -> FloatArray:
+    def advance(self, theta: ArrayLike, theta_dot: ArrayLike, dt: float) -> _FloatArray:
         """Runs round(dt / foc_period) FOC ticks (at least one) at joint state theta (rad),
         theta_dot (rad/s); returns the mean joint torques (N m, (2,))."""
-    def joint_impedance(self, theta_d: ArrayLike, stiffness: Gains, damping: Gains) -> None:
+    def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
         """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
     def cartesian_impedance(
-        self, x_d: ArrayLike, stiffness: Gains, damping: Gains, force_limit: Optional[Gains] = None
+        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains] = None
     ) -> None:
         """Cartesian impedance (finger frame): x_d (m), stiffness (N/m), damping (N s/m),
         force_limit (N, None for none)."""
@@ -361,9 +361,9 @@ class FingerDrive:
         self,
         displacement: float,
         x_d: ArrayLike,
-        stiffness: Gains,
-        damping: Gains,
-        force_limit: Optional[Gains] = None,
+        stiffness: _Gains,
+        damping: _Gains,
+        force_limit: Optional[_Gains] = None,
     ) -> None:
         """Smack-and-snatch: once the tip moved more than displacement (m), switch to this
         Cartesian command (m, N/m, N s/m, N)."""
@@ -404,58 +404,58 @@ class HandSim:
     def run(self, periods: int) -> None:
         """Runs impedance periods in C++; RuntimeError naming the likely cause on divergence."""
     def joint_impedance(
-        self, side: SideLike, theta_d: ArrayLike, stiffness: Gains, damping: Gains
+        self, side: _SideLike, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains
     ) -> None:
         """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
     def cartesian_impedance(
         self,
-        side: SideLike,
+        side: _SideLike,
         x_d: ArrayLike,
-        stiffness: Gains,
-        damping: Gains,
-        force_limit: Optional[Gains] = None,
+        stiffness: _Gains,
+        damping: _Gains,
+        force_limit: Optional[_Gains] = None,
     ) -> None:
         """Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m),
         force_limit (N, None for none)."""
     def arm_trigger(
         self,
-        side: SideLike,
+        side: _SideLike,
         displacement: float,
         x_d: ArrayLike,
-        stiffness: Gains,
-        damping: Gains,
-        force_limit: Optional[Gains] = None,
+        stiffness: _Gains,
+        damping: _Gains,
+        force_limit: Optional[_Gains] = None,
     ) -> None:
         """Smack-and-snatch trigger: past displacement (m), switch to this Cartesian command."""
-    def idle(self, side: SideLike) -> None:
+    def idle(self, side: _SideLike) -> None:
         """Zero current (limp)."""
-    def clear_faults(self, side: SideLike) -> None:
+    def clear_faults(self, side: _SideLike) -> None:
         """Clears latched faults."""
     def set_special_case(
-        self, side: SideLike, enabled: bool, theta2_threshold: float = 0.05, tau_star: float = 0.03
+        self, side: _SideLike, enabled: bool, theta2_threshold: float = 0.05, tau_star: float = 0.03
     ) -> None:
         """tau* special case: threshold (rad), tau_star (N m)."""
-    def set_joint_angles(self, side: SideLike, theta: ArrayLike) -> None:
+    def set_joint_angles(self, side: _SideLike, theta: ArrayLike) -> None:
         """Puts a finger at rest at theta (rad), re-homed."""
-    def set_external_force(self, side: SideLike, force: ArrayLike) -> None:
+    def set_external_force(self, side: _SideLike, force: ArrayLike) -> None:
         """Fingertip force (N, finger frame), held."""
-    def set_external_motor_torque(self, side: SideLike, torque: ArrayLike) -> None:
+    def set_external_motor_torque(self, side: _SideLike, torque: ArrayLike) -> None:
         """Torques on the rotors (N m), held."""
-    def set_surface(self, side: SideLike, point: ArrayLike, normal: ArrayLike) -> None:
+    def set_surface(self, side: _SideLike, point: ArrayLike, normal: ArrayLike) -> None:
         """A fixed surface through point (m) with outward normal, finger frame."""
-    def clear_surface(self, side: SideLike) -> None:
+    def clear_surface(self, side: _SideLike) -> None:
         """Removes the surface."""
-    def set_trajectory(self, side: SideLike, x_d: ArrayLike) -> None:
+    def set_trajectory(self, side: _SideLike, x_d: ArrayLike) -> None:
         """One desired fingertip position (m, (N, 2)) per impedance period, from the next run()."""
-    def clear_trajectory(self, side: SideLike) -> None:
+    def clear_trajectory(self, side: _SideLike) -> None:
         """Drops the remaining trajectory."""
-    def trajectory_remaining(self, side: SideLike) -> int:
+    def trajectory_remaining(self, side: _SideLike) -> int:
         """Trajectory periods not yet used."""
     def start_recording(self, capacity: int) -> None:
         """Preallocates capacity rows and starts recording."""
-    def stop_recording(self) -> Dict[str, FloatArray]:
+    def stop_recording(self) -> Dict[str, _FloatArray]:
         """Stops recording; dict of numpy arrays, one row per impedance period."""
-    def state(self, side: SideLike) -> Dict[str, Any]:
+    def state(self, side: _SideLike) -> Dict[str, Any]:
         """Controller state plus plant truth (dict of numpy arrays, SI units)."""
     @property
     def recording(self) -> bool:
@@ -536,19 +536,19 @@ class SerialFinger:
         """What the device reported in the handshake."""
     def ping(self) -> float:
         """Round trip of a ping (s)."""
-    def joint_impedance(self, theta_d: ArrayLike, stiffness: Gains, damping: Gains) -> int:
+    def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> int:
         """Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq."""
     def cartesian_impedance(
-        self, x_d: ArrayLike, stiffness: Gains, damping: Gains, force_limit: Optional[Gains]
+        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains]
     ) -> int:
         """Cartesian impedance (m, N/m, N s/m, N); returns the command's seq."""
     def arm_trigger(
         self,
         displacement: float,
         x_d: ArrayLike,
-        stiffness: Gains,
-        damping: Gains,
-        force_limit: Optional[Gains],
+        stiffness: _Gains,
+        damping: _Gains,
+        force_limit: Optional[_Gains],
     ) -> int:
         """Smack-and-snatch trigger: past displacement (m), this Cartesian command; seq."""
     def disarm_trigger(self) -> int:
@@ -580,7 +580,7 @@ class SerialFinger:
     def trajectory_clear(self) -> int:
         """Empties the MCU's trajectory ring; seq."""
     def trajectory_start(
-        self, stiffness: Gains, damping: Gains, force_limit: Optional[Gains], loop: bool = False
+        self, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains], loop: bool = False
     ) -> int:
         """Plays the ring under Cartesian impedance (N/m, N s/m, N); seq."""
     def state(self) -> Optional[Dict[str, Any]]:
@@ -591,7 +591,7 @@ class SerialFinger:
         """Waits (timeout s) until the device clock passes t (s)."""
     def start_recording(self) -> None:
         """Starts recording telemetry."""
-    def stop_recording(self) -> Dict[str, FloatArray]:
+    def stop_recording(self) -> Dict[str, _FloatArray]:
         """Stops recording; dict of numpy arrays, one row per telemetry frame."""
     def stats(self) -> Dict[str, Any]:
         """Link counters."""
@@ -623,9 +623,9 @@ class VirtualHand:
     @property
     def running(self) -> bool:
         """True between start() and stop()."""
-    def set_external_force(self, side: SideLike, force: ArrayLike) -> None:
+    def set_external_force(self, side: _SideLike, force: ArrayLike) -> None:
         """External fingertip force (N, finger frame)."""
-    def stats(self, side: SideLike) -> Dict[str, Any]:
+    def stats(self, side: _SideLike) -> Dict[str, Any]:
         """Firmware and link counters of one finger, and its true joint angles (rad)."""
 
 # --------------------------------------------------------------------------------------------

@@ -84,6 +84,6 @@ def test_every_public_member_of_each_class_is_in_the_stub() -> None:
 
 def test_stub_declares_nothing_that_is_not_bound() -> None:
     top, _ = _stub_names()
-    helpers = {"FloatArray", "Gains", "SideLike"}  # type aliases the stub defines for itself
-    extra = sorted(n for n in top - helpers if not n.startswith("_") and not hasattr(_core, n))
+    # Private names (the stub's own type aliases such as _FloatArray) are not bindings.
+    extra = sorted(n for n in top if not n.startswith("_") and not hasattr(_core, n))
     assert not extra, f"python/qddhand/_core.pyi declares names qddhand._core lacks: {', '.join(extra)}"
