@@ -11,6 +11,20 @@ in C++ into preallocated buffers.
     with qh.Hand.simulated(gravity=False) as hand:
         hand.left.cartesian_impedance([0.0, 0.06], stiffness=100, damping=2)
         hand.run(1.0)
+
+Recorded signals (``rec.data``, one row per impedance period, ``<side>.<name>``, (N, 2) unless
+noted; ``t`` (N,) is the time at the end of each period):
+
+* desired: ``x_desired`` (m), ``theta_desired`` (rad);
+* commanded by the controller: ``force`` (N), ``tau_joint_desired``, ``tau_joint``,
+  ``tau_motor`` (N m), ``iq_ref`` (A), ``u_q``, ``u_d`` (V);
+* measured by the controller's sensors: ``theta``, ``theta_dot``, ``x``, ``x_dot``, ``q``,
+  ``q_dot``, ``i_q``, ``i_d``, ``temperature`` (its estimate, deg C);
+* true plant state (what hardware cannot see): ``theta_true``, ``theta_dot_true``, ``x_true``,
+  ``contact_force`` (N, surface on tip), ``i_q_true``, ``i_d_true``, ``shaft_torque`` (N m),
+  ``temperature_true`` (deg C);
+* flags (N,): ``mode``, ``special_case_active``, ``force_limited``, ``current_limited``,
+  ``trigger_fired``, ``faults``.
 """
 
 from __future__ import annotations

@@ -16,6 +16,17 @@
 //! (friction, contact damping and friction, stop damping) are linearised implicitly, so the
 //! stiff regularised Coulomb friction stays stable at any sub-step. The currents use the exact
 //! exponential integrator of motor_model.hpp.
+//!
+//! Where the numbers come from (all from the hand description, HandConfig, unless noted):
+//!   motor.kv -> kt = 60/(2 pi KV) and flux lambda = kt/(3/2 p) (thesis KV, SPEC section 1);
+//!   motor.pole_pairs, phase_resistance, phase_inductance, rotor_inertia, viscous/coulomb
+//!   friction, cogging_amplitude/periods, thermal_* -- documented assumptions there; copper's
+//!   tempco 0.00393/K (physics); driver.* (12 V bus from the thesis, DRV8302 sense gain, ESP32
+//!   12-bit ADC, offset/noise assumptions); encoder.counts_per_rev (AS5048A, thesis);
+//!   finger.l1/l2/link masses/joint_friction and joint limits (thesis limits, chosen lengths);
+//!   contact.* for the surface. Plant-only choices (stop stiffness, regularisation speeds, the
+//!   share of friction in the belt/differential, runaway thresholds) are PlantOptions below,
+//!   each marked as an assumption. The encoder is mounted with its zero at electrical zero.
 
 #include <cstdint>
 
