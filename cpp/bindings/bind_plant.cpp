@@ -156,6 +156,12 @@ void bind_plant(py::module_& m) {
            "Smack-and-snatch: once the tip moved more than displacement (m), switch to this "
            "Cartesian command.")
       .def("clear_faults", [](FingerDrive& d) { d.controller().clear_faults(); })
+      .def("set_joint_angles", [](FingerDrive& d, const py::object& theta) {
+             const Vec2d th = to_vec2(theta, "theta");
+             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
+             d.set_joint_angles(th);
+           }, py::arg("theta"),
+           "Re-homes the encoders at theta (rad), currents to zero (after a world teleport).")
       .def("advance", [](FingerDrive& d, const py::object& theta, const py::object& theta_dot,
                          double dt) {
              const Vec2d th = to_vec2(theta, "theta"), thd = to_vec2(theta_dot, "theta_dot");

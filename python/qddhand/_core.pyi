@@ -371,9 +371,12 @@ class FingerDrive:
         """Zero current (limp)."""
     def clear_faults(self) -> None:
         """Clears latched faults."""
+    def set_joint_angles(self, theta: ArrayLike) -> None:
+        """Re-homes the encoders at theta (rad), currents to zero (after a world teleport)."""
     @property
     def state(self) -> Dict[str, Any]:
-        """The controller's state (dict of numpy arrays, SI units) plus true currents."""
+        """The controller's state (dict of numpy arrays, SI units) plus true currents and
+        winding temperatures (temperature_true, deg C)."""
     @property
     def time(self) -> float:
         """Drive time (s)."""

@@ -240,3 +240,13 @@ def test_thermal_protection_latches_and_cuts_the_current() -> None:
     assert s["temperature_true"].max() > be.config.motor.max_temperature - 5.0  # really hot
     be.step(50)
     np.testing.assert_allclose(be.state(0)["i_q_true"], 0.0, atol=0.1)  # offsets only
+
+
+def test_finger_drive_rehomes_after_a_teleport() -> None:
+    cfg = qh.HandConfig.thesis()
+    d = _core.FingerDrive(cfg, "left", 0)
+    d.joint_impedance([1.0, 0.5], 0.0, 0.0)
+    d.advance([1.0, 0.5], [0.0, 0.0], 1e-3)
+    d.set_joint_angles([2.5, -1.0])  # several motor turns away in one jump
+    d.advance([2.5, -1.0], [0.0, 0.0], 1e-3)
+    np.testing.assert_allclose(d.state["theta"], [2.5, -1.0], atol=1e-3)

@@ -276,6 +276,15 @@ FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint6
   motors_.configure(config, seed, h_, true);
 }
 
+void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
+  const Vec2<double> q = controller_.transmission().motor_angles(theta);
+  for (int m = 0; m < 2; ++m) motors_.motor(m).reset();
+  motors_.step(q, Vec2<double>::Zero());
+  const FingerSensors<double> s = motors_.sense(q);
+  controller_.set_encoder_reference(s.encoder_raw, q);
+  referenced_ = true;
+}
+
 Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>& theta_dot,
                                   double dt) {
   const Transmission<double>& tr = controller_.transmission();

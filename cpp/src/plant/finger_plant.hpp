@@ -215,6 +215,9 @@ class FingerDrive {
   //! with each rotor's friction capped at J_r |q_dot| / dt (it may stop a rotor within the
   //! world's step, never reverse it: explicit coupling stays chatter-free).
   Vec2<double> advance(const Vec2<double>& theta, const Vec2<double>& theta_dot, double dt);
+  //! Re-homes the encoders at joint angles theta (rad) and zeroes the currents: for a world
+  //! that teleports the finger (the encoder tracker assumes < half a turn between readings).
+  void set_joint_angles(const Vec2<double>& theta);
   double time() const { return time_; }  //!< drive time (s)
   //! True i_q (A) of motor m.
   double i_q(int m) const { return motors_.motor(m).i_q(); }
