@@ -277,3 +277,15 @@ def test_cli_prints_the_two_ports(capsys):
     out = capsys.readouterr().out
     lines = [l.split()[-1] for l in out.splitlines() if l.startswith(("left", "right"))]
     assert len(lines) == 2 and all(p.startswith("/dev/") for p in lines)
+
+
+def test_injected_latency_delays_every_reply():
+    """A 2 ms one-way latency makes no round trip shorter than 4 ms (a lower bound from
+    causality, not a timing target)."""
+    with VirtualHand(latency=0.002) as v:
+        f = _core.SerialFinger(v.ports[0], telemetry_rate=0.0)
+        try:
+            rt = [f.ping() for _ in range(10)]
+            assert min(rt) >= 0.004
+        finally:
+            f.close()
