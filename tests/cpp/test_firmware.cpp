@@ -20,10 +20,13 @@ class ScriptedHal : public qdd::firmware::Hal {
   std::vector<std::uint8_t> out;
   std::vector<std::uint8_t> in;
   qdd::FingerDuties<float> last_duties{};
+  float phase_a_current = 0.0f;  // A, injected on both motors (thermal test)
+  std::uint32_t raw[2] = {1000, 2000};  // single-turn encoder counts
   std::uint32_t micros() override { return now_us; }
   void read_sensors(qdd::FingerSensors<float>* s) override {
-    s->encoder_raw[0] = 1000;
-    s->encoder_raw[1] = 2000;
+    s->encoder_raw[0] = raw[0];
+    s->encoder_raw[1] = raw[1];
+    for (auto& c : s->currents) c = {phase_a_current, -0.5f * phase_a_current, -0.5f * phase_a_current};
   }
   void write_duties(const qdd::FingerDuties<float>& d) override { last_duties = d; }
   std::size_t serial_read(std::uint8_t* buf, std::size_t cap) override {
@@ -65,11 +68,19 @@ class FirmwareTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_EQ(app.init(&hal, qdd::HandConfig<float>{}, 1), Status::kOk);
-    const std::uint32_t raw[2] = {1000, 2000};
-    // q chosen so theta = G q = (1.0, 0.8) rad: inside the joint limits.
+    place_at(1.0f, 0.8f);  // inside the joint limits
+  }
+  // Puts the motionless finger at joint angles (t1, t2): q = G^-1 theta, encoder counts
+  // consistent with q (absolute encoders, zero at q = 0), and references the tracker there.
+  void place_at(float t1, float t2) {
     const float n1 = 2.57f;
-    const float t1 = 1.0f, t2 = 0.8f;
-    app.set_encoder_reference(raw, qdd::Vec2<float>(n1 * (t1 + t2), n1 * (t2 - t1)));
+    const qdd::Vec2<float> q(n1 * (t1 + t2), n1 * (t2 - t1));
+    for (int m = 0; m < 2; ++m) {
+      const float turn = 2.0f * qdd::kPi<float>;
+      const float single = q[m] - turn * std::floor(q[m] / turn);
+      hal.raw[m] = static_cast<std::uint32_t>(std::lround(single / turn * 16384.0f)) % 16384u;
+    }
+    app.set_encoder_reference(hal.raw, q);
   }
   void send(const std::vector<std::uint8_t>& w) {
     hal.in.insert(hal.in.end(), w.begin(), w.end());
@@ -163,6 +174,9 @@ TEST_F(FirmwareTest, ValidCommandIsAppliedAndAcked) {
   p::Telemetry t;
   app.fill_telemetry(&t);
   EXPECT_EQ(t.ack_seq, 5);
+  run(0.001);  // the referenced encoders give back the placed pose (one count = 0.38 mrad)
+  EXPECT_NEAR(app.controller().state().theta[0], 1.0f, 1e-3f);
+  EXPECT_NEAR(app.controller().state().theta[1], 0.8f, 1e-3f);
 }
 
 TEST_F(FirmwareTest, InvalidValuesAreRefusedNotApplied) {
@@ -369,4 +383,43 @@ TEST_F(FirmwareTest, FullTransmitBufferDropsWholeFramesWithoutBlocking) {
   app.poll();
   const auto frames = replies();
   for (const auto& f : frames) EXPECT_EQ(f.type, p::MsgType::kPong);
+}
+
+TEST_F(FirmwareTest, JointBeyondItsLimitTripsTheSafeState) {
+  place_at(-0.3f, 0.8f);  // 0.3 rad below finger.theta1_min: past the 0.15 rad margin
+  handshake();
+  p::JointImpedanceMsg m = joint_cmd();
+  send(wire(p::MsgType::kJointImpedance, 5, m));
+  EXPECT_EQ(last_ack().status, 0);
+  run(0.002);
+  EXPECT_EQ(app.firmware_faults() & p::kFwFaultJointLimit, p::kFwFaultJointLimit);
+  EXPECT_TRUE(app.in_safe_state());
+  EXPECT_EQ(app.controller().joint_command().stiffness[0], 0.0f);
+  p::Telemetry t;
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.faults & p::kFwFaultJointLimit, p::kFwFaultJointLimit);
+  send(wire(p::MsgType::kJointImpedance, 6, m));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kFault));
+}
+
+TEST_F(FirmwareTest, OverTemperatureIsReportedAndBlocksMotion) {
+  handshake();
+  // 30 A measured: 1.5 R i^2 = 270 W into 40 J/K heats 55 K in about 8 s (winding model).
+  hal.phase_a_current = 30.0f;
+  bool hot = false;
+  for (int k = 0; k < 40 && !hot; ++k) {
+    run(0.5);
+    send(wire_empty(p::MsgType::kPing, 3));
+    hot = (app.controller().state().faults & qdd::kFaultOverTemperature) != 0;
+  }
+  ASSERT_TRUE(hot);
+  EXPECT_GT(app.controller().state().temperature[0],
+            app.controller().config().motor.max_temperature);
+  p::Telemetry t;
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.faults & qdd::kFaultOverTemperature, qdd::kFaultOverTemperature);
+  EXPECT_NEAR(t.temperature[0], app.controller().state().temperature[0], 0.01f);
+  replies();
+  send(wire(p::MsgType::kJointImpedance, 4, joint_cmd()));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kFault));
 }

@@ -57,13 +57,17 @@ void Esp32Hal::apply_voltage(int m, float u_volts, float theta_e) {
   driver_[m & 1]->setPwm(mid + a, mid + b, mid + c);
 }
 
+std::uint32_t Esp32Hal::sensor_counts(int m) {
+  sensor_[m & 1]->update();
+  // Mechanical angle in [0, 2 pi) back to the AS5048A's 14-bit count.
+  const float angle = sensor_[m & 1]->getMechanicalAngle();
+  const long counts = static_cast<long>(angle * (16384.0f / kTwoPi) + 0.5f);
+  return static_cast<std::uint32_t>(counts & 0x3FFF);
+}
+
 void Esp32Hal::read_sensors(qdd::FingerSensors<float>* s) {
   for (int m = 0; m < 2; ++m) {
-    sensor_[m]->update();
-    // Mechanical angle in [0, 2 pi) back to the AS5048A's 14-bit count.
-    const float angle = sensor_[m]->getMechanicalAngle();
-    long counts = static_cast<long>(angle * (16384.0f / kTwoPi) + 0.5f);
-    s->encoder_raw[m] = static_cast<std::uint32_t>(counts & 0x3FFF);
+    s->encoder_raw[m] = (sensor_counts(m) + 16384u - count_offset_[m]) & 0x3FFFu;
     const PhaseCurrent_s i = sense_[m]->getPhaseCurrents();
     s->currents[m].a = i.a;
     s->currents[m].b = i.b;

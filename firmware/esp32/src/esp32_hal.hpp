@@ -17,6 +17,12 @@ class Esp32Hal final : public qdd::firmware::Hal {
   bool begin(float bus_voltage, float pwm_frequency);
   //! Turns the gate drivers off (duties 0.5 = no voltage first).
   void disable();
+  //! Encoder zero calibration: counts subtracted from motor m's reading, so that the HAL
+  //! reports counts whose zero is q = 0 (the core's trackers assume absolute encoders zeroed
+  //! at q = 0; set from the homing pose at boot).
+  void set_count_offset(int m, std::uint32_t counts) { count_offset_[m & 1] = counts & 0x3FFF; }
+  //! The sensor's own count of motor m, without the offset (for calibration).
+  std::uint32_t sensor_counts(int m);
   //! Applies a voltage vector of magnitude u_volts at electrical angle theta_e to motor m
   //! (used by the alignment run before the controller takes over).
   void apply_voltage(int m, float u_volts, float theta_e);
@@ -36,4 +42,5 @@ class Esp32Hal final : public qdd::firmware::Hal {
   MagneticSensorSPI* sensor_[2];
   LowsideCurrentSense* sense_[2];
   float bus_voltage_ = 12.0f;
+  std::uint32_t count_offset_[2] = {0, 0};
 };

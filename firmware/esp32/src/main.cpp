@@ -47,11 +47,19 @@ void setup() {
     hal.disable();
     while (true) delay(1000);
   }
-  // Reference the encoders at the homing pose: q = G^-1 theta (transmission.hpp).
-  qdd::FingerSensors<float> s0;
-  hal.read_sensors(&s0);
+  // Reference the encoders at the homing pose: q = G^-1 theta (transmission.hpp). The core's
+  // trackers take counts whose zero is q = 0, so first zero the HAL's counts: at home the
+  // reading must equal q0 mod 2 pi.
   const qdd::Transmission<float>& tr = app.controller().transmission();
   const qdd::Vec2<float> q0 = tr.motor_angles(qdd::Vec2<float>(kHomeTheta1, kHomeTheta2));
+  for (int m = 0; m < 2; ++m) {
+    const float turn = 6.28318530718f;
+    const float single = q0[m] - turn * std::floor(q0[m] / turn);
+    const std::uint32_t want = static_cast<std::uint32_t>(single * (16384.0f / turn) + 0.5f) & 0x3FFFu;
+    hal.set_count_offset(m, (hal.sensor_counts(m) + 16384u - want) & 0x3FFFu);
+  }
+  qdd::FingerSensors<float> s0;
+  hal.read_sensors(&s0);
   app.set_encoder_reference(s0.encoder_raw, q0);
   // Electrical zero of each motor: hold a d-axis voltage at electrical angle 0 and read where
   // the rotor settles; FocConfig computes theta_e = pp q - offset, so offset = pp q_there.
