@@ -52,7 +52,10 @@ def pytest_addoption(parser: Any) -> None:
 def pytest_configure(config: Any) -> None:
     value = config.getoption("qddhand", default=None)
     if value is not None:
-        parse_target(value)  # fail early on a malformed option
+        try:
+            parse_target(value)  # fail early on a malformed option
+        except ValueError as exc:
+            raise pytest.UsageError(str(exc)) from None
     config.addinivalue_line("markers", "hil: a hardware-in-the-loop check (runs on any target)")
 
 
