@@ -19,10 +19,13 @@ using sim::PlantOptions;
 
 PlantOptions plant_options(int substeps, bool finger_attached, bool gravity,
                            const py::object& gravity_vector, const std::string& hold,
-                           bool sensor_noise) {
+                           bool sensor_noise, int mechanical_ratio) {
   PlantOptions o;
   if (substeps < 1 || substeps > 1000) throw py::value_error("substeps: expected 1..1000");
+  if (mechanical_ratio < 1) throw py::value_error("mechanical_ratio: expected >= 1");
+  if (mechanical_ratio > substeps) mechanical_ratio = substeps;  // at most once per FOC period
   o.substeps = substeps;
+  o.mechanical_ratio = mechanical_ratio;
   o.finger_attached = finger_attached;
   o.gravity = gravity;
   o.gravity_vector = to_vec2(gravity_vector, "gravity_vector");
@@ -191,14 +194,15 @@ void bind_plant(py::module_& m) {
       "C++. Sides are 'left'/'right' or 0/1; SI units.")
       .def(py::init([](const HandConfig<double>& cfg, std::uint64_t seed, int substeps,
                        bool finger_attached, bool gravity, const py::object& gravity_vector,
-                       const std::string& hold, bool sensor_noise) {
+                       const std::string& hold, bool sensor_noise, int mechanical_ratio) {
              check_config(cfg);
              return new HandSim(cfg, seed, plant_options(substeps, finger_attached, gravity,
-                                                         gravity_vector, hold, sensor_noise));
+                                                         gravity_vector, hold, sensor_noise,
+                                                         mechanical_ratio));
            }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 2,
            py::arg("finger_attached") = true, py::arg("gravity") = true,
            py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
-           py::arg("sensor_noise") = true)
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
       .def("set_joint_angles", [](HandSim& h, const py::object& side, const py::object& theta) {
              const Vec2d th = to_vec2(theta, "theta");
              if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");

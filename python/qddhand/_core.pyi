@@ -402,8 +402,10 @@ class HandSim:
         gravity_vector: ArrayLike = (0.0, -9.81),
         hold: str = "free",
         sensor_noise: bool = True,
+        mechanical_ratio: int = 2,
     ) -> None:
-        """gravity_vector in m/s^2 (finger frame); substeps: plant steps per FOC tick."""
+        """gravity_vector in m/s^2 (finger frame); substeps: electrical steps per FOC tick;
+        mechanical_ratio: electrical steps per mechanical step (at most substeps)."""
     def run(self, periods: int) -> None:
         """Runs impedance periods in C++; RuntimeError naming the likely cause on divergence."""
     def joint_impedance(

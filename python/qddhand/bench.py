@@ -61,6 +61,7 @@ def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
         "hand_step_us": step_us,
         "step_overhead_us": max(step_us - per_period_us, 0.0),
         "substeps_per_foc_period": int(hand.backend.options["substeps"]),
+        "electrical_steps_per_mechanical_step": int(hand.backend.options["mechanical_ratio"]),
         "foc_rate_hz": 1.0 / hand.backend.sim.foc_period,
         "impedance_rate_hz": 1.0 / hand.period,
     }

@@ -82,7 +82,10 @@ class SimBackend:
     * ``theta0``: the starting joint angles (rad), a pair or a dict per side.
     * ``id_control``: override ``config.control.id_control`` (False: U_d = 0, thesis's R2).
     * ``special_case``: override ``config.control.special_case`` (the tau* rule).
-    * ``substeps`` (2): plant sub-steps per FOC period (2 -> 100 us at the default 5 kHz).
+    * ``substeps`` (2): electrical sub-steps per FOC period (2 -> 100 us at the default 5 kHz,
+      a quarter of L/R; exact exponential integration of the currents).
+    * ``mechanical_ratio`` (2): electrical sub-steps per step of the finger's mechanics (at
+      most ``substeps``; 2 -> the mechanism moves once per FOC period, 200 us).
     * ``sensor_noise`` (True): False makes current sensing ideal.
     * ``hold`` ("free"): "locked" holds the rotors on a dynamometer (torque tests).
     """
@@ -91,7 +94,7 @@ class SimBackend:
                  gravity: bool = True, gravity_vector: Sequence[float] = (0.0, -9.81),
                  surface: Any = None, theta0: Any = None, id_control: Optional[bool] = None,
                  special_case: Optional[bool] = None, substeps: int = 2,
-                 sensor_noise: bool = True, hold: str = "free"):
+                 mechanical_ratio: int = 2, sensor_noise: bool = True, hold: str = "free"):
         if not isinstance(config, _core.HandConfigBase):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -104,12 +107,17 @@ class SimBackend:
         cfg.validate()
         if not isinstance(substeps, (int, np.integer)) or isinstance(substeps, bool) or substeps < 1:
             raise ValueError(f"substeps: expected an integer >= 1, got {substeps!r}")
+        if (not isinstance(mechanical_ratio, (int, np.integer)) or isinstance(mechanical_ratio, bool)
+                or mechanical_ratio < 1):
+            raise ValueError(f"mechanical_ratio: expected an integer >= 1, got {mechanical_ratio!r}")
         self.config = cfg
         self.options: Dict[str, Any] = dict(
             finger_attached=bool(finger_attached), gravity=bool(gravity),
             gravity_vector=tuple(_vec2(gravity_vector, "gravity_vector")), substeps=int(substeps),
+            mechanical_ratio=min(int(mechanical_ratio), int(substeps)),
             sensor_noise=bool(sensor_noise), hold=str(hold))
         self._sim = _core.HandSim(cfg, int(seed), substeps=int(substeps),
+                                  mechanical_ratio=int(mechanical_ratio),
                                   finger_attached=bool(finger_attached), gravity=bool(gravity),
                                   gravity_vector=_vec2(gravity_vector, "gravity_vector"),
                                   hold=str(hold), sensor_noise=bool(sensor_noise))

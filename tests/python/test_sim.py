@@ -75,6 +75,8 @@ def test_bad_input_raises_naming_the_argument() -> None:
     cfg = qh.HandConfig.thesis()
     with pytest.raises(ValueError, match="substeps"):
         SimBackend(cfg, 0, substeps=0)
+    with pytest.raises(ValueError, match="mechanical_ratio"):
+        SimBackend(cfg, 0, mechanical_ratio=0)
     with pytest.raises(ValueError, match="seed"):
         SimBackend(cfg, -1)
     with pytest.raises(TypeError, match="config"):
@@ -177,12 +179,14 @@ def test_finger_drive_contract_for_world_simulators() -> None:
 
 
 def test_sub_step_is_converged() -> None:
-    # The default sub-step (2 per FOC period, 100 us against L/R = 0.4 ms, exact exponential
-    # for the currents) against a four times finer one: the same motion to a small fraction of
-    # the tracking error, so results do not depend on the integrator.
+    # The default steps (currents every 100 us against L/R = 0.4 ms with the exact exponential,
+    # mechanics every 200 us) against four times finer ones for both (mechanics every 25 us):
+    # the same motion to a small fraction of the tracking error, so results do not depend on
+    # the integrator.
     runs = {}
-    for sub in (2, 8):
-        be = SimBackend(qh.HandConfig.thesis(), 0, substeps=sub, sensor_noise=False)
+    for sub, ratio in ((2, 2), (8, 1)):
+        be = SimBackend(qh.HandConfig.thesis(), 0, substeps=sub, mechanical_ratio=ratio,
+                        sensor_noise=False)
         t = np.arange(1500) * 1e-3
         path = np.c_[0.02 * np.cos(2 * t), 0.02 * np.sin(2 * t) + 0.06]
         be.set_joint_angles(0, _core.Finger2R().inverse(path[0]))

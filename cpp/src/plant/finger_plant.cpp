@@ -91,6 +91,8 @@ FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint6
                          const PlantOptions& options)
     : config_(config), options_(options), side_(side) {
   if (options_.substeps < 1) options_.substeps = 1;
+  mech_ratio_ = options_.mechanical_ratio < 1 ? 1 : options_.mechanical_ratio;
+  if (mech_ratio_ > options_.substeps) mech_ratio_ = options_.substeps;
   Transmission<double>::create(config.transmission.n1, config.transmission.n2, &transmission_);
   JointLimits<double> limits;
   limits.lower = Vec2<double>(config.finger.theta1_min, config.finger.theta2_min);
@@ -116,6 +118,9 @@ void FingerPlant::set_joint_angles(const Vec2<double>& theta) {
   motors_.step(q, Vec2<double>::Zero());  // zero currents; refresh the rotor angle
   shaft_torque_.setZero();
   contact_force_.setZero();
+  em_sum_.setZero();
+  em_count_ = 0;
+  mech_elapsed_ = 0.0;
   fault_ = PlantFault::kNone;
 }
 
@@ -176,18 +181,44 @@ Vec2<double> FingerPlant::contact(const Vec2<double>& x, const Vec2<double>& x_d
 }
 
 void FingerPlant::substep_once() {
+  // Electrical sub-step at the motor angle extrapolated since the last mechanical step.
+  const Vec2<double> q_dot = transmission_.motor_velocities(theta_dot_);
+  const Vec2<double> q = transmission_.motor_angles(theta_) + mech_elapsed_ * q_dot;
+  motors_.step(q, q_dot);
+  em_sum_ += motor_torque();
+  ++em_count_;
+  mech_elapsed_ += h_;
+  time_ += h_;
+  if (em_count_ >= mech_ratio_) mechanical_step();
+  // Divergence detection: stop with a cause rather than integrate garbage.
+  const double i0 = motors_.motor(0).current_magnitude(), i1 = motors_.motor(1).current_magnitude();
+  if (!is_finite(theta_) || !is_finite(theta_dot_) || !std::isfinite(i0) || !std::isfinite(i1)) {
+    fault_ = PlantFault::kNotFinite;
+  } else if (i0 > options_.max_current || i1 > options_.max_current) {
+    fault_ = PlantFault::kRunawayCurrent;
+  } else {
+    const Vec2<double> qd = transmission_.motor_velocities(theta_dot_);
+    if (std::fabs(qd[0]) > options_.max_speed || std::fabs(qd[1]) > options_.max_speed)
+      fault_ = PlantFault::kRunawaySpeed;
+  }
+}
+
+void FingerPlant::mechanical_step() {
+  const double hm = mech_elapsed_;  // the electrical sub-steps since the last one
+  const Vec2<double> em = em_sum_ / static_cast<double>(em_count_);
+  em_sum_.setZero();
+  em_count_ = 0;
+  mech_elapsed_ = 0.0;
   const Vec2<double> q = transmission_.motor_angles(theta_);
   const Vec2<double> q_dot = transmission_.motor_velocities(theta_dot_);
-  motors_.step(q, q_dot);
   Vec2<double> tau_m, slope;
   for (int m = 0; m < 2; ++m) {
-    double s = 0.0;
-    const double loss = motors_.motor(m).loss_torque(q[m], q_dot[m], options_.coulomb_speed, &s);
-    tau_m[m] = motors_.motor(m).electromagnetic_torque() - loss;
-    slope[m] = s;
+    double sl = 0.0;
+    const double loss = motors_.motor(m).loss_torque(q[m], q_dot[m], options_.coulomb_speed, &sl);
+    tau_m[m] = em[m] - loss;
+    slope[m] = sl;
   }
   shaft_torque_ = tau_m;
-  time_ += h_;
   if (options_.hold == MotorHold::kLocked) {
     theta_dot_.setZero();
     contact_force_.setZero();
@@ -249,23 +280,12 @@ void FingerPlant::substep_once() {
     }
     // Semi-implicit Euler with the velocity-dependent forces linearised implicitly:
     // (M + h D) w+ = M w + h (tau + D w),  theta+ = theta + h w+.
-    const Mat2<double> lhs = mass + h_ * d;
-    const Vec2<double> rhs = mass * theta_dot_ + h_ * (tau + d * theta_dot_);
+    const Mat2<double> lhs = mass + hm * d;
+    const Vec2<double> rhs = mass * theta_dot_ + hm * (tau + d * theta_dot_);
     const double det = lhs(0, 0) * lhs(1, 1) - lhs(0, 1) * lhs(1, 0);
     theta_dot_ = Vec2<double>(lhs(1, 1) * rhs[0] - lhs(0, 1) * rhs[1],
                               lhs(0, 0) * rhs[1] - lhs(1, 0) * rhs[0]) / det;
-    theta_ += h_ * theta_dot_;
-  }
-  // Divergence detection: stop with a cause rather than integrate garbage.
-  const double i0 = motors_.motor(0).current_magnitude(), i1 = motors_.motor(1).current_magnitude();
-  if (!is_finite(theta_) || !is_finite(theta_dot_) || !std::isfinite(i0) || !std::isfinite(i1)) {
-    fault_ = PlantFault::kNotFinite;
-  } else if (i0 > options_.max_current || i1 > options_.max_current) {
-    fault_ = PlantFault::kRunawayCurrent;
-  } else {
-    const Vec2<double> qd = transmission_.motor_velocities(theta_dot_);
-    if (std::fabs(qd[0]) > options_.max_speed || std::fabs(qd[1]) > options_.max_speed)
-      fault_ = PlantFault::kRunawaySpeed;
+    theta_ += hm * theta_dot_;
   }
 }
 

@@ -51,7 +51,11 @@ enum class MotorHold : std::uint8_t {
 
 //! Simulation options that are not hand parameters.
 struct PlantOptions {
-  int substeps = 2;              //!< plant sub-steps per FOC period (2 -> 100 us at 5 kHz)
+  int substeps = 2;              //!< electrical sub-steps per FOC period (2 -> 100 us at 5 kHz)
+  //! Electrical sub-steps per mechanical step, at most `substeps` (the mechanism's time
+  //! constants are milliseconds; its step uses the mean motor torque of those sub-steps).
+  //! 2: the finger moves once per FOC period (200 us), the currents twice.
+  int mechanical_ratio = 2;
   bool finger_attached = true;   //!< false: motors run free (thesis's "finger not attached")
   bool gravity = true;           //!< gravity on the links
   Vec2<double> gravity_vector{0.0, -9.81};  //!< finger frame (m/s^2): hand upright, fingers up
@@ -177,6 +181,7 @@ class FingerPlant {
 
  private:
   void substep_once();
+  void mechanical_step();
   Vec2<double> contact(const Vec2<double>& x, const Vec2<double>& x_dot, Mat2<double>* d) const;
 
   HandConfig<double> config_;
@@ -196,6 +201,10 @@ class FingerPlant {
   double time_ = 0.0;
   double foc_dt_ = 2e-4;
   double h_ = 1e-4;
+  int mech_ratio_ = 1;
+  int em_count_ = 0;                        // electrical sub-steps since the mechanical step
+  double mech_elapsed_ = 0.0;               // their duration (s)
+  Vec2<double> em_sum_{0.0, 0.0};           // their summed electromagnetic torques (N m)
   PlantFault fault_ = PlantFault::kNone;
 };
 
