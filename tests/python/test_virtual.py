@@ -108,16 +108,18 @@ def test_client_survives_the_device_vanishing(vh):
     hand.close()
 
 
-def test_impaired_link_counts_corruption_and_keeps_running():
-    with VirtualHand(corrupt_rate=2e-3, seed=5) as v:
+@pytest.mark.parametrize("impairment", ["corrupt_rate", "drop_rate"])
+def test_impaired_link_counts_bad_frames_and_keeps_running(impairment):
+    with VirtualHand(**{impairment: 2e-3}, seed=5) as v:
         f = _core.SerialFinger(v.ports[0], timeout=0.3)
         try:
             time.sleep(0.5)
             st = f.stats()
-            # ~71 B per telemetry frame: P(frame hit) ~ 13 %; each is dropped by the CRC
+            # ~71 B per telemetry frame: P(frame hit) ~ 13 %; each is caught by COBS or CRC
             assert st["bad_frames"] > 10
             assert st["telemetry_lost"] >= st["bad_frames"] // 2
-            assert v.stats(0)["bytes_corrupted"] > 0
+            counter = "bytes_corrupted" if impairment == "corrupt_rate" else "bytes_dropped"
+            assert v.stats(0)[counter] > 0
             assert np.all(np.isfinite(f.state()["theta"]))
         finally:
             f.close()
