@@ -192,6 +192,11 @@ class SimBackend:
         return self._sim.time
 
     def close(self) -> None:
+        """Stops any recording and drops its buffers (the plant itself is a few kB)."""
+        if self._recording:
+            self._sim.stop_recording()
+            self._recording = False
+        self._chunks = []
         self._closed = True
 
     # -- simulation extras ----------------------------------------------------------------

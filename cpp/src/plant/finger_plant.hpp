@@ -12,10 +12,13 @@
 //! Mechanics, in joint coordinates theta (the transmission is rigid, q = G^-1 theta):
 //!   (M(theta) + G^-T J_r G^-1) theta_dd + C(theta, theta_dot) theta_dot + g(theta)
 //!       = G^-T (kt i_q - cogging - friction) + J^T (F_ext + F_contact) + tau_limits - b_j theta_dot
-//! integrated with a fixed sub-step by semi-implicit Euler whose velocity-dependent forces
+//! integrated with a fixed step by semi-implicit Euler whose velocity-dependent forces
 //! (friction, contact damping and friction, stop damping) are linearised implicitly, so the
-//! stiff regularised Coulomb friction stays stable at any sub-step. The currents use the exact
-//! exponential integrator of motor_model.hpp.
+//! stiff regularised Coulomb friction stays stable at any step. The currents use the exact
+//! exponential integrator of motor_model.hpp on a finer fixed sub-step (default 100 us, a
+//! quarter of L/R); the mechanics steps every PlantOptions::mechanical_ratio sub-steps (default
+//! 200 us, one FOC period) with the mean motor torque of those sub-steps, the motor angle
+//! extrapolated in between.
 //!
 //! Where the numbers come from (all from the hand description, HandConfig, unless noted):
 //!   motor.kv -> kt = 60/(2 pi KV) and flux lambda = kt/(3/2 p) (thesis KV, SPEC section 1);
