@@ -52,7 +52,12 @@ class FingerState:
 
 
 class Backend(Protocol):
-    """What a backend provides. Sides are 0 (left) and 1 (right); arrays are float64 numpy."""
+    """What a backend provides. Sides are 0 (left) and 1 (right); arrays are float64 numpy.
+
+    Optional: ``set_trajectory(side, x_d)`` with x_d of shape (N, 2) (m) -- the backend then
+    follows a :meth:`Finger.follow` path itself (the simulated hand does so in C++); without it
+    the Hand sends one Cartesian command per period.
+    """
 
     config: HandConfig
     period: float  #: one impedance period (s)
