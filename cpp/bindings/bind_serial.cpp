@@ -134,7 +134,9 @@ py::dict record_dict(const std::vector<serial::TelemetrySample>& rows) {
 class SerialFinger {
  public:
   SerialFinger(const std::string& port, double baud, double timeout, double heartbeat,
-               double telemetry_rate, std::uint32_t session_id) {
+               double telemetry_rate, std::uint32_t session_id, int retries) {
+    if (retries < 0 || retries > 10) throw py::value_error("retries: expected 0..10");
+    retries_ = retries;
     if (!(timeout > 0) || !std::isfinite(timeout))
       throw py::value_error("timeout: must be finite and > 0 (s)");
     if (!(telemetry_rate >= 0) || !std::isfinite(telemetry_rate))
@@ -155,18 +157,33 @@ class SerialFinger {
     port_ = port;
   }
 
+  // One request; an idempotent one (setpoints, gains, idle, parameters, clear) is re-sent
+  // with a fresh seq when its answer times out (a frame lost on a noisy line), up to retries_.
+  LinkStatus send(p::MsgType type, const std::uint8_t* payload, std::size_t n, p::Frame* reply,
+                  Status* st, std::string* error, std::uint16_t* seq) {
+    const bool idempotent = type != p::MsgType::kTrajAppend && type != p::MsgType::kArmTrigger &&
+                            type != p::MsgType::kTrajStart;
+    LinkStatus s = LinkStatus::kTimeout;
+    py::gil_scoped_release release;
+    for (int attempt = 0; attempt <= (idempotent ? retries_ : 0); ++attempt) {
+      *seq = link_.next_seq();
+      s = link_.request(type, payload, n, reply, st, error);
+      if (s != LinkStatus::kTimeout) break;
+    }
+    return s;
+  }
+
   template <class Msg>
   int command(p::MsgType type, const Msg& msg, const char* what, std::uint8_t kind = 0,
               const Vec2d* desired = nullptr) {
+    std::uint8_t payload[p::kMaxPayload];
+    p::Writer w(payload, sizeof(payload));
+    msg.encode(w);
     p::Frame reply;
     Status st = Status::kOk;
     std::string error;
-    LinkStatus s;
-    const std::uint16_t seq = link_.next_seq();
-    {
-      py::gil_scoped_release release;
-      s = link_.request_msg(type, msg, &reply, &st, &error);
-    }
+    std::uint16_t seq = 0;
+    const LinkStatus s = send(type, payload, w.size(), &reply, &st, &error, &seq);
     check(s, port_ + ": " + what, error);
     if (desired) link_.note_desired(kind, *desired);
     return seq;
@@ -176,12 +193,8 @@ class SerialFinger {
     p::Frame reply;
     Status st = Status::kOk;
     std::string error;
-    LinkStatus s;
-    const std::uint16_t seq = link_.next_seq();
-    {
-      py::gil_scoped_release release;
-      s = link_.request(type, nullptr, 0, &reply, &st, &error);
-    }
+    std::uint16_t seq = 0;
+    const LinkStatus s = send(type, nullptr, 0, &reply, &st, &error, &seq);
     check(s, port_ + ": " + what, error);
     return seq;
   }
@@ -197,12 +210,9 @@ class SerialFinger {
     p::Frame reply;
     Status st = Status::kOk;
     std::string error;
-    LinkStatus s;
-    {
-      py::gil_scoped_release release;
-      s = link_.request(set ? p::MsgType::kSetParam : p::MsgType::kGetParam, payload, w.size(),
-                        &reply, &st, &error);
-    }
+    std::uint16_t seq = 0;
+    const LinkStatus s = send(set ? p::MsgType::kSetParam : p::MsgType::kGetParam, payload,
+                              w.size(), &reply, &st, &error, &seq);
     check(s, port_ + (set ? ": set_param " : ": get_param ") + std::to_string(reg), error);
     p::ParamMsg back;
     p::Reader r(reply.payload, reply.length);
@@ -213,6 +223,7 @@ class SerialFinger {
 
   FingerLink link_;
   std::string port_;
+  int retries_ = 1;
 };
 
 }  // namespace
@@ -280,10 +291,10 @@ void bind_serial(py::module_& m) {
   py::class_<SerialFinger>(m, "SerialFinger",
       "One finger over its serial port (real or virtual): handshake, commands acknowledged by "
       "the MCU, telemetry in a reader thread, heartbeat for the MCU watchdog.")
-      .def(py::init<const std::string&, double, double, double, double, std::uint32_t>(),
+      .def(py::init<const std::string&, double, double, double, double, std::uint32_t, int>(),
            py::arg("port"), py::arg("baud") = 921600.0, py::arg("timeout") = 0.5,
            py::arg("heartbeat") = 0.05, py::arg("telemetry_rate") = 1000.0,
-           py::arg("session_id") = 0)
+           py::arg("session_id") = 0, py::arg("retries") = 1)
       .def_property_readonly("port", [](const SerialFinger& f) { return f.port_; })
       .def_property_readonly("connected", [](const SerialFinger& f) { return f.link_.connected(); })
       .def_property_readonly("device", [](const SerialFinger& f) {

@@ -55,13 +55,15 @@ class SerialBackend:
     * ``heartbeat`` (0.05 s): ping period that feeds the MCU watchdog; 0 disables it (the
       watchdog then trips after ``control.watchdog_timeout`` without commands).
     * ``telemetry_rate`` (1000 Hz): requested telemetry rate per finger.
+    * ``retries`` (1): re-sends of an idempotent command (setpoints, gains, idle, parameters)
+      whose answer timed out; trajectory segments and triggers are never re-sent.
     * ``upload_config`` (True): write every register of ``config`` that differs on the device
       (idle mode); False adopts the device's description instead.
     """
 
     def __init__(self, port_left: str, port_right: str, config: HandConfig, *,
                  baud: float = 921600.0, timeout: float = 0.5, heartbeat: float = 0.05,
-                 telemetry_rate: float = 1000.0, upload_config: bool = True):
+                 telemetry_rate: float = 1000.0, retries: int = 1, upload_config: bool = True):
         if not isinstance(config, _core.HandConfigBase):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         for name, port in (("port_left", port_left), ("port_right", port_right)):
@@ -76,7 +78,7 @@ class SerialBackend:
             for port in (port_left, port_right):
                 self._fingers.append(_core.SerialFinger(
                     port, baud=float(baud), timeout=float(timeout), heartbeat=float(heartbeat),
-                    telemetry_rate=float(telemetry_rate)))
+                    telemetry_rate=float(telemetry_rate), retries=int(retries)))
             ids = [f.device["finger_id"] for f in self._fingers]
             if ids != [0, 1]:
                 raise LinkError(f"finger ids {ids}: expected the left finger (id 0) on "

@@ -125,6 +125,21 @@ def test_impaired_link_counts_bad_frames_and_keeps_running(impairment):
             f.close()
 
 
+def test_idempotent_commands_are_resent_over_a_noisy_line():
+    """2e-3 corrupted bytes: ~8 % of command/ack pairs are lost; with 3 re-sends every one of
+    40 setpoints gets through (P(fail) ~ 4e-5 each) and the device applied each at least once."""
+    with VirtualHand(corrupt_rate=2e-3, seed=11) as v:
+        f = _core.SerialFinger(v.ports[0], timeout=0.05, retries=3)
+        try:
+            for i in range(40):
+                f.joint_impedance([1.6, 0.9 + 1e-3 * i], [0.5, 0.5], [0.01, 0.01])
+            f.idle()
+            time.sleep(0.01)
+            assert v.stats(0)["commands_applied"] >= 41
+        finally:
+            f.close()
+
+
 def test_registers_follow_the_field_table(vh):
     with vh.connect() as hand:
         backend = hand.backend

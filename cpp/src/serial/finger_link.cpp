@@ -110,7 +110,10 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
                          : static_cast<std::uint32_t>(now_seconds() * 1e6) | 1u;
   p::Frame reply;
   Status device_status = Status::kOk;
-  LinkStatus s = request_msg(p::MsgType::kHello, hello, &reply, &device_status, error);
+  // The handshake and the rate request are idempotent: re-sent when a noisy line eats them.
+  LinkStatus s = LinkStatus::kTimeout;
+  for (int attempt = 0; attempt < 3 && s == LinkStatus::kTimeout; ++attempt)
+    s = request_msg(p::MsgType::kHello, hello, &reply, &device_status, error);
   if (s == LinkStatus::kRefused && device_status == Status::kVersionMismatch) {
     *error = port + ": the device does not speak protocol version " +
              std::to_string(p::kProtocolVersion);
@@ -140,7 +143,9 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
   }
   p::SetTelemetryMsg tel;
   tel.rate_hz = static_cast<float>(options.telemetry_rate);
-  s = request_msg(p::MsgType::kSetTelemetry, tel, nullptr, &device_status, error);
+  s = LinkStatus::kTimeout;
+  for (int attempt = 0; attempt < 3 && s == LinkStatus::kTimeout; ++attempt)
+    s = request_msg(p::MsgType::kSetTelemetry, tel, nullptr, &device_status, error);
   if (s != LinkStatus::kOk) {
     *error = port + ": telemetry rate refused (" + *error + ")";
     close();
