@@ -234,7 +234,7 @@ def test_silent_device_times_out_within_its_bound():
         t0 = time.monotonic()
         with pytest.raises(LinkTimeoutError):
             _core.SerialFinger(dev.path, timeout=0.2)
-        assert time.monotonic() - t0 < 0.6
+        assert time.monotonic() - t0 < 3 * 0.2 + 0.3  # the Hello is sent up to 3 times
         assert issubclass(LinkTimeoutError, TimeoutError)
     finally:
         dev.close()

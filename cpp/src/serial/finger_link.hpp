@@ -78,7 +78,8 @@ class FingerLink {
   ~FingerLink() { close(); }
 
   //! Opens the port, starts the reader, handshakes (protocol version check) and requests the
-  //! telemetry rate. On failure everything is closed again and *error says why.
+  //! telemetry rate, each sent up to 3 times on a timeout (so a silent device fails after
+  //! 3 x options.timeout). On failure everything is closed again and *error says why.
   LinkStatus open(const std::string& port, const LinkOptions& options, std::string* error);
   //! Sends idle (best effort), stops the reader and closes the port. Safe to call twice.
   void close();
