@@ -188,6 +188,85 @@ void bind_plant(py::module_& m) {
                              "Impedance period (s).")
       .def_property_readonly("time", &FingerDrive::time, "Drive time (s).");
 
+  py::class_<FingerPlant>(m, "FingerPlant",
+      "One simulated finger as hardware: sense() gives what the MCU reads (raw encoder counts, "
+      "measured phase currents), apply() takes PWM duties, advance(dt) moves time on. Drive it "
+      "with a FingerController tick by tick (HandSim does the same loop in C++).")
+      .def(py::init([](const HandConfig<double>& cfg, const std::string& side, std::uint64_t seed,
+                       int substeps, bool finger_attached, bool gravity,
+                       const py::object& gravity_vector, const std::string& hold,
+                       bool sensor_noise, int mechanical_ratio) {
+             check_config(cfg);
+             return new FingerPlant(cfg, side_from(side), seed,
+                                    plant_options(substeps, finger_attached, gravity,
+                                                  gravity_vector, hold, sensor_noise,
+                                                  mechanical_ratio));
+           }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0,
+           py::arg("substeps") = 2, py::arg("finger_attached") = true, py::arg("gravity") = true,
+           py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
+      .def("set_joint_angles", [](FingerPlant& p, const py::object& theta) {
+             const Vec2d th = to_vec2(theta, "theta");
+             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
+             p.set_joint_angles(th);
+           }, py::arg("theta"), "Puts the finger at rest at theta (rad).")
+      .def("sense", [](FingerPlant& p) {
+             const FingerSensors<double> s = p.sense();
+             Array cur({2, 3});
+             for (int k = 0; k < 2; ++k) {
+               cur.mutable_data()[3 * k] = s.currents[k].a;
+               cur.mutable_data()[3 * k + 1] = s.currents[k].b;
+               cur.mutable_data()[3 * k + 2] = s.currents[k].c;
+             }
+             return py::make_tuple(std::array<std::uint32_t, 2>{s.encoder_raw[0], s.encoder_raw[1]}, cur);
+           }, "(raw encoder counts (2,), measured phase currents (2, 3) in A).")
+      .def_property_readonly("encoder_raw", [](const FingerPlant& p) {
+             std::array<std::uint32_t, 2> raw{};
+             p.encoder_raw(raw.data());
+             return raw;
+           }, "Raw encoder counts (2,) alone (no current reading, no noise drawn): for homing.")
+      .def("apply", [](FingerPlant& p, const py::object& duties) {
+             Array a = Array::ensure(duties);
+             if (!a || a.size() != 6) throw py::value_error("duties: expected shape (2, 3) in [0, 1]");
+             FingerDuties<double> d;
+             for (int k = 0; k < 2; ++k) {
+               d.motor[k] = {a.data()[3 * k], a.data()[3 * k + 1], a.data()[3 * k + 2]};
+               for (double v : {d.motor[k].a, d.motor[k].b, d.motor[k].c})
+                 if (!(v >= 0.0 && v <= 1.0)) throw py::value_error("duties: must lie in [0, 1]");
+             }
+             p.apply(d);
+           }, py::arg("duties"), "PWM duties (2, 3), held until the next apply.")
+      .def("advance", [](FingerPlant& p, double dt) {
+             if (!(dt > 0.0) || !std::isfinite(dt)) throw py::value_error("dt: must be finite and > 0 (s)");
+             p.advance(dt);
+             raise_fault(p.fault(), p.side() == Side::kLeft ? 0 : 1);
+           }, py::arg("dt"), "Integrates dt (s) in fixed sub-steps; RuntimeError on divergence.")
+      .def("set_external_force", [](FingerPlant& p, const py::object& f) {
+             const Vec2d v = to_vec2(f, "force");
+             if (!is_finite(v)) throw_if_error(Status::kNotFinite, "force");
+             p.set_external_force(v);
+           }, py::arg("force"), "Fingertip force (N, finger frame), held.")
+      .def("set_surface", [](FingerPlant& p, const py::object& point, const py::object& normal) {
+             p.set_surface(surface_from(point, normal)); }, py::arg("point"), py::arg("normal"),
+           "A fixed surface through point (m) with outward normal, finger frame.")
+      .def("clear_surface", [](FingerPlant& p) { p.set_surface(sim::Surface{}); })
+      .def_property_readonly("theta", [](const FingerPlant& p) { return from_vec2(p.theta()); },
+                             "True joint angles (rad).")
+      .def_property_readonly("theta_dot", [](const FingerPlant& p) { return from_vec2(p.theta_dot()); },
+                             "True joint velocities (rad/s).")
+      .def_property_readonly("q", [](const FingerPlant& p) { return from_vec2(p.q()); },
+                             "True motor angles (rad).")
+      .def_property_readonly("x", [](const FingerPlant& p) { return from_vec2(p.x()); },
+                             "True fingertip position (m).")
+      .def_property_readonly("contact_force", [](const FingerPlant& p) { return from_vec2(p.contact_force()); },
+                             "Surface force on the tip (N).")
+      .def_property_readonly("shaft_torque", [](const FingerPlant& p) { return from_vec2(p.shaft_torque()); },
+                             "Torques the rotors deliver (N m).")
+      .def_property_readonly("winding_temperature", [](const FingerPlant& p) {
+             return from_vec2(p.winding_temperature()); }, "True winding temperatures (deg C).")
+      .def_property_readonly("time", &FingerPlant::time, "Plant time (s).")
+      .def_property_readonly("foc_period", &FingerPlant::foc_period, "FOC period (s).");
+
   py::class_<HandSim>(m, "HandSim",
       "The simulated two-finger hand: two plants (motors, driver, sensors, finger dynamics), "
       "each under its own FingerController (the firmware's control stack), run and recorded in "

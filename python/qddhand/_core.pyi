@@ -387,6 +387,68 @@ class FingerDrive:
     def impedance_period(self) -> float:
         """Impedance period (s)."""
 
+class FingerPlant:
+    """One simulated finger as hardware: sense() gives what the MCU reads, apply() takes PWM
+    duties, advance(dt) moves time on; drive it with a FingerController tick by tick."""
+
+    def __init__(
+        self,
+        config: HandConfigBase,
+        side: str = "left",
+        seed: int = 0,
+        substeps: int = 2,
+        finger_attached: bool = True,
+        gravity: bool = True,
+        gravity_vector: ArrayLike = (0.0, -9.81),
+        hold: str = "free",
+        sensor_noise: bool = True,
+        mechanical_ratio: int = 2,
+    ) -> None: ...
+    def set_joint_angles(self, theta: ArrayLike) -> None:
+        """Puts the finger at rest at theta (rad)."""
+    def sense(self) -> Tuple[List[int], FloatArray]:
+        """(raw encoder counts (2,), measured phase currents (2, 3) in A)."""
+    @property
+    def encoder_raw(self) -> List[int]:
+        """Raw encoder counts (2,) alone (no current reading, no noise drawn): for homing."""
+    def apply(self, duties: ArrayLike) -> None:
+        """PWM duties (2, 3) in [0, 1], held until the next apply."""
+    def advance(self, dt: float) -> None:
+        """Integrates dt (s) in fixed sub-steps; RuntimeError naming the cause on divergence."""
+    def set_external_force(self, force: ArrayLike) -> None:
+        """Fingertip force (N, finger frame), held."""
+    def set_surface(self, point: ArrayLike, normal: ArrayLike) -> None:
+        """A fixed surface through point (m) with outward normal, finger frame."""
+    def clear_surface(self) -> None:
+        """Removes the surface."""
+    @property
+    def theta(self) -> FloatArray:
+        """True joint angles (rad)."""
+    @property
+    def theta_dot(self) -> FloatArray:
+        """True joint velocities (rad/s)."""
+    @property
+    def q(self) -> FloatArray:
+        """True motor angles (rad)."""
+    @property
+    def x(self) -> FloatArray:
+        """True fingertip position (m)."""
+    @property
+    def contact_force(self) -> FloatArray:
+        """Surface force on the tip (N)."""
+    @property
+    def shaft_torque(self) -> FloatArray:
+        """Torques the rotors deliver (N m)."""
+    @property
+    def winding_temperature(self) -> FloatArray:
+        """True winding temperatures (deg C)."""
+    @property
+    def time(self) -> float:
+        """Plant time (s)."""
+    @property
+    def foc_period(self) -> float:
+        """FOC period (s)."""
+
 class HandSim:
     """The simulated two-finger hand: two plants (motors, driver, sensors, finger dynamics),
     each under its own FingerController, run and recorded in C++. Sides are "left"/"right" or

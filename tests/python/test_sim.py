@@ -254,3 +254,28 @@ def test_finger_drive_rehomes_after_a_teleport() -> None:
     d.set_joint_angles([2.5, -1.0])  # several motor turns away in one jump
     d.advance([2.5, -1.0], [0.0, 0.0], 1e-3)
     np.testing.assert_allclose(d.state["theta"], [2.5, -1.0], atol=1e-3)
+
+
+def test_hand_sim_is_the_firmware_loop_over_the_plant() -> None:
+    # The same loop by hand -- the firmware's FingerController ticking on a FingerPlant's raw
+    # readings -- reproduces HandSim bit for bit: HandSim adds no control of its own.
+    cfg = qh.HandConfig.thesis()
+    seed, theta0 = 4, np.array([1.3, 0.9])
+    hand = _core.HandSim(cfg, seed)
+    hand.set_joint_angles(0, theta0)
+    hand.cartesian_impedance(0, [0.01, 0.075], 300.0, 2.0)
+    hand.run(200)
+
+    plant = _core.FingerPlant(cfg, "left", 2 * seed)  # HandSim seeds the left plant 2 * seed
+    plant.set_joint_angles(theta0)
+    ctrl = _core.FingerController(cfg)
+    ctrl.set_encoder_reference(plant.encoder_raw, plant.q)  # homing, as HandSim does
+    ctrl.cartesian_impedance([0.01, 0.075], 300.0, 2.0)
+    for _ in range(200 * int(cfg.control.foc_ratio)):
+        raw, currents = plant.sense()
+        plant.apply(ctrl.tick(raw, currents))
+        plant.advance(plant.foc_period)
+    np.testing.assert_array_equal(plant.theta, hand.state(0)["theta_true"])
+    np.testing.assert_array_equal(ctrl.state["i_q"], hand.state(0)["i_q"])
+    with pytest.raises(ValueError, match="duties"):
+        plant.apply(np.full((2, 3), 1.5))

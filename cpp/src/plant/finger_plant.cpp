@@ -79,6 +79,10 @@ FingerSensors<double> MotorPair::sense(const Vec2<double>& q) {
   return s;
 }
 
+void MotorPair::encoder_raw(const Vec2<double>& q, std::uint32_t raw[2]) const {
+  for (int m = 0; m < 2; ++m) raw[m] = encoder_counts(q[m], cpr_);
+}
+
 void MotorPair::apply(const FingerDuties<double>& duties) {
   for (int m = 0; m < 2; ++m) motor_[m].apply(duties.motor[m]);
 }
@@ -129,6 +133,7 @@ void FingerPlant::set_motor_angles(const Vec2<double>& q) {
 }
 
 FingerSensors<double> FingerPlant::sense() { return motors_.sense(q()); }
+void FingerPlant::encoder_raw(std::uint32_t raw[2]) const { motors_.encoder_raw(q(), raw); }
 
 void FingerPlant::apply(const FingerDuties<double>& duties) { motors_.apply(duties); }
 
@@ -300,8 +305,9 @@ void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
   const Vec2<double> q = controller_.transmission().motor_angles(theta);
   for (int m = 0; m < 2; ++m) motors_.motor(m).reset();
   motors_.step(q, Vec2<double>::Zero());
-  const FingerSensors<double> s = motors_.sense(q);
-  controller_.set_encoder_reference(s.encoder_raw, q);
+  std::uint32_t raw[2];
+  motors_.encoder_raw(q, raw);
+  controller_.set_encoder_reference(raw, q);
   referenced_ = true;
 }
 
@@ -311,8 +317,9 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
   const Vec2<double> q0 = tr.motor_angles(theta);
   const Vec2<double> q_dot = tr.motor_velocities(theta_dot);
   if (!referenced_) {
-    const FingerSensors<double> s = motors_.sense(q0);
-    controller_.set_encoder_reference(s.encoder_raw, q0);
+    std::uint32_t raw[2];
+    motors_.encoder_raw(q0, raw);
+    controller_.set_encoder_reference(raw, q0);
     referenced_ = true;
   }
   const double foc_dt = controller_.foc_period();

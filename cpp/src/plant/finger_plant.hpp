@@ -109,6 +109,8 @@ class MotorPair {
                  bool sensor_noise, double coulomb_scale = 1.0);
   //! Raw counts and measured currents at motor angles q.
   FingerSensors<double> sense(const Vec2<double>& q);
+  //! Raw counts alone at motor angles q.
+  void encoder_raw(const Vec2<double>& q, std::uint32_t raw[2]) const;
   //! Holds duties until the next apply.
   void apply(const FingerDuties<double>& duties);
   //! One electrical sub-step at motor angles q and speeds q_dot.
@@ -137,6 +139,8 @@ class FingerPlant {
   void set_motor_angles(const Vec2<double>& q);
   //! What the MCU reads now: raw encoder counts and measured phase currents.
   FingerSensors<double> sense();
+  //! The raw encoder counts alone (no current reading, so no noise drawn): for homing.
+  void encoder_raw(std::uint32_t raw[2]) const;
   //! PWM duties, held (zero-order) until the next apply.
   void apply(const FingerDuties<double>& duties);
   //! Integrates dt seconds with fixed sub-steps of foc_period / substeps (dt is rounded to

@@ -60,8 +60,9 @@ HandSim::HandSim(const HandConfig<double>& config, std::uint64_t seed, const Pla
 
 void HandSim::set_joint_angles(int side, const Vec2<double>& theta) {
   plant_[side].set_joint_angles(theta);
-  const FingerSensors<double> s = plant_[side].sense();
-  ctrl_[side].set_encoder_reference(s.encoder_raw, plant_[side].q());
+  std::uint32_t raw[2];
+  plant_[side].encoder_raw(raw);  // homing reads the encoders only: no noise drawn
+  ctrl_[side].set_encoder_reference(raw, plant_[side].q());
 }
 
 void HandSim::set_trajectory(int side, const double* rows, std::size_t n) {
