@@ -235,6 +235,7 @@ class FingerDrive {
   //! that teleports the finger (the encoder tracker assumes < half a turn between readings).
   void set_joint_angles(const Vec2<double>& theta);
   double time() const { return time_; }  //!< drive time (s)
+  Side side() const { return side_; }     //!< which finger
   //! True i_q (A) of motor m.
   double i_q(int m) const { return motors_.motor(m).i_q(); }
   double i_d(int m) const { return motors_.motor(m).i_d(); }  //!< true i_d (A)
