@@ -5,6 +5,9 @@ figure, and the CLI prints the SPEC's JSON form."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -83,3 +86,17 @@ def test_paths_have_the_thesis_shapes() -> None:
     assert r[:, 0].min() == pytest.approx(-0.02) and r[:, 1].max() == pytest.approx(0.075, abs=1e-4)
     step = np.linalg.norm(np.diff(r, axis=0), axis=1)
     assert step.max() < 2.5 * np.median(step)  # constant speed, no jumps
+
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("single_finger_*.py"))
+
+
+@pytest.mark.parametrize("script", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_examples_run_and_write_their_figure(script: Path, tmp_path: Path) -> None:
+    fig = tmp_path / "fig.png"
+    args = ["--seconds", "1.0"] if script.stem == "single_finger_circle" else ["--quick"]
+    proc = subprocess.run([sys.executable, str(script), "--plot", str(fig), *args],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert fig.stat().st_size > 1000
+    assert "FAIL" not in proc.stdout
