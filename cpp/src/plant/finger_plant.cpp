@@ -109,6 +109,7 @@ FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint6
   foc_dt_ = 1.0 / (config.control.impedance_rate * config.control.foc_ratio);
   h_ = foc_dt_ / options_.substeps;
   armature_ = transmission_.reflected_inertia(config.motor.rotor_inertia);
+  set_surface(options_.surface);  // normalises its normal
   const double share = options_.finger_attached ? 0.0 : options_.mechanism_friction_share;
   motors_.configure(config, seed, h_, options_.sensor_noise, 1.0 - share);
   set_joint_angles(Vec2<double>(0.5 * kPi<double>, 0.25 * kPi<double>));
@@ -147,7 +148,11 @@ void FingerPlant::set_external_motor_torque(const Vec2<double>& tau) { tau_motor
 void FingerPlant::set_surface(const Surface& surface) {
   options_.surface = surface;
   const double n = surface.normal.norm();
-  if (n > 0.0) options_.surface.normal = surface.normal / n;
+  if (n > 0.0) {
+    options_.surface.normal = surface.normal / n;
+  } else {
+    options_.surface.enabled = false;  // no direction: no surface
+  }
 }
 
 Vec2<double> FingerPlant::motor_torque() const {
