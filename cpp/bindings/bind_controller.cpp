@@ -9,14 +9,6 @@ namespace {
 
 using Controller = FingerController<double>;
 
-Vec2d gains_from(const py::object& obj, const char* name) {
-  if (py::isinstance<py::float_>(obj) || py::isinstance<py::int_>(obj)) {
-    const double v = obj.cast<double>();
-    return Vec2d(v, v);
-  }
-  return to_vec2(obj, name);
-}
-
 }  // namespace
 
 py::dict controller_state_dict(const FingerControlState<double>& s) {
@@ -70,23 +62,12 @@ void bind_controller(py::module_& m) {
         c.set_encoder_reference(raw.data(), to_vec2(q, "q")); }, py::arg("raw"), py::arg("q"),
         "Declares that raw encoder counts (2,) correspond to motor angles q (rad).")
       .def("joint_impedance", [](Controller& c, const py::object& theta_d, const py::object& k, const py::object& b) {
-        JointImpedanceCommand<double> cmd{to_vec2(theta_d, "theta_d"), gains_from(k, "stiffness"), gains_from(b, "damping")};
-        if (!is_finite(cmd.theta_d)) throw_if_error(Status::kNotFinite, "theta_d");
-        throw_if_error(check_non_negative(cmd.stiffness), "stiffness");
-        throw_if_error(check_non_negative(cmd.damping), "damping");
+        const JointImpedanceCommand<double> cmd = joint_command(theta_d, k, b);
         throw_if_error(c.set_joint_impedance(cmd), "joint impedance command"); },
         py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"))
       .def("cartesian_impedance", [](Controller& c, const py::object& x_d, const py::object& k,
                                      const py::object& b, const py::object& force_limit) {
-        CartesianImpedanceCommand<double> cmd;
-        cmd.x_d = to_vec2(x_d, "x_d");
-        cmd.stiffness = gains_from(k, "stiffness");
-        cmd.damping = gains_from(b, "damping");
-        if (!force_limit.is_none()) cmd.force_limit = gains_from(force_limit, "force_limit");
-        if (!is_finite(cmd.x_d)) throw_if_error(Status::kNotFinite, "x_d");
-        throw_if_error(check_non_negative(cmd.stiffness), "stiffness");
-        throw_if_error(check_non_negative(cmd.damping), "damping");
-        throw_if_error(cmd.check(), "force_limit");
+        const CartesianImpedanceCommand<double> cmd = cartesian_command(x_d, k, b, force_limit);
         throw_if_error(c.set_cartesian_impedance(cmd), "cartesian impedance command"); },
         py::arg("x_d"), py::arg("stiffness"), py::arg("damping"), py::arg("force_limit") = py::none())
       .def("idle", &Controller::set_idle)

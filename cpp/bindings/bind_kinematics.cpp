@@ -16,12 +16,6 @@ JointLimits<double> limits_from(const py::object& lower, const py::object& upper
   return lim;
 }
 
-Side side_from(const std::string& s) {
-  if (s == "left") return Side::kLeft;
-  if (s == "right") return Side::kRight;
-  throw py::value_error("side: expected 'left' or 'right', got '" + s + "'");
-}
-
 }  // namespace
 
 void bind_kinematics(py::module_& m) {

@@ -48,4 +48,49 @@ Array from_mat2(const Mat2d& m) {
   return out;
 }
 
+Vec2d pair_from(const py::object& obj, const char* name) {
+  if (py::isinstance<py::float_>(obj) || py::isinstance<py::int_>(obj)) {
+    const double v = obj.cast<double>();
+    return Vec2d(v, v);
+  }
+  return to_vec2(obj, name);
+}
+
+Side side_from(const std::string& side) {
+  if (side == "left") return Side::kLeft;
+  if (side == "right") return Side::kRight;
+  throw py::value_error("side: expected 'left' or 'right', got '" + side + "'");
+}
+
+void check_config(const HandConfig<double>& cfg) {
+  const char* bad = nullptr;
+  const Status s = validate(cfg, &bad);
+  if (s != Status::kOk) throw_if_error(s, std::string("config.") + (bad ? bad : "?"));
+}
+
+JointImpedanceCommand<double> joint_command(const py::object& theta_d, const py::object& k,
+                                            const py::object& b) {
+  JointImpedanceCommand<double> cmd{to_vec2(theta_d, "theta_d"), pair_from(k, "stiffness"),
+                                    pair_from(b, "damping")};
+  if (!is_finite(cmd.theta_d)) throw_if_error(Status::kNotFinite, "theta_d");
+  throw_if_error(check_non_negative(cmd.stiffness), "stiffness");
+  throw_if_error(check_non_negative(cmd.damping), "damping");
+  return cmd;
+}
+
+CartesianImpedanceCommand<double> cartesian_command(const py::object& x_d, const py::object& k,
+                                                    const py::object& b,
+                                                    const py::object& force_limit) {
+  CartesianImpedanceCommand<double> cmd;
+  cmd.x_d = to_vec2(x_d, "x_d");
+  cmd.stiffness = pair_from(k, "stiffness");
+  cmd.damping = pair_from(b, "damping");
+  if (!force_limit.is_none()) cmd.force_limit = pair_from(force_limit, "force_limit");
+  if (!is_finite(cmd.x_d)) throw_if_error(Status::kNotFinite, "x_d");
+  throw_if_error(check_non_negative(cmd.stiffness), "stiffness");
+  throw_if_error(check_non_negative(cmd.damping), "damping");
+  throw_if_error(cmd.check(), "force_limit");
+  return cmd;
+}
+
 }  // namespace qdd::py_bind

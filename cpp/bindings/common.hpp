@@ -25,7 +25,25 @@ std::string status_reason(Status s);
 //! A (2,) array from any array-like; TypeError/ValueError naming `name` otherwise.
 Vec2d to_vec2(const py::object& obj, const char* name);
 
-//! A (2,) or (2,2)... helpers for outputs.
+//! A (2,) pair from a scalar (used for both entries) or a pair; errors name `name`.
+Vec2d pair_from(const py::object& obj, const char* name);
+
+//! Side::kLeft / kRight from "left" / "right"; ValueError otherwise.
+Side side_from(const std::string& side);
+
+//! ValueError naming the first invalid field of a hand description.
+void check_config(const HandConfig<double>& cfg);
+
+//! A validated joint impedance command (gains as scalars or pairs); ValueError naming the argument.
+JointImpedanceCommand<double> joint_command(const py::object& theta_d, const py::object& k,
+                                            const py::object& b);
+
+//! A validated Cartesian impedance command; force_limit None means no limit.
+CartesianImpedanceCommand<double> cartesian_command(const py::object& x_d, const py::object& k,
+                                                    const py::object& b,
+                                                    const py::object& force_limit);
+
+//! Outputs as numpy arrays.
 Array from_vec2(const Vec2d& v);
 Array from_mat2(const Mat2d& m);
 
