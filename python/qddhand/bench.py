@@ -6,7 +6,8 @@ Figures (numbers, not pass/fail):
   (4 motors with the full electrical model, sensors, both finger dynamics, both controllers at
   5 kHz / 1 kHz), advanced by one Python call (goal >= 200 on one core).
 * ``step_overhead_us``: what ``hand.step()`` costs beyond the C++ work of one period (goal
-  <= 5 us): the time of one ``hand.step()`` minus the time per period inside a long run.
+  <= 5 us): the time of one ``hand.step()`` minus the time per period inside a long run
+  (not clamped, so timing noise can make it slightly negative).
 * ``core_*``: the core figures from ``qddhand._core.bench_core_steps`` when it is built in.
 """
 
@@ -59,7 +60,7 @@ def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
         "realtime_factor": seconds / best,
         "period_cpp_us": per_period_us,
         "hand_step_us": step_us,
-        "step_overhead_us": max(step_us - per_period_us, 0.0),
+        "step_overhead_us": step_us - per_period_us,  # raw: may read slightly < 0 (noise)
         "substeps_per_foc_period": int(hand.backend.options["substeps"]),
         "electrical_steps_per_mechanical_step": int(hand.backend.options["mechanical_ratio"]),
         "foc_rate_hz": 1.0 / hand.backend.sim.foc_period,

@@ -154,7 +154,12 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
                 "max_telemetry_hz_ascii": BYTES_PER_S / ascii_b["telemetry"],
             }
             out["goals"] = {
-                "round_trip_median_le_1ms": out["command_ack_round_trip"]["median_ms"] <= 1.0,
+                # The goal is command -> telemetry <= 1 ms median; the acknowledgement
+                # alone is reported too. At 921600 baud a 71-byte telemetry frame alone takes
+                # 0.77 ms on the wire, so command -> telemetry cannot reach 1 ms here.
+                "command_ack_median_le_1ms": out["command_ack_round_trip"]["median_ms"] <= 1.0,
+                "command_to_telemetry_median_le_1ms":
+                    out["command_to_telemetry"]["median_ms"] <= 1.0,
                 "telemetry_1khz_nothing_lost": all(
                     p["telemetry_hz"] >= 995 and p["lost"] == 0 and p["device_tx_dropped"] == 0
                     for p in per),
