@@ -24,6 +24,21 @@ def _hold_here(finger):
     return theta0
 
 
+def _run_device_time(hand, fingers, seconds, timeout=1.0):
+    """Advances until every finger's telemetry time is `seconds` past what it was at the call.
+
+    Call it right after commands were acknowledged. Over a serial link telemetry reaches the host
+    a few ms after the device produced it (more on a loaded host, and a starved virtual hand runs
+    behind the wall clock), so a check that must see a command's effect waits in the device's own
+    time, not in host time. Returns False if the host waited `timeout` (s) for nothing."""
+    starts = [f.state.t for f in fingers]
+    for _ in range(int(round(timeout / hand.period))):
+        if all(f.state.t >= t + seconds for f, t in zip(fingers, starts)):
+            return True
+        hand.step()
+    return all(f.state.t >= t + seconds for f, t in zip(fingers, starts))
+
+
 def test_encoder_zero_matches_the_transmission(hand):
     """Joint angles reported = G q for the reported motor angles, inside the joint limits."""
     cfg = hand.config
@@ -72,7 +87,7 @@ def test_torque_sign_per_motor(hand, joint):
         target = finger.state.theta.copy()
         target[joint] += 0.2
         finger.joint_impedance(target, 0.4, 0.0)  # 0.08 N m demand, 0.6 A per motor
-    hand.run(0.01)
+    assert _run_device_time(hand, hand.fingers, 0.01), "telemetry stopped advancing"
     kt = cfg.torque_constant
     for finger in hand.fingers:
         st = finger.state
@@ -116,7 +131,7 @@ def test_current_limit_caps_motor_torque(hand):
     target[1] -= 0.1 if target[1] > 0.3 else -0.1
     with hand.record() as rec:
         finger.joint_impedance(target, 40.0, 0.0)  # 4 N m demanded at joint 2
-        hand.run(0.01)
+        assert _run_device_time(hand, [finger], 0.01), "telemetry stopped advancing"
         finger.idle()
     tau = np.abs(rec.data["left.tau_motor"])
     assert np.all(tau <= tau_max * (1 + 1e-3))
