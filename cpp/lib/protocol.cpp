@@ -86,6 +86,16 @@ Status encode_frame(const Frame& frame, std::uint8_t* out, std::size_t cap, std:
   return Status::kOk;
 }
 
+Status make_frame(MsgType type, std::uint16_t seq, const std::uint8_t* payload, std::size_t n,
+                  Frame* out) {
+  if (n > kMaxPayload) return Status::kBufferTooSmall;
+  out->type = type;
+  out->seq = seq;
+  out->length = static_cast<std::uint8_t>(n);
+  if (n > 0) std::memcpy(out->payload, payload, n);
+  return Status::kOk;
+}
+
 Status decode_frame(const std::uint8_t* wire, std::size_t n, Frame* frame) {
   std::uint8_t raw[kMaxRaw];
   std::size_t len = 0;

@@ -161,10 +161,10 @@ void FingerApp::receive(const std::uint8_t* data, std::size_t n) {
 void FingerApp::reply(p::MsgType type, std::uint16_t seq, const std::uint8_t* payload,
                       std::size_t n) {
   p::Frame f;
-  f.type = type;
-  f.seq = seq;
-  f.length = static_cast<std::uint8_t>(n > p::kMaxPayload ? p::kMaxPayload : n);
-  std::memcpy(f.payload, payload, f.length);
+  if (p::make_frame(type, seq, payload, n, &f) != Status::kOk) {  // never sends a cut reply
+    ++counters_.tx_dropped;
+    return;
+  }
   std::uint8_t wire[p::kMaxWire];
   std::size_t len = 0;
   if (p::encode_frame(f, wire, sizeof(wire), &len) != Status::kOk) return;

@@ -256,3 +256,15 @@ TEST(Trajectory, TinySegmentsAreRefusedAndSamplingIsBounded) {
   for (int i = 0; i < 100; ++i) player.sample(1.0f);  // returns: at most two passes per call
   EXPECT_TRUE(player.running());
 }
+
+TEST(Protocol, MakeFrameRefusesOversizedPayloadsInsteadOfCutting) {
+  std::uint8_t big[p::kMaxPayload + 1] = {};
+  big[p::kMaxPayload] = 7;
+  p::Frame f;
+  EXPECT_EQ(p::make_frame(p::MsgType::kPing, 3, big, sizeof(big), &f), Status::kBufferTooSmall);
+  ASSERT_EQ(p::make_frame(p::MsgType::kPing, 3, big, p::kMaxPayload, &f), Status::kOk);
+  EXPECT_EQ(f.length, p::kMaxPayload);
+  EXPECT_EQ(f.seq, 3);
+  ASSERT_EQ(p::make_frame(p::MsgType::kPing, 4, nullptr, 0, &f), Status::kOk);
+  EXPECT_EQ(f.length, 0);
+}

@@ -43,10 +43,9 @@ class NullHal : public qdd::firmware::Hal {
 void feed_frame(qdd::firmware::FingerApp& app, p::MsgType type, std::uint16_t seq,
                 const std::uint8_t* payload, std::size_t n) {
   p::Frame f;
-  f.type = type;
-  f.seq = seq;
-  f.length = static_cast<std::uint8_t>(n > p::kMaxPayload ? p::kMaxPayload : n);
-  std::memcpy(f.payload, payload, f.length);
+  if (p::make_frame(type, seq, payload, n > p::kMaxPayload ? p::kMaxPayload : n, &f) !=
+      qdd::Status::kOk)
+    __builtin_trap();
   std::uint8_t wire[p::kMaxWire];
   std::size_t len = 0;
   if (p::encode_frame(f, wire, sizeof(wire), &len) != qdd::Status::kOk) __builtin_trap();

@@ -57,6 +57,11 @@ struct Frame {
   std::uint8_t payload[kMaxPayload]{};  //!< payload
 };
 
+//! Fills *out with a frame of n payload bytes (payload may be null when n == 0). Returns
+//! kBufferTooSmall when n > kMaxPayload: a payload is never truncated.
+Status make_frame(MsgType type, std::uint16_t seq, const std::uint8_t* payload, std::size_t n,
+                  Frame* out);
+
 //! CRC-16/CCITT-FALSE of n bytes (check value of "123456789" is 0x29B1).
 std::uint16_t crc16(const std::uint8_t* data, std::size_t n, std::uint16_t crc = 0xFFFF);
 

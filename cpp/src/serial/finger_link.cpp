@@ -249,16 +249,13 @@ LinkStatus FingerLink::request(p::MsgType type, const std::uint8_t* payload, std
     *error = "the device is disconnected";
     return LinkStatus::kDisconnected;
   }
-  if (n > p::kMaxPayload) {  // never truncate a command: refuse it before it is sent
+  p::Frame f;
+  if (p::make_frame(type, 0, payload, n, &f) != Status::kOk) {  // never truncate a command
     *error = "payload of " + std::to_string(n) + " bytes exceeds the protocol maximum of " +
              std::to_string(p::kMaxPayload);
     *device_status = Status::kBufferTooSmall;
     return LinkStatus::kRefused;
   }
-  p::Frame f;
-  f.type = type;
-  f.length = static_cast<std::uint8_t>(n);
-  if (n > 0) std::memcpy(f.payload, payload, n);  // payload may be null when n == 0
   {
     std::lock_guard<std::mutex> lock(mutex_);
     f.seq = seq_++;
