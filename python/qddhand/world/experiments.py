@@ -26,7 +26,7 @@ from ..config import HandConfig
 from ..hand import Hand
 from ..results import Result, register
 from . import objects as ob
-from .model import TIP_RADIUS, Table
+from .model import LINK_RADII, TIP_RADIUS, Table
 
 __all__ = ["make_hand", "tip_friction_force", "finger_weight_at_tip", "GRASP_Y"]
 
@@ -459,12 +459,86 @@ def _ik_elbow_out(config: HandConfig, x: float, y: float) -> List[float]:
     return [t1, t2]
 
 
+def _card_reach(config: HandConfig) -> Dict[str, Any]:
+    """Why the card cannot be pushed against the palm by this hand (R14), from the hand
+    description: a card standing on the palm (88 mm along hand Y, pinched on its faces) ends
+    88 mm from the palm, but the fingertip centres cannot come that close.
+
+    - Elbow-out (theta2 <= 0): |tip - base| >= sqrt(l1^2 + l2^2 + 2 l1 l2 cos(theta2_min)),
+      so at the face pinch (tip centres at X = +-(t/2 + r_tip)) the tips stay above
+      ``tip_y_min_elbow_out_mm``; a face pinch then leaves the card's near end at least
+      ``palm_gap_face_pinch_mm`` from the palm. Pinching the far edge with the lower half of
+      the tips (their centres at least r_tip from the mid-plane, since the tips cannot overlap)
+      still leaves ``palm_gap_edge_pinch_mm``.
+    - Elbow-in (theta2 > 0): the elbow points at the other finger; keeping it (link radius
+      included) on its own side of the card's plane keeps the tips above
+      ``tip_y_min_elbow_in_clear_mm``."""
+    f, hd = config.finger, config.hand
+    c = ob.card(upright=True)
+    t2, length = c.size[0], 2.0 * c.size[1]
+    r1 = LINK_RADII[0]
+    d_out = math.sqrt(f.l1 ** 2 + f.l2 ** 2 + 2 * f.l1 * f.l2 * math.cos(f.theta2_min))
+
+    def lowest_out(x_tip: float) -> float:  # finger-frame distance along X from the base
+        return hd.base_height + math.sqrt(max(d_out ** 2 - x_tip ** 2, 0.0))
+
+    face_x = hd.base_spacing / 2 - t2 - TIP_RADIUS
+    y_face = lowest_out(face_x)
+    edge_x = hd.base_spacing / 2 - TIP_RADIUS  # tip centres TIP_RADIUS from the mid-plane
+    y_edge = lowest_out(edge_x)
+    below = math.sqrt(TIP_RADIUS ** 2 - (TIP_RADIUS - t2) ** 2)  # the far edge's corner under a tip
+    y_in = None
+    for i in range(1, 1501):  # elbow-in, tip at the face pinch, elbow clear of the card plane
+        y = i * 1e-4 - hd.base_height
+        c2 = (face_x ** 2 + y ** 2 - f.l1 ** 2 - f.l2 ** 2) / (2 * f.l1 * f.l2)
+        if abs(c2) > 1:
+            continue
+        th2 = math.acos(c2)
+        th1 = math.atan2(y, face_x) - math.atan2(f.l2 * math.sin(th2), f.l1 + f.l2 * math.cos(th2))
+        if (f.theta1_min < th1 < f.theta1_max and th2 < f.theta2_max
+                and f.l1 * math.cos(th1) <= hd.base_spacing / 2 - t2 - r1):
+            y_in = y + hd.base_height
+            break
+    gap_face = y_face - length
+    gap_edge = y_edge - below - length
+    return {"reachable": bool(min(gap_face, gap_edge) <= 0.0 or (y_in is not None and y_in <= length)),
+            "card_length_along_y_mm": length * 1e3,
+            "tip_y_min_elbow_out_mm": y_face * 1e3, "theta2_min_rad": f.theta2_min,
+            "palm_gap_face_pinch_mm": gap_face * 1e3, "palm_gap_edge_pinch_mm": gap_edge * 1e3,
+            "tip_y_min_elbow_in_clear_mm": None if y_in is None else y_in * 1e3,
+            "why": "the fingertips cannot come within a card's length (88 mm) of the palm: elbow-out "
+                   "theta2 reaches its limit first, elbow-in the elbow would cross the card"}
+
+
+def _card_attempt(config: HandConfig) -> Dict[str, Any]:
+    """Simulated: the pencil's run with an upright card standing 1.5 mm off the palm and the
+    pinch commanded 10 mm below the card's far end. The fingertips stop at theta2's limit,
+    above the card's end; the palm never touches it."""
+    o = ob.card(upright=True)
+    half = o.size[1]
+    yc = half + 0.0015
+    frame = _core.HandFrame(config.hand.base_spacing, config.hand.base_height)
+    th = [_ik_elbow_out(config, *frame.to_finger(s, [(-1 if s == "left" else 1) * 0.02, 0.105]))
+          for s in ("left", "right")]
+    height = 0.2
+    h = make_hand([o.at(0.0, yc)], config=config, table=Table(height - yc - half), height=height, theta0=th)
+    res = grasps.push_against_palm(h, (0.0, yc + half - 0.01), o.size[0], obj="card", travel=0.01, depth=0.004)
+    d = res.data
+    tip_y = 0.5 * (d["left.x"][:, 1] + d["right.x"][:, 1]) + config.hand.base_height
+    return {"attempt_tip_y_lowest_mm": float(tip_y.min()) * 1e3,
+            "attempt_theta2_lowest_rad": float(min(d["left.theta"][:, 1].min(), d["right.theta"][:, 1].min())),
+            "attempt_palm_force_max_n": float(d["card.force"][:, 2].max()),
+            "attempt_slide_mm": res.metrics.get("slide", 0.0) * 1e3}
+
+
 @register("R14")
 def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
     """Pushing a held pencil against the palm with the X stiffness halved: the palm stops it and
     it slides relative to the fingertips. Runs elbow-out with the tau* special case off (the
     default hand's elbow-in branch cannot bring the tips near the palm, see the module notes).
-    A card is too short to reach the palm from where this hand can pinch it."""
+    A card is too short to reach the palm from where this hand can pinch it: ``_card_reach``
+    works out the numbers from the hand description, and a simulated attempt shows the
+    fingertips stopping at theta2's limit above the card."""
     cfg = HandConfig.thesis()
     cfg.control.special_case = 0
     o = ob.pencil()
@@ -482,7 +556,7 @@ def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
     metrics = {"slide_mm": slide * 1e3, "tip_move_mm": res.metrics["tip_move"] * 1e3,
                "object_move_mm": res.metrics.get("object_move", 0.0) * 1e3,
                "palm_force_n": res.metrics.get("palm_force"), "held": res.held,
-               "branch": "elbow-out, special_case=0", "card": "not reachable with this geometry"}
+               "branch": "elbow-out, special_case=0", "card": dict(_card_reach(cfg), **_card_attempt(cfg))}
     out = Result("R14", ok, metrics, "the pencil slides > 3 mm relative to the fingertips and stays held")
     if plot:
         t = res.data["t"]
