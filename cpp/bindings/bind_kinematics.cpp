@@ -132,24 +132,41 @@ void bind_kinematics(py::module_& m) {
 
   py::class_<HandFrame<double>>(m, "HandFrame",
       "Hand frame: origin at the palm centre, X from left base to right base, Y away from the "
-      "palm. The right finger frame is mirrored so both finger X axes point inward.")
-      .def(py::init([](double spacing, double base_height) {
+      "palm. The finger frames are mirror images; with elbows_out (the default) each finger's X "
+      "points away from the other finger, so theta2 > 0 bends the elbows outward.")
+      .def(py::init([](double spacing, double base_height, bool elbows_out) {
              HandFrame<double> h;
              if (check_positive(spacing) != Status::kOk)
                throw_if_error(check_positive(spacing), "spacing");
-             throw_if_error(HandFrame<double>::create(spacing, base_height, &h), "base_height");
+             throw_if_error(HandFrame<double>::create(spacing, base_height, elbows_out, &h),
+                            "base_height");
              return h;
-           }), py::arg("spacing") = 0.08, py::arg("base_height") = 0.03)
+           }), py::arg("spacing") = 0.08, py::arg("base_height") = 0.03,
+           py::arg("elbows_out") = true)
+      .def_static("from_config", [](const HandConfig<double>& c) {
+             HandFrame<double> h;
+             throw_if_error(HandFrame<double>::create(c.hand.base_spacing, c.hand.base_height,
+                                                      c.hand.elbows_out != 0.0, &h),
+                            "config.hand");
+             return h;
+           }, py::arg("config"), "The frame of a hand description (hand.base_spacing, "
+           "hand.base_height, hand.elbows_out).")
       .def(py::pickle(
-          [](const HandFrame<double>& h) { return py::make_tuple(h.spacing(), h.base_height()); },
+          [](const HandFrame<double>& h) {
+            return py::make_tuple(h.spacing(), h.base_height(), h.elbows_out()); },
           [](const py::tuple& st) {
             HandFrame<double> h;
-            throw_if_error(HandFrame<double>::create(st[0].cast<double>(), st[1].cast<double>(), &h),
+            throw_if_error(HandFrame<double>::create(st[0].cast<double>(), st[1].cast<double>(),
+                                                     st[2].cast<bool>(), &h),
                            "pickled HandFrame");
             return h;
           }))
       .def_property_readonly("spacing", &HandFrame<double>::spacing)
       .def_property_readonly("base_height", &HandFrame<double>::base_height)
+      .def_property_readonly("elbows_out", &HandFrame<double>::elbows_out)
+      .def("mirror", [](const HandFrame<double>& h, const std::string& side) {
+        return h.mirror(side_from(side)); }, py::arg("side"),
+        "The sign of finger X in hand X (-1 or +1).")
       .def("base", [](const HandFrame<double>& h, const std::string& side) {
         return from_vec2(h.base(side_from(side))); }, py::arg("side"))
       .def("to_hand", [](const HandFrame<double>& h, const std::string& side, const py::object& p) {
@@ -160,9 +177,9 @@ void bind_kinematics(py::module_& m) {
         const Side s = side_from(side);
         return map_rows2(p, "p_hand", [&](const Vec2d& v) { return h.to_finger(s, v); }); },
         py::arg("side"), py::arg("p_hand"), "Points (m) from the hand frame to a finger frame.")
-      .def_static("vector_to_hand", [](const std::string& side, const py::object& v) {
+      .def("vector_to_hand", [](const HandFrame<double>& h, const std::string& side, const py::object& v) {
         const Side s = side_from(side);
-        return map_rows2(v, "v", [&](const Vec2d& w) { return HandFrame<double>::vector_to_hand(s, w); }); },
+        return map_rows2(v, "v", [&](const Vec2d& w) { return h.vector_to_hand(s, w); }); },
         py::arg("side"), py::arg("v"), "Directions (forces, velocities) finger -> hand (self-inverse).");
 
   m.def("joint_impedance_torque",

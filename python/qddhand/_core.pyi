@@ -102,28 +102,37 @@ class Finger2R:
 
 class HandFrame:
     """Hand frame: origin at the palm centre, X from left base to right base, Y away from the
-    palm. The right finger frame is mirrored so both finger X axes point inward."""
+    palm. The finger frames are mirror images; with elbows_out (the default) each finger's X
+    points away from the other finger, so theta2 > 0 bends the elbows outward."""
 
-    def __init__(self, spacing: float = 0.08, base_height: float = 0.03) -> None:
+    def __init__(self, spacing: float = 0.08, base_height: float = 0.03, elbows_out: bool = True) -> None:
         """spacing: distance between the joint-1 axes (m, > 0); base_height: their height
-        above the palm (m, finite)."""
+        above the palm (m, finite); elbows_out: finger X away from (True) or toward the other
+        finger."""
+    @staticmethod
+    def from_config(config: HandConfigBase) -> HandFrame:
+        """The frame of a hand description (hand.base_spacing, base_height, elbows_out)."""
     @property
     def spacing(self) -> float:
         """Base spacing (m)."""
     @property
     def base_height(self) -> float:
         """Joint-1 height above the palm (m)."""
+    @property
+    def elbows_out(self) -> bool:
+        """True when each finger's X points away from the other finger."""
+    def mirror(self, side: str) -> float:
+        """The sign (-1 or +1) of finger X in hand X for side "left"/"right"."""
     def base(self, side: str) -> _FloatArray:
         """Joint-1 axis position (m, (2,)) of side "left"/"right" in the hand frame."""
     def to_hand(self, side: str, p_finger: ArrayLike) -> _FloatArray:
         """Points (m) from a finger frame to the hand frame, (..., 2)."""
     def to_finger(self, side: str, p_hand: ArrayLike) -> _FloatArray:
         """Points (m) from the hand frame to a finger frame, (..., 2)."""
-    @staticmethod
-    def vector_to_hand(side: str, v: ArrayLike) -> _FloatArray:
+    def vector_to_hand(self, side: str, v: ArrayLike) -> _FloatArray:
         """Directions (forces N, velocities m/s) finger -> hand, (..., 2); self-inverse."""
-    def __getstate__(self) -> Tuple[float, float]: ...
-    def __setstate__(self, state: Tuple[float, float]) -> None: ...
+    def __getstate__(self) -> Tuple[float, float, bool]: ...
+    def __setstate__(self, state: Tuple[float, float, bool]) -> None: ...
 
 def joint_impedance_torque(
     theta_d: ArrayLike,

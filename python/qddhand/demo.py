@@ -117,7 +117,7 @@ def _figure(plt, backend, snaps, d, facts, path, core) -> None:
     ax2.plot(t, lift, color="0.5", lw=1)
     ax2.set_ylabel("hand lift (mm)", color="0.4")
     ax = fig.add_subplot(gs[1, 2])
-    frame = core.HandFrame(backend.config.hand.base_spacing, backend.config.hand.base_height)
+    frame = core.HandFrame.from_config(backend.config)
     for side, style in (("left", "-"), ("right", "--")):
         x = np.array([frame.to_hand(side, p) for p in d[f"{side}.x"]]) * 1e3
         ax.plot(t, x[:, 0], style, label=f"{side} tip X")

@@ -366,7 +366,7 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
     fk = _core.Finger2R(cfg.finger.l1, cfg.finger.l2,
                         [cfg.finger.theta1_min, cfg.finger.theta2_min],
                         [cfg.finger.theta1_max, cfg.finger.theta2_max])
-    frame = _core.HandFrame(cfg.hand.base_spacing, cfg.hand.base_height)
+    frame = _core.HandFrame.from_config(cfg)
     n = 40 if quick else 80
     pts = fk.sample_workspace(n, n)
     left = frame.to_hand("left", pts)

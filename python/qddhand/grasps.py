@@ -54,7 +54,7 @@ class GraspResult:
 
 # ------------------------------------------------------------------------------------ helpers
 def _frame(hand: Hand) -> Any:
-    return _core.HandFrame(hand.config.hand.base_spacing, hand.config.hand.base_height)
+    return _core.HandFrame.from_config(hand.config)
 
 
 _SIDE = ("left", "right")

@@ -204,33 +204,69 @@ TYPED_TEST(KinematicsTest, WorkspaceSamplingCoversTheLimitGrid) {
 
 TYPED_TEST(KinematicsTest, HandFrameMirrorsTheFingers) {
   using T = TypeParam;
-  HandFrame<T> h;
   const T s = T(0.08), z = T(0.03);
-  ASSERT_EQ(HandFrame<T>::create(s, z, &h), Status::kOk);
-  EXPECT_EQ(h.base(Side::kLeft), Vec2<T>(-s / T(2), z));
-  EXPECT_EQ(h.base(Side::kRight), Vec2<T>(s / T(2), z));
-  // Each finger's +X points at the other finger: a step along finger X moves the left tip
-  // right and the right tip left, and finger Y is hand Y (away from the palm) for both.
-  const Vec2<T> step(T(0.01), T(0));
-  EXPECT_GT(h.to_hand(Side::kLeft, step)[0], h.base(Side::kLeft)[0]);
-  EXPECT_LT(h.to_hand(Side::kRight, step)[0], h.base(Side::kRight)[0]);
-  EXPECT_EQ(HandFrame<T>::vector_to_hand(Side::kRight, Vec2<T>(T(1), T(2))), Vec2<T>(T(-1), T(2)));
-  // Both fingers reaching s/2 along their own X meet at the palm centre line.
-  EXPECT_NEAR(h.to_hand(Side::kLeft, Vec2<T>(s / T(2), T(0.05)))[0], T(0), pos_tol<T>());
-  EXPECT_NEAR(h.to_hand(Side::kRight, Vec2<T>(s / T(2), T(0.05)))[0], T(0), pos_tol<T>());
+  for (bool out : {true, false}) {
+    HandFrame<T> h;
+    ASSERT_EQ(HandFrame<T>::create(s, z, out, &h), Status::kOk);
+    EXPECT_EQ(h.elbows_out(), out);
+    EXPECT_EQ(h.base(Side::kLeft), Vec2<T>(-s / T(2), z));
+    EXPECT_EQ(h.base(Side::kRight), Vec2<T>(s / T(2), z));
+    // elbows_out: each finger's +X points away from the other finger (a step along finger X
+    // moves the left tip left); otherwise toward it. Finger Y is hand Y for both.
+    const T away = out ? T(1) : T(-1);
+    const Vec2<T> step(T(0.01), T(0.02));
+    EXPECT_LT((h.to_hand(Side::kLeft, step) - h.base(Side::kLeft) -
+               Vec2<T>(-away * T(0.01), T(0.02))).norm(), pos_tol<T>());
+    EXPECT_LT((h.to_hand(Side::kRight, step) - h.base(Side::kRight) -
+               Vec2<T>(away * T(0.01), T(0.02))).norm(), pos_tol<T>());
+    EXPECT_EQ(h.vector_to_hand(Side::kRight, Vec2<T>(T(1), T(2))), Vec2<T>(away, T(2)));
+    EXPECT_EQ(h.mirror(Side::kLeft), -h.mirror(Side::kRight));
+    // Both fingers reaching s/2 toward each other meet at the palm centre line.
+    const Vec2<T> inward(-away * s / T(2), T(0.05));
+    EXPECT_NEAR(h.to_hand(Side::kLeft, inward)[0], T(0), pos_tol<T>());
+    EXPECT_NEAR(h.to_hand(Side::kRight, inward)[0], T(0), pos_tol<T>());
+    const Finger2R<T> f;
+    for (int i = 0; i < 100; ++i) {
+      const Vec2<T> theta = uniform2(T(0), T(2));
+      const Vec2<T> l = h.to_hand(Side::kLeft, f.forward(theta));
+      const Vec2<T> r = h.to_hand(Side::kRight, f.forward(theta));
+      EXPECT_NEAR(l[0], -r[0], pos_tol<T>());  // the same pose on both sides is a mirror image
+      EXPECT_NEAR(l[1], r[1], pos_tol<T>());
+      const Vec2<T> p = uniform2(T(-0.2), T(0.2));
+      for (Side side : {Side::kLeft, Side::kRight}) {
+        EXPECT_LT((h.to_finger(side, h.to_hand(side, p)) - p).norm(), pos_tol<T>());
+        EXPECT_LT((h.to_hand(side, h.to_finger(side, p)) - p).norm(), pos_tol<T>());
+        EXPECT_EQ(h.vector_to_hand(side, h.vector_to_hand(side, p)), p);
+      }
+    }
+  }
+}
+
+// Why elbows_out is the default: on the preferred theta2 > 0 branch the elbow lies farther from
+// the hand's centre line than the fingertip (a pinch), so both tips can meet close above the
+// palm; with X toward the other finger the same branch puts the elbow between the tips.
+TYPED_TEST(KinematicsTest, PreferredBranchBendsTheElbowsOutward) {
+  using T = TypeParam;
   const Finger2R<T> f;
-  for (int i = 0; i < 100; ++i) {
-    const Vec2<T> theta = uniform2(T(0), T(2));
-    const Vec2<T> l = h.to_hand(Side::kLeft, f.forward(theta));
-    const Vec2<T> r = h.to_hand(Side::kRight, f.forward(theta));
-    EXPECT_NEAR(l[0], -r[0], pos_tol<T>());  // the same pose on both sides is a mirror image
-    EXPECT_NEAR(l[1], r[1], pos_tol<T>());
-    const Vec2<T> p = uniform2(T(-0.2), T(0.2));
-    for (Side side : {Side::kLeft, Side::kRight}) {
-      EXPECT_LT((h.to_finger(side, h.to_hand(side, p)) - p).norm(), pos_tol<T>());
-      EXPECT_LT((h.to_hand(side, h.to_finger(side, p)) - p).norm(), pos_tol<T>());
-      const Vec2<T> v = HandFrame<T>::vector_to_hand(side, p);
-      EXPECT_EQ(HandFrame<T>::vector_to_hand(side, v), p);
+  for (bool out : {true, false}) {
+    HandFrame<T> h;
+    ASSERT_EQ(HandFrame<T>::create(T(0.08), T(0.03), out, &h), Status::kOk);
+    for (T y : {T(0.05), T(0.07), T(0.09)}) {
+      for (Side side : {Side::kLeft, Side::kRight}) {
+        const Vec2<T> tip_hand(h.base(side)[0] * T(0.1), y);  // near the centre line
+        Vec2<T> theta;
+        const Status st = f.inverse(h.to_finger(side, tip_hand), &theta);
+        if (out) {
+          ASSERT_EQ(st, Status::kOk) << "y " << y;
+          EXPECT_GT(theta[1], T(0));
+          const Vec2<T> elbow = h.to_hand(side, f.elbow(theta));
+          EXPECT_GT(std::abs(elbow[0]), std::abs(tip_hand[0]) + T(0.01)) << "y " << y;
+        } else if (st == Status::kOk) {  // reachable: the elbow sits past the centre line
+          EXPECT_LT(h.to_hand(side, f.elbow(theta))[0] * h.base(side)[0], T(0)) << "y " << y;
+        } else {  // or theta2 would have to pass its limit
+          EXPECT_EQ(st, Status::kJointLimit) << "y " << y;
+        }
+      }
     }
   }
 }
@@ -241,12 +277,14 @@ TYPED_TEST(KinematicsTest, HandFrameCreateValidates) {
   const HandConfig<T> defaults;  // the default frame is the default hand's
   EXPECT_EQ(h.spacing(), defaults.hand.base_spacing);
   EXPECT_EQ(h.base_height(), defaults.hand.base_height);
-  ASSERT_EQ(HandFrame<T>::create(T(0.1), T(0.02), &h), Status::kOk);
-  EXPECT_EQ(HandFrame<T>::create(T(0), T(0.02), &h), Status::kNotPositive);
-  EXPECT_EQ(HandFrame<T>::create(T(0.1), std::numeric_limits<T>::quiet_NaN(), &h),
+  EXPECT_EQ(h.elbows_out(), defaults.hand.elbows_out == T(1));
+  ASSERT_EQ(HandFrame<T>::create(T(0.1), T(0.02), false, &h), Status::kOk);
+  EXPECT_EQ(HandFrame<T>::create(T(0), T(0.02), true, &h), Status::kNotPositive);
+  EXPECT_EQ(HandFrame<T>::create(T(0.1), std::numeric_limits<T>::quiet_NaN(), true, &h),
             Status::kNotFinite);
   EXPECT_EQ(h.spacing(), T(0.1));
   EXPECT_EQ(h.base_height(), T(0.02));
+  EXPECT_FALSE(h.elbows_out());
 }
 
 }  // namespace

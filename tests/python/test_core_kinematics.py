@@ -160,14 +160,18 @@ def test_finger_constructor_errors() -> None:
 # ---- HandFrame ----------------------------------------------------------------------------
 
 
-def test_hand_frame_mirrors_the_fingers() -> None:
-    h = core.HandFrame(spacing=0.08, base_height=0.03)
+@pytest.mark.parametrize("elbows_out", [True, False])
+def test_hand_frame_mirrors_the_fingers(elbows_out: bool) -> None:
+    h = core.HandFrame(spacing=0.08, base_height=0.03, elbows_out=elbows_out)
+    assert h.elbows_out is elbows_out
     np.testing.assert_allclose(h.base("left"), [-0.04, 0.03])
     np.testing.assert_allclose(h.base("right"), [0.04, 0.03])
-    # Finger +X points at the other finger; finger Y is hand Y for both.
-    assert h.to_hand("left", [0.01, 0.0])[0] > h.base("left")[0]
-    assert h.to_hand("right", [0.01, 0.0])[0] < h.base("right")[0]
-    np.testing.assert_allclose(core.HandFrame.vector_to_hand("right", [1.0, 2.0]), [-1.0, 2.0])
+    # elbows_out: finger +X points away from the other finger (else toward it); Y is hand Y.
+    away = 1.0 if elbows_out else -1.0
+    np.testing.assert_allclose(h.to_hand("left", [0.01, 0.02]) - h.base("left"), [-away * 0.01, 0.02])
+    np.testing.assert_allclose(h.to_hand("right", [0.01, 0.02]) - h.base("right"), [away * 0.01, 0.02])
+    np.testing.assert_allclose(h.vector_to_hand("right", [1.0, 2.0]), [away, 2.0])
+    assert h.mirror("left") == -away and h.mirror("right") == away
     f = core.Finger2R()
     thetas = RNG.uniform(0, 2, size=(40, 2))
     left = h.to_hand("left", f.forward(thetas))
@@ -177,8 +181,29 @@ def test_hand_frame_mirrors_the_fingers() -> None:
     p = RNG.uniform(-0.2, 0.2, size=(40, 2))
     for side in ("left", "right"):
         np.testing.assert_allclose(h.to_finger(side, h.to_hand(side, p)), p, atol=1e-15)
-        np.testing.assert_allclose(
-            core.HandFrame.vector_to_hand(side, core.HandFrame.vector_to_hand(side, p)), p)
+        np.testing.assert_allclose(h.vector_to_hand(side, h.vector_to_hand(side, p)), p)
+
+
+def test_hand_frame_from_config_and_the_pinch() -> None:
+    """The default hand (elbows out): both tips reach a pinch 15 mm above the palm on the
+    theta2 > 0 branch, each elbow outside its tip; the SPEC-wording frame cannot get there."""
+    cfg = qh.HandConfig()
+    assert cfg.hand.elbows_out == 1.0
+    h = core.HandFrame.from_config(cfg)
+    assert (h.spacing, h.base_height, h.elbows_out) == (0.08, 0.03, True)
+    cfg.hand.elbows_out = 0.0
+    assert core.HandFrame.from_config(cfg).elbows_out is False
+    f = core.Finger2R()
+    pinch = {"left": [-0.002, 0.045], "right": [0.002, 0.045]}
+    for side, p in pinch.items():
+        theta = f.inverse(h.to_finger(side, p))
+        assert theta[1] > 0
+        elbow = h.to_hand(side, f.elbow(theta))
+        assert abs(elbow[0]) > abs(p[0]) + 0.01
+    inward = core.HandFrame(elbows_out=False)
+    for side, p in pinch.items():  # SPEC-wording frame: only theta2 past its limits gets there
+        with pytest.raises(ValueError, match="outside the joint limits"):
+            f.inverse(inward.to_finger(side, p))
 
 
 def test_hand_frame_errors() -> None:
@@ -199,5 +224,5 @@ def test_geometry_objects_pickle() -> None:
     assert (f.l1, f.l2) == (0.05, 0.04)
     np.testing.assert_array_equal(f.theta_min, [0.1, -1.0])
     np.testing.assert_array_equal(f.theta_max, [2.5, 2.0])
-    h = pickle.loads(pickle.dumps(core.HandFrame(0.1, 0.02)))
-    assert (h.spacing, h.base_height) == (0.1, 0.02)
+    h = pickle.loads(pickle.dumps(core.HandFrame(0.1, 0.02, elbows_out=False)))
+    assert (h.spacing, h.base_height, h.elbows_out) == (0.1, 0.02, False)

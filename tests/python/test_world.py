@@ -59,7 +59,7 @@ def test_fingertips_sit_where_the_kinematics_put_them(phi):
     th = {"left": [0.7, 0.9], "right": [1.3, 0.4]}
     b = MujocoBackend(CFG, [], theta0=[th["left"], th["right"]], hand_pose=(0.1, 0.3, phi),
                       drive_factory=ZeroDrive)
-    frame = qh.core.HandFrame(CFG.hand.base_spacing, CFG.hand.base_height)
+    frame = qh.core.HandFrame.from_config(CFG)
     finger = qh.core.Finger2R(CFG.finger.l1, CFG.finger.l2, [0, -1.5], [3, 2.3])
     for side in ("left", "right"):
         expect = frame.to_hand(side, finger.forward(th[side]))
@@ -99,7 +99,7 @@ def test_fragile_object_records_a_break_event_with_its_peak_force():
     e = egg(break_force=1.0).at(0.0, 0.12)
     hand = qh.Hand.simulated(world="mujoco", objects=[e], table=Table(0.0, -0.01, 0.01),
                              hand_pose=(0.0, 0.142, math.pi))
-    frame = qh.core.HandFrame(CFG.hand.base_spacing, CFG.hand.base_height)
+    frame = qh.core.HandFrame.from_config(CFG)
     for f, sx in zip(hand.fingers, (-1, 1)):
         f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.01, 0.12]), 400, 6)
     hand.run(0.6)
@@ -152,7 +152,7 @@ def test_one_ms_physics_step_is_converged_against_a_foc_period_step():
     def squeeze(k):
         hand = qh.Hand.simulated(world="mujoco", objects=[ball(0.02).at(0.0, 0.12)], gravity=0.0,
                                  foc_periods_per_step=k)
-        frame = qh.core.HandFrame(CFG.hand.base_spacing, CFG.hand.base_height)
+        frame = qh.core.HandFrame.from_config(CFG)
         for f, sx in zip(hand.fingers, (-1, 1)):
             f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.016, 0.12]), 300, 6)
         hand.run(0.6)

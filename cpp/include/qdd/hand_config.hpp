@@ -29,6 +29,10 @@ struct HandConfig {
   struct Hand {
     T base_spacing = T(0.08);  //!< distance between the joint-1 axes (m); assumption
     T base_height = T(0.03);   //!< joint-1 axes above the palm surface (m); assumption
+    //! 1: each finger's X points away from the other finger, so the preferred theta2 > 0 branch
+    //! bends the elbows outward and the fingertips close near the palm (the default; README,
+    //! "departures"); 0: X toward the other finger, SPEC section 2's wording, elbows inward.
+    T elbows_out = T(1);
   } hand;
   struct Transmission {
     T n1 = T(2.57);  //!< belt reduction (thesis)
@@ -157,6 +161,7 @@ inline const ConfigField<T>* config_fields(std::size_t* count) {
       QDD_CONFIG_FIELD(contact, stiffness, "N/m", kPositive),
       QDD_CONFIG_FIELD(contact, damping, "N s/m", kNonNegative),
       QDD_CONFIG_FIELD(contact, friction, "", kNonNegative),
+      QDD_CONFIG_FIELD(hand, elbows_out, "", kSwitch),
   };
   *count = sizeof(kFields) / sizeof(kFields[0]);
   return kFields;

@@ -159,54 +159,65 @@ class Finger2R {
   JointLimits<T> limits_{};
 };
 
-//! Which finger: the left one's X points along the hand's +X, the right one is mirrored.
+//! Which finger. Each finger frame has Y away from the palm; its X is mirrored between the two.
 enum class Side : std::uint8_t { kLeft = 0, kRight = 1 };
 
 //! The hand frame: origin at the palm centre, X from the left finger's base to the right's,
-//! Y away from the palm. Each finger's base sits at (-+spacing/2, base_height); the right
-//! finger frame is the left one mirrored in the hand's Y axis so both X axes point inward.
+//! Y away from the palm. Each finger's base sits at (-+spacing/2, base_height). The two finger
+//! frames are mirror images in the hand's Y axis. With elbows_out (the default) each finger's X
+//! points away from the other finger, so the preferred theta2 > 0 branch bends the elbows
+//! outward and the fingertips curl toward each other, as a pinching hand does; without it both
+//! X axes point inward (toward the other finger) and theta2 > 0 bends the elbows toward each
+//! other.
 template <class T>
 class HandFrame {
  public:
   HandFrame() = default;
   //! spacing: distance between the two joint-1 axes (m, > 0); base_height: their height above
-  //! the palm (m, finite).
-  static Status create(T spacing, T base_height, HandFrame* out) {
+  //! the palm (m, finite); elbows_out: the finger X direction described above.
+  static Status create(T spacing, T base_height, bool elbows_out, HandFrame* out) {
     Status s = check_positive(spacing);
     if (s != Status::kOk) return s;
     if (!is_finite(base_height)) return Status::kNotFinite;
     out->spacing_ = spacing;
     out->base_height_ = base_height;
+    out->elbows_out_ = elbows_out;
     return Status::kOk;
   }
 
   T spacing() const { return spacing_; }          //!< base spacing (m)
   T base_height() const { return base_height_; }  //!< joint-1 height above the palm (m)
+  bool elbows_out() const { return elbows_out_; }  //!< finger X away from the other finger
 
-  //! +1 for the left finger, -1 for the right: the sign of finger X in hand X.
-  static T mirror(Side side) { return side == Side::kLeft ? T(1) : T(-1); }
+  //! The sign of finger X in hand X: -1 for the left finger and +1 for the right with
+  //! elbows_out, the opposite without.
+  T mirror(Side side) const {
+    const bool left = side == Side::kLeft;
+    return left == elbows_out_ ? T(-1) : T(1);
+  }
   //! Joint-1 axis position in the hand frame (m).
   Vec2<T> base(Side side) const {
-    return Vec2<T>(-mirror(side) * spacing_ / T(2), base_height_);
+    const T s = side == Side::kLeft ? T(-1) : T(1);
+    return Vec2<T>(s * spacing_ / T(2), base_height_);
   }
   //! A point from a finger frame to the hand frame.
   Vec2<T> to_hand(Side side, const Vec2<T>& p_finger) const {
-    return base(side) + Vec2<T>(mirror(side) * p_finger[0], p_finger[1]);
+    return base(side) + vector_to_hand(side, p_finger);
   }
   //! A point from the hand frame to a finger frame.
   Vec2<T> to_finger(Side side, const Vec2<T>& p_hand) const {
-    const Vec2<T> d = p_hand - base(side);
-    return Vec2<T>(mirror(side) * d[0], d[1]);
+    return vector_to_hand(side, p_hand - base(side));
   }
   //! A direction (velocity, force) from a finger frame to the hand frame (and back: it is its
   //! own inverse).
-  static Vec2<T> vector_to_hand(Side side, const Vec2<T>& v) {
+  Vec2<T> vector_to_hand(Side side, const Vec2<T>& v) const {
     return Vec2<T>(mirror(side) * v[0], v[1]);
   }
 
  private:
-  T spacing_ = T(0.08);       // the HandConfig defaults hand.base_spacing and
-  T base_height_ = T(0.03);   // hand.base_height, as the Python HandFrame() has them
+  T spacing_ = T(0.08);       // the HandConfig defaults hand.base_spacing,
+  T base_height_ = T(0.03);   // hand.base_height and hand.elbows_out, as the Python
+  bool elbows_out_ = true;    // HandFrame() has them
 };
 
 }  // namespace qdd

@@ -39,7 +39,7 @@ def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
         tip = [x * (r + 0.008 - 0.012), GRASP_Y]
         from .. import _core
 
-        frame = _core.HandFrame(hand.config.hand.base_spacing, hand.config.hand.base_height)
+        frame = _core.HandFrame.from_config(hand.config)
         finger.cartesian_impedance(frame.to_finger(finger.side, tip), 400.0, 6.0)
     hand.run(0.5)
     holding = _rtf(hand, seconds)

@@ -180,7 +180,7 @@ def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
         make, half_h, limit = _FRAGILE[name]
         o = make()
         hand = _on_stand(o, GRASP_Y, half_h)
-        x_tip = _core.HandFrame(cfg.hand.base_spacing, cfg.hand.base_height).to_finger(
+        x_tip = _core.HandFrame.from_config(cfg).to_finger(
             "left", [-(o.half_width + TIP_RADIUS), GRASP_Y])
         tol = tip_friction_force(cfg, x_tip)
         res = grasps.fragile_grasp(hand, (0.0, GRASP_Y), o.half_width, limit, obj=o.name)
@@ -517,7 +517,7 @@ def _card_attempt(config: HandConfig) -> Dict[str, Any]:
     o = ob.card(upright=True)
     half = o.size[1]
     yc = half + 0.0015
-    frame = _core.HandFrame(config.hand.base_spacing, config.hand.base_height)
+    frame = _core.HandFrame.from_config(config)
     th = [_ik_elbow_out(config, *frame.to_finger(s, [(-1 if s == "left" else 1) * 0.02, 0.105]))
           for s in ("left", "right")]
     height = 0.2
@@ -545,7 +545,7 @@ def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
     half = o.size[1] + o.size[0]
     yc = half + 0.0015
     yt = 0.105
-    frame = _core.HandFrame(cfg.hand.base_spacing, cfg.hand.base_height)
+    frame = _core.HandFrame.from_config(cfg)
     th = [_ik_elbow_out(cfg, *frame.to_finger(s, [(-1 if s == "left" else 1) * 0.02, yt]))
           for s in ("left", "right")]
     height = 0.2
@@ -578,7 +578,7 @@ def _coin_hand(edge: float, wait_x: float, config: HandConfig) -> Hand:
     finger = _core.Finger2R(config.finger.l1, config.finger.l2,
                             [config.finger.theta1_min, config.finger.theta2_min],
                             [config.finger.theta1_max, config.finger.theta2_max])
-    frame = _core.HandFrame(config.hand.base_spacing, config.hand.base_height)
+    frame = _core.HandFrame.from_config(config)
     c = ob.coin(friction=0.9)  # a rubber fingertip on the coin; the table top decides the rest
     y0 = 0.115
     start_r = [2 * c.size[0] + TIP_RADIUS + 0.003, y0]

@@ -8,8 +8,9 @@ it out so that MuJoCo integrates it with the links.
 
 Frames (SPEC section 2). The hand body carries the hand frame in its local x-z plane: local x is
 hand X (left base to right base), local z is hand Y (away from the palm), local y is normal to
-the finger plane. Each finger's base body carries its finger frame the same way (the right one
-turned half a turn about z, which mirrors finger X and keeps finger Y), and every joint turns
+the finger plane. Each finger's base body carries its finger frame the same way (turned half a
+turn about z where finger X is -hand X, which mirrors finger X and keeps finger Y: the left
+finger with ``hand.elbows_out``, the default, the right one without), and every joint turns
 about local -y so that a positive joint angle moves finger X toward finger Y. The hand's world
 pose is planar: ``(x, z, phi)``, phi a rotation about world y; phi = pi points the fingers down
 (grasping from overhead). Gravity is world -z.
@@ -93,9 +94,10 @@ def _v(*xs: float) -> str:
 
 def _finger(cfg: HandConfig, side: str, armature: np.ndarray) -> str:
     f = cfg.finger
-    mirror = 1.0 if side == "left" else -1.0
-    base = (-mirror * cfg.hand.base_spacing / 2, 0.0, cfg.hand.base_height)
-    quat = "1 0 0 0" if side == "left" else "0 0 0 1"
+    frame = _core.HandFrame.from_config(cfg)
+    bx, bz = frame.base(side)
+    base = (bx, 0.0, bz)
+    quat = "1 0 0 0" if frame.mirror(side) > 0 else "0 0 0 1"  # finger X = -hand X: half turn
     r1, r2 = LINK_RADII
     tip_mass = 0.4 * f.link2_mass
     joint = 'type="hinge" axis="0 -1 0" damping="{d:.9g}" armature="{a:.9g}" range="{lo:.9g} {hi:.9g}"'
