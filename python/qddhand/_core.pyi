@@ -415,7 +415,7 @@ class FingerPlant:
     ) -> None: ...
     def set_joint_angles(self, theta: ArrayLike) -> None:
         """Puts the finger at rest at theta (rad)."""
-    def sense(self) -> Tuple[List[int], FloatArray]:
+    def sense(self) -> Tuple[List[int], _FloatArray]:
         """(raw encoder counts (2,), measured phase currents (2, 3) in A)."""
     @property
     def encoder_raw(self) -> List[int]:
@@ -431,25 +431,25 @@ class FingerPlant:
     def clear_surface(self) -> None:
         """Removes the surface."""
     @property
-    def theta(self) -> FloatArray:
+    def theta(self) -> _FloatArray:
         """True joint angles (rad)."""
     @property
-    def theta_dot(self) -> FloatArray:
+    def theta_dot(self) -> _FloatArray:
         """True joint velocities (rad/s)."""
     @property
-    def q(self) -> FloatArray:
+    def q(self) -> _FloatArray:
         """True motor angles (rad)."""
     @property
-    def x(self) -> FloatArray:
+    def x(self) -> _FloatArray:
         """True fingertip position (m)."""
     @property
-    def contact_force(self) -> FloatArray:
+    def contact_force(self) -> _FloatArray:
         """Surface force on the tip (N)."""
     @property
-    def shaft_torque(self) -> FloatArray:
+    def shaft_torque(self) -> _FloatArray:
         """Torques the rotors deliver (N m)."""
     @property
-    def winding_temperature(self) -> FloatArray:
+    def winding_temperature(self) -> _FloatArray:
         """True winding temperatures (deg C)."""
     @property
     def time(self) -> float:

@@ -16,7 +16,7 @@ A backend implements :class:`Backend`; everything a user touches (:class:`Finger
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Dict, Iterable, Optional, Protocol, Sequence, Tuple
+from typing import Any, Dict, Optional, Protocol, Sequence, Tuple
 
 import numpy as np
 

@@ -52,7 +52,8 @@ _BENCHES: Dict[str, Callable[[], Dict[str, Any]]] = {}
 # partial install (no MuJoCo) still runs the rest.
 _PROVIDERS = (
     "qddhand.experiments",        # R1-R6, R16 on the internal plant
-    "qddhand.world.experiments",  # R7-R15 in the MuJoCo world
+    "qddhand.world.experiments",  # R7-R13 in the MuJoCo world
+    "qddhand.world.palm_experiments",  # R14-R15 in the MuJoCo world
     "qddhand.bench",              # simulation and core benchmarks
     "qddhand.link_bench",         # serial link / virtual hand benchmarks
     "qddhand.world.bench",        # MuJoCo world benchmark

@@ -22,7 +22,7 @@ import numpy as np
 
 from .. import _core
 from ..config import HandConfig
-from .model import HandPose, Table, build_mjcf, hand_to_world, quat_y, world_to_hand
+from .model import HandPose, Table, build_mjcf, hand_to_world, world_to_hand
 from .objects import WorldObject
 
 __all__ = ["MujocoBackend"]
