@@ -100,7 +100,7 @@ def _figure(plt, backend, snaps, d, facts, path, core) -> None:
     for k, snap in enumerate(snaps[:2]):
         ax = fig.add_subplot(gs[:, k])
         draw_world(ax, _Frozen(backend, snap), label=False)
-        ax.set_xlim(-65, 65)
+        ax.set_xlim(-85, 85)
         ax.set_ylim(175, -10)
         ax.set_title(titles[k], fontsize=10)
         ax.text(0, -4, "palm", ha="center", va="bottom", fontsize=8)

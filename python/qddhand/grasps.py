@@ -437,45 +437,127 @@ def turn_cylinder(hand: Hand, center: Any, radius: float, *, cycles: int = 3, st
                         stiffness, damping, None, tracker)
                 prev = cnr
     turn = None if turn0 is None else world.object_turn(obj) - turn0
-    # Rolling without slip: each cycle turns it by about stroke / radius.
+    # Rolling without slip: each cycle turns it by about stroke / radius, negative (from hand Y
+    # toward hand X): while pressing, the left tip (at -X) moves +Y and the right one -Y.
     res = GraspResult("turn_cylinder", None, None if world is None else float(world.peak_finger_force[obj]),
                       tracker.peak, None, None, False, duration=hand.t - t0,
-                      metrics={"turn": turn, "rolling_estimate": cycles * stroke / w})
+                      metrics={"turn": turn, "rolling_estimate": -cycles * stroke / w})
     res.data = rec.data
     return res
+
+
+def _touching(world: Any, obj: Optional[str]) -> bool:
+    f = world.contact_force(obj)
+    return bool(f["left"] > 0 and f["right"] > 0)
 
 
 def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: float = 0.02,
                       obj: Optional[str] = None, depth: float = 0.006, stiffness: Any = (400.0, 400.0),
                       damping: Any = (6.0, 6.0), seconds: float = 1.0, grasp: bool = True,
-                      lift: float = 0.02) -> GraspResult:
-    """Extrinsic dexterity with the palm (thesis section 4.5): holding the object in the
-    fingertips, move both set points ``travel`` (m) toward the palm with the X stiffness halved,
-    so the palm stops the object and it slides relative to the fingertips. ``grasp``: first
-    close on it with :func:`force_closure_grasp` and lift it by ``lift`` (m) off its support."""
+                      lift: float = 0.005, reset: bool = False, gap: float = 0.003) -> GraspResult:
+    """Extrinsic dexterity with the palm (thesis section 4.5). ``center`` is the hand-frame
+    point where the fingertips pinch the object (its X centre; the pinch height Y, m),
+    ``half_width`` the object's half extent along X there (m).
+
+    1. ``grasp``: the fingertips close on the object from ``gap`` (m) outside it, their set
+       points ``depth`` (m) inside it (force closure: a squeeze of about stiffness_x x depth),
+       and raise it ``lift`` (m) away from the palm (off its support: with the hand upright the
+       object stands on the palm). Without ``grasp`` the fingertips already hold it.
+    2. The push: both set points move ``travel`` (m) toward the palm in ``seconds`` (s) with the
+       X stiffness halved -- the thesis's heuristic: half the squeeze, so half the friction to
+       overcome -- so the palm stops the object and it slides relative to the fingertips.
+    3. ``reset``: the fingertips open by ``gap``, go back to the pinch height and close again;
+       gravity keeps the object on the palm meanwhile, so it ends where it sat in the fingertips
+       after step 1 and the push can be repeated.
+
+    ``metrics`` (world backends measure the object): ``slide`` (m; > 0: the object moved that
+    much less toward the palm than the fingertips did), ``tip_move`` and ``object_move`` (hand Y
+    change during the push, m), ``palm_force`` (N, at the end of the push) and
+    ``palm_force_peak``, ``lift_held`` (off the palm in both fingertips before the push),
+    ``held_after_push``, ``reset_error`` (m: the object's place in the fingertips after the
+    reset minus after the grasp) and ``phases`` (hand time at the start of each step, s)."""
     c, w = _check_center(center, half_width)
+    for name, v in (("travel", travel), ("lift", lift), ("gap", gap), ("seconds", seconds)):
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
     k = np.broadcast_to(np.asarray(stiffness, dtype=float), (2,))
-    if grasp:
-        force_closure_grasp(hand, c, w, obj=obj, depth=depth, stiffness=tuple(k), damping=damping, lift=lift)
+    full = (float(k[0]), float(k[1]))
+    half = (full[0] / 2, full[1])
     world = _world(hand, obj)
     tracker = _Tracker(hand)
     t0 = hand.t
     in_l, in_r = _pinch_points(c, w, depth, TIP_RADIUS)
-    pose0 = world.object_pose_hand(obj) if world is not None else None
-    tips0 = _tips_hand(hand)
-    half = (k[0] / 2, k[1])
+    out_l, out_r = _pinch_points(c, w, -gap, TIP_RADIUS)
+    up = np.array([0.0, lift])
+    down = np.array([0.0, travel])
+    phases: Dict[str, float] = {}
+    palm_peak = [0.0]
+
+    def relative() -> float:  # the object's place along Y relative to the fingertips (m)
+        return float(world.object_pose_hand(obj)[1] - np.mean(_tips_hand(hand)[:, 1]))
+
+    def watch() -> None:
+        palm_peak[0] = max(palm_peak[0], float(world.contact_force(obj)["palm"]))
+
+    each = watch if world is not None else None
+    if world is not None and hasattr(world, "reset_peaks"):
+        world.reset_peaks()
+    rel0 = lift_held = None
     with hand.record() as rec:
-        _stream(hand, lambda s: (_lerp(in_l, in_l - [0, travel], s), _lerp(in_r, in_r - [0, travel], s)),
-                seconds, [half, half], damping, None, tracker)
-        _hold(hand, 0.3, tracker)
-    tips1 = _tips_hand(hand)
+        if grasp:
+            phases["grasp"] = hand.t
+            start = _tips_hand(hand)
+            _stream(hand, lambda s: (_lerp(start[0], out_l, s), _lerp(start[1], out_r, s)), 0.2,
+                    full, damping, None, tracker)
+            _stream(hand, lambda s: (_lerp(out_l, in_l, s), _lerp(out_r, in_r, s)), 0.3, full,
+                    damping, None, tracker)
+            _hold(hand, 0.2, tracker)
+            rel0 = relative() if world is not None else None
+            phases["lift"] = hand.t
+            _stream(hand, lambda s: (_lerp(in_l, in_l + up, s), _lerp(in_r, in_r + up, s)), 0.3,
+                    full, damping, None, tracker)
+            _hold(hand, 0.2, tracker)
+            if world is not None:
+                lift_held = bool(_touching(world, obj) and world.contact_force(obj)["palm"] == 0.0)
+        else:
+            up = np.zeros(2)
+        # The push, from where the tips hold it.
+        a_l, a_r = in_l + up, in_r + up
+        pose0 = world.object_pose_hand(obj) if world is not None else None
+        tips0 = _tips_hand(hand)
+        phases["push"] = hand.t
+        _stream(hand, lambda s: (_lerp(a_l, a_l - down, s), _lerp(a_r, a_r - down, s)), seconds,
+                [half, half], damping, None, tracker, each)
+        b_l, b_r = a_l - down, a_r - down
+        for _ in range(int(round(0.3 / _CMD_DT))):
+            _hold(hand, _CMD_DT, tracker)
+            if each is not None:
+                each()
+        tips1 = _tips_hand(hand)
+        pose1 = world.object_pose_hand(obj) if world is not None else None
+        palm_end = float(world.contact_force(obj)["palm"]) if world is not None else None
+        held_push = None
+        if world is not None:
+            held_push = bool(_touching(world, obj) and not world.broken(obj)
+                             and abs(pose1[0] - pose0[0]) < w + TIP_RADIUS and abs(pose1[2] - pose0[2]) < 0.2)
+        if reset:
+            phases["reset"] = hand.t
+            o_l, o_r = b_l - [depth + gap, 0.0], b_r + [depth + gap, 0.0]
+            g_l, g_r = in_l - [depth + gap, 0.0], in_r + [depth + gap, 0.0]
+            _stream(hand, lambda s: (_lerp(b_l, o_l, s), _lerp(b_r, o_r, s)), 0.2, full, damping, None, tracker)
+            _stream(hand, lambda s: (_lerp(o_l, g_l, s), _lerp(o_r, g_r, s)), 0.4, full, damping, None, tracker)
+            _stream(hand, lambda s: (_lerp(g_l, in_l, s), _lerp(g_r, in_r, s)), 0.3, full, damping, None, tracker)
+            _hold(hand, 0.2, tracker)
     tip_move = float(np.mean(tips1[:, 1] - tips0[:, 1]))
     res = _finish("push_against_palm", hand, world, obj, tracker, pose0, t0, float(in_r[0] - in_l[0]), w,
-                  tol=1.0, tip_move=tip_move)
+                  tol=1.0, tip_move=tip_move, phases=phases)
     if world is not None:
-        res.metrics["object_move"] = float(res.object_shift[1])
-        res.metrics["slide"] = float(res.object_shift[1] - tip_move)  # > 0: object moved less
-        res.metrics["palm_force"] = float(world.contact_force(obj)["palm"])
+        move = float(pose1[1] - pose0[1])
+        res.metrics.update(object_move=move, slide=move - tip_move, palm_force=palm_end,
+                           palm_force_peak=palm_peak[0], lift_held=lift_held, held_after_push=held_push,
+                           reset_error=None if not (reset and rel0 is not None) else relative() - rel0)
+        res.held = bool(held_push and (lift_held is not False)
+                        and (not reset or _touching(world, obj)) and not world.broken(obj))
     res.data = rec.data
     return res
 

@@ -42,7 +42,11 @@ def test_r11_smack_and_snatch():
     m = _run("R11")
     balls = [v for k, v in m.items() if k.startswith("ball")]
     assert len(balls) >= 2 and all(v["held"] and v["fired_before_bottom"] for v in balls)
-    assert all(not v["broken"] for k, v in m.items() if k.startswith("egg"))
+    eggs = [v for k, v in m.items() if k.startswith("egg")]
+    assert eggs and all(v["egg_mm"] == [44.0, 57.0] for v in eggs)  # a hen's egg
+    # Unbroken: the closing impact stays under the break force; the trigger fired on the way down.
+    assert all(v["held"] and v["fired_before_bottom"] and v["peak_force_n"] < v["break_force_n"]
+               for v in eggs)
 
 
 def test_r12_ball_rotates_and_translates():
@@ -53,7 +57,9 @@ def test_r12_ball_rotates_and_translates():
 
 def test_r13_cylinder_turns():
     m = _run("R13")
-    assert abs(m["screwdriver"]["turn_rad"]) > 0.2
+    s = m["screwdriver"]
+    # The way the pressing strokes roll it (negative), by a good part of the rolling estimate.
+    assert s["rolling_estimate_rad"] < 0 and s["turn_rad"] < 0.25 * s["rolling_estimate_rad"]
 
 
 def test_cli_reproduce_json(capsys):

@@ -150,11 +150,14 @@ def test_one_ms_physics_step_is_converged_against_a_foc_period_step():
     # The same steady squeeze with the physics stepped every impedance period (1 ms) and every
     # FOC period (0.2 ms): the contact force must agree within 3 %.
     def squeeze(k):
-        hand = qh.Hand.simulated(world="mujoco", objects=[ball(0.02).at(0.0, 0.12)], gravity=0.0,
-                                 foc_periods_per_step=k)
         frame = qh.core.HandFrame.from_config(CFG)
+        finger = qh.core.Finger2R(CFG.finger.l1, CFG.finger.l2)
+        start = [finger.inverse(frame.to_finger(s, [sx * 0.03, 0.09]))  # tips 2 mm off the ball
+                 for s, sx in (("left", -1), ("right", 1))]
+        hand = qh.Hand.simulated(world="mujoco", objects=[ball(0.02).at(0.0, 0.09)], gravity=0.0,
+                                 foc_periods_per_step=k, theta0=start)
         for f, sx in zip(hand.fingers, (-1, 1)):
-            f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.016, 0.12]), 300, 6)
+            f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.016, 0.09]), 300, 6)
         hand.run(0.6)
         return hand.backend.contact_force("ball")["left"]
 

@@ -7,11 +7,9 @@ held object may sag by the fingers' compliance, a force-limited finger may press
 limit by the Coulomb friction of its motors reflected to the fingertip.
 
 Geometry of the default hand (l1 = 55 mm, l2 = 45 mm, bases 80 mm apart and 30 mm above the
-palm, theta2 > 0 preferred): the elbows point toward the other finger, so the fingertips meet
-objects near full reach, about 120 mm from the palm, and objects up to about 45 mm across fit
-between them (the worlds below are laid out for that). R14 needs the fingertips near the palm,
-which this branch cannot reach without the elbows colliding; it runs elbow-out, with the tau*
-special case switched off (documented in its metrics).
+palm, ``hand.elbows_out``: theta2 > 0 bends the elbows outward): fingertip grasps happen at
+hand Y = ``GRASP_Y`` = 90 mm, mid-workspace (the tips 60 mm from their bases), where objects up
+to about 60 mm across fit between the tips.
 """
 
 from __future__ import annotations
@@ -30,7 +28,7 @@ from .model import TIP_RADIUS, Table
 
 __all__ = ["make_hand", "tip_friction_force", "finger_weight_at_tip", "GRASP_Y"]
 
-GRASP_Y = 0.12  #: hand-frame Y of the fingertip grasp zone (m): near full reach, see above
+GRASP_Y = 0.09  #: hand-frame Y of the fingertip grasp zone (m), see above
 _DOWN = math.pi  #: hand pose angle with the fingers pointing down (grasping from overhead)
 
 
@@ -86,7 +84,7 @@ def finger_weight_at_tip(hand: Hand, side: int) -> float:
 
 def _figure(hand: Hand, data: Dict[str, np.ndarray], title: str, plot: str,
             series: Sequence[tuple], ylabel: str, limits: Sequence[float] = (),
-            xlim=(-70, 70), ylim=None) -> str:
+            xlim=(-85, 85), ylim=None) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -158,6 +156,10 @@ def run_r7(plot: Optional[str] = None, quick: bool = False) -> Result:
 
 
 # ------------------------------------------------------------------------------------------ R8
+#: Fingertip speed (m/s) at which the force-limited set points close on a fragile object. The
+#: force limit caps the commanded force, not the fingertip's momentum: at 25 mm/s the impact
+#: alone put the egg's peak 1.2 N over its 1.5 N limit; at 10 mm/s it is within the tolerance.
+_FRAGILE_CLOSE_SPEED = 0.01
 _FRAGILE = {  # factory, half height on the stand, force limit (N)
     "card": (ob.card, 0.00015, 0.3),
     "chip": (ob.chip, 0.00075, 0.5),
@@ -182,7 +184,8 @@ def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
         x_tip = _core.HandFrame.from_config(cfg).to_finger(
             "left", [-(o.half_width + TIP_RADIUS), GRASP_Y])
         tol = tip_friction_force(cfg, x_tip)
-        res = grasps.fragile_grasp(hand, (0.0, GRASP_Y), o.half_width, limit, obj=o.name)
+        res = grasps.fragile_grasp(hand, (0.0, GRASP_Y), o.half_width, limit, obj=o.name,
+                                  close_speed=_FRAGILE_CLOSE_SPEED)
         tol += finger_weight_at_tip(hand, 0)
         hand2 = _on_stand(make(), GRASP_Y, half_h)
         raw = grasps.force_closure_grasp(hand2, (0.0, GRASP_Y), o.half_width, obj=o.name,
@@ -212,12 +215,14 @@ def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
 # ------------------------------------------------------------------------------------------ R9
 @register("R9")
 def run_r9(plot: Optional[str] = None, quick: bool = False) -> Result:
-    """Form closure in joint space: with the fingers up, both proximal links close over a
-    low-friction 60 mm ball (mu = 0.1) lying on the palm; pulled away from the palm and sideways
+    """Form closure in joint space: with the fingers up, both fingers close over a
+    low-friction 60 mm ball (mu = 0.1) lying on the palm (distal links over it, proximal links beside it); pulled away from the palm and sideways
     harder than friction could resist, it stays enclosed."""
-    r = 0.03  # a 60 mm ball: the proximal links reach it before the elbows meet
+    r = 0.03  # a 60 mm ball: it fills the space between the proximal links
     hand = make_hand([ob.ball(r, 0.05, friction=0.1).at(0.0, r)], height=0.1, phi=0.0)
-    theta_d = [0.9, 1.0]  # past the contact (theta1 ~ 1.1): the links press on the ball
+    # Set far past the contacts: the distal links close over the ball's top and press it onto
+    # the palm (the joints stop ~0.7 rad short of theta_d), the proximal links flank its sides.
+    theta_d = [2.1, 2.0]
     res = grasps.form_closure_grasp(hand, theta_d, obj="ball", stiffness=1.0, damping=0.03,
                                     lift=0.0, center=(0.0, r), half_width=r)
     b = hand.backend
@@ -322,8 +327,8 @@ def _dwell(data: Dict[str, np.ndarray], speed: float = 0.01) -> float:
 def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
     """Smack-and-snatch: with zero stiffness the fingertips hit the table, the controller's own
     displacement trigger closes them, and the hand goes straight back up -- a ball at table
-    heights the controller is not told, and a (quail's) egg at a third of the speed with a force
-    limit, unbroken."""
+    heights the controller is not told, and a hen's egg at a third of the speed with a force
+    limit, unbroken (its peak, the closing impact, is reported against its break force)."""
     metrics: Dict[str, Any] = {}
     ok = True
     tops = [0.0, 0.005] if quick else [0.0, 0.005, 0.010]
@@ -346,19 +351,28 @@ def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
         ok &= good
         shown = shown or (h, res)
     for top in tops[:2] if not quick else tops[:1]:
-        o = ob.egg(quail=True)
+        o = ob.egg()  # a hen's egg, 44 x 57 mm, lying
         r = o.size[1]
         h = make_hand([o.at(0.0, 0.15 - (top + r))], table=Table(top), height=0.15)
-        res = grasps.smack_and_snatch(h, obj="egg", stroke=0.038, rise=0.0, close=0.0, spread=0.025,
-                                      stiffness=200.0, damping=40.0, speed=0.1, force_limit=1.5)
-        good = bool(res.held and not res.broken and res.time_to_trigger is not None)
+        # The tips wait 6 mm clear of the egg's sides and, once triggered on the table, close
+        # at its equator (rise = egg half height - tip radius). The force limit caps the
+        # commanded force and with it the damping; B = 100 N s/m keeps the closing speed (the
+        # spring's excess over the limit / B) low enough that the impact stays under the break.
+        res = grasps.smack_and_snatch(h, obj="egg", stroke=0.038, rise=r - TIP_RADIUS, close=0.0,
+                                      spread=r + TIP_RADIUS + 0.006, stiffness=200.0, damping=100.0,
+                                      speed=0.1, force_limit=1.5)
+        fired = [t for t in res.metrics["t_fired"] if t is not None]
+        on_the_way = bool(len(fired) == 2 and max(fired) < res.metrics["t_bottom"])
+        good = bool(res.held and not res.broken and res.time_to_trigger is not None and on_the_way)
         metrics[f"egg_table_{top * 1e3:.0f}mm"] = {
             "held": res.held, "broken": res.broken, "time_to_trigger_s": res.time_to_trigger,
-            "peak_force_n": res.peak_force, "force_limit_n": 1.5, "speed_m_s": 0.1,
-            "base_dwell_s": _dwell(res.data)}
+            "fired_before_bottom": on_the_way, "peak_force_n": res.peak_force,
+            "break_force_n": o.break_force, "force_limit_n": 1.5, "speed_m_s": 0.1,
+            "base_dwell_s": _dwell(res.data), "egg_mm": [2e3 * o.size[0], 2e3 * o.size[2]]}
         ok &= good
     out = Result("R11", ok, metrics, "ball held at every table height, trigger < 30 ms after contact "
-                 "and before the bottom of the (unpaused) stroke; egg held unbroken at 0.1 m/s, 1.5 N limit")
+                 "and before the bottom of the (unpaused) stroke; hen's egg held unbroken at 0.1 m/s, 1.5 N limit, "
+                 "triggers before the bottom")
     if plot and shown:
         h, res = shown
         t = res.data["t"]
@@ -375,7 +389,7 @@ def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
 def run_r12(plot: Optional[str] = None, quick: bool = False) -> Result:
     """In-hand rotation and translation of a ball by rolling contact: set points moving in
     opposite directions turn it, moving together translate it, and it stays held."""
-    r, y = 0.015, 0.118
+    r, y = 0.015, GRASP_Y
     metrics: Dict[str, Any] = {}
     ok = True
     shown = None
@@ -413,7 +427,7 @@ def run_r12(plot: Optional[str] = None, quick: bool = False) -> Result:
         t = res.data["t"]
         out.plot = _figure(h, res.data, "R12 in-hand rotation of a ball", plot,
                            [(t, res.data["ball.pose"][:, 2], "ball angle (rad)"),
-                            (t, res.data["ball.pose"][:, 1] * 10 - 1.18, "ball Y - 118 mm (cm)")], "")
+                            (t, (res.data["ball.pose"][:, 1] - y) * 100, f"ball Y - {y * 1e3:.0f} mm (cm)")], "")
     return out
 
 
@@ -428,18 +442,20 @@ def run_r13(plot: Optional[str] = None, quick: bool = False) -> Result:
     cycles = 2 if quick else 3
     shown = None
     for name, radius, axis_friction in cases:
-        y = 0.122
+        y = GRASP_Y
         h = make_hand([ob.cylinder(radius, axis_friction=axis_friction, name=name).at(0.0, y)])
         res = grasps.turn_cylinder(h, (0.0, y), radius, obj=name, stroke=0.008, depth=0.005,
                                    cycles=cycles, stiffness=500.0)
         turn = res.metrics["turn"]
-        good = bool(abs(turn) > 0.1 * cycles and abs(turn) > 0.25 * res.metrics["rolling_estimate"])
+        est = res.metrics["rolling_estimate"]
+        good = bool(abs(turn) > 0.1 * cycles and turn * est > 0 and abs(turn) > 0.25 * abs(est))
         metrics[name] = {"turn_rad": turn, "rolling_estimate_rad": res.metrics["rolling_estimate"],
                          "cycles": cycles, "axis_friction_n_m": axis_friction,
                          "peak_force_n": res.peak_force}
         ok &= good
         shown = shown or (h, res, name)
-    out = Result("R13", ok, metrics, "|turn| > 0.1 rad per cycle and > 0.25 x the rolling estimate")
+    out = Result("R13", ok, metrics, "turns the way the pressing strokes roll it, |turn| > 0.1 rad per "
+                 "cycle and > 0.25 x the rolling estimate")
     if plot and shown:
         h, res, name = shown
         t = res.data["t"]
