@@ -398,15 +398,27 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
         a = ax[0, 0]
         a.plot(left[:, 0] * 100, left[:, 1] * 100, ".", ms=1.5, color="tab:blue", label="left")
         a.plot(right[:, 0] * 100, right[:, 1] * 100, ".", ms=1.5, color="0.55", label="right")
+        pinch_y = cfg.hand.base_height + 0.6 * span  # a pinch on the centre line
         for side, c in (("left", "tab:blue"), ("right", "0.3")):
             b = frame.base(side)
             a.plot(b[0] * 100, b[1] * 100, "s", color=c)
+            # The finger frame (X, Y arrows, 2 cm) and the preferred theta2 > 0 pose at a pinch.
+            for axis, name in (([0.02, 0.0], "X"), ([0.0, 0.02], "Y")):
+                tip = frame.to_hand(side, axis)
+                a.annotate("", xy=tip * 100, xytext=b * 100,
+                           arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.2))
+                a.text(*(tip * 100 + 0.2), f"{side[0]}{name}", color="tab:red", fontsize=7)
+            theta = fk.inverse(frame.to_finger(side, [np.sign(b[0]) * 0.009, pinch_y]))
+            chain = frame.to_hand(side, np.array([[0.0, 0.0], fk.elbow(theta), fk.forward(theta)]))
+            a.plot(chain[:, 0] * 100, chain[:, 1] * 100, "-o", color="k", lw=2.5, ms=3)
         a.axhline(0, color="k", lw=0.8)
+        a.text(0, -0.8, "palm", ha="center", fontsize=8)
         a.set_aspect("equal")
         a.set_xlabel("hand x (cm)")
         a.set_ylabel("hand y (cm)")
         a.legend(fontsize=8)
-        a.set_title(f"R16: workspaces, shared {area_shared * 1e4:.1f} cm^2")
+        a.set_title(f"R16: workspaces, shared {area_shared * 1e4:.1f} cm^2\n"
+                    f"finger frames (red) and a pinch, theta2 > 0 (black)", fontsize=9)
         plots.save(fig, plot)
     return Result("R16", passed, {"shared_area_m2": area_shared, "left_area_m2": area_left,
                                   "shared_fraction": area_shared / area_left, "grid_cell_m": cell},
