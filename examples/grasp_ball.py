@@ -11,7 +11,7 @@ import math
 import qddhand as qh
 from qddhand import grasps
 
-r, y = 0.02, 0.12  # ball radius (m); grasp height in the hand frame (m from the palm)
+r, y = 0.02, 0.09  # ball radius (m); grasp height in the hand frame (m from the palm)
 hand = qh.Hand.simulated(world="mujoco", objects=[qh.world.ball(r).at(0.0, y)],
                          table=qh.world.Table(0.0, -0.012, 0.012),  # a narrow stand under it
                          hand_pose=(0.0, r + y, math.pi))          # fingers pointing down
