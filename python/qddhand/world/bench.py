@@ -6,14 +6,19 @@ and impedance loops every 1 ms physics step) and the same world with nothing tou
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, Dict
 
+from .. import _core
+from ..config import HandConfig
 from ..results import register_bench
 from . import objects as ob
 from .model import Table
 
 __all__ = ["world_bench"]
+
+_SIDES = (("left", -1.0), ("right", 1.0))
 
 
 def _rtf(hand: Any, seconds: float) -> tuple:
@@ -31,19 +36,20 @@ def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
     from .experiments import GRASP_Y
 
     r = 0.02
-    hand = Hand.simulated(world="mujoco", objects=[ob.ball(r).at(0.0, GRASP_Y)],
-                          table=Table(0.0, -0.012, 0.012), hand_pose=(0.0, r + GRASP_Y, 3.141592653589793))
-    for k, x in ((0, -1), (1, 1)):
-        finger = hand.fingers[k]
-        # Desired points 12 mm inside the ball: a steady force-closure grasp.
-        tip = [x * (r + 0.008 - 0.012), GRASP_Y]
-        from .. import _core
-
-        frame = _core.HandFrame.from_config(hand.config)
-        finger.cartesian_impedance(frame.to_finger(finger.side, tip), 400.0, 6.0)
+    cfg = HandConfig.thesis()
+    frame = _core.HandFrame.from_config(cfg)
+    finger = _core.Finger2R(cfg.finger.l1, cfg.finger.l2)
+    # Start with the tips 2 mm off the ball's sides, then squeeze: desired points 12 mm inside
+    # the ball, a steady force-closure grasp.
+    start = [finger.inverse(frame.to_finger(side, [x * (r + 0.01), GRASP_Y])) for side, x in _SIDES]
+    hand = Hand.simulated(cfg, world="mujoco", objects=[ob.ball(r).at(0.0, GRASP_Y)], theta0=start,
+                          table=Table(0.0, -0.012, 0.012), hand_pose=(0.0, r + GRASP_Y, math.pi))
+    for f, (side, x) in zip(hand.fingers, _SIDES):
+        f.cartesian_impedance(frame.to_finger(side, [x * (r + 0.008 - 0.012), GRASP_Y]), 400.0, 6.0)
     hand.run(0.5)
     holding = _rtf(hand, seconds)
     contacts = int(hand.backend.data.ncon)
+    force = hand.backend.contact_force("ball")
     free = Hand.simulated(world="mujoco", objects=[ob.ball(r).at(0.0, 0.3)])
     for f in free.fingers:
         f.cartesian_impedance([0.0, 0.085], 300.0, 4.0)
@@ -56,6 +62,7 @@ def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
         "rtf_no_contact_cpu": round(idle[1], 1),
         "physics_step_s": hand.backend.dt,
         "contacts_while_holding": contacts,
+        "tip_forces_while_holding_n": [round(float(force["left"]), 2), round(float(force["right"]), 2)],
         "cpu_us_per_simulated_ms": round(1e3 / holding[1], 1),
         "goal_rtf": 20,
     }
