@@ -451,10 +451,18 @@ def _touching(world: Any, obj: Optional[str]) -> bool:
     return bool(f["left"] > 0 and f["right"] > 0)
 
 
+def _leg(a: Tuple[np.ndarray, np.ndarray], b: Tuple[np.ndarray, np.ndarray]
+         ) -> Callable[[float], Tuple[np.ndarray, np.ndarray]]:
+    """Both set points from a = (left, right) to b, smoothly (a path for :func:`_stream`)."""
+    return lambda s: (_lerp(a[0], b[0], s), _lerp(a[1], b[1], s))
+
+
 def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: float = 0.02,
                       obj: Optional[str] = None, depth: float = 0.006, stiffness: Any = (400.0, 400.0),
                       damping: Any = (6.0, 6.0), seconds: float = 1.0, grasp: bool = True,
-                      lift: float = 0.005, reset: bool = False, gap: float = 0.003) -> GraspResult:
+                      lift: float = 0.005, reset: bool = False, gap: float = 0.003,
+                      lift_time: float = 0.3, x_scale: float = 0.5,
+                      after_push: Optional[Callable[[], None]] = None) -> GraspResult:
     """Extrinsic dexterity with the palm (thesis section 4.5). ``center`` is the hand-frame
     point where the fingertips pinch the object (its X centre; the pinch height Y, m),
     ``half_width`` the object's half extent along X there (m).
@@ -464,25 +472,31 @@ def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: flo
        and raise it ``lift`` (m) away from the palm (off its support: with the hand upright the
        object stands on the palm). Without ``grasp`` the fingertips already hold it.
     2. The push: both set points move ``travel`` (m) toward the palm in ``seconds`` (s) with the
-       X stiffness halved -- the thesis's heuristic: half the squeeze, so half the friction to
-       overcome -- so the palm stops the object and it slides relative to the fingertips.
+       X stiffness scaled by ``x_scale`` -- the thesis's heuristic halves it: half the squeeze,
+       so half the friction to overcome -- so the palm stops the object and it slides relative
+       to the fingertips; then the set points hold there with the full stiffness for 0.3 s.
     3. ``reset``: the fingertips open by ``gap``, go back to the pinch height and close again;
        gravity keeps the object on the palm meanwhile, so it ends where it sat in the fingertips
-       after step 1 and the push can be repeated.
+       after step 1 and the push can be repeated. ``after_push()`` is called between 2 and 3
+       (e.g. to take a picture of the world).
 
     ``metrics`` (world backends measure the object): ``slide`` (m; > 0: the object moved that
     much less toward the palm than the fingertips did), ``tip_move`` and ``object_move`` (hand Y
-    change during the push, m), ``palm_force`` (N, at the end of the push) and
-    ``palm_force_peak``, ``lift_held`` (off the palm in both fingertips before the push),
-    ``held_after_push``, ``reset_error`` (m: the object's place in the fingertips after the
-    reset minus after the grasp) and ``phases`` (hand time at the start of each step, s)."""
+    change during the push and hold, m), ``palm_force`` (N, at the end of the hold) and
+    ``palm_force_peak``, ``peak_contact_force`` (N: any contact on the object, the palm's
+    included, from the approach on; ``peak_force`` is the fingers' alone), ``lift_held`` (off
+    the palm in both fingertips, risen with them, before the push), ``held_after_push``,
+    ``reset_error`` (m: the object's place in the fingertips after the reset minus after the
+    grasp) and ``phases`` (hand time at the start of each step, s). ``held``: lifted, still
+    pinched after the push (and after the reset), not broken."""
     c, w = _check_center(center, half_width)
-    for name, v in (("travel", travel), ("lift", lift), ("gap", gap), ("seconds", seconds)):
+    for name, v in (("travel", travel), ("lift", lift), ("gap", gap), ("seconds", seconds),
+                    ("x_scale", x_scale)):
         if not (math.isfinite(v) and v >= 0):
             raise ValueError(f"{name}: must be finite and >= 0, got {v!r}")
     k = np.broadcast_to(np.asarray(stiffness, dtype=float), (2,))
     full = (float(k[0]), float(k[1]))
-    half = (full[0] / 2, full[1])
+    half = (full[0] * x_scale, full[1])
     world = _world(hand, obj)
     tracker = _Tracker(hand)
     t0 = hand.t
@@ -513,12 +527,15 @@ def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: flo
                     damping, None, tracker)
             _hold(hand, 0.2, tracker)
             rel0 = relative() if world is not None else None
+            y_grasp = float(world.object_pose_hand(obj)[1]) if world is not None else 0.0
             phases["lift"] = hand.t
-            _stream(hand, lambda s: (_lerp(in_l, in_l + up, s), _lerp(in_r, in_r + up, s)), 0.3,
+            _stream(hand, lambda s: (_lerp(in_l, in_l + up, s), _lerp(in_r, in_r + up, s)), lift_time,
                     full, damping, None, tracker)
             _hold(hand, 0.2, tracker)
-            if world is not None:
-                lift_held = bool(_touching(world, obj) and world.contact_force(obj)["palm"] == 0.0)
+            if world is not None:  # off the palm, in both fingertips, risen with them
+                rise = float(world.object_pose_hand(obj)[1]) - y_grasp
+                lift_held = bool(_touching(world, obj) and world.contact_force(obj)["palm"] == 0.0
+                                 and rise > 0.5 * lift)
         else:
             up = np.zeros(2)
         # The push, from where the tips hold it.
@@ -529,32 +546,35 @@ def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: flo
         _stream(hand, lambda s: (_lerp(a_l, a_l - down, s), _lerp(a_r, a_r - down, s)), seconds,
                 [half, half], damping, None, tracker, each)
         b_l, b_r = a_l - down, a_r - down
-        for _ in range(int(round(0.3 / _CMD_DT))):
-            _hold(hand, _CMD_DT, tracker)
-            if each is not None:
-                each()
+        # Full X stiffness again (the halving is for the push only), holding where it ended.
+        _stream(hand, lambda s: (b_l, b_r), 0.3, full, damping, None, tracker, each)
         tips1 = _tips_hand(hand)
         pose1 = world.object_pose_hand(obj) if world is not None else None
         palm_end = float(world.contact_force(obj)["palm"]) if world is not None else None
         held_push = None
         if world is not None:
-            held_push = bool(_touching(world, obj) and not world.broken(obj)
+            held_push = bool(_touching(world, obj) and not world.broken(obj)  # still upright, between
                              and abs(pose1[0] - pose0[0]) < w + TIP_RADIUS and abs(pose1[2] - pose0[2]) < 0.2)
+        if after_push is not None:
+            after_push()
         if reset:
             phases["reset"] = hand.t
             o_l, o_r = b_l - [depth + gap, 0.0], b_r + [depth + gap, 0.0]
             g_l, g_r = in_l - [depth + gap, 0.0], in_r + [depth + gap, 0.0]
-            _stream(hand, lambda s: (_lerp(b_l, o_l, s), _lerp(b_r, o_r, s)), 0.2, full, damping, None, tracker)
-            _stream(hand, lambda s: (_lerp(o_l, g_l, s), _lerp(o_r, g_r, s)), 0.4, full, damping, None, tracker)
-            _stream(hand, lambda s: (_lerp(g_l, in_l, s), _lerp(g_r, in_r, s)), 0.3, full, damping, None, tracker)
+            legs = [((b_l, b_r), (o_l, o_r), 0.2), ((o_l, o_r), (g_l, g_r), 0.4),  # open, go back,
+                    ((g_l, g_r), (in_l, in_r), 0.3)]  # close at the pinch height
+            for p, q, dur in legs:
+                _stream(hand, _leg(p, q), dur, full, damping, None, tracker)
             _hold(hand, 0.2, tracker)
     tip_move = float(np.mean(tips1[:, 1] - tips0[:, 1]))
     res = _finish("push_against_palm", hand, world, obj, tracker, pose0, t0, float(in_r[0] - in_l[0]), w,
                   tol=1.0, tip_move=tip_move, phases=phases)
     if world is not None:
         move = float(pose1[1] - pose0[1])
+        peak_all = float(world.peak_force[obj]) if hasattr(world, "peak_force") else None
         res.metrics.update(object_move=move, slide=move - tip_move, palm_force=palm_end,
                            palm_force_peak=palm_peak[0], lift_held=lift_held, held_after_push=held_push,
+                           peak_contact_force=peak_all,
                            reset_error=None if not (reset and rel0 is not None) else relative() - rel0)
         res.held = bool(held_push and (lift_held is not False)
                         and (not reset or _touching(world, obj)) and not world.broken(obj))
@@ -566,13 +586,16 @@ def pick_coin(hand: Hand, *, press: float = 0.004, slide: float = 0.04, stiffnes
               damping: Any = (5.0, 5.0), seconds: float = 1.5, obj: Optional[str] = None,
               coin_center: Any = None, coin_radius: float = 0.012, coin_half_thickness: float = 0.000875,
               catch: Any = None, retreat: float = 0.03) -> GraspResult:
-    """Picking a coin off a table edge (thesis section 4.6). The hand is turned so that the
-    right finger's X points at the table top: the right fingertip presses the coin with a
-    constant force (its set point ``press`` (m) below the coin's top face, along X) while its
-    set point slides ``slide`` (m) toward the palm (-Y), over the table edge; the left finger
-    waits below the edge at ``catch`` (hand frame) and closes on the coin as it comes off, so
-    the coin ends pinched between the fingertips; then the hand backs away ``retreat`` (m) from
-    the table (world backends; elsewhere the arm does)."""
+    """Picking a coin off a table edge (thesis section 4.6). The hand is turned so that hand X
+    is normal to the table top, pointing away from it, with the right fingertip above the coin
+    and the left one below the table's level, past its edge. The right fingertip presses the
+    coin onto the table with a constant force (its set point ``press`` (m) below the coin's top
+    face, along -X: the spring's stretch is the force) while its set point slides ``slide`` (m)
+    toward the palm (-Y), over the edge; the left fingertip waits below the edge at ``catch``
+    (hand frame) and closes on the coin as it comes off, so the coin ends pinched between the
+    fingertips; then the hand backs away ``retreat`` (m) from the table (world backends;
+    elsewhere the arm does). With ``hand.elbows_out`` (the default) both fingers stay on the
+    preferred theta2 > 0 branch throughout (R15)."""
     world = _world(hand, obj)
     tracker = _Tracker(hand)
     t0 = hand.t

@@ -19,7 +19,8 @@ import dataclasses
 import math
 from typing import Optional, Tuple
 
-__all__ = ["WorldObject", "ball", "box", "card", "chip", "egg", "cylinder", "pencil", "coin", "pliers"]
+__all__ = ["WorldObject", "ball", "box", "card", "card_buckling_load", "chip", "egg", "cylinder", "pencil",
+           "coin", "pliers"]
 
 _KINDS = ("sphere", "box", "ellipsoid", "cylinder", "capsule", "rod", "disc", "pliers")
 
@@ -89,18 +90,44 @@ def box(half_x: float = 0.02, half_y: float = 0.02, half_z: float = 0.02, mass: 
                        rgba=(0.3, 0.5, 0.85, 1.0), **kw)
 
 
+#: Young's modulus of playing-card stock (Pa); an assumption (paperboard is 2-6 GPa)
+CARD_MODULUS = 3e9
+CARD_SIZE = (0.063, 0.088, 0.0003)  #: a playing card's width, length and thickness (m)
+
+
+def card_buckling_load(span: float, *, width: float = CARD_SIZE[0], thickness: float = CARD_SIZE[2],
+                       modulus: float = CARD_MODULUS) -> float:
+    """Euler load (N) of a card strip ``width`` (m) wide pushed end-on, pinned at both ends of
+    an unsupported ``span`` (m): pi^2 E I / span^2 with I = width x thickness^3 / 12. An upright
+    card (63 mm wide) over its whole 88 mm length: 0.54 N; over 62 mm: 1.09 N."""
+    if not (math.isfinite(span) and span > 0):
+        raise ValueError(f"span: must be finite and > 0 (m), got {span!r}")
+    i = width * thickness ** 3 / 12.0
+    return math.pi ** 2 * modulus * i / span ** 2
+
+
 def card(*, upright: bool = False, pos: Tuple[float, float] = (0.0, 0.07), name: str = "card",
-         break_force: Optional[float] = 0.6, **kw) -> WorldObject:
+         break_force: Optional[float] = 0.6, span: Optional[float] = None, **kw) -> WorldObject:
     """A playing card (63 x 88 x 0.3 mm, 1.8 g).
 
     ``upright=False``: its 63 mm width spans the grip, pinched on its edges; it "bends" (buckles)
     when the pinch passes ``break_force``. The Euler load of a 63 mm strip of 0.3 mm card
     (E ~ 3 GPa, 88 mm wide, pinned ends) is pi^2 E I / L^2 ~ 1.5 N; 0.6 N allows for curl.
-    ``upright=True``: pinched on its faces with its 88 mm length along hand Y (R14).
+    ``upright=True``: pinched on its faces with its 88 mm length along hand Y (R14). A face pinch
+    does not bend it; a push on its end (the palm) buckles the part between the push and the
+    pinch, ``span`` (m; None: the whole length), at :func:`card_buckling_load` (no allowance
+    for curl): that is its break force (``break_force`` is for the flat card). The world checks
+    every contact force against it, the pinch's too, which is conservative.
     """
-    size = (0.00015, 0.044, 0.0315) if upright else (0.0315, 0.00015, 0.044)
+    # Upright, the fingertips pinch its faces; MuJoCo's soft contacts let a tip sink about
+    # 0.15 mm into this light card at 0.2 N, so through a 0.3 mm box the two tips would meet
+    # and share the squeeze. Its collision box is 1 mm thick (the mass stays 1.8 g, and the
+    # buckling load is the 0.3 mm card's).
+    size = (0.0005, 0.044, 0.0315) if upright else (0.0315, 0.00015, 0.044)
+    if upright:
+        break_force = card_buckling_load(CARD_SIZE[1] if span is None else span)
     return WorldObject(name, "box", size, 0.0018, pos, friction=kw.pop("friction", 0.7),
-                       break_force=None if upright else break_force, rgba=(0.95, 0.95, 0.9, 1.0), **kw)
+                       break_force=break_force, rgba=(0.95, 0.95, 0.9, 1.0), **kw)
 
 
 def chip(*, pos: Tuple[float, float] = (0.0, 0.07), name: str = "chip", break_force: float = 1.2,

@@ -1,11 +1,24 @@
 """Results R14-R15 (SPEC section 5): pushing an object against the palm, and picking a coin
-off a table edge, in the MuJoCo world. Shared helpers live in :mod:`.experiments`."""
+off a table edge, in the MuJoCo world, with the default hand: ``hand.elbows_out`` (each finger's
+X points away from the other finger), the preferred theta2 > 0 branch, the tau* special case
+on. Shared helpers live in :mod:`.experiments`.
+
+R14 holds the hand upright (palm down, fingers up, as the thesis's hand stands on its base):
+the object stands on the palm, the fingertips pinch it, raise it off the palm, then move toward
+the palm with the X stiffness halved, so the palm stops it and it slides up in the fingertips.
+The playing card stands on its short edge, pinched on its faces; the palm compresses the part
+between its end and the pinch, which buckles at that span's Euler load
+(:func:`.objects.card_buckling_load`, its break force here). With the X stiffness halved the
+palm force stays below it; the same push at full X stiffness bends the card (R14 reports both).
+"""
 
 from __future__ import annotations
 
+import copy
 import math
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
+import numpy as np
 
 from .. import _core, grasps
 from ..config import HandConfig
@@ -13,126 +26,224 @@ from ..hand import Hand
 from ..results import Result, register
 from . import objects as ob
 from .experiments import _figure, make_hand
-from .model import LINK_RADII, TIP_RADIUS, Table
+from .model import TIP_RADIUS, Table
+
+_UPRIGHT = 0.0  #: hand pose angle with the palm down and the fingers up
+
+
+def _hand_metrics(config: HandConfig) -> Dict[str, Any]:
+    """The hand description's choices these results depend on (the defaults)."""
+    return {"elbows_out": bool(config.hand.elbows_out), "special_case": bool(config.control.special_case),
+            "theta2_threshold_rad": config.control.theta2_threshold}
+
+
+def _finger(config: HandConfig) -> Any:
+    f = config.finger
+    return _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
 
 
 # ------------------------------------------------------------------------------------------ R14
-def _ik_elbow_out(config: HandConfig, x: float, y: float) -> List[float]:
-    l1, l2 = config.finger.l1, config.finger.l2
-    c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
-    t2 = -math.acos(max(-1.0, min(1.0, c2)))
-    t1 = math.atan2(y, x) - math.atan2(l2 * math.sin(t2), l1 + l2 * math.cos(t2))
-    return [t1, t2]
+#: Per object: pinch height above the palm (m), closing squeeze (N) = stiffness_x x depth,
+#: stiffness and damping (X, Y), lift off the palm and travel toward it (m), push time (s).
+#: The card's squeeze has a narrow window. While a finger moves, its motors' Coulomb friction
+#: and cogging push its tip along X by up to about 0.4 N (friction alone adds ~0.15 N inward
+#: while the tips move toward the palm), on top of the commanded force: squeezed with 0.45 N
+#: the tips stand off the card after the push; with 0.6 N the palm force (2 mu N, mu = 0.7)
+#: comes within 1-5 % of the card's Euler load. Stiff, damped Y tracking lowers the stick-slip
+#: peaks; the card is pinched low, so the span the palm compresses is short (load ~ 1/span^2).
+_PUSH: Dict[str, Dict[str, Any]] = {
+    "pencil": dict(y=0.075, squeeze=1.6, stiffness=(400.0, 400.0), damping=(6.0, 6.0),
+                   lift=0.003, travel=0.012, seconds=1.0),
+    "card": dict(y=0.060, squeeze=0.5, stiffness=(400.0, 1000.0), damping=(6.0, 15.0),
+                 lift=0.002, travel=0.007, seconds=2.0),
+}
 
 
-def _card_reach(config: HandConfig) -> Dict[str, Any]:
-    """Why the card cannot be pushed against the palm by this hand (R14), from the hand
-    description: a card standing on the palm (88 mm along hand Y, pinched on its faces) ends
-    88 mm from the palm, but the fingertip centres cannot come that close.
-
-    - Elbow-out (theta2 <= 0): |tip - base| >= sqrt(l1^2 + l2^2 + 2 l1 l2 cos(theta2_min)),
-      so at the face pinch (tip centres at X = +-(t/2 + r_tip)) the tips stay above
-      ``tip_y_min_elbow_out_mm``; a face pinch then leaves the card's near end at least
-      ``palm_gap_face_pinch_mm`` from the palm. Pinching the far edge with the lower half of
-      the tips (their centres at least r_tip from the mid-plane, since the tips cannot overlap)
-      still leaves ``palm_gap_edge_pinch_mm``.
-    - Elbow-in (theta2 > 0): the elbow points at the other finger; keeping it (link radius
-      included) on its own side of the card's plane keeps the tips above
-      ``tip_y_min_elbow_in_clear_mm``."""
-    f, hd = config.finger, config.hand
-    c = ob.card(upright=True)
-    t2, length = c.size[0], 2.0 * c.size[1]
-    r1 = LINK_RADII[0]
-    d_out = math.sqrt(f.l1 ** 2 + f.l2 ** 2 + 2 * f.l1 * f.l2 * math.cos(f.theta2_min))
-
-    def lowest_out(x_tip: float) -> float:  # finger-frame distance along X from the base
-        return hd.base_height + math.sqrt(max(d_out ** 2 - x_tip ** 2, 0.0))
-
-    face_x = hd.base_spacing / 2 - t2 - TIP_RADIUS
-    y_face = lowest_out(face_x)
-    edge_x = hd.base_spacing / 2 - TIP_RADIUS  # tip centres TIP_RADIUS from the mid-plane
-    y_edge = lowest_out(edge_x)
-    below = math.sqrt(TIP_RADIUS ** 2 - (TIP_RADIUS - t2) ** 2)  # the far edge's corner under a tip
-    y_in = None
-    for i in range(1, 1501):  # elbow-in, tip at the face pinch, elbow clear of the card plane
-        y = i * 1e-4 - hd.base_height
-        c2 = (face_x ** 2 + y ** 2 - f.l1 ** 2 - f.l2 ** 2) / (2 * f.l1 * f.l2)
-        if abs(c2) > 1:
-            continue
-        th2 = math.acos(c2)
-        th1 = math.atan2(y, face_x) - math.atan2(f.l2 * math.sin(th2), f.l1 + f.l2 * math.cos(th2))
-        if (f.theta1_min < th1 < f.theta1_max and th2 < f.theta2_max
-                and f.l1 * math.cos(th1) <= hd.base_spacing / 2 - t2 - r1):
-            y_in = y + hd.base_height
-            break
-    gap_face = y_face - length
-    gap_edge = y_edge - below - length
-    return {"reachable": bool(min(gap_face, gap_edge) <= 0.0 or (y_in is not None and y_in <= length)),
-            "card_length_along_y_mm": length * 1e3,
-            "tip_y_min_elbow_out_mm": y_face * 1e3, "theta2_min_rad": f.theta2_min,
-            "palm_gap_face_pinch_mm": gap_face * 1e3, "palm_gap_edge_pinch_mm": gap_edge * 1e3,
-            "tip_y_min_elbow_in_clear_mm": None if y_in is None else y_in * 1e3,
-            "why": "the fingertips cannot come within a card's length (88 mm) of the palm: elbow-out "
-                   "theta2 reaches its limit first, elbow-in the elbow would cross the card"}
+def _palm_object(name: str, p: Dict[str, Any]) -> ob.WorldObject:
+    """The R14 object standing on the palm at hand X = 0."""
+    if name == "card":
+        # The palm compresses the card between its end and the pinch: at most the pinch height
+        # after the lift, whose Euler load is the card's break force.
+        o = ob.card(upright=True, span=p["y"] + p["lift"])
+        return o.at(0.0, o.size[1])
+    o = ob.pencil()
+    return o.at(0.0, o.size[1] + o.size[0])  # a rod: half length plus its end cap's radius
 
 
-def _card_attempt(config: HandConfig) -> Dict[str, Any]:
-    """Simulated: the pencil's run with an upright card standing 1.5 mm off the palm and the
-    pinch commanded 10 mm below the card's far end. The fingertips stop at theta2's limit,
-    above the card's end; the palm never touches it."""
-    o = ob.card(upright=True)
-    half = o.size[1]
-    yc = half + 0.0015
+def _palm_hand(o: ob.WorldObject, y: float, config: HandConfig, gap: float = 0.003) -> Hand:
+    """The hand upright with ``o`` standing on the palm, the fingertips (default branch)
+    ``gap`` (m) outside its faces at the pinch height ``y`` (m)."""
     frame = _core.HandFrame.from_config(config)
-    th = [_ik_elbow_out(config, *frame.to_finger(s, [(-1 if s == "left" else 1) * 0.02, 0.105]))
-          for s in ("left", "right")]
-    height = 0.2
-    h = make_hand([o.at(0.0, yc)], config=config, table=Table(height - yc - half), height=height, theta0=th)
-    res = grasps.push_against_palm(h, (0.0, yc + half - 0.01), o.size[0], obj="card", travel=0.01, depth=0.004)
-    d = res.data
-    tip_y = 0.5 * (d["left.x"][:, 1] + d["right.x"][:, 1]) + config.hand.base_height
-    return {"attempt_tip_y_lowest_mm": float(tip_y.min()) * 1e3,
-            "attempt_theta2_lowest_rad": float(min(d["left.theta"][:, 1].min(), d["right.theta"][:, 1].min())),
-            "attempt_palm_force_max_n": float(d["card.force"][:, 2].max()),
-            "attempt_slide_mm": res.metrics.get("slide", 0.0) * 1e3}
+    finger = _finger(config)
+    reach = o.half_width + TIP_RADIUS + gap
+    th = [list(finger.inverse(frame.to_finger(s, [sign * reach, y])))
+          for s, sign in (("left", -1.0), ("right", 1.0))]
+    return make_hand([o], config=config, table=None, height=0.0, phi=_UPRIGHT, theta0=th)
+
+
+def _snapshot(backend: Any) -> Any:
+    """A copy of the world as it stands (for drawing it later)."""
+    import mujoco
+
+    snap = copy.copy(backend)
+    snap.data = copy.copy(backend.data)
+    snap._pose = backend.hand_pose
+    mujoco.mj_forward(snap.model, snap.data)
+    return snap
+
+
+def _push(name: str, cfg: HandConfig, cycles: int, x_scale: float = 0.5,
+          shots: Optional[List[Any]] = None) -> Tuple[Hand, ob.WorldObject, List[grasps.GraspResult]]:
+    """Runs ``cycles`` pushes of object ``name`` on a fresh hand (each: grasp, lift, push with
+    the X stiffness scaled by ``x_scale``, gravity reset); ``shots`` collects a copy of the
+    world at the end of each push."""
+    p = _PUSH[name]
+    o = _palm_object(name, p)
+    h = _palm_hand(o, p["y"], cfg)
+    kx = p["stiffness"][0]
+    shoot = None if shots is None else (lambda: shots.append(_snapshot(h.backend)))
+    runs = [grasps.push_against_palm(
+        h, (0.0, p["y"]), o.half_width, obj=o.name, depth=p["squeeze"] / kx, stiffness=p["stiffness"],
+        damping=p["damping"], lift=p["lift"], travel=p["travel"], seconds=p["seconds"], reset=True,
+        x_scale=x_scale, after_push=shoot) for _ in range(cycles)]
+    return h, o, runs
+
+
+def _bend_ratio(o: ob.WorldObject, res: grasps.GraspResult, base_height: float) -> float:
+    """Largest palm force over the Euler load of the card between the palm and the lower
+    fingertip at that instant, during the push and hold (< 1: not bent)."""
+    d, ph = res.data, res.metrics["phases"]
+    t = d["t"]
+    during = (t >= ph["push"]) & (t < ph.get("reset", np.inf))
+    tip_y = np.minimum(d["left.x"][:, 1], d["right.x"][:, 1]) + base_height
+    loads = np.array([ob.card_buckling_load(max(y, 1e-3)) for y in tip_y[during]])
+    return float(np.max(d[f"{o.name}.force"][during, 2] / loads))
+
+
+def _push_case(name: str, cfg: HandConfig, cycles: int) -> Tuple[Dict[str, Any], bool, Dict[str, Any]]:
+    p = _PUSH[name]
+    shots: List[Any] = []
+    h, o, runs = _push(name, cfg, cycles, shots=shots)
+    weight = o.mass * 9.81
+    need = max(0.003, 0.5 * (p["travel"] - p["lift"]))  # half of the travel past the palm
+    card = o.break_force is not None
+    out: Dict[str, Any] = {}
+    ok = True
+    for i, res in enumerate(runs):
+        m = res.metrics
+        d = res.data
+        row = {"slide_mm": m["slide"] * 1e3, "tip_move_mm": m["tip_move"] * 1e3,
+               "object_move_mm": m["object_move"] * 1e3, "palm_force_n": m["palm_force"],
+               "palm_force_peak_n": m["palm_force_peak"], "held": res.held,
+               "lift_held": m["lift_held"], "reset_error_mm": m["reset_error"] * 1e3,
+               "finger_force_peak_n": res.peak_force,
+               "theta2_min_rad": float(min(d["left.theta"][:, 1].min(), d["right.theta"][:, 1].min())),
+               "tau_star_engaged": bool(max(d["left.special_case_active"].max(),
+                                            d["right.special_case_active"].max()) > 0)}
+        good = bool(res.held and m["lift_held"] and m["slide"] > need
+                    and m["palm_force_peak"] > weight and abs(m["reset_error"]) < 0.002)
+        if card:
+            row.update(broken=bool(res.broken), peak_force_n=m["peak_contact_force"],
+                       break_force_n=o.break_force,
+                       palm_over_buckling_load=_bend_ratio(o, res, cfg.hand.base_height))
+            good &= bool(not res.broken and m["peak_contact_force"] < o.break_force)
+        out[f"push{i + 1}"] = row
+        ok &= good
+    # The thesis's heuristic, checked: the same push with the X stiffness NOT halved.
+    _, _, (full,) = _push(name, cfg, 1, x_scale=1.0)
+    fm = full.metrics
+    out["full_x_stiffness"] = {"slide_mm": fm["slide"] * 1e3, "palm_force_peak_n": fm["palm_force_peak"]}
+    if card:
+        out["full_x_stiffness"].update(broken=bool(full.broken), peak_force_n=fm["peak_contact_force"])
+    ok &= bool(runs[0].metrics["palm_force_peak"] < fm["palm_force_peak"])
+    out["criteria"] = {"slide_min_mm": need * 1e3, "palm_force_min_n": weight, "reset_error_max_mm": 2.0,
+                       "x_stiffness_push": p["stiffness"][0] / 2, "x_stiffness_grasp": p["stiffness"][0],
+                       "squeeze_n": p["squeeze"], "pinch_height_mm": p["y"] * 1e3,
+                       "lift_mm": p["lift"] * 1e3, "travel_mm": p["travel"] * 1e3}
+    return out, ok, {"hand": h, "shot": shots[0], "data": runs[0].data, "metrics": runs[0].metrics,
+                     "object": o, "full": full}
+
+
+def _r14_figure(cases: Dict[str, Dict[str, Any]], path: str) -> str:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plot import draw_world
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+    for ax, (name, c) in zip(axes[0], cases.items()):
+        draw_world(ax, c["shot"])
+        ax.set_xlim(-75, 75)
+        ax.set_ylim(-12, 180)
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_title(f"{name} at the end of the push (hand frame, palm at Y = 0)", fontsize=9)
+    slide_ax, force_ax = axes[1]
+    for name, c in cases.items():
+        d, m, o = c["data"], c["metrics"], c["object"]
+        t = d["t"] - d["t"][0]
+        t_push = m["phases"]["push"] - d["t"][0]
+        i0 = int(np.searchsorted(t, t_push))
+        tip_y = 0.5 * (d["left.x"][:, 1] + d["right.x"][:, 1])
+        obj_y = d[f"{o.name}.pose"][:, 1]
+        t_reset = m["phases"].get("reset", np.inf) - d["t"][0]
+        pushing = (t >= t_push) & (t < t_reset)
+        slide = ((obj_y - obj_y[i0]) - (tip_y - tip_y[i0])) * 1e3
+        slide_ax.plot(t, np.where(pushing, slide, np.nan), label=f"{name}: slide in the fingertips")
+        slide_ax.plot(t, (tip_y - tip_y[0]) * 1e3, ls=":", label=f"{name}: fingertips' Y change")
+        f = d[f"{o.name}.force"]
+        force_ax.plot(t, f[:, 2], label=f"{name}: palm force")
+        if o.break_force is not None:
+            fd = c["full"].data
+            force_ax.plot(fd["t"] - fd["t"][0], fd[f"{o.name}.force"][:, 2], color="0.55", lw=0.8,
+                          label=f"{name}: palm force, X stiffness not halved")
+            force_ax.plot(t, f[:, 0], lw=0.8, label=f"{name}: left fingertip force")
+            force_ax.axhline(o.break_force, color="r", ls="--", lw=1,
+                             label=f"{name}: break force {o.break_force:.2f} N (Euler, longest span)")
+            low = np.minimum(d["left.x"][:, 1], d["right.x"][:, 1]) + c["hand"].config.hand.base_height
+            euler = np.array([ob.card_buckling_load(max(v, 1e-3)) for v in low])
+            force_ax.plot(t, np.where(pushing, euler, np.nan), color="r", ls=":", lw=1,
+                          label=f"{name}: Euler load of the span palm-pinch")
+        for ax in (slide_ax, force_ax):
+            ax.axvline(t_push, color="0.6", lw=0.8)
+    slide_ax.set_ylabel("mm")
+    force_ax.set_ylabel("N")
+    for ax in (slide_ax, force_ax):
+        ax.set_xlabel("time (s): grasp, lift, push (grey line: start), reset")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("R14 pushing against the palm with the X stiffness halved: pencil and card slide")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
 
 
 @register("R14")
 def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
-    """Pushing a held pencil against the palm with the X stiffness halved: the palm stops it and
-    it slides relative to the fingertips. Runs elbow-out with the tau* special case off (the
-    default hand's elbow-in branch cannot bring the tips near the palm, see the module notes).
-    A card is too short to reach the palm from where this hand can pinch it: ``_card_reach``
-    works out the numbers from the hand description, and a simulated attempt shows the
-    fingertips stopping at theta2's limit above the card."""
+    """Pushing a held pencil and a playing card (upright, pinched on its faces) against the palm
+    with the X stiffness halved: the palm stops each, it slides up in the fingertips, stays held,
+    and the card does not buckle (every contact force on it stays below the Euler load of the
+    part the palm compresses). Then the fingertips open, return and close again while gravity
+    keeps the object on the palm: back where it sat after the grasp. The full run repeats the
+    push once more. Each object is also pushed once with the X stiffness not halved, for
+    comparison (higher palm force; the card bends)."""
     cfg = HandConfig.thesis()
-    cfg.control.special_case = 0
-    o = ob.pencil()
-    half = o.size[1] + o.size[0]
-    yc = half + 0.0015
-    yt = 0.105
-    frame = _core.HandFrame.from_config(cfg)
-    th = [_ik_elbow_out(cfg, *frame.to_finger(s, [(-1 if s == "left" else 1) * 0.02, yt]))
-          for s in ("left", "right")]
-    height = 0.2
-    h = make_hand([o.at(0.0, yc)], config=cfg, table=Table(height - yc - half), height=height, theta0=th)
-    res = grasps.push_against_palm(h, (0.0, yt), o.size[0], obj="pencil", travel=0.01, depth=0.004)
-    slide = res.metrics.get("slide", 0.0)
-    ok = bool(res.held and slide > 0.003 and res.metrics.get("palm_force", 0.0) >= 0.0)
-    metrics = {"slide_mm": slide * 1e3, "tip_move_mm": res.metrics["tip_move"] * 1e3,
-               "object_move_mm": res.metrics.get("object_move", 0.0) * 1e3,
-               "palm_force_n": res.metrics.get("palm_force"), "held": res.held,
-               "branch": "elbow-out, special_case=0", "card": dict(_card_reach(cfg), **_card_attempt(cfg))}
-    out = Result("R14", ok, metrics, "the pencil slides > 3 mm relative to the fingertips and stays held")
+    metrics: Dict[str, Any] = {}
+    ok = True
+    shown: Dict[str, Dict[str, Any]] = {}
+    metrics["hand"] = _hand_metrics(cfg)
+    for name in ("pencil", "card"):
+        m, good, shown[name] = _push_case(name, cfg, 1 if quick else 2)
+        metrics[name] = m
+        ok &= good
+    out = Result("R14", ok, metrics, "pencil and card: held off the palm, then slide in the fingertips "
+                 "by more than half the travel past the palm (and 3 mm), palm force above the weight, "
+                 "still held; the card's peak contact force below its break force (Euler load); "
+                 "gravity resets it (< 2 mm); the palm force is lower than with the full X stiffness")
     if plot:
-        t = res.data["t"]
-        tip_y = 0.5 * (res.data["left.x"][:, 1] + res.data["right.x"][:, 1]) + cfg.hand.base_height
-        out.plot = _figure(h, res.data, "R14 pushing a pencil against the palm (X stiffness halved)", plot,
-                           [(t, (res.data["pencil.pose"][:, 1] - res.data["pencil.pose"][0, 1]) * 1e3,
-                             "pencil Y change (mm)"),
-                            (t, (tip_y - tip_y[0]) * 1e3, "fingertips' Y change (mm)"),
-                            (t, res.data["pencil.force"][:, 2], "palm force (N)")], "mm / N",
-                           ylim=(200, -10))
+        out.plot = _r14_figure(shown, plot)
     return out
 
 
@@ -140,16 +251,15 @@ def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
 def _coin_hand(edge: float, wait_x: float, config: HandConfig) -> Hand:
     """The hand turned a quarter turn (phi = -pi/2: hand X up, fingers toward -x) beside a table
     whose top is level with the hand frame's origin: the right finger above the top, the left
-    one below it, past the edge at hand Y = ``edge`` (m)."""
-    finger = _core.Finger2R(config.finger.l1, config.finger.l2,
-                            [config.finger.theta1_min, config.finger.theta2_min],
-                            [config.finger.theta1_max, config.finger.theta2_max])
+    one below it, past the edge at hand Y = ``edge`` (m). Both fingers on the default branch
+    (elbows out: the right one's above the table, the left one's below its top)."""
+    finger = _finger(config)
     frame = _core.HandFrame.from_config(config)
     c = ob.coin(friction=0.9)  # a rubber fingertip on the coin; the table top decides the rest
     y0 = 0.115
     start_r = [2 * c.size[0] + TIP_RADIUS + 0.003, y0]
     th = [list(finger.inverse(frame.to_finger("left", [wait_x, 0.09]))),
-          _ik_elbow_out(config, *frame.to_finger("right", start_r))]
+          list(finger.inverse(frame.to_finger("right", start_r)))]
     height = 0.2
     return make_hand([c.at(c.size[0], y0)], config=config, table=Table(height, -0.3, -edge, friction=0.3),
                      height=height, phi=-math.pi / 2, theta0=th)
@@ -159,25 +269,27 @@ def _coin_hand(edge: float, wait_x: float, config: HandConfig) -> Hand:
 def run_r15(plot: Optional[str] = None, quick: bool = False) -> Result:
     """Picking a coin off a table edge: the upper fingertip presses the coin onto the table with
     a constant force (its set point below the coin's face) and drags it over the edge; the lower
-    fingertip, waiting below the edge, closes on it; the hand backs away with the coin pinched.
-    The pressing finger runs elbow-out (special case off) so it can reach toward the palm."""
+    fingertip, waiting below the edge, closes on it; the hand backs away with the coin pinched."""
     cfg = HandConfig.thesis()
-    cfg.control.special_case = 0
-    metrics: Dict[str, Any] = {}
+    metrics: Dict[str, Any] = {"hand": _hand_metrics(cfg)}
     ok = True
     shown = None
     for wait_x in ([-0.015] if quick else [-0.015, -0.012]):
         h = _coin_hand(0.105, wait_x, cfg)
         res = grasps.pick_coin(h, obj="coin", slide=0.023, catch=[wait_x, 0.09])
         m = dict(res.metrics)
+        d = res.data
         good = bool(res.held and m["between"])
         metrics[f"wait_{-wait_x * 1e3:.0f}mm_below"] = {
             "held": res.held, "between_tips": m["between"], "left_force_n": m["left_force"],
             "right_force_n": m["right_force"], "table_force_n": m["table_force"],
-            "coin_moved_mm": (res.object_shift[:2] * 1e3).tolist(), "peak_force_n": res.peak_force}
+            "coin_moved_mm": (res.object_shift[:2] * 1e3).tolist(), "peak_force_n": res.peak_force,
+            "coin_turn_rad": float(res.object_shift[2]),
+            "theta2_min_rad": float(min(d["left.theta"][:, 1].min(), d["right.theta"][:, 1].min())),
+            "tau_star_engaged": bool(max(d["left.special_case_active"].max(),
+                                         d["right.special_case_active"].max()) > 0)}
         ok &= good
         shown = shown or (h, res)
-    metrics["branch"] = "pressing finger elbow-out, special_case=0"
     out = Result("R15", ok, metrics, "after the hand backs away the coin is pinched by both fingertips, "
                  "between them, off the table")
     if plot and shown:
