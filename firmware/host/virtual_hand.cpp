@@ -4,6 +4,9 @@
 #include <fcntl.h>
 #include <termios.h>
 #include <unistd.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 
 #include <cerrno>
 #include <chrono>
@@ -173,8 +176,13 @@ class VirtualFinger final : public firmware::Hal {
       const ssize_t n = ::read(master_, buf, sizeof(buf));
       if (n <= 0) break;
       live_.bytes_from_host += static_cast<std::uint64_t>(n);
+      // The bytes arrived at the wall clock's now, which is ahead of the device's time while
+      // the loop catches up after a late period: stamp them there, so that a catch-up (device
+      // time running faster than the wall clock) cannot deliver them early.
+      const double wall_now = sim0_ + (wall_seconds() - wall0_) * rtf_;
+      const double arrived = wall_now > time_ ? wall_now : time_;
       for (ssize_t i = 0; i < n; ++i) {
-        rx_free_ = (rx_free_ > time_ ? rx_free_ : time_) + byte_time_;
+        rx_free_ = (rx_free_ > arrived ? rx_free_ : arrived) + byte_time_;
         std::uint8_t b = buf[i];
         if (impair(&b)) rx_.push_back({rx_free_ + options_.latency, b});
       }
@@ -208,9 +216,13 @@ class VirtualFinger final : public firmware::Hal {
     const double foc_dt = plant_.foc_period();
     const int ratio = static_cast<int>(config_.control.foc_ratio);
     byte_time_ = 10.0 / options_.baud;
-    const double rtf = options_.realtime_factor > 0 ? options_.realtime_factor : 1.0;
-    double wall0 = wall_seconds();
-    double sim0 = time_;
+    rtf_ = options_.realtime_factor > 0 ? options_.realtime_factor : 1.0;
+#ifdef __linux__
+    // The default 50 us timer slack would make every 200 us period end late by about that.
+    prctl(PR_SET_TIMERSLACK, 1000UL, 0UL, 0UL, 0UL);  // 1 us; best effort
+#endif
+    wall0_ = wall_seconds();
+    sim0_ = time_;
     int tick = 0;
     while (!stop_.load()) {
       pump_from_host();
@@ -218,21 +230,22 @@ class VirtualFinger final : public firmware::Hal {
       plant_.apply(duties_);
       plant_.advance(foc_dt);
       time_ += foc_dt;
+      // Pace each FOC period against the wall clock (never trying to catch up a long stall)
+      // before anything leaves: no byte reaches the host before its wall-clock time.
+      const double target = wall0_ + (time_ - sim0_) / rtf_;
+      const double now = wall_seconds();
+      if (now > target + 0.02) {
+        ++live_.late_periods;
+        wall0_ = now;
+        sim0_ = time_;
+      } else {
+        sleep_until_wall(target);
+      }
       // Serve what arrived during this period at its end (as the MCU's main loop would),
       // so that replies leave in the same period.
       app_.poll();
       pump_to_host(foc_dt);
       if (++tick % ratio == 0) publish();
-      // Pace each FOC period against the wall clock; never try to catch up a long stall.
-      const double target = wall0 + (time_ - sim0) / rtf;
-      const double now = wall_seconds();
-      if (now > target + 0.02) {
-        ++live_.late_periods;
-        wall0 = now;
-        sim0 = time_;
-      } else {
-        sleep_until_wall(target);
-      }
     }
   }
 
@@ -265,6 +278,8 @@ class VirtualFinger final : public firmware::Hal {
   std::deque<TimedByte> wire_;
   double rx_free_ = 0, tx_clock_ = 0, tx_credit_ = 0, byte_time_ = 10.0 / 921600.0;
   double time_ = 0;
+  // Pacing: device time sim0_ was due at wall time wall0_; device time runs rtf_ x the wall's.
+  double wall0_ = 0, sim0_ = 0, rtf_ = 1;
   int master_ = -1, hold_ = -1;
   std::string port_;
   std::thread thread_;
