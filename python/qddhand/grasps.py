@@ -204,7 +204,7 @@ def force_closure_grasp(hand: Hand, center: Any, half_width: float, *, obj: Opti
     pre_l, pre_r = _pinch_points(c, w, -gap, tip_radius)
     in_l, in_r = _pinch_points(c, w, depth, tip_radius)
     with hand.record() as rec:
-        # Approach unlimited (a clamped force also clamps the damping), settle, then close.
+        # Approach without the limit (quickly), settle, then close with it.
         _stream(hand, lambda s: (_lerp(start[0], pre_l, s), _lerp(start[1], pre_r, s)),
                 approach_time, stiffness, damping, None, tracker)
         _hold(hand, settle_time, tracker)

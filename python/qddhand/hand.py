@@ -134,7 +134,9 @@ class Finger:
         """Cartesian impedance in the finger frame: F = Kx (x_d - x) - Bx x_dot, tau = J^T F.
 
         x_d (m, (2,)), stiffness (N/m), damping (N s/m): scalars or pairs, >= 0. force_limit (N):
-        None (no limit), a scalar or a pair; each force component is clamped to +-limit.
+        None (no limit), a scalar or a pair; each component of the spring force Kx (x_d - x) is
+        clamped to +-limit, then the spring-damper sum again, so the damping keeps braking a
+        finger whose spring is at the limit and |F| never exceeds it.
         """
         fl = np.array([np.inf, np.inf]) if force_limit is None else _pair(
             force_limit, "force_limit", non_negative=True, allow_inf=True)

@@ -125,16 +125,20 @@ TYPED_TEST(ImpedanceTest, ForceLimitIsNeverExceeded) {
     const Vec2<T> theta_dot = uniform2(T(-10), T(10));
     const CartesianOutput<T> out = cartesian_impedance_torque(f, cmd, special, theta, theta_dot);
     const Vec2<T> x_dot = f.jacobian(theta) * theta_dot;
-    const Vec2<T> raw =
-        cmd.stiffness.cwiseProduct(cmd.x_d - f.forward(theta)) - cmd.damping.cwiseProduct(x_dot);
+    const Vec2<T> spring = cmd.stiffness.cwiseProduct(cmd.x_d - f.forward(theta));
+    const Vec2<T> damper = cmd.damping.cwiseProduct(x_dot);
+    const Vec2<T> raw = spring - damper;
     bool any = false;
     for (int k = 0; k < 2; ++k) {
-      EXPECT_LE(std::abs(out.force[k]), cmd.force_limit[k]);
-      if (std::abs(raw[k]) <= cmd.force_limit[k]) {
+      const T lim = cmd.force_limit[k];
+      EXPECT_LE(std::abs(out.force[k]), lim);
+      if (std::abs(spring[k]) <= lim && std::abs(raw[k]) <= lim) {
         EXPECT_NEAR(out.force[k], raw[k], T(16) * rel_tol<T>() * (std::abs(raw[k]) + T(1)));
       } else {
-        any = true;
-        EXPECT_EQ(out.force[k], std::copysign(cmd.force_limit[k], raw[k]));  // kept its sign
+        any = true;  // the spring is capped first, then the spring-damper sum
+        const T capped = std::max(-lim, std::min(lim, spring[k]));
+        const T want = std::max(-lim, std::min(lim, capped - damper[k]));
+        EXPECT_NEAR(out.force[k], want, T(16) * rel_tol<T>() * (std::abs(want) + T(1)));
       }
     }
     EXPECT_EQ(out.force_limited, any);
@@ -145,6 +149,33 @@ TYPED_TEST(ImpedanceTest, ForceLimitIsNeverExceeded) {
   }
   EXPECT_GT(n_limited, 100);  // both regimes were exercised
   EXPECT_GT(n_free, 100);
+}
+
+// A force-limited finger closing on an object: the spring saturates at the limit, but the
+// damping still brakes it (F = limit - b v while it moves toward x_d), and the sum never
+// exceeds the limit when it moves the other way.
+TYPED_TEST(ImpedanceTest, DampingStillActsWhileTheSpringIsAtTheLimit) {
+  using T = TypeParam;
+  const Finger2R<T> f;
+  SpecialCase<T> special;
+  special.enabled = false;
+  const Vec2<T> theta(T(1.2), T(1.0));
+  const Vec2<T> x = f.forward(theta);
+  CartesianImpedanceCommand<T> cmd;
+  cmd.x_d = x + Vec2<T>(T(0.03), T(0));  // 30 mm ahead in X: 400 N/m x 0.03 m = 12 N >> 1.5 N
+  cmd.stiffness = Vec2<T>(T(400), T(0));
+  cmd.damping = Vec2<T>(T(20), T(0));
+  cmd.force_limit = Vec2<T>(T(1.5), std::numeric_limits<T>::infinity());
+  ASSERT_EQ(cmd.check(), Status::kOk);
+  const Mat2<T> j = f.jacobian(theta);
+  for (T v : {T(0), T(0.02), T(0.05), T(-0.05)}) {  // fingertip X speed (m/s)
+    const T det = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);  // theta_dot = J^-1 (v, 0)
+    const Vec2<T> theta_dot = Vec2<T>(j(1, 1) * v, -j(1, 0) * v) / det;
+    const CartesianOutput<T> out = cartesian_impedance_torque(f, cmd, special, theta, theta_dot);
+    const T want = std::min(T(1.5), T(1.5) - T(20) * v);  // braking, or capped
+    EXPECT_NEAR(out.force[0], want, T(1e-3)) << "v " << v;
+    EXPECT_TRUE(out.force_limited);
+  }
 }
 
 TYPED_TEST(ImpedanceTest, InfiniteForceLimitMeansNone) {

@@ -28,7 +28,10 @@ struct CartesianImpedanceCommand {
   Vec2<T> stiffness{T(0), T(0)};  //!< (kx, ky) (N/m), >= 0
   Vec2<T> damping{T(0), T(0)};    //!< (bx, by) (N s/m), >= 0
   //! |F_x| <= force_limit[0], |F_y| <= force_limit[1] (N), >= 0; +inf means no limit. The
-  //! spring-damper force is clamped to this box: that clamp is the documented purpose.
+  //! spring force is clamped to this box first and the spring-damper sum again: damping still
+  //! acts while the spring saturates (clamping only the sum would cancel it, and a finger
+  //! closing on a fragile object under its limit would hit it at full speed), and |F| never
+  //! exceeds the limit.
   Vec2<T> force_limit{std::numeric_limits<T>::infinity(), std::numeric_limits<T>::infinity()};
 
   //! kOk, or the first problem: kNotFinite / kNegative.
@@ -86,10 +89,12 @@ CartesianOutput<T> cartesian_impedance_torque(const Finger2R<T>& finger,
   const Mat2<T> j = finger.jacobian(theta);
   const Vec2<T> x = finger.forward(theta);
   const Vec2<T> x_dot = j * theta_dot;
-  const Vec2<T> f = cmd.stiffness.cwiseProduct(cmd.x_d - x) - cmd.damping.cwiseProduct(x_dot);
+  const Vec2<T> spring = cmd.stiffness.cwiseProduct(cmd.x_d - x);
+  const Vec2<T> damper = cmd.damping.cwiseProduct(x_dot);
   for (int i = 0; i < 2; ++i) {
-    out.force[i] = clamp_symmetric(f[i], cmd.force_limit[i]);
-    if (out.force[i] != f[i]) out.force_limited = true;
+    const T capped = clamp_symmetric(spring[i], cmd.force_limit[i]);
+    out.force[i] = clamp_symmetric(capped - damper[i], cmd.force_limit[i]);
+    if (out.force[i] != spring[i] - damper[i]) out.force_limited = true;
   }
   out.tau_joint = j.transpose() * out.force;
   if (special.enabled && theta[1] < special.theta2_threshold) {

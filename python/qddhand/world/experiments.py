@@ -355,11 +355,12 @@ def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
         r = o.size[1]
         h = make_hand([o.at(0.0, 0.15 - (top + r))], table=Table(top), height=0.15)
         # The tips wait 6 mm clear of the egg's sides and, once triggered on the table, close
-        # at its equator (rise = egg half height - tip radius). The force limit caps the
-        # commanded force and with it the damping; B = 100 N s/m keeps the closing speed (the
-        # spring's excess over the limit / B) low enough that the impact stays under the break.
+        # at its equator (rise = egg half height - tip radius). With the spring at the 1.5 N
+        # limit the damping sets the closing speed, about limit / B: B = 25 N s/m closes fast
+        # enough to catch the egg before the hand has risen past it (B >= 35 misses it) and
+        # slowly enough that the impact stays well under the break (B <= 10 breaks it).
         res = grasps.smack_and_snatch(h, obj="egg", stroke=0.038, rise=r - TIP_RADIUS, close=0.0,
-                                      spread=r + TIP_RADIUS + 0.006, stiffness=200.0, damping=100.0,
+                                      spread=r + TIP_RADIUS + 0.006, stiffness=200.0, damping=25.0,
                                       speed=0.1, force_limit=1.5)
         fired = [t for t in res.metrics["t_fired"] if t is not None]
         on_the_way = bool(len(fired) == 2 and max(fired) < res.metrics["t_bottom"])
