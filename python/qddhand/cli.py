@@ -28,7 +28,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             print(f"reproduce: {exc}", file=sys.stderr)
             return 2
         plot = args.plot.format(id=rid.upper()) if args.plot else None
-        res = run(plot=plot, quick=args.quick)
+        res = run(plot=plot, quick=args.quick, seed=args.seed)
         out.append(res.to_json())
         if not args.json:
             status = "PASS" if res.passed else "FAIL"
@@ -82,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print JSON ({id, passed, metrics})")
     r.add_argument("--plot", help="write the figure here ('{id}' is replaced by the result id)")
     r.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
+    r.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0; runs are "
+                   "deterministic for a seed)")
     r.set_defaults(fn=_cmd_reproduce)
 
     b = sub.add_parser("bench", help="print benchmark figures")

@@ -3,6 +3,7 @@ metrics behind the verdict say what the criterion says."""
 
 import json
 
+import pytest
 
 from qddhand import cli, results
 
@@ -66,3 +67,11 @@ def test_cli_reproduce_json(capsys):
     rc = cli.main(["reproduce", "R7", "--json", "--quick"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["id"] == "R7" and out["passed"] is True
+
+
+@pytest.mark.parametrize("rid", ["R7", "R8", "R9", "R10", "R11", "R12", "R13", "R14", "R15"])
+def test_world_results_pass_for_another_noise_seed(rid):
+    """The grasps are tuned with seed 0; another seed's sensor noise must pass as well (R8's
+    card broke for other seeds while the force limit also capped the damping)."""
+    res = results.get(rid)(quick=True, seed=1)
+    assert res.passed, f"{rid} seed 1: {res.metrics}"

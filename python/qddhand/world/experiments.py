@@ -1,6 +1,6 @@
 """Results R7-R13 (SPEC section 5): grasps and in-hand manipulation in the MuJoCo world.
 
-Each ``run(plot=None, quick=False)`` builds its world, runs a grasp of :mod:`qddhand.grasps` on
+Each ``run(plot=None, quick=False, seed=0)`` builds its world (``seed``: the sensor noise), runs a grasp of :mod:`qddhand.grasps` on
 the hand's own motors and controllers (``Hand.simulated(world="mujoco")``), judges the measured
 outcome against the SPEC's criterion and optionally draws it. Tolerances come from physics: a
 held object may sag by the fingers' compliance, a force-limited finger may press harder than its
@@ -121,7 +121,7 @@ def _obj_force(data: Dict[str, np.ndarray], name: str) -> tuple:
 
 # ------------------------------------------------------------------------------------------ R7
 @register("R7")
-def run_r7(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r7(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Force-closure grasps (desired points inside the object) hold objects against gravity by
     friction while the hand lifts them 30 mm."""
     cases = [ob.ball(0.02, 0.03), ob.box(0.015, 0.015, 0.015, 0.03)]
@@ -132,7 +132,7 @@ def run_r7(plot: Optional[str] = None, quick: bool = False) -> Result:
     last = None
     for o in cases:
         half_h = o.size[1] if o.kind in ("box", "ellipsoid") else o.size[0]
-        hand = _on_stand(o, GRASP_Y, half_h)
+        hand = _on_stand(o, GRASP_Y, half_h, seed=seed)
         res = grasps.force_closure_grasp(hand, (0.0, GRASP_Y), o.half_width, obj=o.name)
         weight = o.mass * 9.81
         # Sag allowed: the object's weight on the two fingertips' Y springs, plus 3 mm of rolling.
@@ -168,7 +168,7 @@ _FRAGILE = {  # factory, half height on the stand, force limit (N)
 
 
 @register("R8")
-def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r8(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Fragile objects (card, chip, egg) grasped with a closing-force limit: the peak contact
     force stays at the limit (within the motors' friction at the tip) and nothing breaks, while
     the same grasp without the limit breaks the chip and the egg."""
@@ -180,14 +180,14 @@ def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
     for name in names:
         make, half_h, limit = _FRAGILE[name]
         o = make()
-        hand = _on_stand(o, GRASP_Y, half_h)
+        hand = _on_stand(o, GRASP_Y, half_h, seed=seed)
         x_tip = _core.HandFrame.from_config(cfg).to_finger(
             "left", [-(o.half_width + TIP_RADIUS), GRASP_Y])
         tol = tip_friction_force(cfg, x_tip)
         res = grasps.fragile_grasp(hand, (0.0, GRASP_Y), o.half_width, limit, obj=o.name,
                                   close_speed=_FRAGILE_CLOSE_SPEED)
         tol += finger_weight_at_tip(hand, 0)
-        hand2 = _on_stand(make(), GRASP_Y, half_h)
+        hand2 = _on_stand(make(), GRASP_Y, half_h, seed=seed)
         raw = grasps.force_closure_grasp(hand2, (0.0, GRASP_Y), o.half_width, obj=o.name,
                                          depth=o.half_width + TIP_RADIUS - 0.002)
         within = res.peak_force <= limit + tol
@@ -214,12 +214,12 @@ def run_r8(plot: Optional[str] = None, quick: bool = False) -> Result:
 
 # ------------------------------------------------------------------------------------------ R9
 @register("R9")
-def run_r9(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r9(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Form closure in joint space: with the fingers up, both fingers close over a
     low-friction 60 mm ball (mu = 0.1) lying on the palm (distal links over it, proximal links beside it); pulled away from the palm and sideways
     harder than friction could resist, it stays enclosed."""
     r = 0.03  # a 60 mm ball: it fills the space between the proximal links
-    hand = make_hand([ob.ball(r, 0.05, friction=0.1).at(0.0, r)], height=0.1, phi=0.0)
+    hand = make_hand([ob.ball(r, 0.05, friction=0.1).at(0.0, r)], height=0.1, phi=0.0, seed=seed)
     # Set far past the contacts: the distal links close over the ball's top and press it onto
     # the palm (the joints stop ~0.7 rad short of theta_d), the proximal links flank its sides.
     theta_d = [2.1, 2.0]
@@ -265,7 +265,7 @@ def run_r9(plot: Optional[str] = None, quick: bool = False) -> Result:
 
 # ------------------------------------------------------------------------------------------ R10
 @register("R10")
-def run_r10(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r10(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """External wrench on pliers held in a fingertip grasp: pushed sideways and twisted, the
     pliers roll on the fingertips but the grasp is kept."""
     p = ob.pliers()
@@ -273,7 +273,7 @@ def run_r10(plot: Optional[str] = None, quick: bool = False) -> Result:
     yc = GRASP_Y + half_len - 0.012  # grasped near the ends of the handles
     top = 0.0
     height = top + yc + half_len + 3 * r
-    hand = make_hand([p.at(0.0, yc)], table=Table(top, -0.05, 0.05), height=height)
+    hand = make_hand([p.at(0.0, yc)], table=Table(top, -0.05, 0.05), height=height, seed=seed)
     res = grasps.force_closure_grasp(hand, (0.0, GRASP_Y), p.half_width, obj="pliers", depth=0.008,
                                      lift=0.03)
     b = hand.backend
@@ -324,7 +324,7 @@ def _dwell(data: Dict[str, np.ndarray], speed: float = 0.01) -> float:
 
 
 @register("R11")
-def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r11(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Smack-and-snatch: with zero stiffness the fingertips hit the table, the controller's own
     displacement trigger closes them, and the hand goes straight back up -- a ball at table
     heights the controller is not told, and a hen's egg at a third of the speed with a force
@@ -335,7 +335,7 @@ def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
     shown = None
     for top in tops:
         o = ob.ball(0.015, 0.02)
-        h = make_hand([o.at(0.0, 0.15 - (top + 0.015))], table=Table(top), height=0.15)
+        h = make_hand([o.at(0.0, 0.15 - (top + 0.015))], table=Table(top), height=0.15, seed=seed)
         res = grasps.smack_and_snatch(h, obj="ball", stroke=0.038, rise=0.0, close=0.0, spread=0.027,
                                       stiffness=200.0, speed=0.3)
         dwell = _dwell(res.data)
@@ -353,7 +353,7 @@ def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
     for top in tops[:2] if not quick else tops[:1]:
         o = ob.egg()  # a hen's egg, 44 x 57 mm, lying
         r = o.size[1]
-        h = make_hand([o.at(0.0, 0.15 - (top + r))], table=Table(top), height=0.15)
+        h = make_hand([o.at(0.0, 0.15 - (top + r))], table=Table(top), height=0.15, seed=seed)
         # The tips wait 6 mm clear of the egg's sides and, once triggered on the table, close
         # at its equator (rise = egg half height - tip radius). With the spring at the 1.5 N
         # limit the damping sets the closing speed, about limit / B: B = 25 N s/m closes fast
@@ -387,7 +387,7 @@ def run_r11(plot: Optional[str] = None, quick: bool = False) -> Result:
 
 # ------------------------------------------------------------------------------------------ R12
 @register("R12")
-def run_r12(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r12(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """In-hand rotation and translation of a ball by rolling contact: set points moving in
     opposite directions turn it, moving together translate it, and it stays held."""
     r, y = 0.015, GRASP_Y
@@ -398,7 +398,7 @@ def run_r12(plot: Optional[str] = None, quick: bool = False) -> Result:
     if quick:
         cases = [("rotate", 0.4), ("translate", 0.006)]
     for kind, amount in cases:
-        h = _on_stand(ob.ball(r, 0.02), y, r, half_width=0.008)
+        h = _on_stand(ob.ball(r, 0.02), y, r, half_width=0.008, seed=seed)
         g = grasps.force_closure_grasp(h, (0.0, y), r, obj="ball", depth=0.008, lift=0.03)
         c = h.backend.object_pose_hand("ball")[:2]
         if kind == "rotate":
@@ -434,7 +434,7 @@ def run_r12(plot: Optional[str] = None, quick: bool = False) -> Result:
 
 # ------------------------------------------------------------------------------------------ R13
 @register("R13")
-def run_r13(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r13(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Turning a cylinder on a fixed axis (a 40 mm screwdriver handle; a bottle cap alike): the
     fingertips' set-point rectangles cut its cross-section and the rolling contacts turn it."""
     metrics: Dict[str, Any] = {}
@@ -444,7 +444,7 @@ def run_r13(plot: Optional[str] = None, quick: bool = False) -> Result:
     shown = None
     for name, radius, axis_friction in cases:
         y = GRASP_Y
-        h = make_hand([ob.cylinder(radius, axis_friction=axis_friction, name=name).at(0.0, y)])
+        h = make_hand([ob.cylinder(radius, axis_friction=axis_friction, name=name).at(0.0, y)], seed=seed)
         res = grasps.turn_cylinder(h, (0.0, y), radius, obj=name, stroke=0.008, depth=0.005,
                                    cycles=cycles, stiffness=500.0)
         turn = res.metrics["turn"]

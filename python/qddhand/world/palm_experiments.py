@@ -70,7 +70,7 @@ def _palm_object(name: str, p: Dict[str, Any]) -> ob.WorldObject:
     return o.at(0.0, o.size[1] + o.size[0])  # a rod: half length plus its end cap's radius
 
 
-def _palm_hand(o: ob.WorldObject, y: float, config: HandConfig, gap: float = 0.003) -> Hand:
+def _palm_hand(o: ob.WorldObject, y: float, config: HandConfig, gap: float = 0.003, seed: int = 0) -> Hand:
     """The hand upright with ``o`` standing on the palm, the fingertips (default branch)
     ``gap`` (m) outside its faces at the pinch height ``y`` (m)."""
     frame = _core.HandFrame.from_config(config)
@@ -78,7 +78,7 @@ def _palm_hand(o: ob.WorldObject, y: float, config: HandConfig, gap: float = 0.0
     reach = o.half_width + TIP_RADIUS + gap
     th = [list(finger.inverse(frame.to_finger(s, [sign * reach, y])))
           for s, sign in (("left", -1.0), ("right", 1.0))]
-    return make_hand([o], config=config, table=None, height=0.0, phi=_UPRIGHT, theta0=th)
+    return make_hand([o], config=config, table=None, height=0.0, phi=_UPRIGHT, theta0=th, seed=seed)
 
 
 def _snapshot(backend: Any) -> Any:
@@ -92,14 +92,14 @@ def _snapshot(backend: Any) -> Any:
     return snap
 
 
-def _push(name: str, cfg: HandConfig, cycles: int, x_scale: float = 0.5,
+def _push(name: str, cfg: HandConfig, cycles: int, x_scale: float = 0.5, seed: int = 0,
           shots: Optional[List[Any]] = None) -> Tuple[Hand, ob.WorldObject, List[grasps.GraspResult]]:
     """Runs ``cycles`` pushes of object ``name`` on a fresh hand (each: grasp, lift, push with
     the X stiffness scaled by ``x_scale``, gravity reset); ``shots`` collects a copy of the
     world at the end of each push."""
     p = _PUSH[name]
     o = _palm_object(name, p)
-    h = _palm_hand(o, p["y"], cfg)
+    h = _palm_hand(o, p["y"], cfg, seed=seed)
     kx = p["stiffness"][0]
     shoot = None if shots is None else (lambda: shots.append(_snapshot(h.backend)))
     runs = [grasps.push_against_palm(
@@ -120,10 +120,10 @@ def _bend_ratio(o: ob.WorldObject, res: grasps.GraspResult, base_height: float) 
     return float(np.max(d[f"{o.name}.force"][during, 2] / loads))
 
 
-def _push_case(name: str, cfg: HandConfig, cycles: int) -> Tuple[Dict[str, Any], bool, Dict[str, Any]]:
+def _push_case(name: str, cfg: HandConfig, cycles: int, seed: int = 0) -> Tuple[Dict[str, Any], bool, Dict[str, Any]]:
     p = _PUSH[name]
     shots: List[Any] = []
-    h, o, runs = _push(name, cfg, cycles, shots=shots)
+    h, o, runs = _push(name, cfg, cycles, shots=shots, seed=seed)
     weight = o.mass * 9.81
     need = max(0.003, 0.5 * (p["travel"] - p["lift"]))  # half of the travel past the palm
     card = o.break_force is not None
@@ -150,7 +150,7 @@ def _push_case(name: str, cfg: HandConfig, cycles: int) -> Tuple[Dict[str, Any],
         out[f"push{i + 1}"] = row
         ok &= good
     # The thesis's heuristic, checked: the same push with the X stiffness NOT halved.
-    _, _, (full,) = _push(name, cfg, 1, x_scale=1.0)
+    _, _, (full,) = _push(name, cfg, 1, x_scale=1.0, seed=seed)
     fm = full.metrics
     out["full_x_stiffness"] = {"slide_mm": fm["slide"] * 1e3, "palm_force_peak_n": fm["palm_force_peak"]}
     if card:
@@ -221,7 +221,7 @@ def _r14_figure(cases: Dict[str, Dict[str, Any]], path: str) -> str:
 
 
 @register("R14")
-def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r14(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Pushing a held pencil and a playing card (upright, pinched on its faces) against the palm
     with the X stiffness halved: the palm stops each, it slides up in the fingertips, stays held,
     and the card does not buckle (every contact force on it stays below the Euler load of the
@@ -235,7 +235,7 @@ def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
     shown: Dict[str, Dict[str, Any]] = {}
     metrics["hand"] = _hand_metrics(cfg)
     for name in ("pencil", "card"):
-        m, good, shown[name] = _push_case(name, cfg, 1 if quick else 2)
+        m, good, shown[name] = _push_case(name, cfg, 1 if quick else 2, seed=seed)
         metrics[name] = m
         ok &= good
     out = Result("R14", ok, metrics, "pencil and card: held off the palm, then slide in the fingertips "
@@ -248,7 +248,7 @@ def run_r14(plot: Optional[str] = None, quick: bool = False) -> Result:
 
 
 # ------------------------------------------------------------------------------------------ R15
-def _coin_hand(edge: float, wait_x: float, config: HandConfig) -> Hand:
+def _coin_hand(edge: float, wait_x: float, config: HandConfig, seed: int = 0) -> Hand:
     """The hand turned a quarter turn (phi = -pi/2: hand X up, fingers toward -x) beside a table
     whose top is level with the hand frame's origin: the right finger above the top, the left
     one below it, past the edge at hand Y = ``edge`` (m). Both fingers on the default branch
@@ -262,11 +262,11 @@ def _coin_hand(edge: float, wait_x: float, config: HandConfig) -> Hand:
           list(finger.inverse(frame.to_finger("right", start_r)))]
     height = 0.2
     return make_hand([c.at(c.size[0], y0)], config=config, table=Table(height, -0.3, -edge, friction=0.3),
-                     height=height, phi=-math.pi / 2, theta0=th)
+                     height=height, phi=-math.pi / 2, theta0=th, seed=seed)
 
 
 @register("R15")
-def run_r15(plot: Optional[str] = None, quick: bool = False) -> Result:
+def run_r15(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Picking a coin off a table edge: the upper fingertip presses the coin onto the table with
     a constant force (its set point below the coin's face) and drags it over the edge; the lower
     fingertip, waiting below the edge, closes on it; the hand backs away with the coin pinched."""
@@ -275,7 +275,7 @@ def run_r15(plot: Optional[str] = None, quick: bool = False) -> Result:
     ok = True
     shown = None
     for wait_x in ([-0.015] if quick else [-0.015, -0.012]):
-        h = _coin_hand(0.105, wait_x, cfg)
+        h = _coin_hand(0.105, wait_x, cfg, seed=seed)
         res = grasps.pick_coin(h, obj="coin", slide=0.023, catch=[wait_x, 0.09])
         m = dict(res.metrics)
         d = res.data
