@@ -87,6 +87,9 @@ class SerialBackend:
             for f in self._fingers:
                 f.set_kinematics(self.config.transmission.n1, self.config.transmission.n2,
                                  self.config.finger.l1, self.config.finger.l2)
+            fc = self.config.finger
+            self._finger2r = _core.Finger2R(fc.l1, fc.l2, [fc.theta1_min, fc.theta2_min],
+                                            [fc.theta1_max, fc.theta2_max])
             self.period: float = 1.0 / self.config.control.impedance_rate
             # Wait for the first telemetry of both fingers (bounded).
             for f in self._fingers:
@@ -172,9 +175,16 @@ class SerialBackend:
         self._fingers[0].wait_device_time(self._target - 0.5 * self.period, max(wait, 0.0))
 
     def state(self, side: int) -> Dict[str, Any]:
+        """The latest telemetry, plus ``force``: the fingertip force (N, finger frame) the
+        applied joint torques stand for, F = J^-T tau_joint (absent while tau* replaces the
+        joint-2 torque or near a singular pose), as the simulated backends report it."""
         st = self._fingers[side].state()
         if st is None:
             raise LinkTimeoutError(f"{self._fingers[side].port}: no telemetry received yet")
+        if not st.get("special_case_active"):
+            j = np.asarray(self._finger2r.jacobian(st["theta"]), dtype=float)
+            if abs(np.linalg.det(j)) > 1e-6:  # m^2; l1 l2 sin(theta2) = 2.5e-3 at theta2 = pi/2
+                st["force"] = np.linalg.solve(j.T, np.asarray(st["tau_joint"], dtype=float))
         return st
 
     def start_recording(self) -> None:

@@ -95,3 +95,19 @@ def test_grasp_on_the_internal_plant_runs_and_finds_nothing_between_the_fingers(
         res = grasps.force_closure_grasp(hand, (0.0, 0.12), 0.02, obj="ball", lift=0.03)
     assert res.held is False and res.tips_blocked is False and res.peak_force is None
     assert res.metrics["lifted"] is False  # that base cannot move: the arm would lift
+
+
+def test_grasps_run_on_the_virtual_hand():
+    """The same grasp code over the serial link to the firmware (the virtual hand): with nothing
+    between the fingers nothing is held, and smack-and-snatch's trigger fires on the MCU for the
+    fingertip that something displaces (here an external force on the left one), not the other."""
+    from qddhand.virtual import VirtualHand
+
+    with VirtualHand(gravity=False) as v, v.connect() as hand:
+        res = grasps.force_closure_grasp(hand, (0.0, 0.09), 0.02, lift=0.0)
+        assert res.held is False and res.tips_blocked is False
+        assert res.peak_force is None and res.object_shift is None and res.command_peak_force > 0.1
+        v.set_external_force(0, [-0.3, 0.0])  # N, on the left fingertip
+        res = grasps.smack_and_snatch(hand, reach=0.09, stroke=0.02, speed=0.2, lift=0.0)
+        assert res.metrics["fired"] == [True, False]
+        assert res.time_to_trigger is not None and 0.0 < res.time_to_trigger < 0.3

@@ -306,3 +306,23 @@ def test_injected_latency_delays_every_reply():
             assert min(rt) >= 0.004
         finally:
             f.close()
+
+
+def test_state_reports_the_fingertip_force_its_torques_stand_for():
+    """Over the link the host reconstructs the commanded fingertip force F = J^-T tau_joint.
+    At rest it must be the spring force K (x_d - x) at the reported x, and, with no motor
+    friction or cogging to hold the finger, answer a 0.5 N push along X (the tolerance: the
+    telemetry's 1e-4 N m torque steps through J^-T, noise and the velocity filter)."""
+    cfg = qh.HandConfig()
+    cfg.motor.coulomb_friction = 0.0
+    cfg.motor.cogging_amplitude = 0.0
+    x_d, k = np.array([0.0, 0.07]), 300.0
+    with VirtualHand(cfg, gravity=False) as v, v.connect() as hand:
+        finger = hand.left
+        finger.cartesian_impedance(x_d, k, 3.0)
+        hand.run(0.4)
+        v.set_external_force(0, [0.5, 0.0])
+        hand.run(0.6)
+        st = finger.state
+        assert st.extra["force"] == pytest.approx(k * (x_d - st.x), abs=0.03)
+        assert st.extra["force"][0] == pytest.approx(-0.5, abs=0.03)
