@@ -178,9 +178,10 @@ class VirtualFinger final : public firmware::Hal {
       live_.bytes_from_host += static_cast<std::uint64_t>(n);
       // The bytes arrived at the wall clock's now, which is ahead of the device's time while
       // the loop catches up after a late period: stamp them there, so that a catch-up (device
-      // time running faster than the wall clock) cannot deliver them early.
-      const double wall_now = sim0_ + (wall_seconds() - wall0_) * rtf_;
-      const double arrived = wall_now > time_ ? wall_now : time_;
+      // time running faster than the wall clock) cannot deliver them early. A lag beyond the
+      // catch-up window (kMaxLag) is a stall the loop skips, not time the device lives through.
+      const double lag = sim0_ + (wall_seconds() - wall0_) * rtf_ - time_;
+      const double arrived = time_ + (lag < 0 ? 0 : lag > kMaxLag ? kMaxLag : lag);
       for (ssize_t i = 0; i < n; ++i) {
         rx_free_ = (rx_free_ > arrived ? rx_free_ : arrived) + byte_time_;
         std::uint8_t b = buf[i];
@@ -234,7 +235,7 @@ class VirtualFinger final : public firmware::Hal {
       // before anything leaves: no byte reaches the host before its wall-clock time.
       const double target = wall0_ + (time_ - sim0_) / rtf_;
       const double now = wall_seconds();
-      if (now > target + 0.02) {
+      if (now > target + kMaxLag) {
         ++live_.late_periods;
         wall0_ = now;
         sim0_ = time_;
@@ -279,6 +280,8 @@ class VirtualFinger final : public firmware::Hal {
   double rx_free_ = 0, tx_clock_ = 0, tx_credit_ = 0, byte_time_ = 10.0 / 921600.0;
   double time_ = 0;
   // Pacing: device time sim0_ was due at wall time wall0_; device time runs rtf_ x the wall's.
+  // Behind the wall clock by more than kMaxLag (s), the loop stops catching up and re-anchors.
+  static constexpr double kMaxLag = 0.02;
   double wall0_ = 0, sim0_ = 0, rtf_ = 1;
   int master_ = -1, hold_ = -1;
   std::string port_;
