@@ -54,12 +54,15 @@ def test_model_follows_the_hand_description():
         assert m.body(f"{side}_link1").mass[0] == pytest.approx(0.03)
 
 
+@pytest.mark.parametrize("elbows_out", [1.0, 0.0])
 @pytest.mark.parametrize("phi", [math.pi, 0.0, 1.0])
-def test_fingertips_sit_where_the_kinematics_put_them(phi):
+def test_fingertips_sit_where_the_kinematics_put_them(phi, elbows_out):
     th = {"left": [0.7, 0.9], "right": [1.3, 0.4]}
-    b = MujocoBackend(CFG, [], theta0=[th["left"], th["right"]], hand_pose=(0.1, 0.3, phi),
+    cfg = CFG.copy()
+    cfg.hand.elbows_out = elbows_out  # the MJCF mirrors the fingers the way the HandFrame does
+    b = MujocoBackend(cfg, [], theta0=[th["left"], th["right"]], hand_pose=(0.1, 0.3, phi),
                       drive_factory=ZeroDrive)
-    frame = qh.core.HandFrame.from_config(CFG)
+    frame = qh.core.HandFrame.from_config(cfg)
     finger = qh.core.Finger2R(CFG.finger.l1, CFG.finger.l2, [0, -1.5], [3, 2.3])
     for side in ("left", "right"):
         expect = frame.to_hand(side, finger.forward(th[side]))
