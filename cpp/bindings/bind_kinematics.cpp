@@ -89,6 +89,12 @@ void bind_kinematics(py::module_& m) {
            py::arg("theta_max") = py::none(),
            "l1, l2: link lengths (m, > 0); theta_min/theta_max: joint limits (rad, (2,)), "
            "thesis limits by default.")
+      .def_static("from_config", [](const HandConfig<double>& c) {
+             Finger2R<double> f;
+             throw_if_error(make_finger(c, &f), "config.finger");
+             return f;
+           }, py::arg("config"), "The finger of a hand description (finger.l1, l2 and the "
+           "joint limits).")
       .def_property_readonly("l1", &Finger2R<double>::l1)
       .def_property_readonly("l2", &Finger2R<double>::l2)
       .def_property_readonly("theta_min", [](const Finger2R<double>& f) { return from_vec2(f.limits().lower); })
@@ -145,9 +151,7 @@ void bind_kinematics(py::module_& m) {
            py::arg("elbows_out") = true)
       .def_static("from_config", [](const HandConfig<double>& c) {
              HandFrame<double> h;
-             throw_if_error(HandFrame<double>::create(c.hand.base_spacing, c.hand.base_height,
-                                                      c.hand.elbows_out != 0.0, &h),
-                            "config.hand");
+             throw_if_error(make_hand_frame(c, &h), "config.hand");
              return h;
            }, py::arg("config"), "The frame of a hand description (hand.base_spacing, "
            "hand.base_height, hand.elbows_out).")

@@ -72,6 +72,9 @@ class Finger2R:
     ) -> None:
         """l1, l2: link lengths (m, > 0); theta_min/theta_max: joint limits (rad, (2,)),
         the thesis limits (0, -pi/2) .. (3, 3 pi/4) by default."""
+    @staticmethod
+    def from_config(config: HandConfigBase) -> Finger2R:
+        """The finger of a hand description (finger.l1, l2 and the joint limits)."""
     @property
     def l1(self) -> float:
         """Proximal link length (m)."""

@@ -144,7 +144,7 @@ def r3_stiffness(plot: Optional[str] = None, quick: bool = False, seed: int = 0,
     cfg.contact.damping = 100.0
     y_s = 0.075  # scale surface (m, finger frame)
     be = SimBackend(cfg, seed, surface=((0.0, y_s), (0.0, -1.0)))
-    fk = _core.Finger2R(cfg.finger.l1, cfg.finger.l2)
+    fk = _core.Finger2R.from_config(cfg)
     be.set_joint_angles(0, fk.inverse([0.0, y_s - 0.004]))
     k = np.array([stiffness, stiffness])
     b = np.array([2.0, 2.0])
@@ -209,7 +209,7 @@ def _track(path: np.ndarray, stiffness: float, damping: float, seed: int,
     """The left finger follows ``path`` (one x_d per period) from rest at its start."""
     cfg = HandConfig.thesis()
     be = SimBackend(cfg, seed, finger_attached=finger_attached)
-    fk = _core.Finger2R(cfg.finger.l1, cfg.finger.l2)
+    fk = _core.Finger2R.from_config(cfg)
     be.set_joint_angles(0, fk.inverse(path[0]))
     be.set_cartesian_impedance(0, path[0], _pair(stiffness), _pair(damping), _INF2)
     be.set_trajectory(0, path)
@@ -311,7 +311,7 @@ _R6_TARGET = np.array([-0.01, 0.08])  # m: both branches of it lie inside the jo
 def _r6_run(special: bool, seconds: float, seed: int) -> Dict[str, np.ndarray]:
     cfg = HandConfig.thesis()
     be = SimBackend(cfg, seed, special_case=special)
-    fk = _core.Finger2R(cfg.finger.l1, cfg.finger.l2)
+    fk = _core.Finger2R.from_config(cfg)
     be.set_joint_angles(0, _wrong_branch(fk, _R6_START))
     be.set_cartesian_impedance(0, _R6_TARGET, _pair(200.0), _pair(2.0), _INF2)
     n = int(round(seconds / be.period))
@@ -363,9 +363,7 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
     """R16: both fingertips' workspaces from the joint limits, in the hand frame; they must
     overlap (a shared region where the fingers can meet an object)."""
     cfg = HandConfig.thesis()
-    fk = _core.Finger2R(cfg.finger.l1, cfg.finger.l2,
-                        [cfg.finger.theta1_min, cfg.finger.theta2_min],
-                        [cfg.finger.theta1_max, cfg.finger.theta2_max])
+    fk = _core.Finger2R.from_config(cfg)
     frame = _core.HandFrame.from_config(cfg)
     n = 40 if quick else 80
     pts = fk.sample_workspace(n, n)

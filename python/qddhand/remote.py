@@ -87,9 +87,7 @@ class SerialBackend:
             for f in self._fingers:
                 f.set_kinematics(self.config.transmission.n1, self.config.transmission.n2,
                                  self.config.finger.l1, self.config.finger.l2)
-            fc = self.config.finger
-            self._finger2r = _core.Finger2R(fc.l1, fc.l2, [fc.theta1_min, fc.theta2_min],
-                                            [fc.theta1_max, fc.theta2_max])
+            self._finger2r = _core.Finger2R.from_config(self.config)
             self.period: float = 1.0 / self.config.control.impedance_rate
             # Wait for the first telemetry of both fingers (bounded).
             for f in self._fingers:

@@ -226,3 +226,14 @@ def test_geometry_objects_pickle() -> None:
     np.testing.assert_array_equal(f.theta_max, [2.5, 2.0])
     h = pickle.loads(pickle.dumps(core.HandFrame(0.1, 0.02, elbows_out=False)))
     assert (h.spacing, h.base_height, h.elbows_out) == (0.1, 0.02, False)
+
+
+def test_finger_from_config_takes_lengths_and_limits() -> None:
+    cfg = qh.HandConfig()
+    cfg.finger.l1, cfg.finger.theta2_max = 0.06, 2.0
+    f = core.Finger2R.from_config(cfg)
+    assert (f.l1, f.l2) == (0.06, 0.045)
+    np.testing.assert_array_equal(f.theta_max, [3.0, 2.0])
+    cfg.finger.theta1_min = 3.5  # above theta1_max
+    with pytest.raises(ValueError, match="config.finger"):
+        core.Finger2R.from_config(cfg)

@@ -95,12 +95,9 @@ class FingerController {
     if (s != Status::kOk) return s;
     Transmission<T> tr;
     Finger2R<T> finger;
-    JointLimits<T> limits;
-    limits.lower = Vec2<T>(config.finger.theta1_min, config.finger.theta2_min);
-    limits.upper = Vec2<T>(config.finger.theta1_max, config.finger.theta2_max);
     if (Transmission<T>::create(config.transmission.n1, config.transmission.n2, &tr) !=
             Status::kOk ||
-        Finger2R<T>::create(config.finger.l1, config.finger.l2, limits, &finger) != Status::kOk)
+        make_finger(config, &finger) != Status::kOk)
       return Status::kOutOfRange;  // unreachable after validate(); kept for safety
     config_ = config;
     transmission_ = tr;

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstring>
 
+#include "qdd/kinematics.hpp"
 #include "qdd/types.hpp"
 
 namespace qdd {
@@ -231,6 +232,22 @@ inline Status validate(const HandConfig<T>& config, const char** bad_field) {
 template <class T>
 inline T torque_constant(const HandConfig<T>& config) {
   return T(60) / (T(2) * kPi<T> * config.motor.kv);
+}
+
+//! The finger kinematics of a description: link lengths and joint limits (finger.*).
+template <class T>
+inline Status make_finger(const HandConfig<T>& config, Finger2R<T>* out) {
+  JointLimits<T> limits;
+  limits.lower = Vec2<T>(config.finger.theta1_min, config.finger.theta2_min);
+  limits.upper = Vec2<T>(config.finger.theta1_max, config.finger.theta2_max);
+  return Finger2R<T>::create(config.finger.l1, config.finger.l2, limits, out);
+}
+
+//! The hand frame of a description (hand.base_spacing, base_height, elbows_out).
+template <class T>
+inline Status make_hand_frame(const HandConfig<T>& config, HandFrame<T>* out) {
+  return HandFrame<T>::create(config.hand.base_spacing, config.hand.base_height,
+                              config.hand.elbows_out != T(0), out);
 }
 
 //! A config in another scalar type (double on the host, float on the MCU), field by field.

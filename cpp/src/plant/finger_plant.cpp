@@ -98,10 +98,7 @@ FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint6
   mech_ratio_ = options_.mechanical_ratio < 1 ? 1 : options_.mechanical_ratio;
   if (mech_ratio_ > options_.substeps) mech_ratio_ = options_.substeps;
   Transmission<double>::create(config.transmission.n1, config.transmission.n2, &transmission_);
-  JointLimits<double> limits;
-  limits.lower = Vec2<double>(config.finger.theta1_min, config.finger.theta2_min);
-  limits.upper = Vec2<double>(config.finger.theta1_max, config.finger.theta2_max);
-  Finger2R<double>::create(config.finger.l1, config.finger.l2, limits, &finger_);
+  make_finger(config, &finger_);
   links_.l1 = config.finger.l1;
   links_.l2 = config.finger.l2;
   links_.m1 = config.finger.link1_mass;

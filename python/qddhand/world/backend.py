@@ -133,8 +133,7 @@ class MujocoBackend:
         self._wrenches: List[Tuple[int, float, float, np.ndarray]] = []
         self._rows: Optional[List[Dict[str, Any]]] = None
 
-        f = config.finger
-        self._finger = _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
+        self._finger = _core.Finger2R.from_config(config)
         th0 = np.asarray(theta0 if theta0 is not None else self._default_theta0(), dtype=float)
         th0 = np.broadcast_to(th0, (2, 2)) if th0.shape == (2,) else th0
         if th0.shape != (2, 2) or not np.isfinite(th0).all():
@@ -154,11 +153,8 @@ class MujocoBackend:
 
     def _default_theta0(self) -> np.ndarray:
         """Open fingers: tips straight out from the bases, 90 mm from the palm's line."""
-        f = _core.Finger2R(self.config.finger.l1, self.config.finger.l2,
-                           [self.config.finger.theta1_min, self.config.finger.theta2_min],
-                           [self.config.finger.theta1_max, self.config.finger.theta2_max])
         y = 0.85 * (self.config.finger.l1 + self.config.finger.l2)
-        return np.asarray(f.inverse([0.0, y]), dtype=float)
+        return np.asarray(self._finger.inverse([0.0, y]), dtype=float)
 
     # ---------------------------------------------------------------- Backend protocol
     def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,

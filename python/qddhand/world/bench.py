@@ -38,7 +38,7 @@ def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
     r = 0.02
     cfg = HandConfig.thesis()
     frame = _core.HandFrame.from_config(cfg)
-    finger = _core.Finger2R(cfg.finger.l1, cfg.finger.l2)
+    finger = _core.Finger2R.from_config(cfg)
     # Start with the tips 2 mm off the ball's sides, then squeeze: desired points 12 mm inside
     # the ball, a steady force-closure grasp.
     start = [finger.inverse(frame.to_finger(side, [x * (r + 0.01), GRASP_Y])) for side, x in _SIDES]

@@ -54,8 +54,7 @@ def tip_friction_force(config: HandConfig, x_finger: Sequence[float]) -> float:
     """Largest fingertip force along X (N) that the motors' Coulomb friction can hold at the
     finger-frame point ``x_finger`` (m): friction torques +-f_c on both motors, through the
     transmission (tau_theta = G^-T tau_q) and the Jacobian (F = J^-T tau_theta)."""
-    f = config.finger
-    finger = _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
+    finger = _core.Finger2R.from_config(config)
     theta = np.asarray(finger.inverse(list(x_finger)), dtype=float)
     j = np.asarray(finger.jacobian(theta), dtype=float)
     g_inv = np.asarray(_core.Transmission(config.transmission.n1, config.transmission.n2).G_inv)
@@ -75,8 +74,7 @@ def finger_weight_at_tip(hand: Hand, side: int) -> float:
     or less than its limit."""
     b = hand.backend
     th = b.data.qpos[b._qadr[side]]
-    f = hand.config.finger
-    finger = _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
+    finger = _core.Finger2R.from_config(hand.config)
     tau = b.data.qfrc_bias[b._dadr[side]]
     j = np.asarray(finger.jacobian(list(th)), dtype=float)
     return abs(float(np.linalg.solve(j.T, tau)[0]))

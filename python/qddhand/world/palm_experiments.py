@@ -38,8 +38,7 @@ def _hand_metrics(config: HandConfig) -> Dict[str, Any]:
 
 
 def _finger(config: HandConfig) -> Any:
-    f = config.finger
-    return _core.Finger2R(f.l1, f.l2, [f.theta1_min, f.theta2_min], [f.theta1_max, f.theta2_max])
+    return _core.Finger2R.from_config(config)
 
 
 # ------------------------------------------------------------------------------------------ R14
