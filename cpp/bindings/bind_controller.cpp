@@ -20,6 +20,7 @@ py::dict controller_state_dict(const FingerControlState<double>& s) {
   d["x"] = from_vec2(s.x);
   d["x_dot"] = from_vec2(s.x_dot);
   d["force"] = from_vec2(s.force);
+  d["force_command"] = from_vec2(s.force_command);
   d["tau_joint_desired"] = from_vec2(s.tau_joint_desired);
   d["tau_joint"] = from_vec2(s.tau_joint);
   d["tau_motor"] = from_vec2(s.tau_motor);

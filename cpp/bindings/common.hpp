@@ -8,6 +8,7 @@
 #include <string>
 
 #include "qdd/core.hpp"
+#include "record/recorder.hpp"
 
 namespace qdd::py_bind {
 
@@ -76,6 +77,24 @@ void bind_plant(py::module_& m);
 void bind_bench(py::module_& m);    //!< core step timings (bench_core_steps)
 void bind_serial(py::module_& m);   //!< serial client (issue 4)
 void bind_virtual(py::module_& m);  //!< virtual hand (issue 4)
+
+void bind_record(py::module_& m);   //!< the state and recording schema
+
+//! One finger's state as every backend returns it (qddhand.FingerState): the report after the
+//! latest impedance tick, the truth where a simulator has it, and which backend produced it.
+//! Its attributes are the schema's columns (record/schema.hpp); asking for a column the
+//! backend does not produce raises AttributeError saying so.
+struct StateView {
+  double t = 0;                       //!< hand time (s)
+  FingerReport report{};              //!< the firmware application's report
+  record::PlantTruth truth{};         //!< simulator truth (valid when the backend has it)
+  std::uint8_t backend = record::kInternal;  //!< record::Backend bit
+};
+
+//! A hand recording as a dict of numpy arrays: "t" (N,) and "<side>.<column>" ((N,) or (N, 2))
+//! for each column the recorders' backend produces; rows beyond the shorter finger's are cut
+//! (serial fingers report independently). Over serial "<side>.t" holds each finger's own time.
+py::dict recording_dict(const record::FingerRecorder& left, const record::FingerRecorder& right);
 
 //! The controller state as a dict of numpy arrays (shared by every backend that reports it).
 py::dict controller_state_dict(const FingerControlState<double>& s);

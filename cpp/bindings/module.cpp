@@ -13,6 +13,7 @@ PYBIND11_MODULE(_core, m) {
   bind_foc(m);
   bind_config(m);
   bind_controller(m);
+  bind_record(m);
   bind_plant(m);
   bind_bench(m);
   bind_serial(m);

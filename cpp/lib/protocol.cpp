@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace qdd::protocol {
 
@@ -342,37 +343,93 @@ bool AckMsg::decode(Reader& r) {
 void Telemetry::encode(Writer& w) const {
   w.u32(time_us);
   w.u16(ack_seq);
+  w.u8(mode);
+  w.u8(flags);
+  w.u8(faults);
   put2(w, q);
   put2(w, q_dot);
-  put2(w, theta);
-  put2(w, x);
+  put2(w, desired);
   put2s(w, i_q, kCurrentScale);
   put2s(w, i_d, kCurrentScale);
   put2s(w, tau_joint, kTorqueScale);
   put2s(w, tau_motor, kTorqueScale);
   put2s(w, temperature, kTemperatureScale);
-  w.u8(faults);
-  w.u8(flags);
+  put2s(w, force_command, kForceScale);
   w.u16(rx_ok);
   w.u16(rx_bad);
 }
 bool Telemetry::decode(Reader& r) {
   time_us = r.u32();
   ack_seq = r.u16();
+  mode = r.u8();
+  flags = r.u8();
+  faults = r.u8();
   get2(r, q);
   get2(r, q_dot);
-  get2(r, theta);
-  get2(r, x);
+  get2(r, desired);
   get2s(r, i_q, kCurrentScale);
   get2s(r, i_d, kCurrentScale);
   get2s(r, tau_joint, kTorqueScale);
   get2s(r, tau_motor, kTorqueScale);
   get2s(r, temperature, kTemperatureScale);
-  faults = r.u8();
-  flags = r.u8();
+  get2s(r, force_command, kForceScale);
   rx_ok = r.u16();
   rx_bad = r.u16();
-  return r.ok();
+  return r.ok() && mode <= static_cast<std::uint8_t>(ControlMode::kCartesian);
+}
+
+namespace {
+void put_vec(const Vec2<float>& v, float* out) {
+  out[0] = v[0];
+  out[1] = v[1];
+}
+Vec2<float> get_vec(const float* v) { return Vec2<float>(v[0], v[1]); }
+}  // namespace
+
+void telemetry_from_report(const FingerReport& rep, std::uint16_t ack_seq, Telemetry* t) {
+  t->time_us = rep.time_us;
+  t->ack_seq = ack_seq;
+  t->mode = static_cast<std::uint8_t>(rep.mode);
+  t->flags = rep.flags;
+  t->faults = rep.faults;
+  put_vec(rep.q, t->q);
+  put_vec(rep.q_dot, t->q_dot);
+  put_vec(rep.mode == ControlMode::kJoint ? rep.theta_desired : rep.x_desired, t->desired);
+  put_vec(rep.i_q, t->i_q);
+  put_vec(rep.i_d, t->i_d);
+  put_vec(rep.tau_joint, t->tau_joint);
+  put_vec(rep.tau_motor, t->tau_motor);
+  put_vec(rep.temperature, t->temperature);
+  put_vec(rep.force_command, t->force_command);
+}
+
+void report_from_telemetry(const Telemetry& t, const Transmission<float>& tr,
+                           const Finger2R<float>& finger, FingerReport* rep) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const Vec2<float> none(nan, nan);
+  rep->time_us = t.time_us;
+  rep->mode = static_cast<ControlMode>(t.mode);
+  rep->flags = t.flags;
+  rep->faults = t.faults;
+  rep->q = get_vec(t.q);
+  rep->q_dot = get_vec(t.q_dot);
+  rep->theta = tr.joint_angles(rep->q);
+  rep->theta_dot = tr.joint_velocities(rep->q_dot);
+  rep->x = finger.forward(rep->theta);
+  rep->x_dot = finger.jacobian(rep->theta) * rep->theta_dot;
+  rep->i_q = get_vec(t.i_q);
+  rep->i_d = get_vec(t.i_d);
+  rep->tau_joint = get_vec(t.tau_joint);
+  rep->tau_motor = get_vec(t.tau_motor);
+  rep->temperature = get_vec(t.temperature);
+  rep->force_command = get_vec(t.force_command);
+  finger.tip_force(rep->theta, rep->tau_joint, &rep->force);
+  rep->theta_desired = rep->mode == ControlMode::kJoint ? get_vec(t.desired) : none;
+  rep->x_desired = rep->mode == ControlMode::kCartesian ? get_vec(t.desired) : none;
+  rep->iq_ref = none;
+  rep->u_q = none;
+  rep->u_d = none;
+  rep->tau_joint_desired = none;
 }
 
 }  // namespace qdd::protocol

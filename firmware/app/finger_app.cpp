@@ -1,8 +1,10 @@
-// The finger firmware: scheduler, protocol server, watchdog and limits (see finger_app.hpp).
+// The finger firmware application: commands, ticks, the report, and the protocol server that
+// maps frames onto the commands through one dispatch table (see finger_app.hpp).
 #include "finger_app.hpp"
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace qdd::firmware {
 
@@ -21,12 +23,11 @@ CartesianImpedanceCommand<float> cartesian_from(const p::CartesianImpedanceMsg& 
   return c;
 }
 
-void put(const Vec2<float>& v, float* out) {
-  out[0] = v[0];
-  out[1] = v[1];
-}
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 }  // namespace
+
+// ---- Lifecycle ---------------------------------------------------------------------------
 
 Status FingerApp::init(Hal* hal, const HandConfig<float>& config, std::uint8_t finger_id) {
   if (hal == nullptr) return Status::kOutOfRange;
@@ -37,10 +38,12 @@ Status FingerApp::init(Hal* hal, const HandConfig<float>& config, std::uint8_t f
   trajectory_.clear();
   reader_.reset();
   counters_ = AppCounters{};
+  report_ = FingerReport{};
   tx_used_ = 0;
   fw_faults_ = 0;
   safe_state_ = false;
   handshaken_ = false;
+  telemetry_rate_ = 0.0f;
   telemetry_divider_ = 0;
   telemetry_count_ = 0;
   telemetry_due_ = false;
@@ -55,13 +58,151 @@ void FingerApp::set_encoder_reference(const std::uint32_t raw[2], const Vec2<flo
 }
 
 Status FingerApp::reconfigure(const HandConfig<float>& config) {
-  // configure() restarts the encoder trackers; keep the multi-turn angle across it.
+  // configure() restarts the encoder trackers and the tick counters; keep the multi-turn
+  // angle across it. The periods follow the new description from the next tick on.
   const Vec2<float> q = controller_.state().q;
   const Status s = controller_.configure(config, nullptr);
   if (s != Status::kOk) return s;
   controller_.set_encoder_reference(last_raw_, q);
+  update_telemetry_divider();
   return Status::kOk;
 }
+
+std::uint8_t FingerApp::faults() const {
+  return static_cast<std::uint8_t>((controller_.state().faults & 0x0Fu) | fw_faults_);
+}
+
+// ---- Commands ----------------------------------------------------------------------------
+
+Status FingerApp::accepted() {
+  last_rx_us_ = hal_->micros();
+  ++counters_.commands_applied;
+  return Status::kOk;
+}
+
+void FingerApp::heartbeat() {
+  if (hal_ != nullptr) last_rx_us_ = hal_->micros();
+}
+
+Status FingerApp::set_idle() {
+  trajectory_.stop();
+  controller_.set_idle();
+  safe_state_ = false;  // idle is safer than the damping state
+  return accepted();
+}
+
+Status FingerApp::set_joint_impedance(const JointImpedanceCommand<float>& cmd) {
+  if (motion_blocked()) return Status::kFault;
+  const Status s = controller_.set_joint_impedance(cmd);
+  if (s != Status::kOk) return s;
+  trajectory_.stop();
+  safe_state_ = false;
+  return accepted();
+}
+
+Status FingerApp::set_cartesian_impedance(const CartesianImpedanceCommand<float>& cmd) {
+  if (motion_blocked()) return Status::kFault;
+  Status s = cmd.check();
+  if (s != Status::kOk) return s;
+  const Finger2R<float>& f = controller_.kinematics();
+  if (cmd.x_d.norm() > f.l1() + f.l2()) return Status::kUnreachable;
+  s = controller_.set_cartesian_impedance(cmd);
+  if (s != Status::kOk) return s;
+  trajectory_.stop();
+  safe_state_ = false;
+  return accepted();
+}
+
+Status FingerApp::arm_trigger(const StiffnessTrigger<float>& trigger) {
+  if (motion_blocked()) return Status::kFault;
+  const Finger2R<float>& f = controller_.kinematics();
+  if (is_finite(trigger.then.x_d) && trigger.then.x_d.norm() > f.l1() + f.l2())
+    return Status::kUnreachable;
+  const Status s = controller_.arm_trigger(trigger);
+  return s != Status::kOk ? s : accepted();
+}
+
+Status FingerApp::disarm_trigger() {
+  controller_.disarm_trigger();
+  return accepted();
+}
+
+Status FingerApp::clear_faults() {
+  controller_.clear_faults();
+  fw_faults_ = 0;
+  return accepted();
+}
+
+Status FingerApp::trajectory_append(const TrajectorySegment<float>& segment) {
+  const Status s = trajectory_.append(segment);
+  return s != Status::kOk ? s : accepted();
+}
+
+Status FingerApp::trajectory_start(const TrajectoryGains& gains, bool loop) {
+  if (motion_blocked()) return Status::kFault;
+  CartesianImpedanceCommand<float> c;
+  c.x_d = controller_.state().x;
+  c.stiffness = gains.stiffness;
+  c.damping = gains.damping;
+  c.force_limit = gains.force_limit;
+  Status s = c.check();
+  if (s == Status::kOk) s = trajectory_.start(controller_.state().x, loop);
+  if (s != Status::kOk) return s;
+  trajectory_gains_ = gains;
+  controller_.set_cartesian_impedance(c);  // checked above: cannot fail
+  safe_state_ = false;
+  return accepted();
+}
+
+Status FingerApp::trajectory_clear() {
+  trajectory_.clear();
+  return accepted();
+}
+
+Status FingerApp::get_param(std::uint16_t reg, float* value) const {
+  std::size_t count = 0;
+  const ConfigField<float>* fields = config_fields<float>(&count);
+  if (reg >= count) return Status::kUnknownField;
+  HandConfig<float> cfg = controller_.config();
+  *value = fields[reg].ref(cfg);
+  return Status::kOk;
+}
+
+Status FingerApp::set_param(std::uint16_t reg, float* value) {
+  std::size_t count = 0;
+  const ConfigField<float>* fields = config_fields<float>(&count);
+  if (reg >= count) return Status::kUnknownField;
+  if (controller_.state().mode != ControlMode::kIdle || trajectory_.running())
+    return Status::kWrongMode;
+  HandConfig<float> cfg = controller_.config();
+  fields[reg].ref(cfg) = *value;
+  const Status s = reconfigure(cfg);  // validates the whole description; no change on error
+  if (s != Status::kOk) return s;
+  *value = fields[reg].ref(cfg);
+  return accepted();
+}
+
+Status FingerApp::set_telemetry_rate(float hz) {
+  if (!std::isfinite(hz)) return Status::kNotFinite;
+  if (hz < 0.0f) return Status::kNegative;
+  if (hz > controller_.config().control.impedance_rate) return Status::kOutOfRange;
+  telemetry_rate_ = hz;
+  update_telemetry_divider();
+  return accepted();
+}
+
+void FingerApp::update_telemetry_divider() {
+  telemetry_count_ = 0;
+  if (telemetry_rate_ <= 0.0f) {
+    telemetry_divider_ = 0;
+    return;
+  }
+  // Rounded to the nearest whole number of impedance ticks (at least one).
+  const float d = std::nearbyint(controller_.config().control.impedance_rate / telemetry_rate_);
+  telemetry_divider_ = d < 1.0f ? 1u : (d > 1e6f ? 1000000u : static_cast<std::uint32_t>(d));
+}
+
+// ---- Ticks -------------------------------------------------------------------------------
 
 void FingerApp::foc_tick() {
   if (hal_ == nullptr) return;
@@ -71,7 +212,10 @@ void FingerApp::foc_tick() {
   last_raw_[1] = sensors.encoder_raw[1];
   const bool impedance_tick = controller_.state().ticks % controller_.foc_ratio() == 0;
   if (impedance_tick && trajectory_.running()) {
-    CartesianImpedanceCommand<float> c = trajectory_gains_;
+    CartesianImpedanceCommand<float> c = controller_.cartesian_command();
+    c.stiffness = trajectory_gains_.stiffness;
+    c.damping = trajectory_gains_.damping;
+    c.force_limit = trajectory_gains_.force_limit;
     c.x_d = trajectory_.sample(controller_.impedance_period());
     controller_.set_cartesian_impedance(c);  // checked at start: cannot fail
   }
@@ -86,11 +230,10 @@ void FingerApp::impedance_tick_checks() {
   const HandConfig<float>& cfg = controller_.config();
   const bool active = st.mode != ControlMode::kIdle || trajectory_.running();
   if (active && !safe_state_) {
-    const std::uint32_t now = hal_->micros();
-    const float silent = static_cast<float>(now - last_rx_us_) * 1e-6f;
+    const float silent = static_cast<float>(hal_->micros() - last_rx_us_) * 1e-6f;
     if (silent > cfg.control.watchdog_timeout) {
       ++counters_.watchdog_trips;
-      enter_safe_state(p::kFwFaultWatchdog);
+      enter_safe_state(kFwFaultWatchdog);
     }
   }
   if (st.mode != ControlMode::kIdle && !safe_state_) {
@@ -99,15 +242,54 @@ void FingerApp::impedance_tick_checks() {
         st.theta[0] > cfg.finger.theta1_max + kJointLimitMargin ||
         st.theta[1] < cfg.finger.theta2_min - kJointLimitMargin ||
         st.theta[1] > cfg.finger.theta2_max + kJointLimitMargin;
-    if (outside) enter_safe_state(p::kFwFaultJointLimit);
+    if (outside) enter_safe_state(kFwFaultJointLimit);
   }
+  publish_report();
   if (telemetry_divider_ != 0 && ++telemetry_count_ >= telemetry_divider_) {
     // Snapshot now, queue in poll() after the replies of this period: a reply never waits
-    // behind the telemetry frame of its own period (0.77 ms at 921600 baud).
+    // behind the telemetry frame of its own period (0.6 ms at 921600 baud).
     telemetry_count_ = 0;
     fill_telemetry(&pending_telemetry_);
     telemetry_due_ = true;
   }
+}
+
+void FingerApp::publish_report() {
+  const FingerControlState<float>& st = controller_.state();
+  FingerReport& r = report_;
+  r.time_us = hal_->micros();
+  r.tick = st.impedance_ticks;
+  r.mode = st.mode;
+  r.faults = faults();
+  std::uint8_t flags = 0;
+  if (st.special_case_active) flags |= kReportSpecialCase;
+  if (st.force_limited) flags |= kReportForceLimited;
+  if (st.current_limited) flags |= kReportCurrentLimited;
+  if (st.trigger_armed) flags |= kReportTriggerArmed;
+  if (st.trigger_fired) flags |= kReportTriggerFired;
+  if (trajectory_.running()) flags |= kReportTrajectory;
+  if (safe_state_) flags |= kReportSafeState;
+  r.flags = flags;
+  r.q = st.q;
+  r.q_dot = st.q_dot;
+  r.theta = st.theta;
+  r.theta_dot = st.theta_dot;
+  r.x = st.x;
+  r.x_dot = st.x_dot;
+  r.i_q = st.i_q;
+  r.i_d = st.i_d;
+  r.iq_ref = st.iq_ref;
+  r.u_q = st.u_q;
+  r.u_d = st.u_d;
+  r.tau_joint_desired = st.tau_joint_desired;
+  r.tau_joint = st.tau_joint;
+  r.tau_motor = st.tau_motor;
+  r.temperature = st.temperature;
+  r.force = st.force;
+  r.force_command = st.force_command;
+  const Vec2<float> none(kNaN, kNaN);
+  r.x_desired = st.mode == ControlMode::kCartesian ? controller_.cartesian_command().x_d : none;
+  r.theta_desired = st.mode == ControlMode::kJoint ? controller_.joint_command().theta_d : none;
 }
 
 void FingerApp::enter_safe_state(std::uint8_t fault) {
@@ -138,6 +320,15 @@ void FingerApp::poll() {
   flush();
 }
 
+void FingerApp::fill_telemetry(p::Telemetry* t) const {
+  p::telemetry_from_report(report_, ack_seq_, t);
+  t->rx_ok = static_cast<std::uint16_t>(counters_.rx_ok);
+  t->rx_bad = static_cast<std::uint16_t>(counters_.rx_bad_crc + counters_.rx_bad_frame +
+                                         counters_.rx_bad_payload);
+}
+
+// ---- The protocol server ------------------------------------------------------------------
+
 void FingerApp::receive(const std::uint8_t* data, std::size_t n) {
   p::Frame frame;
   Status err = Status::kOk;
@@ -156,6 +347,49 @@ void FingerApp::receive(const std::uint8_t* data, std::size_t n) {
         break;
     }
   }
+}
+
+//! A row of the dispatch table: the message type, the payload length it must have (-1: the
+//! handler checks), whether it needs a session (a served Hello), and the handler.
+struct FingerApp::Handler {
+  p::MsgType type;
+  int length;
+  bool needs_session;
+  void (FingerApp::*serve)(const p::Frame&);
+};
+
+namespace {
+using T = p::MsgType;
+constexpr int kAny = -1;
+}  // namespace
+
+void FingerApp::handle_frame(const p::Frame& frame) {
+  static constexpr Handler kTable[] = {
+      {T::kHello, static_cast<int>(p::kHelloSize), false, &FingerApp::on_hello},
+      {T::kPing, kAny, false, &FingerApp::on_ping},
+      {T::kSetIdle, 0, true, &FingerApp::on_set_idle},
+      {T::kJointImpedance, static_cast<int>(p::kJointSize), true, &FingerApp::on_joint},
+      {T::kCartesianImpedance, static_cast<int>(p::kCartesianSize), true,
+       &FingerApp::on_cartesian},
+      {T::kArmTrigger, static_cast<int>(p::kArmTriggerSize), true, &FingerApp::on_arm_trigger},
+      {T::kDisarmTrigger, 0, true, &FingerApp::on_disarm_trigger},
+      {T::kClearFaults, 0, true, &FingerApp::on_clear_faults},
+      {T::kSetTelemetry, static_cast<int>(p::kSetTelemetrySize), true,
+       &FingerApp::on_set_telemetry},
+      {T::kGetParam, static_cast<int>(p::kGetParamSize), true, &FingerApp::on_param},
+      {T::kSetParam, static_cast<int>(p::kParamSize), true, &FingerApp::on_param},
+      {T::kTrajAppend, static_cast<int>(p::kSegmentSize), true, &FingerApp::on_traj_append},
+      {T::kTrajStart, static_cast<int>(p::kTrajStartSize), true, &FingerApp::on_traj_start},
+      {T::kTrajClear, 0, true, &FingerApp::on_traj_clear},
+  };
+  for (const Handler& h : kTable) {
+    if (h.type != frame.type) continue;
+    if (h.length != kAny && frame.length != h.length) return error(frame, Status::kBadFrame);
+    if (h.needs_session && !handshaken_) return error(frame, Status::kWrongMode);
+    heartbeat();  // any well-formed frame of a session shows the host is alive
+    return (this->*h.serve)(frame);
+  }
+  error(frame, Status::kBadFrame);  // unknown type (or a device -> host type)
 }
 
 void FingerApp::reply(p::MsgType type, std::uint16_t seq, const std::uint8_t* payload,
@@ -185,20 +419,20 @@ void FingerApp::reply_msg(p::MsgType type, std::uint16_t seq, const Msg& msg) {
   if (w.ok()) reply(type, seq, payload, w.size());
 }
 
-void FingerApp::ack(const p::Frame& frame, Status s, std::uint8_t detail) {
+// A command's answer: Ack with the status (ok or the refusal). Only an applied command moves
+// ack_seq.
+void FingerApp::ack(const p::Frame& frame, Status s) {
   p::AckMsg a;
   a.command = static_cast<std::uint8_t>(frame.type);
   a.status = static_cast<std::uint8_t>(s);
-  a.detail = detail;
-  if (s == Status::kOk) {
+  if (s == Status::kOk)
     ack_seq_ = frame.seq;
-    ++counters_.commands_applied;
-  } else {
+  else
     ++counters_.rx_rejected;
-  }
   reply_msg(p::MsgType::kAck, frame.seq, a);
 }
 
+// A frame that could not be served at all (bad length, unknown type, no session, version).
 void FingerApp::error(const p::Frame& frame, Status s, std::uint8_t detail) {
   p::AckMsg a;
   a.command = static_cast<std::uint8_t>(frame.type);
@@ -211,217 +445,113 @@ void FingerApp::error(const p::Frame& frame, Status s, std::uint8_t detail) {
   reply_msg(p::MsgType::kError, frame.seq, a);
 }
 
-void FingerApp::handle_frame(const p::Frame& frame) {
-  using T = p::MsgType;
-  const bool motion_blocked =
-      fw_faults_ != 0 || controller_.state().faults != kFaultNone;
-  switch (frame.type) {
-    case T::kHello: {
-      p::Hello h;
-      if (!p::unpack(frame, &h)) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      if (h.protocol_version != p::kProtocolVersion) {
-        handshaken_ = false;
-        return error(frame, Status::kVersionMismatch);
-      }
-      session_id_ = h.session_id;
-      handshaken_ = true;
-      p::HelloReply r;
-      r.firmware_version = kFirmwareVersion;
-      r.finger_id = finger_id_;
-      r.session_id = session_id_;
-      std::size_t count = 0;
-      config_fields<float>(&count);
-      r.register_count = static_cast<std::uint16_t>(count);
-      r.impedance_rate = controller_.config().control.impedance_rate;
-      return reply_msg(T::kHelloReply, frame.seq, r);
-    }
-    case T::kPing:
-      if (frame.length > 16) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      return reply(T::kPong, frame.seq, frame.payload, frame.length);
-    default: break;
+void FingerApp::on_hello(const p::Frame& frame) {
+  p::Hello h;
+  if (!p::unpack(frame, &h)) return error(frame, Status::kBadFrame);
+  heartbeat();
+  if (h.protocol_version != p::kProtocolVersion) {
+    handshaken_ = false;
+    return error(frame, Status::kVersionMismatch);
   }
-  // Everything below needs a session (a client that skipped the handshake is refused).
-  const bool known = frame.type == T::kSetIdle || frame.type == T::kJointImpedance ||
-                     frame.type == T::kCartesianImpedance || frame.type == T::kArmTrigger ||
-                     frame.type == T::kDisarmTrigger || frame.type == T::kClearFaults ||
-                     frame.type == T::kSetTelemetry || frame.type == T::kGetParam ||
-                     frame.type == T::kSetParam || frame.type == T::kTrajAppend ||
-                     frame.type == T::kTrajStart || frame.type == T::kTrajClear;
-  if (!known) return error(frame, Status::kBadFrame);
-  if (!handshaken_) return error(frame, Status::kWrongMode);
-  const auto empty_ok = [&]() { return frame.length == 0; };
-
-  switch (frame.type) {
-    case T::kSetIdle:
-      if (!empty_ok()) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      trajectory_.stop();
-      controller_.set_idle();
-      safe_state_ = false;  // idle is safer than the damping state
-      return ack(frame, Status::kOk);
-    case T::kJointImpedance: {
-      p::JointImpedanceMsg m;
-      if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      if (motion_blocked) return ack(frame, Status::kFault);
-      JointImpedanceCommand<float> c;
-      c.theta_d = vec(m.theta_d);
-      c.stiffness = vec(m.stiffness);
-      c.damping = vec(m.damping);
-      const Status s = controller_.set_joint_impedance(c);
-      if (s == Status::kOk) {
-        trajectory_.stop();
-        safe_state_ = false;
-      }
-      return ack(frame, s);
-    }
-    case T::kCartesianImpedance: {
-      p::CartesianImpedanceMsg m;
-      if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      if (motion_blocked) return ack(frame, Status::kFault);
-      const Status s = controller_.set_cartesian_impedance(cartesian_from(m));
-      if (s == Status::kOk) {
-        trajectory_.stop();
-        safe_state_ = false;
-      }
-      return ack(frame, s);
-    }
-    case T::kArmTrigger: {
-      p::ArmTriggerMsg m;
-      if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      if (motion_blocked) return ack(frame, Status::kFault);
-      StiffnessTrigger<float> t;
-      t.displacement = m.displacement;
-      t.then = cartesian_from(m.then);
-      return ack(frame, controller_.arm_trigger(t));
-    }
-    case T::kDisarmTrigger:
-      if (!empty_ok()) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      controller_.disarm_trigger();
-      return ack(frame, Status::kOk);
-    case T::kClearFaults:
-      if (!empty_ok()) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      controller_.clear_faults();
-      fw_faults_ = 0;
-      return ack(frame, Status::kOk);
-    case T::kSetTelemetry: {
-      p::SetTelemetryMsg m;
-      if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      const float rate = controller_.config().control.impedance_rate;
-      if (!std::isfinite(m.rate_hz)) return ack(frame, Status::kNotFinite);
-      if (m.rate_hz < 0.0f) return ack(frame, Status::kNegative);
-      if (m.rate_hz > rate) return ack(frame, Status::kOutOfRange);
-      if (m.rate_hz == 0.0f) {
-        telemetry_divider_ = 0;
-      } else {
-        const float d = std::nearbyint(rate / m.rate_hz);
-        telemetry_divider_ = d < 1.0f ? 1u : (d > 1e6f ? 1000000u : static_cast<std::uint32_t>(d));
-      }
-      telemetry_count_ = 0;
-      return ack(frame, Status::kOk);
-    }
-    case T::kGetParam:
-    case T::kSetParam: {
-      const bool set = frame.type == T::kSetParam;
-      p::ParamMsg m;
-      p::Reader r(frame.payload, frame.length);
-      if (!m.decode(r, set) || !r.done()) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      std::size_t count = 0;
-      const ConfigField<float>* fields = config_fields<float>(&count);
-      if (m.reg >= count)
-        return error(frame, Status::kUnknownField, static_cast<std::uint8_t>(m.reg & 0xFF));
-      HandConfig<float> cfg = controller_.config();
-      if (set) {
-        if (controller_.state().mode != ControlMode::kIdle || trajectory_.running())
-          return error(frame, Status::kWrongMode, static_cast<std::uint8_t>(m.reg));
-        fields[m.reg].ref(cfg) = m.value;
-        const Status s = reconfigure(cfg);  // validates the whole config; no change on error
-        if (s != Status::kOk) return error(frame, s, static_cast<std::uint8_t>(m.reg));
-        ++counters_.commands_applied;
-        ack_seq_ = frame.seq;
-      }
-      m.value = fields[m.reg].ref(cfg);
-      std::uint8_t payload[p::kParamSize];
-      p::Writer w(payload, sizeof(payload));
-      m.encode(w, true);
-      return reply(T::kParamValue, frame.seq, payload, w.size());
-    }
-    case T::kTrajAppend: {
-      p::TrajSegmentMsg m;
-      if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      TrajectorySegment<float> seg;
-      seg.kind = static_cast<TrajectorySegmentKind>(m.kind);
-      seg.duration = m.duration;
-      seg.point = vec(m.point);
-      seg.radius = m.radius;
-      seg.angle0 = m.angle0;
-      seg.angle1 = m.angle1;
-      return ack(frame, trajectory_.append(seg));
-    }
-    case T::kTrajStart: {
-      p::TrajStartMsg m;
-      if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      if (motion_blocked) return ack(frame, Status::kFault);
-      if (m.loop > 1) return ack(frame, Status::kOutOfRange);
-      CartesianImpedanceCommand<float> c;
-      c.x_d = controller_.state().x;
-      c.stiffness = vec(m.stiffness);
-      c.damping = vec(m.damping);
-      c.force_limit = vec(m.force_limit);
-      Status s = c.check();
-      if (s == Status::kOk) s = trajectory_.start(controller_.state().x, m.loop == 1);
-      if (s == Status::kOk) {
-        trajectory_gains_ = c;
-        controller_.set_cartesian_impedance(c);
-        safe_state_ = false;
-      }
-      return ack(frame, s);
-    }
-    case T::kTrajClear:
-      if (!empty_ok()) return error(frame, Status::kBadFrame);
-      last_rx_us_ = hal_->micros();
-      trajectory_.clear();
-      return ack(frame, Status::kOk);
-    default: return error(frame, Status::kBadFrame);
-  }
+  session_id_ = h.session_id;
+  handshaken_ = true;
+  p::HelloReply r;
+  r.firmware_version = kFirmwareVersion;
+  r.finger_id = finger_id_;
+  r.session_id = session_id_;
+  std::size_t count = 0;
+  config_fields<float>(&count);
+  r.register_count = static_cast<std::uint16_t>(count);
+  r.impedance_rate = controller_.config().control.impedance_rate;
+  reply_msg(T::kHelloReply, frame.seq, r);
 }
 
-void FingerApp::fill_telemetry(p::Telemetry* t) const {
-  const FingerControlState<float>& st = controller_.state();
-  t->time_us = hal_ != nullptr ? hal_->micros() : 0u;
-  t->ack_seq = ack_seq_;
-  put(st.q, t->q);
-  put(st.q_dot, t->q_dot);
-  put(st.theta, t->theta);
-  put(st.x, t->x);
-  put(st.i_q, t->i_q);
-  put(st.i_d, t->i_d);
-  put(st.tau_joint, t->tau_joint);
-  put(st.tau_motor, t->tau_motor);
-  put(st.temperature, t->temperature);
-  t->faults = static_cast<std::uint8_t>((st.faults & 0x0Fu) | fw_faults_);
-  std::uint8_t flags = static_cast<std::uint8_t>(static_cast<std::uint8_t>(st.mode) & 0x03u);
-  if (st.special_case_active) flags |= p::kFlagSpecialCase;
-  if (st.force_limited) flags |= p::kFlagForceLimited;
-  if (st.current_limited) flags |= p::kFlagCurrentLimited;
-  if (st.trigger_armed) flags |= p::kFlagTriggerArmed;
-  if (st.trigger_fired) flags |= p::kFlagTriggerFired;
-  if (trajectory_.running()) flags |= p::kFlagTrajectory;
-  t->flags = flags;
-  t->rx_ok = static_cast<std::uint16_t>(counters_.rx_ok);
-  t->rx_bad = static_cast<std::uint16_t>(counters_.rx_bad_crc + counters_.rx_bad_frame +
-                                         counters_.rx_bad_payload);
+void FingerApp::on_ping(const p::Frame& frame) {
+  if (frame.length > 16) return error(frame, Status::kBadFrame);
+  heartbeat();
+  reply(T::kPong, frame.seq, frame.payload, frame.length);
 }
+
+void FingerApp::on_set_idle(const p::Frame& f) { ack(f, set_idle()); }
+
+void FingerApp::on_joint(const p::Frame& frame) {
+  p::JointImpedanceMsg m;
+  if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  JointImpedanceCommand<float> c;
+  c.theta_d = vec(m.theta_d);
+  c.stiffness = vec(m.stiffness);
+  c.damping = vec(m.damping);
+  ack(frame, set_joint_impedance(c));
+}
+
+void FingerApp::on_cartesian(const p::Frame& frame) {
+  p::CartesianImpedanceMsg m;
+  if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  ack(frame, set_cartesian_impedance(cartesian_from(m)));
+}
+
+void FingerApp::on_arm_trigger(const p::Frame& frame) {
+  p::ArmTriggerMsg m;
+  if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  StiffnessTrigger<float> t;
+  t.displacement = m.displacement;
+  t.then = cartesian_from(m.then);
+  ack(frame, arm_trigger(t));
+}
+
+void FingerApp::on_disarm_trigger(const p::Frame& f) { ack(f, disarm_trigger()); }
+
+void FingerApp::on_clear_faults(const p::Frame& f) { ack(f, clear_faults()); }
+
+void FingerApp::on_set_telemetry(const p::Frame& frame) {
+  p::SetTelemetryMsg m;
+  if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  ack(frame, set_telemetry_rate(m.rate_hz));
+}
+
+// GetParam and SetParam answer with ParamValue (the value the device holds) or, when refused,
+// with an Error naming the register's low byte in `detail`.
+void FingerApp::on_param(const p::Frame& frame) {
+  const bool set = frame.type == T::kSetParam;
+  p::ParamMsg m;
+  p::Reader r(frame.payload, frame.length);
+  if (!m.decode(r, set) || !r.done()) return error(frame, Status::kBadFrame);
+  heartbeat();
+  const auto detail = static_cast<std::uint8_t>(m.reg & 0xFF);
+  const Status s = set ? set_param(m.reg, &m.value) : get_param(m.reg, &m.value);
+  if (s != Status::kOk) return error(frame, s, detail);
+  if (set) ack_seq_ = frame.seq;
+  std::uint8_t payload[p::kParamSize];
+  p::Writer w(payload, sizeof(payload));
+  m.encode(w, true);
+  reply(T::kParamValue, frame.seq, payload, w.size());
+}
+
+void FingerApp::on_traj_append(const p::Frame& frame) {
+  p::TrajSegmentMsg m;
+  if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  TrajectorySegment<float> seg;
+  seg.kind = static_cast<TrajectorySegmentKind>(m.kind);
+  seg.duration = m.duration;
+  seg.point = vec(m.point);
+  seg.radius = m.radius;
+  seg.angle0 = m.angle0;
+  seg.angle1 = m.angle1;
+  ack(frame, trajectory_append(seg));
+}
+
+void FingerApp::on_traj_start(const p::Frame& frame) {
+  p::TrajStartMsg m;
+  if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  if (m.loop > 1) return ack(frame, Status::kOutOfRange);
+  TrajectoryGains g;
+  g.stiffness = vec(m.stiffness);
+  g.damping = vec(m.damping);
+  g.force_limit = vec(m.force_limit);
+  ack(frame, trajectory_start(g, m.loop == 1));
+}
+
+void FingerApp::on_traj_clear(const p::Frame& f) { ack(f, trajectory_clear()); }
 
 void FingerApp::send_telemetry() {
   const std::uint32_t dropped = counters_.tx_dropped;

@@ -1,34 +1,41 @@
 #pragma once
-//! The finger firmware: one FingerApp per ESP32 (one finger, two motors).
+//! The finger firmware application: one FingerApp per ESP32 (one finger, two motors). It is the
+//! unit every backend drives -- the ESP32 over its HAL and the serial protocol, the virtual hand
+//! over the simulated plant behind a pseudo-terminal, the simulated hand and the MuJoCo world
+//! over a plant/world HAL with commands passed in directly (no bytes). Mode, commands, the
+//! trajectory ring, the trigger, limits, faults, the watchdog and the tick periods live here
+//! and only here; after each impedance tick it publishes one FingerReport (qdd/report.hpp).
 //!
-//! Scheduling: the caller runs foc_tick() at the FOC rate (impedance_rate x foc_ratio, 5 kHz by
-//! default: a timer interrupt on the ESP32, the plant's clock on the host) and poll() as often as
-//! it can (main loop); every real-time loop closes here, the link carries only commands and
-//! telemetry (docs/protocol.md).
+//! Scheduling: the caller runs foc_tick() every foc_period() (a timer interrupt on the ESP32,
+//! the plant's clock on the host) and poll() as often as it can; both periods follow the
+//! configuration, so a SetParam of control.impedance_rate changes them at once (the caller
+//! reads foc_period() before each tick).
 //!
-//! Safety (documented safe state = joint impedance with zero stiffness and damping
-//! control.safe_damping, trajectory stopped, trigger disarmed):
-//!  - watchdog: no valid frame for control.watchdog_timeout while not idle -> safe state and
-//!    kFwFaultWatchdog latched;
+//! Safety (safe state = joint impedance with zero stiffness and damping control.safe_damping,
+//! trajectory stopped, trigger disarmed):
+//!  - watchdog: no command or heartbeat() for control.watchdog_timeout while not idle -> safe
+//!    state and kFwFaultWatchdog latched;
 //!  - joint limits: a joint beyond its limit by more than kJointLimitMargin while not idle ->
 //!    safe state and kFwFaultJointLimit latched;
 //!  - current limit (motor.max_current) and thermal protection (motor.max_temperature) run in the
 //!    FingerController; its faults zero the currents;
-//!  - latched faults refuse every motion command (Ack status kFault) until kClearFaults.
+//!  - latched faults refuse every motion command (kFault) until clear_faults().
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "hal.hpp"
 #include "qdd/controller.hpp"
 #include "qdd/protocol.hpp"
+#include "qdd/report.hpp"
 #include "qdd/trajectory.hpp"
 
 namespace qdd::firmware {
 
-constexpr std::uint32_t kFirmwareVersion = (0u << 16) | (1u << 8) | 0u;  //!< 0.1.0
-constexpr float kJointLimitMargin = 0.15f;  //!< rad beyond a joint limit that trips the fault
+constexpr std::uint32_t kFirmwareVersion = (0u << 16) | (2u << 8) | 0u;  //!< 0.2.0
 constexpr std::size_t kTxBufferSize = 1024;  //!< bytes queued for the link (about 11 ms)
+constexpr std::size_t kTrajectoryCapacity = 8;  //!< segments in the ring
 
 //! Link and safety counters (also reported, wrapped to 16 bits, in telemetry).
 struct AppCounters {
@@ -37,15 +44,24 @@ struct AppCounters {
   std::uint32_t rx_bad_frame = 0;      //!< COBS errors, overlong or short frames
   std::uint32_t rx_bad_payload = 0;    //!< good CRC but unknown type or wrong payload length
   std::uint32_t rx_rejected = 0;       //!< well-formed commands refused (validation, mode, fault)
-  std::uint32_t commands_applied = 0;  //!< commands that changed the controller
+  std::uint32_t commands_applied = 0;  //!< commands that changed the application's state
   std::uint32_t tx_dropped = 0;        //!< outgoing frames dropped because the link was full
   std::uint32_t telemetry_sent = 0;    //!< telemetry frames queued
   std::uint32_t watchdog_trips = 0;    //!< times the watchdog fired
 };
 
+//! Gains a trajectory runs with (the setpoint comes from the ring).
+struct TrajectoryGains {
+  Vec2<float> stiffness{0.0f, 0.0f};    //!< N/m
+  Vec2<float> damping{0.0f, 0.0f};      //!< N s/m
+  Vec2<float> force_limit{std::numeric_limits<float>::infinity(),
+                          std::numeric_limits<float>::infinity()};  //!< N (inf = none)
+};
+
 class FingerApp {
  public:
   //! Configures the controller (float) and resets everything. kOk or the config's error.
+  //! hal may have no serial port (serial_read returns 0) for a direct backend.
   Status init(Hal* hal, const HandConfig<float>& config, std::uint8_t finger_id);
   //! Encoder calibration (homing pose on the hand, the truth in simulation).
   void set_encoder_reference(const std::uint32_t raw[2], const Vec2<float>& q);
@@ -54,27 +70,66 @@ class FingerApp {
     return controller_.set_electrical_offset(m, offset_rad, direction);
   }
 
+  // ---- Commands: the one semantics. The protocol server decodes a frame and calls one of
+  // these; a direct backend calls them itself. Each validates everything first and changes
+  // nothing on error; each accepted command also feeds the watchdog. ----------------------
+  Status set_idle();  //!< zero current (also leaves the safe state)
+  Status set_joint_impedance(const JointImpedanceCommand<float>& cmd);  //!< joint mode
+  //! Cartesian mode; kUnreachable when |x_d| > l1 + l2 (no pose puts the tip there: the
+  //! spring would only stretch the finger straight into its singular pose).
+  Status set_cartesian_impedance(const CartesianImpedanceCommand<float>& cmd);
+  Status arm_trigger(const StiffnessTrigger<float>& trigger);  //!< smack-and-snatch trigger
+  Status disarm_trigger();  //!< disarms a waiting trigger
+  Status clear_faults();    //!< clears controller and firmware faults (mode stays)
+  Status trajectory_append(const TrajectorySegment<float>& segment);  //!< ring not running
+  //! Starts the ring from the fingertip's position with these gains (Cartesian mode).
+  Status trajectory_start(const TrajectoryGains& gains, bool loop);
+  Status trajectory_clear();  //!< stops and empties the ring (the last setpoint stays)
+  //! Reads register reg (index into config_fields<float>()).
+  Status get_param(std::uint16_t reg, float* value) const;
+  //! Writes register reg: idle only (kWrongMode otherwise), validated with the whole
+  //! description (kUnknownField, or the field's rule). *value is what the device holds.
+  Status set_param(std::uint16_t reg, float* value);
+  //! Telemetry rate (Hz, 0 = off; at most the impedance rate): the stream runs every
+  //! round(impedance_rate / hz) impedance ticks, recomputed when the rate changes.
+  Status set_telemetry_rate(float hz);
+  //! Feeds the watchdog without a command (the host's heartbeat).
+  void heartbeat();
+
+  // ---- Ticks ----------------------------------------------------------------------------
   //! One FOC period: sensors -> controller -> duties; every foc_ratio-th tick also samples the
-  //! trajectory, runs the watchdog and limit checks, and snapshots telemetry when due (queued
-  //! by the next poll(), after that period's replies).
+  //! trajectory, runs the watchdog and limit checks, publishes the report, and snapshots
+  //! telemetry when due (queued by the next poll(), after that period's replies).
   void foc_tick();
   //! Reads whatever the HAL has received and serves complete frames; flushes queued output.
   void poll();
   //! Serves raw received bytes directly (tests and the fuzzer).
   void receive(const std::uint8_t* data, std::size_t n);
 
+  // ---- What it shows ----------------------------------------------------------------------
+  const FingerReport& report() const { return report_; }  //!< after the latest impedance tick
+  float foc_period() const { return controller_.foc_period(); }  //!< s, from the config
+  float impedance_period() const { return controller_.impedance_period(); }  //!< s
+  std::uint32_t foc_ratio() const { return controller_.foc_ratio(); }  //!< FOC ticks per tick
   const FingerController<float>& controller() const { return controller_; }  //!< control stack
+  const HandConfig<float>& config() const { return controller_.config(); }  //!< in use
   const AppCounters& counters() const { return counters_; }                   //!< link counters
   std::uint8_t firmware_faults() const { return fw_faults_; }   //!< FirmwareFaultBits latched
+  //! Every latched fault: controller FaultBits | FirmwareFaultBits.
+  std::uint8_t faults() const;
   bool in_safe_state() const { return safe_state_; }            //!< damping-only after a trip
   bool handshaken() const { return handshaken_; }               //!< a valid Hello was served
   std::uint32_t session_id() const { return session_id_; }      //!< from the last Hello
   std::uint32_t telemetry_divider() const { return telemetry_divider_; }  //!< 0 = off
-  const TrajectoryPlayer<float>& trajectory() const { return trajectory_; }  //!< the ring
+  const TrajectoryPlayer<float, kTrajectoryCapacity>& trajectory() const { return trajectory_; }
+  std::uint16_t ack_seq() const { return ack_seq_; }  //!< seq of the last command applied
   //! Bytes queued for sending but not yet accepted by the HAL.
   std::size_t tx_pending() const { return tx_used_; }
-  //! Fills a telemetry message from the current state (what the next frame would carry).
+  //! Fills a telemetry message from the latest report (what the next frame would carry).
   void fill_telemetry(protocol::Telemetry* t) const;
+
+  //! One protocol message handler (the server's dispatch table, finger_app.cpp).
+  struct Handler;
 
  private:
   void handle_frame(const protocol::Frame& frame);
@@ -82,18 +137,38 @@ class FingerApp {
              std::size_t n);
   template <class Msg>
   void reply_msg(protocol::MsgType type, std::uint16_t seq, const Msg& msg);
-  void ack(const protocol::Frame& frame, Status s, std::uint8_t detail = 0);
+  void ack(const protocol::Frame& frame, Status s);
   void error(const protocol::Frame& frame, Status s, std::uint8_t detail = 0);
+  bool motion_blocked() const { return faults() != 0; }
+  Status accepted();  // bookkeeping of an applied command
   void enter_safe_state(std::uint8_t fault);
   void impedance_tick_checks();
+  void publish_report();
   void send_telemetry();
   void flush();
   Status reconfigure(const HandConfig<float>& config);
+  void update_telemetry_divider();
+
+  // Protocol handlers (one per message type; see the table in finger_app.cpp).
+  void on_hello(const protocol::Frame& f);
+  void on_ping(const protocol::Frame& f);
+  void on_set_idle(const protocol::Frame& f);
+  void on_joint(const protocol::Frame& f);
+  void on_cartesian(const protocol::Frame& f);
+  void on_arm_trigger(const protocol::Frame& f);
+  void on_disarm_trigger(const protocol::Frame& f);
+  void on_clear_faults(const protocol::Frame& f);
+  void on_set_telemetry(const protocol::Frame& f);
+  void on_param(const protocol::Frame& f);
+  void on_traj_append(const protocol::Frame& f);
+  void on_traj_start(const protocol::Frame& f);
+  void on_traj_clear(const protocol::Frame& f);
 
   Hal* hal_ = nullptr;
   FingerController<float> controller_{};
-  TrajectoryPlayer<float> trajectory_{};
-  CartesianImpedanceCommand<float> trajectory_gains_{};
+  TrajectoryPlayer<float, kTrajectoryCapacity> trajectory_{};
+  TrajectoryGains trajectory_gains_{};
+  FingerReport report_{};
   protocol::FrameReader reader_{};
   AppCounters counters_{};
   std::uint8_t tx_[kTxBufferSize]{};
@@ -101,6 +176,7 @@ class FingerApp {
   std::uint32_t last_raw_[2] = {0, 0};
   std::uint32_t last_rx_us_ = 0;
   std::uint32_t session_id_ = 0;
+  float telemetry_rate_ = 0.0f;  // requested (Hz)
   std::uint32_t telemetry_divider_ = 0;
   std::uint32_t telemetry_count_ = 0;
   protocol::Telemetry pending_telemetry_{};  // snapshot taken at the impedance tick

@@ -238,7 +238,7 @@ TEST_F(FirmwareTest, WatchdogTripsToDampedSafeStateAndLatches) {
   run(0.9 * timeout);
   EXPECT_EQ(app.firmware_faults(), 0);
   run(0.2 * timeout + 0.002);
-  EXPECT_EQ(app.firmware_faults() & p::kFwFaultWatchdog, p::kFwFaultWatchdog);
+  EXPECT_EQ(app.firmware_faults() & qdd::kFwFaultWatchdog, qdd::kFwFaultWatchdog);
   EXPECT_TRUE(app.in_safe_state());
   const auto& cmd = app.controller().joint_command();
   EXPECT_EQ(cmd.stiffness[0], 0.0f);
@@ -392,12 +392,12 @@ TEST_F(FirmwareTest, JointBeyondItsLimitTripsTheSafeState) {
   send(wire(p::MsgType::kJointImpedance, 5, m));
   EXPECT_EQ(last_ack().status, 0);
   run(0.002);
-  EXPECT_EQ(app.firmware_faults() & p::kFwFaultJointLimit, p::kFwFaultJointLimit);
+  EXPECT_EQ(app.firmware_faults() & qdd::kFwFaultJointLimit, qdd::kFwFaultJointLimit);
   EXPECT_TRUE(app.in_safe_state());
   EXPECT_EQ(app.controller().joint_command().stiffness[0], 0.0f);
   p::Telemetry t;
   app.fill_telemetry(&t);
-  EXPECT_EQ(t.faults & p::kFwFaultJointLimit, p::kFwFaultJointLimit);
+  EXPECT_EQ(t.faults & qdd::kFwFaultJointLimit, qdd::kFwFaultJointLimit);
   send(wire(p::MsgType::kJointImpedance, 6, m));
   EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kFault));
 }

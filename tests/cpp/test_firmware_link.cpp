@@ -124,7 +124,7 @@ TEST(FirmwareLink, HandshakeCommandsAndTelemetryOverAPty) {
       << error;
   qdd::serial::TelemetrySample s;
   ASSERT_EQ(link.wait_ack_seq(seq, 0.5, &s), LinkStatus::kOk);
-  EXPECT_EQ(s.t.flags & 0x03, static_cast<int>(qdd::ControlMode::kJoint));
+  EXPECT_EQ(s.t.mode, static_cast<int>(qdd::ControlMode::kJoint));
   EXPECT_EQ(dev.mode(), qdd::ControlMode::kJoint);
 
   // A refused command comes back as kRefused with the device's status.

@@ -75,8 +75,9 @@ TEST(Protocol, TelemetryRoundTripWithinQuantisation) {
   t.ack_seq = 65535;
   t.q[0] = 12.5f; t.q[1] = -3.25f;
   t.q_dot[0] = 400.0f; t.q_dot[1] = -0.001f;
-  t.theta[0] = 1.2f; t.theta[1] = -0.4f;
-  t.x[0] = 0.031f; t.x[1] = 0.072f;
+  t.mode = 2;
+  t.desired[0] = 0.031f; t.desired[1] = 0.072f;
+  t.force_command[0] = 1.2345f; t.force_command[1] = -70.0f;  // beyond int16 range: saturates
   t.i_q[0] = 7.9994f; t.i_q[1] = -1.2f;
   t.i_d[0] = 0.0004f; t.i_d[1] = NAN;
   t.tau_joint[0] = 0.5f; t.tau_joint[1] = -9.0f;  // beyond int16 range: saturates
@@ -100,8 +101,7 @@ TEST(Protocol, TelemetryRoundTripWithinQuantisation) {
   for (int k = 0; k < 2; ++k) {
     EXPECT_EQ(u.q[k], t.q[k]);  // float32 travels exactly
     EXPECT_EQ(u.q_dot[k], t.q_dot[k]);
-    EXPECT_EQ(u.theta[k], t.theta[k]);
-    EXPECT_EQ(u.x[k], t.x[k]);
+    EXPECT_EQ(u.desired[k], t.desired[k]);
     EXPECT_NEAR(u.i_q[k], t.i_q[k], 0.5e-3);  // half a count
     EXPECT_NEAR(u.tau_motor[k], t.tau_motor[k], 0.5e-4);
     EXPECT_NEAR(u.temperature[k], t.temperature[k], 0.5e-2);
@@ -109,6 +109,9 @@ TEST(Protocol, TelemetryRoundTripWithinQuantisation) {
   EXPECT_NEAR(u.i_d[0], t.i_d[0], 0.5e-3);
   EXPECT_TRUE(std::isnan(u.i_d[1]));
   EXPECT_NEAR(u.tau_joint[1], -32767 * p::kTorqueScale, 1e-6);
+  EXPECT_NEAR(u.force_command[0], t.force_command[0], 0.5 * p::kForceScale);
+  EXPECT_NEAR(u.force_command[1], -32767 * p::kForceScale, 1e-5);
+  EXPECT_EQ(u.mode, 2);
   EXPECT_EQ(u.faults, t.faults);
   EXPECT_EQ(u.flags, t.flags);
   EXPECT_EQ(u.rx_ok, 7);

@@ -62,7 +62,11 @@ struct FingerControlState {
   Vec2<T> theta_dot{T(0), T(0)};   //!< joint velocities (rad/s)
   Vec2<T> x{T(0), T(0)};           //!< fingertip position, finger frame (m)
   Vec2<T> x_dot{T(0), T(0)};       //!< fingertip velocity (m/s)
-  Vec2<T> force{T(0), T(0)};       //!< commanded fingertip force (N), Cartesian mode
+  //! Fingertip force the applied joint torques stand for, J^-T tau_joint (N, finger frame):
+  //! what proprioception measures, in every mode; NaN at a singular pose.
+  Vec2<T> force{T(0), T(0)};
+  //! The Cartesian law's output after the force limit (N, finger frame); zero in other modes.
+  Vec2<T> force_command{T(0), T(0)};
   Vec2<T> tau_joint_desired{T(0), T(0)};  //!< impedance-law joint torques before limits (N m)
   Vec2<T> tau_joint{T(0), T(0)};   //!< joint torques after the motor limits (N m)
   Vec2<T> tau_motor{T(0), T(0)};   //!< motor torque references after limits (N m)
@@ -263,16 +267,16 @@ class FingerController {
     st.force_limited = false;
     Vec2<T> tau(T(0), T(0));
     switch (st.mode) {
-      case ControlMode::kIdle: st.force = Vec2<T>(T(0), T(0)); break;
+      case ControlMode::kIdle: st.force_command = Vec2<T>(T(0), T(0)); break;
       case ControlMode::kJoint:
         tau = joint_impedance_torque(joint_cmd_, st.theta, st.theta_dot);
-        st.force = Vec2<T>(T(0), T(0));
+        st.force_command = Vec2<T>(T(0), T(0));
         break;
       case ControlMode::kCartesian: {
         const CartesianOutput<T> out =
             cartesian_impedance_torque(finger_, cart_cmd_, special_, st.theta, st.theta_dot);
         tau = out.tau_joint;
-        st.force = out.force;
+        st.force_command = out.force;
         st.special_case_active = out.special_case_active;
         st.force_limited = out.force_limited;
         break;
@@ -292,6 +296,7 @@ class FingerController {
     st.tau_motor = tau_m;
     st.tau_joint = transmission_.joint_torques(tau_m);
     st.iq_ref = tau_m / kt_;
+    finger_.tip_force(st.theta, st.tau_joint, &st.force);  // NaN at a singular pose
     ++st.impedance_ticks;
   }
 

@@ -75,6 +75,23 @@ class Finger2R {
     return j;
   }
 
+  //! The fingertip force (N, finger frame) that joint torques tau (N m) stand for, F = J^-T tau
+  //! (proprioception: what the motors push with, statics of J^T F = tau). Returns kOutOfRange
+  //! and NaN near a singular pose, where |det J| = l1 l2 |sin theta2| < 1e-3 l1 l2 (theta2
+  //! within 1 mrad of 0 or pi): no finite force stands for a torque there.
+  Status tip_force(const Vec2<T>& theta, const Vec2<T>& tau, Vec2<T>* force) const {
+    const Mat2<T> j = jacobian(theta);
+    const T det = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
+    if (!(std::abs(det) > T(1e-3) * l1_ * l2_)) {
+      *force = Vec2<T>(std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::quiet_NaN());
+      return Status::kOutOfRange;
+    }
+    // J^T F = tau, solved by Cramer's rule on J^T = [[j00, j10], [j01, j11]].
+    *force = Vec2<T>((j(1, 1) * tau[0] - j(1, 0) * tau[1]) / det,
+                     (-j(0, 1) * tau[0] + j(0, 0) * tau[1]) / det);
+    return Status::kOk;
+  }
+
   //! Analytic inverse kinematics. Tries the theta2 > 0 branch first, then theta2 < 0.
   //! Returns kUnreachable when |x| lies outside [|l1 - l2|, l1 + l2], kJointLimit when both
   //! branches violate the joint limits by more than limit_slack() (then *theta holds the

@@ -13,11 +13,14 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "qdd/kinematics.hpp"
+#include "qdd/report.hpp"
 #include "qdd/status.hpp"
+#include "qdd/transmission.hpp"
 
 namespace qdd::protocol {
 
-constexpr std::uint16_t kProtocolVersion = 1;      //!< bumped on any incompatible change
+constexpr std::uint16_t kProtocolVersion = 2;      //!< bumped on any incompatible change
 constexpr std::size_t kHeaderSize = 3;             //!< type + seq
 constexpr std::size_t kCrcSize = 2;                //!< CRC-16
 constexpr std::size_t kMaxPayload = 96;            //!< largest payload of any message
@@ -235,55 +238,51 @@ struct AckMsg {
   bool decode(Reader& r);        //!< parse; false if malformed
 };
 
-//! Firmware fault bits above the controller's FaultBits (both reported in Telemetry::faults).
-enum FirmwareFaultBits : std::uint8_t {
-  kFwFaultWatchdog = 1u << 4,    //!< no valid frame within control.watchdog_timeout
-  kFwFaultJointLimit = 1u << 5,  //!< a joint left its limits by more than the margin
-};
-
-//! Telemetry flag bits.
-enum TelemetryFlags : std::uint8_t {
-  kFlagSpecialCase = 1u << 2,     //!< tau* engaged (bits 0-1: ControlMode)
-  kFlagForceLimited = 1u << 3,    //!< the Cartesian force limit clamped
-  kFlagCurrentLimited = 1u << 4,  //!< a motor current reference hit motor.max_current
-  kFlagTriggerArmed = 1u << 5,    //!< a stiffness trigger waits
-  kFlagTriggerFired = 1u << 6,    //!< it has fired
-  kFlagTrajectory = 1u << 7,      //!< a trajectory is running
-};
-
 constexpr float kCurrentScale = 1e-3f;      //!< A per count (i_q, i_d)
 constexpr float kTorqueScale = 1e-4f;       //!< N m per count (tau_joint, tau_motor)
 constexpr float kTemperatureScale = 1e-2f;  //!< deg C per count
 
-//! kTelemetry (64 B): the finger's state. Positions and velocities travel as float32; currents,
-//! torques and temperatures as scaled int16 (resolution: 1 mA, 0.1 mN m, 0.01 deg C). Joint and
-//! fingertip velocities are not sent: theta_dot = G q_dot and x_dot = J(theta) theta_dot are
-//! exact maps the client computes with the same core (keeps 1 kHz within 921600 baud).
+constexpr float kForceScale = 2e-3f;        //!< N per count (force_command; +-65 N)
+
+//! kTelemetry (61 B): the finger's report (qdd/report.hpp), packed to fit 1 kHz in 921600 baud
+//! beside the replies. Motor angles and velocities and the setpoint travel as float32;
+//! currents, torques, temperatures and the commanded force as scaled int16 (1 mA, 0.1 mN m,
+//! 0.01 deg C, 2 mN; saturating). What is an exact map of these is not sent and the client
+//! rebuilds it with the same core functions (report_from_telemetry): theta = G q,
+//! theta_dot = G q_dot, x = fk(theta), x_dot = J theta_dot, force = J^-T tau_joint.
 struct Telemetry {
-  std::uint32_t time_us = 0;     //!< device clock (us)
+  std::uint32_t time_us = 0;     //!< device clock at the tick (us)
   std::uint16_t ack_seq = 0;     //!< seq of the last command applied
+  std::uint8_t mode = 0;         //!< ControlMode
+  std::uint8_t flags = 0;        //!< ReportFlagBits
+  std::uint8_t faults = 0;       //!< FaultBits | FirmwareFaultBits
   float q[2]{};                  //!< motor angles (rad, multi-turn)
   float q_dot[2]{};              //!< motor velocities (rad/s)
-  float theta[2]{};              //!< joint angles (rad)
-  float x[2]{};                  //!< fingertip position, finger frame (m)
+  float desired[2]{};            //!< theta_d (rad) in joint mode, x_d (m) in Cartesian, else NaN
   float i_q[2]{};                //!< measured i_q (A)
   float i_d[2]{};                //!< measured i_d (A)
   float tau_joint[2]{};          //!< applied joint torques (N m)
   float tau_motor[2]{};          //!< motor torque references (N m)
   float temperature[2]{};        //!< winding temperature estimates (deg C)
-  std::uint8_t faults = 0;       //!< controller FaultBits | FirmwareFaultBits
-  std::uint8_t flags = 0;        //!< ControlMode in bits 0-1 | TelemetryFlags
+  float force_command[2]{};      //!< Cartesian law's force after the limit (N)
   std::uint16_t rx_ok = 0;       //!< valid frames received (wraps)
   std::uint16_t rx_bad = 0;      //!< frames rejected for framing/CRC/length (wraps)
   void encode(Writer& w) const;  //!< serialise
   bool decode(Reader& r);        //!< parse; false if malformed
 };
 
+//! Packs a report (the device side).
+void telemetry_from_report(const FingerReport& report, std::uint16_t ack_seq, Telemetry* t);
+//! Rebuilds the report a telemetry frame stands for (the host side), with the finger's own
+//! transmission and kinematics. Not carried, left NaN: iq_ref, u_q, u_d, tau_joint_desired;
+void report_from_telemetry(const Telemetry& t, const Transmission<float>& transmission,
+                           const Finger2R<float>& finger, FingerReport* report);
+
 //! Payload sizes (bytes), checked against the encoders by the tests.
 constexpr std::size_t kHelloSize = 6, kHelloReplySize = 17, kJointSize = 24, kCartesianSize = 32,
                       kArmTriggerSize = 36, kSetTelemetrySize = 4, kGetParamSize = 2,
                       kParamSize = 6, kSegmentSize = 25, kTrajStartSize = 25, kAckSize = 3,
-                      kTelemetrySize = 64;
+                      kTelemetrySize = 61;
 
 //! Builds a frame from a message: frame->length set, ok false if the payload overflowed.
 template <class Msg>

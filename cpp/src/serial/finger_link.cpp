@@ -413,7 +413,9 @@ void FingerLink::on_frame(const p::Frame& f) {
     s.device_time = (static_cast<double>(time_wraps_) * 4294967296.0 + t.time_us) * 1e-6;
     s.host_time = now_seconds();
     const Vec2<double> q_dot(t.q_dot[0], t.q_dot[1]);
-    const Vec2<double> theta(t.theta[0], t.theta[1]);
+    const Vec2<double> theta = transmission_.joint_angles(Vec2<double>(t.q[0], t.q[1]));
+    s.theta = theta;
+    s.x = finger_.forward(theta);
     s.theta_dot = transmission_.joint_velocities(q_dot);
     s.x_dot = finger_.jacobian(theta) * s.theta_dot;
     s.desired = desired_;

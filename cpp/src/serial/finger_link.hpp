@@ -51,6 +51,8 @@ struct TelemetrySample {
   std::uint16_t seq = 0;        //!< frame sequence number
   double device_time = 0;       //!< device clock unwrapped (s)
   double host_time = 0;         //!< steady clock at receipt (s)
+  Vec2<double> theta{0, 0};      //!< G q (rad)
+  Vec2<double> x{0, 0};          //!< fk(theta) (m)
   Vec2<double> theta_dot{0, 0};  //!< G q_dot (rad/s)
   Vec2<double> x_dot{0, 0};      //!< J(theta) theta_dot (m/s)
   Vec2<double> desired{0, 0};    //!< setpoint of the last command sent (theta_d or x_d)

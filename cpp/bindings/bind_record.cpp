@@ -1,0 +1,146 @@
+// The state and recording schema: qddhand's FingerState, the column table, fault names.
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <deque>
+#include <string>
+
+#include "common.hpp"
+
+namespace qdd::py_bind {
+
+namespace {
+
+using record::Backend;
+using record::Column;
+using record::ColumnInfo;
+
+const char* backend_name(std::uint8_t b) {
+  switch (b) {
+    case record::kInternal: return "internal";
+    case record::kMujoco: return "mujoco";
+    case record::kSerial: return "serial";
+    default: return "?";
+  }
+}
+
+py::list backend_names(std::uint8_t mask) {
+  py::list out;
+  for (std::uint8_t b : {record::kInternal, record::kMujoco, record::kSerial})
+    if (mask & b) out.append(backend_name(b));
+  return out;
+}
+
+py::object column_object(const ColumnInfo& c, const double v[2]) {
+  if (c.width == 1) return py::float_(v[0]);
+  Array a(2);
+  a.mutable_data()[0] = v[0];
+  a.mutable_data()[1] = v[1];
+  return std::move(a);
+}
+
+py::object state_column(const StateView& s, const ColumnInfo& c) {
+  if ((c.backends & s.backend) == 0)
+    throw py::attribute_error(std::string(c.name) + ": the " + backend_name(s.backend) +
+                              " backend does not produce this column (docs/state.md)");
+  double v[2];
+  record::column_values(c.id, s.report, &s.truth, v);
+  return column_object(c, v);
+}
+
+py::list fault_name_list(std::uint8_t faults) {
+  py::list out;
+  for (const FaultName& f : kFaultNames)
+    if (faults & f.bit) out.append(f.name);
+  return out;
+}
+
+Array column_array(const std::vector<double>& v, std::size_t rows, int width) {
+  Array a = width == 1 ? Array(static_cast<py::ssize_t>(rows))
+                       : Array({static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(2)});
+  std::copy(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(rows * width), a.mutable_data());
+  return a;
+}
+
+}  // namespace
+
+py::dict recording_dict(const record::FingerRecorder& left, const record::FingerRecorder& right) {
+  const std::size_t rows = std::min(left.rows(), right.rows());
+  py::dict d;
+  d["t"] = column_array(left.time(), rows, 1);
+  const record::FingerRecorder* recs[2] = {&left, &right};
+  const char* sides[2] = {"left", "right"};
+  const bool own_time = left.backend() == record::kSerial;
+  for (int s = 0; s < 2; ++s) {
+    if (own_time) d[(std::string(sides[s]) + ".t").c_str()] = column_array(recs[s]->time(), rows, 1);
+    for (std::size_t k = 0; k < record::kColumnCount; ++k) {
+      const ColumnInfo& c = record::columns()[k];
+      if ((c.backends & recs[s]->backend()) == 0) continue;
+      d[(std::string(sides[s]) + "." + c.name).c_str()] = column_array(recs[s]->values(c.id), rows, c.width);
+    }
+  }
+  return d;
+}
+
+void bind_record(py::module_& m) {
+  py::list schema;
+  for (std::size_t k = 0; k < record::kColumnCount; ++k) {
+    const ColumnInfo& c = record::columns()[k];
+    py::dict d;
+    d["name"] = c.name;
+    d["width"] = static_cast<int>(c.width);
+    d["unit"] = c.unit;
+    d["frame"] = c.frame;
+    d["source"] = c.source == record::Source::kReport ? "report" : "truth";
+    d["backends"] = backend_names(c.backends);
+    d["meaning"] = c.meaning;
+    schema.append(d);
+  }
+  m.attr("SCHEMA") = py::tuple(schema);
+
+  py::dict faults;
+  for (const FaultName& f : kFaultNames) {
+    py::dict d;
+    d["bit"] = static_cast<int>(f.bit);
+    d["what"] = f.what;
+    faults[f.name] = d;
+  }
+  m.attr("FAULTS") = faults;
+  m.attr("JOINT_LIMIT_MARGIN") = static_cast<double>(kJointLimitMargin);
+  m.def("fault_names", [](int bits) {
+    if (bits < 0 || bits > 255) throw py::value_error("faults: expected a fault byte 0-255, got " + std::to_string(bits));
+    return fault_name_list(static_cast<std::uint8_t>(bits));
+  }, py::arg("faults"), "Names of the fault bits set in a faults value, e.g. ['watchdog'].");
+
+  auto cls = py::class_<StateView>(m, "FingerState",
+      "One finger's state after the latest impedance tick, the same on every backend: SI units, "
+      "finger frame (docs/state.md lists every attribute, its unit and which backends produce "
+      "it). Vectors are (2,) numpy arrays, flags floats 0/1.");
+  cls.def_property_readonly("t", [](const StateView& s) { return s.t; }, "hand time (s)");
+  cls.def_property_readonly("backend", [](const StateView& s) { return backend_name(s.backend); },
+                            "which backend produced it: 'internal', 'mujoco' or 'serial'");
+  cls.def_property_readonly("fault_names", [](const StateView& s) { return fault_name_list(s.report.faults); },
+                            "names of the latched faults, e.g. ['watchdog']; [] when none");
+  for (std::size_t k = 0; k < record::kColumnCount; ++k) {
+    const ColumnInfo* c = &record::columns()[k];
+    static std::deque<std::string> docs;  // pybind11 keeps the pointer
+    docs.push_back(std::string(c->meaning) + (c->unit[0] ? std::string(" (") + c->unit + ")" : ""));
+    cls.def_property_readonly(c->name, [c](const StateView& s) { return state_column(s, *c); },
+                              docs.back().c_str());
+  }
+  cls.def("to_dict", [](const StateView& s) {
+    py::dict d;
+    d["t"] = s.t;
+    for (std::size_t k = 0; k < record::kColumnCount; ++k) {
+      const ColumnInfo& c = record::columns()[k];
+      if (c.backends & s.backend) d[c.name] = state_column(s, c);
+    }
+    return d;
+  }, "Every column this backend produces, as a dict (and 't').");
+  cls.def("__repr__", [](const StateView& s) {
+    return "<FingerState " + std::string(backend_name(s.backend)) + " t=" + std::to_string(s.t) +
+           " mode=" + std::to_string(static_cast<int>(s.report.mode)) + ">";
+  });
+}
+
+}  // namespace qdd::py_bind

@@ -1,0 +1,41 @@
+#pragma once
+//! One finger's recording (host only): a time column and the schema's columns a backend
+//! produces, one row per impedance period (per telemetry frame over serial). Columns grow as
+//! rows arrive (capacity reserved up front, so a run within it never allocates).
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "record/schema.hpp"
+
+namespace qdd::record {
+
+class FingerRecorder {
+ public:
+  //! Records the columns `backend` (one Backend bit) produces.
+  explicit FingerRecorder(std::uint8_t backend = kInternal) : backend_(backend) {}
+
+  //! Clears and starts; reserves room for `capacity` rows.
+  void start(std::size_t capacity);
+  //! Stops (the rows stay readable until the next start()).
+  void stop() { recording_ = false; }
+  bool recording() const { return recording_; }  //!< between start() and stop()
+  //! Appends one row when recording (time in s; truth may be null on a backend without it).
+  void add(double t, const FingerReport& report, const PlantTruth* truth);
+  std::size_t rows() const { return t_.size(); }        //!< rows recorded
+  std::uint8_t backend() const { return backend_; }     //!< which backend's columns
+  const std::vector<double>& time() const { return t_; }  //!< s, rows() values
+  //! A column, row-major (rows(), width); empty when this backend does not produce it.
+  const std::vector<double>& values(Column c) const {
+    return columns_[static_cast<std::size_t>(c)];
+  }
+
+ private:
+  std::uint8_t backend_;
+  bool recording_ = false;
+  std::vector<double> t_;
+  std::vector<double> columns_[kColumnCount];
+};
+
+}  // namespace qdd::record
