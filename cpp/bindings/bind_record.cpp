@@ -62,7 +62,39 @@ Array column_array(const std::vector<double>& v, std::size_t rows, int width) {
   return a;
 }
 
+PyObject* g_refused = nullptr;
+
 }  // namespace
+
+PyObject* command_refused_error() { return g_refused; }
+
+std::string refusal_message(const std::string& command, Status s, std::uint8_t faults) {
+  std::string why;
+  switch (s) {
+    case Status::kFault: {
+      char names[96];
+      record::fault_names(faults, names, sizeof(names));
+      why = std::string("a latched fault blocks motion: ") + (names[0] ? names : "?") +
+            "; call clear_faults()";
+      break;
+    }
+    case Status::kWrongMode:
+      why = "not in this mode: parameters change only while the finger is idle and no "
+            "trajectory runs (call idle() first); a looping trajectory takes no segments";
+      break;
+    case Status::kUnreachable: why = "the target lies beyond the finger's reach l1 + l2"; break;
+    case Status::kBufferTooSmall: why = "the trajectory ring is full"; break;
+    case Status::kUnknownField: why = "no such parameter register"; break;
+    default: why = "an argument " + status_reason(s); break;
+  }
+  return command + ": refused: " + status_name(s) + " (" + why + ")";
+}
+
+void check_command(const std::string& command, Status s, std::uint8_t faults) {
+  if (s == Status::kOk) return;
+  PyErr_SetString(g_refused, refusal_message(command, s, faults).c_str());
+  throw py::error_already_set();
+}
 
 py::dict recording_dict(const record::FingerRecorder& left, const record::FingerRecorder& right) {
   const std::size_t rows = std::min(left.rows(), right.rows());
@@ -83,6 +115,8 @@ py::dict recording_dict(const record::FingerRecorder& left, const record::Finger
 }
 
 void bind_record(py::module_& m) {
+  g_refused = PyErr_NewException("qddhand._core.CommandRefusedError", PyExc_ValueError, nullptr);
+  m.attr("CommandRefusedError") = py::handle(g_refused);
   py::list schema;
   for (std::size_t k = 0; k < record::kColumnCount; ++k) {
     const ColumnInfo& c = record::columns()[k];

@@ -242,7 +242,7 @@ void bind_serial(py::module_& m) {
   static py::exception<std::runtime_error> version(m, "VersionMismatchError", g_link_error);
   g_version = version.ptr();
   {
-    py::tuple bases = py::make_tuple(py::handle(g_link_error), py::handle(PyExc_ValueError));
+    py::tuple bases = py::make_tuple(py::handle(g_link_error), py::handle(command_refused_error()));
     g_refused = PyErr_NewException("qddhand._core.DeviceRefusedError", bases.ptr(), nullptr);
     m.attr("DeviceRefusedError") = py::handle(g_refused);
   }

@@ -80,6 +80,15 @@ void bind_virtual(py::module_& m);  //!< virtual hand (issue 4)
 
 void bind_record(py::module_& m);   //!< the state and recording schema
 
+//! qddhand.CommandRefusedError (a ValueError): the firmware application refused a command, on
+//! any backend. Set up by bind_record; the serial DeviceRefusedError derives from it.
+PyObject* command_refused_error();
+//! What a refusal means for a command, with the remedy, e.g. "refused: fault (a latched fault
+//! blocks motion: watchdog; call clear_faults())". faults: the finger's latched fault byte.
+std::string refusal_message(const std::string& command, Status s, std::uint8_t faults);
+//! Raises CommandRefusedError with refusal_message() when s is not kOk.
+void check_command(const std::string& command, Status s, std::uint8_t faults);
+
 //! One finger's state as every backend returns it (qddhand.FingerState): the report after the
 //! latest impedance tick, the truth where a simulator has it, and which backend produced it.
 //! Its attributes are the schema's columns (record/schema.hpp); asking for a column the

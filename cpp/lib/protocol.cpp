@@ -346,6 +346,7 @@ void Telemetry::encode(Writer& w) const {
   w.u8(mode);
   w.u8(flags);
   w.u8(faults);
+  w.u8(trajectory_free);
   put2(w, q);
   put2(w, q_dot);
   put2(w, desired);
@@ -364,6 +365,7 @@ bool Telemetry::decode(Reader& r) {
   mode = r.u8();
   flags = r.u8();
   faults = r.u8();
+  trajectory_free = r.u8();
   get2(r, q);
   get2(r, q_dot);
   get2(r, desired);
@@ -392,6 +394,7 @@ void telemetry_from_report(const FingerReport& rep, std::uint16_t ack_seq, Telem
   t->mode = static_cast<std::uint8_t>(rep.mode);
   t->flags = rep.flags;
   t->faults = rep.faults;
+  t->trajectory_free = rep.trajectory_free;
   put_vec(rep.q, t->q);
   put_vec(rep.q_dot, t->q_dot);
   put_vec(rep.mode == ControlMode::kJoint ? rep.theta_desired : rep.x_desired, t->desired);
@@ -411,6 +414,7 @@ void report_from_telemetry(const Telemetry& t, const Transmission<float>& tr,
   rep->mode = static_cast<ControlMode>(t.mode);
   rep->flags = t.flags;
   rep->faults = t.faults;
+  rep->trajectory_free = t.trajectory_free;
   rep->q = get_vec(t.q);
   rep->q_dot = get_vec(t.q_dot);
   rep->theta = tr.joint_angles(rep->q);

@@ -270,6 +270,7 @@ void FingerApp::publish_report() {
   if (trajectory_.running()) flags |= kReportTrajectory;
   if (safe_state_) flags |= kReportSafeState;
   r.flags = flags;
+  r.trajectory_free = static_cast<std::uint8_t>(trajectory_.free());
   r.q = st.q;
   r.q_dot = st.q_dot;
   r.theta = st.theta;

@@ -93,6 +93,11 @@ class HandConfig(_core.HandConfigBase):
                 lines.append(f"{key} = {value!r}{comment}")
         return "\n".join(lines) + "\n"
 
+    @classmethod
+    def field_names(cls) -> tuple:
+        """Every field's dotted name, in register order (register id = index; docs/protocol.md)."""
+        return tuple(name for name, _unit, _rule in cls.fields())
+
     def copy(self) -> "HandConfig":
         """An independent copy, of the same class (the base's copy() would drop to
         ``_core.HandConfigBase`` and lose from_toml/to_toml)."""

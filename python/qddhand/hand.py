@@ -1,66 +1,77 @@
-"""The Hand API (SPEC section 6): one interface over every backend.
+"""The Hand API: one interface over every backend (docs/state.md: the state and recording schema).
 
 Backends:
 
-* ``Hand.simulated()`` -- the internal C++ plant (motors, driver, sensors, finger dynamics) under
-  the same C++ controllers the firmware runs (:mod:`qddhand.sim`);
-* ``Hand.simulated(world="mujoco", objects=[...])`` -- the same motors and controllers coupled
+* ``Hand.simulated()`` -- the finger firmware application (the code the ESP32 runs) on the
+  internal C++ plant: motors, driver, sensors, finger dynamics (:mod:`qddhand.sim`);
+* ``Hand.simulated(world="mujoco", objects=[...])`` -- the same application and motors coupled
   to a MuJoCo world with objects (:mod:`qddhand.world`);
 * ``Hand.connect(port_left, port_right)`` -- real fingers or the virtual hand over serial
   (:mod:`qddhand.remote`).
 
-A backend implements :class:`Backend`; everything a user touches (:class:`Finger`,
-:class:`FingerState`, :class:`Recording`) is written once here against that interface.
+Every control feature is the firmware application's, on every backend: modes and gains,
+the trajectory ring behind :meth:`Finger.follow`, the stiffness trigger, limits, the watchdog,
+faults and :meth:`Finger.clear_faults`, parameters by name. A backend only carries commands to
+it and reports back; each implements :class:`Backend`, and everything a user touches
+(:class:`Finger`, :class:`FingerState`, :class:`Recording`) is written once here.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any, Dict, Optional, Protocol, Sequence, Tuple
+import math
+from typing import Any, Dict, FrozenSet, Optional, Protocol, Sequence, Tuple
 
 import numpy as np
 
+from . import _core, paths
 from .config import HandConfig
 
-__all__ = ["Hand", "Finger", "FingerState", "Recording", "Backend", "SIDES"]
+__all__ = ["Hand", "Finger", "FingerState", "Recording", "Backend", "SIDES", "CAPABILITIES",
+           "CommandRefusedError", "NotSupportedError", "SCHEMA", "fault_names"]
 
 SIDES: Tuple[str, str] = ("left", "right")
 
+#: One finger's state after the latest impedance tick, the same type on every backend: its
+#: attributes are the schema's columns (``SCHEMA``, docs/state.md) plus ``t``, ``backend`` and
+#: ``fault_names``; asking for a column the backend does not produce raises AttributeError.
+FingerState = _core.FingerState
+#: The state and recording schema: one dict per column (name, width, unit, frame, source,
+#: backends, meaning), defined once in C++ (cpp/src/record/schema.cpp).
+SCHEMA = _core.SCHEMA
+#: The firmware application refused a command (a latched fault, wrong mode, unreachable
+#: target...); the message names the command and the remedy. A ValueError.
+CommandRefusedError = _core.CommandRefusedError
+fault_names = _core.fault_names
 
-@dataclasses.dataclass(frozen=True)
-class FingerState:
-    """One finger's measured state, SI units, finger frame (see SPEC section 2)."""
+#: What a backend may offer beyond the common contract:
+#: ``place`` -- put a finger at rest at a pose (simulators);
+#: ``truth`` -- simulator-only columns (``*_true``, ``contact_force``);
+#: ``world`` -- objects, a table, a moving hand (MuJoCo);
+#: ``external_force`` -- push a fingertip with a known force (the internal plant).
+CAPABILITIES = frozenset({"place", "truth", "world", "external_force"})
 
-    theta: np.ndarray  #: joint angles (rad)
-    theta_dot: np.ndarray  #: joint velocities (rad/s)
-    x: np.ndarray  #: fingertip position (m)
-    x_dot: np.ndarray  #: fingertip velocity (m/s)
-    q: np.ndarray  #: motor angles (rad)
-    q_dot: np.ndarray  #: motor velocities (rad/s)
-    i_q: np.ndarray  #: measured quadrature currents (A)
-    i_d: np.ndarray  #: measured direct currents (A)
-    tau_joint: np.ndarray  #: applied joint torques after limits (N m)
-    tau_motor: np.ndarray  #: motor torque references after limits (N m)
-    t: float  #: time (s)
-    extra: Dict[str, Any] = dataclasses.field(default_factory=dict)  #: backend extras
 
-    @classmethod
-    def from_dict(cls, d: Dict[str, Any]) -> "FingerState":
-        names = [f.name for f in dataclasses.fields(cls) if f.name != "extra"]
-        core = {k: (float(d[k]) if k == "t" else np.asarray(d[k], dtype=float)) for k in names}
-        return cls(**core, extra={k: v for k, v in d.items() if k not in core})
+class NotSupportedError(NotImplementedError):
+    """The backend cannot do this (see ``Backend.capabilities``), e.g. placing real fingers."""
 
 
 class Backend(Protocol):
     """What a backend provides. Sides are 0 (left) and 1 (right); arrays are float64 numpy.
 
-    Optional: ``set_trajectory(side, x_d)`` with x_d of shape (N, 2) (m) -- the backend then
-    follows a :meth:`Finger.follow` path itself (the simulated hand does so in C++); without it
-    the Hand sends one Cartesian command per period.
+    Commands go to the firmware application unchanged: each raises
+    :data:`CommandRefusedError` when the application refuses it and nothing reaches a motor.
+    Arguments arrive already checked by :class:`Finger` (shapes, finiteness, signs).
     """
 
-    config: HandConfig
-    period: float  #: one impedance period (s)
+    kind: str  #: "internal", "mujoco" or "serial" (the schema's backend names)
+    capabilities: FrozenSet[str]  #: a subset of CAPABILITIES
+    config: HandConfig  #: the hand description in use
+
+    @property
+    def period(self) -> float:
+        """The impedance period now (s): follows ``control.impedance_rate``."""
+
+    def set_idle(self, side: int) -> None: ...
 
     def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
                             damping: np.ndarray) -> None: ...
@@ -68,21 +79,43 @@ class Backend(Protocol):
     def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
                                 damping: np.ndarray, force_limit: np.ndarray) -> None: ...
 
-    def set_idle(self, side: int) -> None: ...
-
     def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
                     damping: np.ndarray, force_limit: np.ndarray) -> None: ...
+
+    def disarm_trigger(self, side: int) -> None: ...
+
+    def clear_faults(self, side: int) -> None: ...
+
+    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+               force_limit: np.ndarray, loop: bool) -> None:
+        """Plays ``path`` ((N, 7) segments, :mod:`qddhand.paths`) on the firmware's ring from
+        the fingertip's position, keeping the ring topped up as it plays (a looping path must
+        fit the ring)."""
+
+    def stop_trajectory(self, side: int) -> None: ...
+
+    def get_param(self, side: int, name: str) -> float: ...
+
+    def set_param(self, side: int, name: str, value: float) -> float:
+        """Writes one register (idle only); returns the value the finger holds."""
+
+    def set_heartbeat(self, on: bool) -> None:
+        """Feeds (True, the default) or starves the firmware's watchdog."""
+
+    def place(self, side: int, theta: np.ndarray) -> None:
+        """Puts a finger at rest at joint angles theta (rad), encoders re-homed there
+        ('place' capability; NotSupportedError otherwise)."""
 
     def step(self, periods: int) -> None:
         """Advance ``periods`` impedance periods (simulation: compute; hardware: wait)."""
 
-    def state(self, side: int) -> Dict[str, Any]:
-        """Latest state as a dict with at least the FingerState fields."""
+    def state(self, side: int) -> "_core.FingerState": ...
 
     def start_recording(self) -> None: ...
 
     def stop_recording(self) -> Dict[str, np.ndarray]:
-        """Rows recorded since start_recording, one per impedance period."""
+        """Rows since start_recording: ``t`` and ``<side>.<column>`` for every schema column
+        this backend produces, one row per impedance period (per telemetry frame)."""
 
     def time(self) -> float: ...
 
@@ -106,8 +139,15 @@ def _pair(value: Any, name: str, *, non_negative: bool = False, allow_inf: bool 
     return arr
 
 
+def _limit(force_limit: Any) -> np.ndarray:
+    if force_limit is None:
+        return np.array([np.inf, np.inf])
+    return _pair(force_limit, "force_limit", non_negative=True, allow_inf=True)
+
+
 class Finger:
-    """One finger of a hand: commands go to its controller, state comes from its sensors."""
+    """One finger of a hand: commands go to its firmware application, state comes from its
+    report. The same methods, with the same meaning, on every backend."""
 
     def __init__(self, hand: "Hand", side: int):
         self._hand = hand
@@ -118,93 +158,146 @@ class Finger:
         """'left' or 'right'."""
         return SIDES[self._side]
 
+    @property
+    def _backend(self) -> Backend:
+        return self._hand._backend
+
     def joint_impedance(self, theta_d: Any, stiffness: Any, damping: Any) -> None:
         """Joint-space impedance: tau = K (theta_d - theta) - B theta_dot.
 
         theta_d (rad, (2,)), stiffness (N m/rad), damping (N m s/rad): scalars or pairs, >= 0.
-        Bad input raises before anything reaches a motor.
+        Bad input raises before anything reaches a motor; a refusal by the firmware (a
+        latched fault) raises CommandRefusedError. Stops a running trajectory.
         """
-        self._hand._backend.set_joint_impedance(
+        self._backend.set_joint_impedance(
             self._side, _pair(theta_d, "theta_d"), _pair(stiffness, "stiffness", non_negative=True),
             _pair(damping, "damping", non_negative=True))
-        self._hand._paths.pop(self._side, None)
 
     def cartesian_impedance(self, x_d: Any, stiffness: Any, damping: Any,
                             force_limit: Any = None) -> None:
         """Cartesian impedance in the finger frame: F = Kx (x_d - x) - Bx x_dot, tau = J^T F.
 
-        x_d (m, (2,)), stiffness (N/m), damping (N s/m): scalars or pairs, >= 0. force_limit (N):
-        None (no limit), a scalar or a pair; each component of the spring force Kx (x_d - x) is
-        clamped to +-limit, then the spring-damper sum again, so the damping keeps braking a
-        finger whose spring is at the limit and |F| never exceeds it.
+        x_d (m, (2,)) within the finger's reach (|x_d| <= l1 + l2, else CommandRefusedError
+        'unreachable'), stiffness (N/m), damping (N s/m): scalars or pairs, >= 0.
+        force_limit (N): None (no limit), a scalar or a pair; each component of the spring
+        force Kx (x_d - x) is clamped to +-limit, then the spring-damper sum again, so the
+        damping keeps braking a finger whose spring is at the limit and |F| never exceeds it.
+        Stops a running trajectory.
         """
-        fl = np.array([np.inf, np.inf]) if force_limit is None else _pair(
-            force_limit, "force_limit", non_negative=True, allow_inf=True)
-        self._hand._backend.set_cartesian_impedance(
+        self._backend.set_cartesian_impedance(
             self._side, _pair(x_d, "x_d"), _pair(stiffness, "stiffness", non_negative=True),
-            _pair(damping, "damping", non_negative=True), fl)
-        self._hand._paths.pop(self._side, None)
+            _pair(damping, "damping", non_negative=True), _limit(force_limit))
 
     def idle(self) -> None:
-        """Zero current: the finger goes limp."""
-        self._hand._paths.pop(self._side, None)
-        self._hand._backend.set_idle(self._side)
+        """Zero current: the finger goes limp (also ends the safe state after a trip)."""
+        self._backend.set_idle(self._side)
 
-    def follow(self, x_d: Any, stiffness: Any, damping: Any, force_limit: Any = None) -> int:
-        """Cartesian impedance along a path: one desired fingertip position (m, finger frame)
-        per impedance period, shape (N, 2), consumed by the next N periods of
-        :meth:`Hand.step` / :meth:`Hand.run`. Backends that can follow a path themselves (the
-        simulated hand: in C++) get it whole; others get one command per period. Returns N.
+    def follow(self, path: Any, stiffness: Any, damping: Any, force_limit: Any = None, *,
+               loop: bool = False) -> float:
+        """Cartesian impedance along a path, played by the firmware's trajectory ring from the
+        fingertip's position; :meth:`Hand.step` / :meth:`Hand.run` advance it. ``path`` is an
+        (N, 7) segment array (:mod:`qddhand.paths`: lines, circles, holds) or (N, 2) desired
+        fingertip positions (m), one per impedance period, which become lines through every
+        fifth sample (:func:`qddhand.paths.from_samples`). Gains as in
+        :meth:`cartesian_impedance`. ``loop`` repeats the path (it must fit the ring, 8
+        segments). Returns the path's duration (s). Any other command stops it.
         """
-        path = np.asarray(x_d, dtype=float)
-        if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0:
-            raise ValueError(f"x_d: expected shape (N, 2) with N >= 1 (m), got {path.shape}")
-        if not np.isfinite(path).all():
-            raise ValueError("x_d: must be finite")
-        self.cartesian_impedance(path[0], stiffness, damping, force_limit)
-        backend = self._hand._backend
-        if hasattr(backend, "set_trajectory"):
-            backend.set_trajectory(self._side, path)
-            self._hand._paths.pop(self._side, None)
-        else:
-            fl = np.array([np.inf, np.inf]) if force_limit is None else _pair(
-                force_limit, "force_limit", non_negative=True, allow_inf=True)
-            self._hand._paths[self._side] = [path, 0, _pair(stiffness, "stiffness"),
-                                             _pair(damping, "damping"), fl]
-        return len(path)
+        arr = np.asarray(path, dtype=float)
+        if arr.ndim == 2 and arr.shape[1] == 2:
+            arr = paths.from_samples(arr, self._hand.period)
+        elif not (arr.ndim == 2 and arr.shape[1] == 7):
+            raise ValueError(f"path: expected (N, 7) segments (qddhand.paths) or (N, 2) "
+                             f"positions (m), got shape {arr.shape}")
+        seg = paths.check(arr)
+        self._backend.follow(self._side, seg, _pair(stiffness, "stiffness", non_negative=True),
+                             _pair(damping, "damping", non_negative=True), _limit(force_limit),
+                             bool(loop))
+        return float(seg[:, 1].sum())
+
+    def stop(self) -> None:
+        """Stops a trajectory where it is (the finger holds its last target)."""
+        self._backend.stop_trajectory(self._side)
 
     def arm_trigger(self, displacement: float, x_d: Any, stiffness: Any, damping: Any,
                     force_limit: Any = None) -> None:
-        """Smack-and-snatch trigger, run by the controller: once the fingertip has moved more
+        """Smack-and-snatch trigger, run by the firmware: once the fingertip has moved more
         than ``displacement`` (m) from where it is now, switch to this Cartesian command."""
         d = float(displacement)
         if not np.isfinite(d) or d <= 0:
             raise ValueError(f"displacement: must be finite and > 0 (m), got {displacement!r}")
-        fl = np.array([np.inf, np.inf]) if force_limit is None else _pair(
-            force_limit, "force_limit", non_negative=True, allow_inf=True)
-        self._hand._backend.arm_trigger(
+        self._backend.arm_trigger(
             self._side, d, _pair(x_d, "x_d"), _pair(stiffness, "stiffness", non_negative=True),
-            _pair(damping, "damping", non_negative=True), fl)
+            _pair(damping, "damping", non_negative=True), _limit(force_limit))
+
+    def disarm_trigger(self) -> None:
+        """Disarms a waiting trigger."""
+        self._backend.disarm_trigger(self._side)
+
+    def clear_faults(self) -> None:
+        """Clears latched faults (watchdog, joint limit, over-temperature, sensor); the mode
+        stays, and a cause that persists latches its fault again on the next tick."""
+        self._backend.clear_faults(self._side)
+
+    @property
+    def faults(self) -> list:
+        """Names of the latched faults, e.g. ['watchdog']; [] when none."""
+        return self.state.fault_names
+
+    def get_param(self, name: str) -> float:
+        """Reads one parameter of the hand description by its dotted name, from the finger
+        (e.g. ``"control.safe_damping"``; docs/protocol.md lists the registers)."""
+        return self._backend.get_param(self._side, _param_name(name))
+
+    def set_param(self, name: str, value: float) -> float:
+        """Writes one parameter (the finger must be idle, else CommandRefusedError
+        'wrong_mode'); returns the value the finger holds. ``control.impedance_rate`` changes
+        the loop rate, the velocity estimate and the telemetry at once."""
+        v = float(value)
+        if not math.isfinite(v):
+            raise ValueError(f"value: must be finite, got {value!r}")
+        return self._backend.set_param(self._side, _param_name(name), v)
+
+    def place(self, theta: Any) -> None:
+        """Simulators only: puts the finger at rest at joint angles ``theta`` (rad) and re-homes
+        its encoders there, as a homing run would. NotSupportedError on real fingers."""
+        if "place" not in self._backend.capabilities:
+            raise NotSupportedError(f"place: the {self._backend.kind} backend cannot move a finger "
+                                    "by decree; command it (joint_impedance) instead")
+        self._backend.place(self._side, _pair(theta, "theta"))
 
     @property
     def state(self) -> FingerState:
-        """Latest measured state (see :class:`FingerState`)."""
-        return FingerState.from_dict(self._hand._backend.state(self._side))
+        """The report after the latest impedance tick (see :data:`FingerState`)."""
+        return self._backend.state(self._side)
 
     def __repr__(self) -> str:
         return f"<Finger {self.side}>"
 
 
+def _param_name(name: Any) -> str:
+    if not isinstance(name, str):
+        raise TypeError(f"name: expected a dotted parameter name such as 'control.safe_damping', got {name!r}")
+    if name not in HandConfig.field_names():
+        raise ValueError(f"name: unknown parameter {name!r}; see HandConfig.field_names()")
+    return name
+
+
 class Recording:
     """Context manager returned by :meth:`Hand.record`; ``data`` is filled on exit.
 
-    ``data`` is a dict of numpy arrays, one row per impedance period: ``t``, and for each finger
-    ``<side>.<signal>`` with desired (``*_desired``), commanded and measured signals kept apart.
+    ``data`` is a dict of numpy arrays, one row per impedance period: ``t`` and, for each
+    finger, ``<side>.<column>`` for every schema column the backend produces (docs/state.md;
+    ``Recording.columns(backend)`` lists them).
     """
 
     def __init__(self, hand: "Hand"):
         self._hand = hand
         self.data: Dict[str, np.ndarray] = {}
+
+    @staticmethod
+    def columns(backend: str) -> Tuple[str, ...]:
+        """Per-finger column names a backend records ("internal", "mujoco", "serial")."""
+        return tuple(c["name"] for c in SCHEMA if backend in c["backends"])
 
     def __enter__(self) -> "Recording":
         self._hand._backend.start_recording()
@@ -220,9 +313,6 @@ class Hand:
     def __init__(self, backend: Backend):
         self._backend = backend
         self.fingers: Tuple[Finger, Finger] = (Finger(self, 0), Finger(self, 1))
-        # Paths fed one period at a time (backends without set_trajectory): side -> [path,
-        # next row, stiffness, damping, force limit].
-        self._paths: Dict[int, list] = {}
 
     @classmethod
     def simulated(cls, config: Optional[HandConfig] = None, *, world: str = "internal",
@@ -269,7 +359,7 @@ class Hand:
 
     @property
     def period(self) -> float:
-        """One impedance period (s)."""
+        """One impedance period now (s)."""
         return self._backend.period
 
     @property
@@ -278,30 +368,23 @@ class Hand:
         return self._backend.time()
 
     @property
+    def kind(self) -> str:
+        """The backend: "internal", "mujoco" or "serial"."""
+        return self._backend.kind
+
+    @property
+    def capabilities(self) -> FrozenSet[str]:
+        """What this backend offers beyond the common contract (see CAPABILITIES)."""
+        return self._backend.capabilities
+
+    @property
     def backend(self) -> Backend:
-        """The backend object (for backend-specific extras)."""
+        """The backend object (for backend-specific extras such as the MuJoCo world)."""
         return self._backend
 
     def step(self) -> None:
         """Advance one impedance period."""
-        if self._paths:
-            self._step_paths(1)
-        else:
-            self._backend.step(1)
-
-    def _step_paths(self, periods: int) -> None:
-        """Periods with per-period path commands from :meth:`Finger.follow`."""
-        for _ in range(periods):
-            if not self._paths:
-                self._backend.step(1)
-                continue
-            for side, p in list(self._paths.items()):
-                path, i, k, b, fl = p
-                self._backend.set_cartesian_impedance(side, path[i], k, b, fl)
-                p[1] = i + 1
-                if p[1] >= len(path):
-                    del self._paths[side]
-            self._backend.step(1)
+        self._backend.step(1)
 
     def run(self, seconds: float) -> None:
         """Advance ``seconds`` (rounded to whole periods). Simulation: as fast as it computes;
@@ -310,10 +393,13 @@ class Hand:
         if not np.isfinite(s) or s < 0:
             raise ValueError(f"seconds: must be finite and >= 0, got {seconds!r}")
         n = int(round(s / self.period))
-        if n and self._paths:
-            self._step_paths(n)
-        elif n:
+        if n:
             self._backend.step(n)
+
+    def set_heartbeat(self, on: bool) -> None:
+        """Feeds (True, the default) or starves both fingers' watchdogs: with it off, an active
+        finger trips ``watchdog`` after ``control.watchdog_timeout``, on every backend."""
+        self._backend.set_heartbeat(bool(on))
 
     def record(self) -> Recording:
         """``with hand.record() as rec: hand.run(2.0)`` then ``rec.data``."""
@@ -330,4 +416,4 @@ class Hand:
         self.close()
 
     def __repr__(self) -> str:
-        return f"<Hand backend={type(self._backend).__name__} t={self.t:.3f}s>"
+        return f"<Hand {self._backend.kind} t={self.t:.3f}s>"

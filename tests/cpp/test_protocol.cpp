@@ -243,8 +243,33 @@ TEST(Trajectory, RejectsBadSegmentsAndOverflow) {
   EXPECT_EQ(player.append(s), Status::kOk);
   EXPECT_EQ(player.append(s), Status::kOk);
   EXPECT_EQ(player.append(s), Status::kBufferTooSmall);
-  EXPECT_EQ(player.start(qdd::Vec2<float>(0, 0), false), Status::kOk);
-  EXPECT_EQ(player.append(s), Status::kWrongMode);
+  EXPECT_EQ(player.start(qdd::Vec2<float>(0, 0), true), Status::kOk);
+  EXPECT_EQ(player.append(s), Status::kWrongMode);  // a looping ring is fixed
+}
+
+TEST(Trajectory, StreamsThroughASmallRing) {
+  // A 20-segment staircase through a 3-slot ring, topped up as slots free: the targets are
+  // those of the whole path, and a ring that runs dry stops at its last point.
+  qdd::TrajectoryPlayer<float, 3> player;
+  auto step = [](int k) {
+    qdd::TrajectorySegment<float> s;
+    s.kind = qdd::TrajectorySegmentKind::kLine;
+    s.duration = 0.01f;
+    s.point = qdd::Vec2<float>(0.001f * static_cast<float>(k + 1), 0.05f);
+    return s;
+  };
+  int next = 0;
+  while (player.free() > 0) ASSERT_EQ(player.append(step(next++)), Status::kOk);
+  EXPECT_EQ(player.append(step(next)), Status::kBufferTooSmall);
+  ASSERT_EQ(player.start(qdd::Vec2<float>(0.0f, 0.05f), false), Status::kOk);
+  for (int i = 1; i <= 200; ++i) {
+    const qdd::Vec2<float> x = player.sample(1e-3f);
+    EXPECT_NEAR(x[0], 1e-4f * static_cast<float>(i), 2e-6f) << "period " << i;
+    while (next < 20 && player.free() > 0) ASSERT_EQ(player.append(step(next++)), Status::kOk);
+  }
+  EXPECT_NEAR(player.sample(1e-3f)[0], 0.02f, 1e-6f);  // one more period: past the end
+  EXPECT_FALSE(player.running());
+  EXPECT_EQ(player.size(), 0u);
 }
 
 TEST(Trajectory, TinySegmentsAreRefusedAndSamplingIsBounded) {

@@ -244,7 +244,7 @@ constexpr float kTemperatureScale = 1e-2f;  //!< deg C per count
 
 constexpr float kForceScale = 2e-3f;        //!< N per count (force_command; +-65 N)
 
-//! kTelemetry (61 B): the finger's report (qdd/report.hpp), packed to fit 1 kHz in 921600 baud
+//! kTelemetry (62 B): the finger's report (qdd/report.hpp), packed to fit 1 kHz in 921600 baud
 //! beside the replies. Motor angles and velocities and the setpoint travel as float32;
 //! currents, torques, temperatures and the commanded force as scaled int16 (1 mA, 0.1 mN m,
 //! 0.01 deg C, 2 mN; saturating). What is an exact map of these is not sent and the client
@@ -256,6 +256,7 @@ struct Telemetry {
   std::uint8_t mode = 0;         //!< ControlMode
   std::uint8_t flags = 0;        //!< ReportFlagBits
   std::uint8_t faults = 0;       //!< FaultBits | FirmwareFaultBits
+  std::uint8_t trajectory_free = 0;  //!< free slots of the trajectory ring (streaming)
   float q[2]{};                  //!< motor angles (rad, multi-turn)
   float q_dot[2]{};              //!< motor velocities (rad/s)
   float desired[2]{};            //!< theta_d (rad) in joint mode, x_d (m) in Cartesian, else NaN
@@ -282,7 +283,7 @@ void report_from_telemetry(const Telemetry& t, const Transmission<float>& transm
 constexpr std::size_t kHelloSize = 6, kHelloReplySize = 17, kJointSize = 24, kCartesianSize = 32,
                       kArmTriggerSize = 36, kSetTelemetrySize = 4, kGetParamSize = 2,
                       kParamSize = 6, kSegmentSize = 25, kTrajStartSize = 25, kAckSize = 3,
-                      kTelemetrySize = 61;
+                      kTelemetrySize = 62;
 
 //! Builds a frame from a message: frame->length set, ok false if the payload overflowed.
 template <class Msg>

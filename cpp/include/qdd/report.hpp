@@ -57,6 +57,7 @@ struct FingerReport {
   ControlMode mode = ControlMode::kIdle;  //!< what the impedance loop does
   std::uint8_t faults = 0;          //!< FaultBits | FirmwareFaultBits latched
   std::uint8_t flags = 0;           //!< ReportFlagBits
+  std::uint8_t trajectory_free = 0;  //!< segments the trajectory ring can still take
   Vec2<float> q{0.0f, 0.0f};        //!< motor angles (rad, multi-turn)
   Vec2<float> q_dot{0.0f, 0.0f};    //!< motor velocities (rad/s)
   Vec2<float> theta{0.0f, 0.0f};    //!< joint angles (rad)

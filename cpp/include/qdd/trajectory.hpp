@@ -64,22 +64,29 @@ struct TrajectorySegment {
 };
 
 //! Plays a ring of up to Capacity segments. Usage: clear(); append() x n; start(x_now); then
-//! sample(dt) once per impedance period.
+//! sample(dt) once per impedance period. Without looping the ring streams: a segment's slot
+//! frees when it has played, and append() may add segments while it runs (the host keeps it
+//! topped up, so a path of any length plays through a small ring). A ring that runs dry stops
+//! at its last point.
 template <class T, std::size_t Capacity = 8>
 class TrajectoryPlayer {
  public:
-  //! Appends a segment (validated first). kBufferTooSmall when full, kWrongMode while running.
+  //! Appends a segment (validated first). kBufferTooSmall when full, kWrongMode while a
+  //! looping ring runs.
   Status append(const TrajectorySegment<T>& seg) {
-    if (running_) return Status::kWrongMode;
+    if (running_ && loop_) return Status::kWrongMode;
     const Status s = seg.check();
     if (s != Status::kOk) return s;
     if (count_ >= Capacity) return Status::kBufferTooSmall;
-    segments_[count_++] = seg;
+    segments_[(head_ + count_) % Capacity] = seg;
+    ++count_;
     return Status::kOk;
   }
   //! Stops and empties the ring.
   void clear() {
     count_ = 0;
+    head_ = 0;
+    index_ = 0;
     running_ = false;
   }
   //! Starts at the first segment; `from` is where the fingertip target is now (lines start
@@ -87,7 +94,6 @@ class TrajectoryPlayer {
   Status start(const Vec2<T>& from, bool loop) {
     if (count_ == 0) return Status::kOutOfRange;
     if (!is_finite(from)) return Status::kNotFinite;
-    origin_ = from;
     segment_start_ = from;
     index_ = 0;
     t_ = T(0);
@@ -105,40 +111,44 @@ class TrajectoryPlayer {
     if (!running_) return current_;
     t_ += dt;
     // Bounded: at most two passes over the ring per sample, whatever dt is.
-    for (std::size_t guard = 0; running_ && t_ >= segments_[index_].duration; ++guard) {
+    for (std::size_t guard = 0; running_ && t_ >= playing().duration; ++guard) {
       if (guard > 2 * Capacity + 2) {
         t_ = T(0);
         break;
       }
-      t_ -= segments_[index_].duration;
-      segment_start_ = segments_[index_].end(segment_start_);
-      if (++index_ >= count_) {
-        if (loop_) {
-          index_ = 0;
-        } else {
-          running_ = false;
-          index_ = count_ - 1;
-          current_ = segment_start_;
-          return current_;
-        }
+      t_ -= playing().duration;
+      segment_start_ = playing().end(segment_start_);
+      if (loop_) {
+        if (++index_ >= count_) index_ = 0;
+        continue;
+      }
+      head_ = (head_ + 1) % Capacity;  // played: its slot is free
+      --count_;
+      if (count_ == 0) {
+        running_ = false;
+        current_ = segment_start_;
+        return current_;
       }
     }
-    current_ = segments_[index_].at(segment_start_, t_);
+    current_ = playing().at(segment_start_, t_);
     return current_;
   }
 
   bool running() const { return running_; }         //!< a trajectory is playing
-  std::size_t size() const { return count_; }       //!< segments stored
-  std::size_t index() const { return index_; }      //!< segment playing
+  std::size_t size() const { return count_; }       //!< segments stored (the playing one too)
+  std::size_t free() const { return Capacity - count_; }  //!< segments append() can still take
+  bool looping() const { return loop_; }            //!< started with loop
   Vec2<T> target() const { return current_; }       //!< last sampled target (m)
   static constexpr std::size_t capacity() { return Capacity; }  //!< ring size
 
  private:
+  const TrajectorySegment<T>& playing() const { return segments_[(head_ + index_) % Capacity]; }
+
   TrajectorySegment<T> segments_[Capacity]{};
-  std::size_t count_ = 0;
-  std::size_t index_ = 0;
+  std::size_t head_ = 0;   // slot of the first stored segment
+  std::size_t count_ = 0;  // stored segments
+  std::size_t index_ = 0;  // playing segment, relative to head_ (0 unless looping)
   T t_ = T(0);
-  Vec2<T> origin_{T(0), T(0)};
   Vec2<T> segment_start_{T(0), T(0)};
   Vec2<T> current_{T(0), T(0)};
   bool loop_ = false;
