@@ -23,7 +23,7 @@ from typing import Any, Dict, FrozenSet, Optional, Protocol, Sequence, Tuple
 
 import numpy as np
 
-from . import _core, paths
+from . import _core, paths, schema
 from .config import HandConfig
 
 __all__ = ["Hand", "Finger", "FingerState", "Recording", "Backend", "SIDES", "CAPABILITIES",
@@ -36,12 +36,12 @@ SIDES: Tuple[str, str] = ("left", "right")
 #: ``fault_names``; asking for a column the backend does not produce raises AttributeError.
 FingerState = _core.FingerState
 #: The state and recording schema: one dict per column (name, width, unit, frame, source,
-#: backends, meaning), defined once in C++ (cpp/src/record/schema.cpp).
-SCHEMA = _core.SCHEMA
+#: backends, meaning), defined once in C++ (:mod:`qddhand.schema`, docs/state.md).
+SCHEMA = schema.SCHEMA
 #: The firmware application refused a command (a latched fault, wrong mode, unreachable
 #: target...); the message names the command and the remedy. A ValueError.
 CommandRefusedError = _core.CommandRefusedError
-fault_names = _core.fault_names
+fault_names = schema.fault_names
 
 #: What a backend may offer beyond the common contract:
 #: ``place`` -- put a finger at rest at a pose (simulators);
@@ -297,7 +297,7 @@ class Recording:
     @staticmethod
     def columns(backend: str) -> Tuple[str, ...]:
         """Per-finger column names a backend records ("internal", "mujoco", "serial")."""
-        return tuple(c["name"] for c in SCHEMA if backend in c["backends"])
+        return schema.columns(backend)
 
     def __enter__(self) -> "Recording":
         self._hand._backend.start_recording()

@@ -1,0 +1,289 @@
+"""One contract, every backend: the same checks on the internal simulated hand, the MuJoCo world
+(no object) and the virtual hand (the firmware behind pseudo-terminals, over the serial link).
+
+All three run the finger firmware application; they differ only in what moves the finger (the
+internal plant, MuJoCo) and in how commands and reports travel (directly, or as bytes). So the
+same command must mean the same thing everywhere, and the tolerances below come from what may
+differ: where Coulomb friction lets a spring settle, one period of link timing, sensor noise.
+Gravity is off on every backend, so the fingers' statics are friction and springs alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import qddhand as qh
+from qddhand import paths
+from qddhand.hand import SCHEMA, CommandRefusedError, Recording
+
+BACKENDS = ("internal", "mujoco", "virtual")
+START = np.array([np.pi / 2, np.pi / 4])  # rad: where every finger starts these checks
+
+
+def _open(kind: str):
+    """(hand, closer) for one backend, both fingers at rest at START, gravity off."""
+    if kind == "internal":
+        hand = qh.Hand.simulated(gravity=False, theta0=START)
+        return hand, hand.close
+    if kind == "mujoco":
+        pytest.importorskip("mujoco")
+        hand = qh.Hand.simulated(world="mujoco", gravity=0.0, theta0=START)
+        return hand, hand.close
+    from qddhand.virtual import VirtualHand
+
+    vh = VirtualHand(gravity=False).start()
+    try:
+        hand = vh.connect()
+    except BaseException:
+        vh.stop()
+        raise
+
+    def close() -> None:
+        hand.close()
+        vh.stop()
+
+    # The virtual fingers start at rest at the plant's START pose.
+    np.testing.assert_allclose(hand.left.state.theta, START, atol=2e-3)
+    return hand, close
+
+
+@pytest.fixture(params=BACKENDS)
+def hand(request):
+    h, close = _open(request.param)
+    try:
+        yield h
+    finally:
+        close()
+
+
+def _columns(kind: str) -> set:
+    return {c["name"] for c in SCHEMA if kind in c["backends"]}
+
+
+def _kind(hand) -> str:
+    return hand.kind  # "internal", "mujoco" or "serial"
+
+
+def _friction_band(hand, theta: np.ndarray) -> np.ndarray:
+    """Per-axis bound (N) of the fingertip force that the motors' Coulomb friction can hold
+    against a spring: J^-T G^T f over every sign combination of the two motors' friction."""
+    cfg = hand.config
+    tr = qh.core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
+    fk = qh.core.Finger2R.from_config(cfg)
+    j = np.asarray(fk.jacobian(theta))
+    c = cfg.motor.coulomb_friction
+    band = np.zeros(2)
+    for s in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+        tau = np.asarray(tr.joint_torques(np.array(s, dtype=float) * c))
+        band = np.maximum(band, np.abs(np.linalg.solve(j.T, tau)))
+    return band
+
+
+# ---- one schema ---------------------------------------------------------------------------
+
+def test_state_and_recording_keys_follow_the_schema(hand):
+    kind = _kind(hand)
+    st = hand.left.state
+    assert st.backend == kind
+    assert set(st.to_dict()) == _columns(kind) | {"t"}
+    with hand.record() as rec:
+        hand.run(0.02)
+    want = {"t"} | {f"{s}.{c}" for s in ("left", "right") for c in Recording.columns(kind)}
+    if kind == "serial":
+        want |= {"left.t", "right.t"}  # each finger reports on its own clock
+    assert set(rec.data) == want
+    assert len(rec.data["t"]) >= 15  # one row per period (20 ms at 1 kHz), a few lost at most
+    for c in SCHEMA:
+        if kind not in c["backends"]:
+            with pytest.raises(AttributeError, match=c["name"]):
+                getattr(st, c["name"])
+
+
+def test_report_columns_are_common_to_every_backend():
+    report = [c for c in SCHEMA if c["source"] == "report"]
+    everywhere = {c["name"] for c in report if set(c["backends"]) == {"internal", "mujoco", "serial"}}
+    for name in ("theta", "x", "force", "force_command", "x_desired", "theta_desired", "faults",
+                 "mode", "trajectory_running"):
+        assert name in everywhere
+    # Truth columns are a simulator's only; serial never claims one.
+    assert all("serial" not in c["backends"] for c in SCHEMA if c["source"] == "truth")
+
+
+# ---- force and force_command ----------------------------------------------------------------
+
+def test_force_command_and_force_for_a_known_offset(hand):
+    """A Cartesian spring 4 mm to +X at k = 250 N/m: force_command = k dx = +1 N along X, and
+    force (J^-T tau_joint, what the motors push with) equals it while no limit acts."""
+    k, dx = 250.0, 0.004
+    x0 = np.asarray(hand.left.state.x)
+    hand.left.cartesian_impedance(x0 + [dx, 0.0], stiffness=k, damping=0.0)
+    hand.step()
+    hand.step()
+    st = hand.left.state
+    assert st.mode == 2
+    # The tip has barely moved in two periods: the spring's force is k (x_d - x).
+    np.testing.assert_allclose(st.force_command, k * (x0 + [dx, 0.0] - np.asarray(st.x)), atol=0.02)
+    assert st.force_command[0] == pytest.approx(k * dx, abs=0.05)
+    assert st.force_limited == 0 and st.current_limited == 0
+    # Telemetry carries torques to 0.1 mN m: over serial the rebuilt force is that close.
+    np.testing.assert_allclose(st.force, st.force_command, atol=0.01)
+    np.testing.assert_allclose(st.x_desired, x0 + [dx, 0.0], atol=1e-6)
+    assert np.isnan(st.theta_desired).all()
+
+
+def test_joint_mode_reports_zero_force_command_and_the_joint_torques_force(hand):
+    hand.left.joint_impedance(START + [0.05, 0.0], stiffness=0.4, damping=0.0)
+    hand.step()
+    hand.step()
+    st = hand.left.state
+    np.testing.assert_array_equal(st.force_command, [0.0, 0.0])
+    fk = qh.core.Finger2R.from_config(hand.config)
+    want = np.linalg.solve(np.asarray(fk.jacobian(st.theta)).T, np.asarray(st.tau_joint))
+    np.testing.assert_allclose(st.force, want, atol=0.01)
+    assert abs(st.force[0]) + abs(st.force[1]) > 0.05  # the 0.02 N m spring pushes
+    np.testing.assert_allclose(st.theta_desired, START + [0.05, 0.0], atol=1e-6)
+    assert np.isnan(st.x_desired).all()
+
+
+# ---- steps that agree between backends -------------------------------------------------------
+
+def _settle(hand, seconds: float):
+    hand.run(seconds)
+    return hand.left.state
+
+
+@pytest.mark.parametrize("k", [150.0, 600.0])
+def test_cartesian_step_settles_within_the_friction_band(hand, k):
+    """A 6 mm Cartesian step in -Y: every backend settles within the band where motor friction
+    can hold the spring (|x - x_d| <= band / k per axis), plus 0.3 mm for sensor noise and the
+    encoders' resolution at the tip."""
+    x0 = np.asarray(hand.left.state.x)
+    x_d = x0 + [0.0, -0.006]
+    hand.left.cartesian_impedance(x_d, stiffness=k, damping=3.0)
+    st = _settle(hand, 0.6)
+    band = _friction_band(hand, np.asarray(st.theta)) / k + 3e-4
+    assert np.all(np.abs(np.asarray(st.x) - x_d) <= band), (st.x, x_d, band)
+    assert np.linalg.norm(np.asarray(st.x_dot)) < 0.01  # at rest
+
+
+def test_joint_step_settles_within_the_friction_band(hand):
+    """A joint step of (+0.2, -0.2) rad at K = 0.3 N m/rad: settles within the joint-side
+    friction band G^T f / K (plus 5 mrad: encoder resolution and noise)."""
+    K = 0.3
+    target = START + [0.2, -0.2]
+    hand.left.joint_impedance(target, stiffness=K, damping=0.01)
+    st = _settle(hand, 0.8)
+    cfg = hand.config
+    tr = qh.core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
+    f = cfg.motor.coulomb_friction
+    band = np.max([np.abs(np.asarray(tr.joint_torques(np.array(s) * f)))
+                   for s in ((1, 1), (1, -1), (-1, 1), (-1, -1))], axis=0) / K + 5e-3
+    assert np.all(np.abs(np.asarray(st.theta) - target) <= band), (st.theta, target, band)
+
+
+# ---- faults -------------------------------------------------------------------------------
+
+def test_watchdog_trips_without_a_heartbeat_and_clears(hand):
+    timeout = hand.config.control.watchdog_timeout
+    hand.left.joint_impedance(START, stiffness=0.2, damping=0.01)
+    hand.set_heartbeat(False)
+    hand.run(timeout + 0.1)
+    st = hand.left.state
+    assert "watchdog" in st.fault_names and st.safe_state == 1
+    assert hand.left.faults == st.fault_names
+    with pytest.raises(CommandRefusedError, match="clear_faults"):
+        hand.left.joint_impedance(START, stiffness=0.2, damping=0.01)
+    hand.set_heartbeat(True)
+    hand.left.clear_faults()
+    hand.step()
+    hand.step()
+    assert hand.left.faults == []
+    hand.left.joint_impedance(START, stiffness=0.2, damping=0.01)  # accepted again
+    hand.step()
+    assert hand.left.state.mode == 1
+
+
+def test_unreachable_target_is_refused_on_every_backend(hand):
+    with pytest.raises(CommandRefusedError, match="unreachable"):
+        hand.left.cartesian_impedance([5.0, 0.0], stiffness=100, damping=1)
+    hand.step()
+    assert hand.left.state.mode == 0  # nothing applied
+
+
+def test_parameters_by_name_and_refusal_while_active(hand):
+    assert hand.left.get_param("control.safe_damping") == pytest.approx(
+        hand.config.control.safe_damping, rel=1e-6)
+    hand.left.joint_impedance(START, stiffness=0.2, damping=0.01)
+    with pytest.raises(CommandRefusedError, match="idle"):
+        hand.left.set_param("control.safe_damping", 0.002)
+    hand.left.idle()
+    assert hand.left.set_param("control.safe_damping", 0.002) == pytest.approx(0.002, rel=1e-6)
+    assert hand.left.get_param("control.safe_damping") == pytest.approx(0.002, rel=1e-6)
+    with pytest.raises(ValueError, match="unknown parameter"):
+        hand.left.get_param("control.no_such_thing")
+
+
+# ---- the loop rate ------------------------------------------------------------------------
+
+def test_impedance_rate_change_changes_the_loop_and_the_velocity_estimate(hand):
+    for f in hand.fingers:
+        f.idle()
+        f.set_param("control.impedance_rate", 500.0)
+    assert hand.period == pytest.approx(0.002)
+    # A joint velocity the recording can check against its own angles.
+    hand.left.joint_impedance(START + [0.3, 0.0], stiffness=0.15, damping=0.0)
+    with hand.record() as rec:
+        hand.run(0.12)
+    d = rec.data
+    t = d["left.t"] if "left.t" in d else d["t"]
+    assert np.median(np.diff(t)) == pytest.approx(0.002, rel=0.02)
+    q, q_dot = d["left.q"], d["left.q_dot"]
+    moved = q[-1] - q[0]
+    assert np.max(np.abs(moved)) > 0.05  # rad: the motors really turned
+    # The velocity estimate integrates to the angle moved (a 0.497x estimate fails this).
+    np.testing.assert_allclose(np.mean(q_dot[1:], axis=0) * (t[-1] - t[0]), moved,
+                               atol=0.15 * np.max(np.abs(moved)))
+
+
+# ---- path following -------------------------------------------------------------------------
+
+def test_circle_path_is_followed_by_the_firmware_ring(hand):
+    """One circle segment of 1 cm radius in 1 s at 800 N/m: x_desired is the ring's exact
+    circle on every backend, and the tip tracks it within the friction band / k (plus the lag
+    of a 63 mm/s target at this stiffness: under 1.5 mm)."""
+    k, r = 800.0, 0.01
+    x0 = np.asarray(hand.left.state.x)
+    center = x0 - [r, 0.0]
+    hand.left.cartesian_impedance(x0, stiffness=k, damping=3.0)
+    hand.run(0.1)
+    circle = paths.circle(center, r, 0.0, 2 * math.pi, 1.0)
+    assert hand.left.follow(circle, stiffness=k, damping=3.0) == pytest.approx(1.0)
+    with hand.record() as rec:
+        hand.run(1.0)
+    hand.run(0.05)
+    d = rec.data
+    running = d["left.trajectory_running"] > 0.5
+    assert running.mean() > 0.9
+    xd = d["left.x_desired"][running]
+    np.testing.assert_allclose(np.linalg.norm(xd - center, axis=1), r, atol=2e-5)
+    err = np.linalg.norm(d["left.x"][running] - xd, axis=1)
+    assert np.mean(err) < 1.5e-3, np.mean(err)
+    assert hand.left.state.trajectory_running == 0
+
+
+def test_a_path_longer_than_the_ring_plays_through(hand):
+    """60 line segments (a 30 mm staircase in X, 10 ms each) stream through the 8-slot ring."""
+    x0 = np.asarray(hand.left.state.x)
+    pts = x0 + np.column_stack([np.linspace(0.0005, 0.03, 60), np.zeros(60)])
+    hand.left.cartesian_impedance(x0, stiffness=600, damping=3)
+    hand.run(0.05)
+    hand.left.follow(paths.polyline(pts, 0.01), stiffness=600, damping=3)
+    with hand.record() as rec:
+        hand.run(0.7)
+    d = rec.data
+    assert np.nanmax(d["left.x_desired"][:, 0]) == pytest.approx(x0[0] + 0.03, abs=1e-5)
+    assert d["left.x"][-1, 0] == pytest.approx(x0[0] + 0.03, abs=1.5e-3)
+    assert d["left.trajectory_running"][-1] == 0
