@@ -13,12 +13,15 @@ the Hand API, the configuration file format, the command line and the pytest plu
 
 from . import _core as core
 from .config import HandConfig
-from .hand import Finger, FingerState, Hand, Recording
-from . import grasps
+from .hand import (CommandRefusedError, Finger, FingerState, Hand, NotSupportedError,
+                   Recording)
+from . import grasps, paths, schema
+from .schema import fault_names
 
 __version__ = core.__version__
 
 __all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "grasps", "world",
+           "paths", "schema", "fault_names", "CommandRefusedError", "NotSupportedError",
            "__version__"]
 
 

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import qddhand as qh
-from qddhand.pytest_plugin import require_link
 
 pytestmark = pytest.mark.hil
 
@@ -39,16 +38,24 @@ def _run_device_time(hand, fingers, seconds, timeout=1.0):
     return all(f.state.t >= t + seconds for f, t in zip(fingers, starts))
 
 
-def test_encoder_zero_matches_the_transmission(hand):
-    """Joint angles reported = G q for the reported motor angles, inside the joint limits."""
+def test_encoder_zero_reads_the_joint_stop(hand):
+    """Pushed gently (0.03 N m) against joint 2's upper stop, the encoders read that stop's
+    angle: the encoder reference and direction put the mechanism where the description says
+    (a wrong zero or sign reads elsewhere). Stop compliance (50 N m/rad in the plant) and the
+    link weight move it by under 2 mrad; encoder resolution adds 0.4 mrad."""
     cfg = hand.config
-    tr = qh.core.Transmission(n1=cfg.transmission.n1, n2=cfg.transmission.n2)
-    hand.run(0.02)
+    limit = cfg.finger.theta2_max
+    for finger in hand.fingers:
+        target = finger.state.theta.copy()
+        target[1] = limit + 0.1  # within the joint-limit trip margin: the stop holds it
+        finger.joint_impedance(target, 0.3, 0.02)
+    hand.run(1.0)
     for finger in hand.fingers:
         st = finger.state
-        np.testing.assert_allclose(tr.joint_angles(st.q), st.theta, atol=1e-5)
-        assert cfg.finger.theta1_min - 0.2 < st.theta[0] < cfg.finger.theta1_max + 0.2
-        assert cfg.finger.theta2_min - 0.2 < st.theta[1] < cfg.finger.theta2_max + 0.2
+        assert st.faults == 0, (finger.side, st.fault_names)
+        assert abs(st.theta[1] - limit) < 0.01, (finger.side, st.theta)
+        assert cfg.finger.theta1_min - 0.01 < st.theta[0] < cfg.finger.theta1_max + 0.01
+        finger.idle()
 
 
 @pytest.mark.parametrize("joint", [0, 1])
@@ -140,31 +147,30 @@ def test_current_limit_caps_motor_torque(hand):
     hand.run(0.1)
 
 
-def test_watchdog_trips_within_its_timeout(hand, hand_kind):
-    """With the heartbeat stopped the MCU falls into the damped safe state within
+def test_watchdog_trips_within_its_timeout(hand):
+    """With the heartbeat stopped the firmware falls into the damped safe state within
     control.watchdog_timeout (+ two impedance periods) of the last frame, and stays latched
-    until the faults are cleared."""
-    require_link(hand_kind)
-    from qddhand.remote import DeviceRefusedError, FAULT_WATCHDOG
-
-    backend = hand.backend
+    until the faults are cleared (every backend runs the same watchdog)."""
     timeout = hand.config.control.watchdog_timeout
+    watchdog = qh.schema.FAULTS["watchdog"]["bit"]
     finger = hand.left
     _hold_here(finger)
-    backend.set_heartbeat(False)
+    hand.set_heartbeat(False)
     t_cmd = finger.state.t  # the command is acknowledged: the device saw it before this time
     with hand.record() as rec:
         hand.run(timeout + 0.1)
     faults = rec.data["left.faults"].astype(int)
-    tripped = np.flatnonzero(faults & FAULT_WATCHDOG)
+    tripped = np.flatnonzero(faults & watchdog)
     assert tripped.size, "watchdog never tripped"
-    t_trip = rec.data["t"][tripped[0]]
+    t = rec.data.get("left.t", rec.data["t"])
+    t_trip = t[tripped[0]]
     assert timeout - 0.002 <= t_trip - t_cmd <= timeout + 2 * hand.period + 0.002
-    with pytest.raises(DeviceRefusedError):
+    assert finger.faults == ["watchdog"] and finger.state.safe_state == 1
+    with pytest.raises(qh.hand.CommandRefusedError, match="watchdog"):
         finger.joint_impedance(finger.state.theta, K, B)
-    backend.set_heartbeat(True)
-    backend.clear_faults(0)
+    hand.set_heartbeat(True)
+    finger.clear_faults()
     finger.joint_impedance(finger.state.theta, K, B)
     hand.run(0.02)
-    assert not (finger.state.extra["faults"] & FAULT_WATCHDOG)
+    assert finger.faults == []
     finger.idle()
