@@ -11,12 +11,17 @@ the Hand API, the configuration file format, the command line and the pytest plu
         print(hand.left.state.x)
 """
 
+from importlib import metadata as _metadata
+
 from . import _core as core
 from .config import HandConfig
 from .hand import Finger, FingerState, Hand, Recording
 from . import grasps
 
-__version__ = core.__version__
+try:  # the one version is pyproject.toml's, as installed
+    __version__ = _metadata.version("qddhand")
+except _metadata.PackageNotFoundError:  # pragma: no cover - _core built outside pip
+    __version__ = core.__version__
 
 __all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "grasps", "world",
            "__version__"]

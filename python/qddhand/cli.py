@@ -1,4 +1,8 @@
-"""The ``qddhand`` command line: ``demo``, ``reproduce``, ``bench`` and ``virtual``."""
+"""The ``qddhand`` command line: ``demo``, ``reproduce``, ``bench`` and ``virtual``.
+
+``qddhand --version`` prints the installed version; ``qddhand COMMAND --help`` explains every
+option of a command. The thesis results are listed in docs/hand.md.
+"""
 
 from __future__ import annotations
 
@@ -40,7 +44,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     figures = {}
-    for name, fn in results.benches().items():
+    known = results.benches()
+    unknown = [name for name in (args.only or []) if name not in known]
+    if unknown:
+        print(f"bench: unknown benchmark {' '.join(unknown)}; known: {' '.join(known)}",
+              file=sys.stderr)
+        return 2
+    for name, fn in known.items():
         if args.only and name not in args.only:
             continue
         figures[name] = fn()
@@ -60,39 +70,65 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_virtual(args: argparse.Namespace) -> int:
-    try:
-        from . import virtual
-    except ModuleNotFoundError:
-        print("virtual: the virtual hand is not built into this install", file=sys.stderr)
-        return 2
-    return virtual.main(args.rest)
+    from . import virtual
+
+    return virtual.run(args)
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="qddhand", description=__doc__)
-    sub = p.add_subparsers(dest="command", required=True)
+    from .virtual import add_arguments as add_virtual_arguments
 
-    d = sub.add_parser("demo", help="the main job: a simulated grasp, with a picture")
-    d.add_argument("--plot", default="qddhand_demo.png", help="figure file (PNG)")
+    p = argparse.ArgumentParser(prog="qddhand", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"qddhand {_version()}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    d = sub.add_parser("demo", help="the main job: a simulated grasp, with a picture",
+                       description="A 40 mm ball grasped by both fingers in the MuJoCo world and "
+                       "lifted 30 mm; prints what happened and draws it. Exit code 0 when the "
+                       "ball was held.")
+    d.add_argument("--plot", default="qddhand_demo.png", metavar="FILE",
+                   help="write the figure to this PNG file (default qddhand_demo.png)")
     d.set_defaults(fn=_cmd_demo)
 
-    r = sub.add_parser("reproduce", help="run thesis results (SPEC section 5) in simulation")
-    r.add_argument("ids", nargs="*", help="result ids, e.g. R1 R3")
-    r.add_argument("--all", action="store_true", help="every registered result")
-    r.add_argument("--json", action="store_true", help="print JSON ({id, passed, metrics})")
-    r.add_argument("--plot", help="write the figure here ('{id}' is replaced by the result id)")
-    r.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
-    r.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0; runs are "
-                   "deterministic for a seed)")
+    r = sub.add_parser("reproduce", help="run thesis results R1-R16 in simulation",
+                       description="Runs thesis results (R1-R16, listed in docs/hand.md) in "
+                       "simulation and judges each against its criterion. Exit code 0 when all "
+                       "pass, 1 when one fails, 2 on bad arguments.")
+    r.add_argument("ids", nargs="*", metavar="ID",
+                   help="result ids R1 ... R16 (docs/hand.md), e.g. R1 R3")
+    r.add_argument("--all", action="store_true", help="run every result (about 11 s)")
+    r.add_argument("--json", action="store_true",
+                   help='print JSON: {"id", "passed", "metrics", ...} for one result, a list '
+                        "for several")
+    r.add_argument("--plot", metavar="FILE",
+                   help="write each result's figure here; '{id}' in FILE is replaced by the "
+                        "result id (needed with several results)")
+    r.add_argument("--quick", action="store_true",
+                   help="shorter runs with looser statistics (what the tests use)")
+    r.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="sensor-noise seed (default 0; a run is deterministic for a seed)")
     r.set_defaults(fn=_cmd_reproduce)
 
-    b = sub.add_parser("bench", help="print benchmark figures")
-    b.add_argument("--json", action="store_true", help="one JSON object")
-    b.add_argument("--only", nargs="*", help="benchmark names to run")
+    b = sub.add_parser("bench", help="print benchmark figures",
+                       description="Measures and prints the benchmark figures (nothing is "
+                       "asserted).")
+    b.add_argument("--json", action="store_true", help="print one JSON object, name -> figures")
+    b.add_argument("--only", nargs="+", metavar="NAME",
+                   help="run only these benchmarks (known: sim, link, world)")
     b.set_defaults(fn=_cmd_bench)
 
-    v = sub.add_parser("virtual", help="start the virtual hand (firmware behind pseudo-terminals)")
-    v.add_argument("rest", nargs=argparse.REMAINDER)
+    v = sub.add_parser("virtual", help="run the virtual hand (firmware behind pseudo-terminals)",
+                       description="Runs both fingers' firmware on the simulated plant behind "
+                       "two pseudo-terminals, prints their paths and serves them until Ctrl-C "
+                       "or --duration. Connect with qh.Hand.connect(LEFT, RIGHT).")
+    add_virtual_arguments(v)
     v.set_defaults(fn=_cmd_virtual)
     return p
 

@@ -13,7 +13,8 @@ against it unchanged.
         hand.run(0.5)
 
 Command line: ``qddhand virtual [--baud B] [--latency S] [--drop-rate P] [--corrupt-rate P]
-[--duration S] [--config FILE]`` prints the two port paths and runs until Ctrl-C.
+[--seed N] [--config FILE] [--duration S]`` (or ``python -m qddhand.virtual``) prints the two
+port paths and runs until Ctrl-C or for ``--duration`` seconds.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from . import _core
 from .config import HandConfig
 from .hand import Hand
 
-__all__ = ["VirtualHand", "main"]
+__all__ = ["VirtualHand", "add_arguments", "main", "run"]
 
 
 class VirtualHand:
@@ -112,20 +113,48 @@ class VirtualHand:
             pass
 
 
+def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The options of ``qddhand virtual`` (shared by ``python -m qddhand.virtual``)."""
+    parser.add_argument("--baud", type=float, default=921600.0, metavar="BITS_PER_S",
+                        help="line rate of each pty; a byte takes 10 bits (default 921600)")
+    parser.add_argument("--latency", type=float, default=0.0, metavar="S",
+                        help="extra one-way delay of every byte in seconds, e.g. 0.001 for a "
+                             "USB serial bridge (default 0)")
+    parser.add_argument("--drop-rate", type=float, default=0.0, metavar="P",
+                        help="probability that a byte is lost, each direction (default 0)")
+    parser.add_argument("--corrupt-rate", type=float, default=0.0, metavar="P",
+                        help="probability that a byte has a bit flipped, each direction "
+                             "(default 0)")
+    parser.add_argument("--seed", type=int, default=1, metavar="N",
+                        help="seed of the plant's sensor noise and of the drop/corrupt draws "
+                             "(default 1)")
+    parser.add_argument("--config", default=None, metavar="FILE",
+                        help="hand description in TOML (e.g. examples/my_hand.toml; default: "
+                             "the thesis hand, docs/hand.md)")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="stop after this many wall-clock seconds (default: run until "
+                             "Ctrl-C)")
+    return parser
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """``qddhand virtual``: start the virtual hand, print its two ports, run until Ctrl-C."""
-    parser = argparse.ArgumentParser(prog="qddhand virtual",
-                                     description="Run the virtual hand on two pseudo-terminals.")
-    parser.add_argument("--baud", type=float, default=921600.0, help="bits/s (default 921600)")
-    parser.add_argument("--latency", type=float, default=0.0, help="one-way delay (s)")
-    parser.add_argument("--drop-rate", type=float, default=0.0, help="byte loss probability")
-    parser.add_argument("--corrupt-rate", type=float, default=0.0, help="bit-flip probability")
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--config", default=None, help="hand description (TOML)")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="stop after this many seconds (default: until Ctrl-C)")
-    args = parser.parse_args(list(argv) if argv is not None else None)
-    config = HandConfig.from_toml(args.config) if args.config else HandConfig.thesis()
+    parser = add_arguments(argparse.ArgumentParser(
+        prog="qddhand virtual", description="Run the virtual hand on two pseudo-terminals."))
+    return run(parser.parse_args(list(argv) if argv is not None else None))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Runs the virtual hand with parsed ``add_arguments`` options; 0 on a clean stop."""
+    if args.duration is not None and not args.duration > 0:
+        print(f"qddhand virtual: --duration: expected seconds > 0, got {args.duration}",
+              file=sys.stderr)
+        return 2
+    try:
+        config = HandConfig.from_toml(args.config) if args.config else HandConfig.thesis()
+    except (OSError, ValueError, TypeError) as exc:
+        print(f"qddhand virtual: --config {args.config}: {exc}", file=sys.stderr)
+        return 2
     try:
         vh = VirtualHand(config, baud=args.baud, latency=args.latency, drop_rate=args.drop_rate,
                          corrupt_rate=args.corrupt_rate, seed=args.seed)
