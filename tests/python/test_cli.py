@@ -1,0 +1,223 @@
+"""The ``qddhand`` command line as a user runs it (the installed script, in a subprocess): the
+one version, ``--help`` of every command explaining every option, and each option doing what
+its help says. The table FLAG_RUNS must name every option the parser has, so a new option
+without a test here fails ``test_every_option_is_exercised``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+from qddhand import cli
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+ROOT = Path(__file__).resolve().parents[2]
+QDDHAND = str(Path(sys.executable).parent / "qddhand")
+MY_HAND = ROOT / "examples" / "my_hand.toml"
+
+
+def _run(*args: str, cwd: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([QDDHAND, *args], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def _subparsers() -> dict[str, argparse.ArgumentParser]:
+    parser = cli.build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def _options(parser: argparse.ArgumentParser) -> list[argparse.Action]:
+    return [a for a in parser._actions if not isinstance(a, argparse._HelpAction)]
+
+
+def test_version_is_pyproject_s_everywhere():
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    proc = _run("--version")
+    assert proc.returncode == 0
+    assert proc.stdout.strip() == f"qddhand {version}"
+    import qddhand
+
+    assert qddhand.__version__ == metadata.version("qddhand") == version
+    assert qddhand.core.__version__ == version  # the compiled module was built from the same
+
+
+def test_installed_metadata_is_complete():
+    meta = metadata.metadata("qddhand")
+    assert meta["Summary"] and meta["License"] and meta["Requires-Python"]
+    assert meta.get_all("Project-URL") and all("https://" in u for u in meta.get_all("Project-URL"))
+    classifiers = meta.get_all("Classifier")
+    assert "License :: OSI Approved :: MIT License" in classifiers
+    assert any(c.startswith("Programming Language :: Python :: 3.") for c in classifiers)
+    assert "qddhand demo --plot grasp.png" in meta.get_payload()  # the README is the description
+
+
+@pytest.mark.parametrize("command", sorted(_subparsers()))
+def test_help_explains_every_option(command):
+    proc = _run(command, "--help")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"usage: qddhand {command}")
+    for action in _options(_subparsers()[command]):
+        assert action.help and len(action.help) > 15, f"{command} {action.dest}: no real help"
+        names = action.option_strings or [action.metavar or action.dest]
+        assert all(name in proc.stdout for name in names), (command, names)
+
+
+def test_top_level_help_lists_the_commands():
+    proc = _run("--help")
+    assert proc.returncode == 0
+    for command in _subparsers():
+        assert command in proc.stdout
+
+
+# option -> the test below that runs it
+FLAG_RUNS = {
+    ("demo", "--plot"): "test_demo_plot",
+    ("reproduce", "ids"): "test_reproduce_ids_json_plot_seed_quick",
+    ("reproduce", "--json"): "test_reproduce_ids_json_plot_seed_quick",
+    ("reproduce", "--plot"): "test_reproduce_ids_json_plot_seed_quick",
+    ("reproduce", "--seed"): "test_reproduce_ids_json_plot_seed_quick",
+    ("reproduce", "--quick"): "test_reproduce_ids_json_plot_seed_quick",
+    ("reproduce", "--all"): "test_reproduce_all_quick",
+    ("bench", "--json"): "test_bench_only_json",
+    ("bench", "--only"): "test_bench_only_json",
+    ("virtual", "--baud"): "test_virtual_every_option",
+    ("virtual", "--latency"): "test_virtual_every_option",
+    ("virtual", "--drop-rate"): "test_virtual_every_option",
+    ("virtual", "--corrupt-rate"): "test_virtual_every_option",
+    ("virtual", "--seed"): "test_virtual_every_option",
+    ("virtual", "--config"): "test_virtual_every_option",
+    ("virtual", "--duration"): "test_virtual_every_option",
+}
+
+
+def test_every_option_is_exercised():
+    have = {(cmd, a.option_strings[0] if a.option_strings else a.dest)
+            for cmd, p in _subparsers().items() for a in _options(p)}
+    assert have == set(FLAG_RUNS)
+    assert all(name in globals() for name in FLAG_RUNS.values())
+
+
+def test_demo_plot(tmp_path):
+    proc = _run("demo", "--plot", "g.png", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "held: yes" in proc.stdout
+    assert (tmp_path / "g.png").stat().st_size > 20_000
+
+
+def test_reproduce_ids_json_plot_seed_quick(tmp_path):
+    proc = _run("reproduce", "R16", "R1", "--quick", "--json", "--seed", "3",
+                "--plot", "fig_{id}.png", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    runs = json.loads(proc.stdout)
+    assert [r["id"] for r in runs] == ["R16", "R1"] and all(r["passed"] for r in runs)
+    assert (tmp_path / "fig_R16.png").stat().st_size > 10_000
+    assert (tmp_path / "fig_R1.png").stat().st_size > 10_000
+    # The seed reaches the run: R1's noisy fit differs between seeds, R16's geometry does not.
+    other = json.loads(_run("reproduce", "R1", "--quick", "--json", "--seed", "4").stdout)
+    assert other["metrics"] != runs[1]["metrics"]
+    assert json.loads(_run("reproduce", "R16", "--quick", "--json").stdout)["metrics"] == runs[0]["metrics"]
+
+
+def test_reproduce_all_quick():
+    proc = _run("reproduce", "--all", "--quick", "--json", timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    from qddhand import results
+
+    assert [r["id"] for r in json.loads(proc.stdout)] == results.all_ids()
+
+
+@pytest.mark.parametrize("args, message", [
+    ((), "give result ids"),
+    (("R99",), "unknown id"),
+    (("R1", "R16", "--plot", "one.png"), "'{id}'"),
+])
+def test_reproduce_rejects_bad_arguments(args, message):
+    proc = _run("reproduce", *args)
+    assert proc.returncode == 2 and message in proc.stderr
+
+
+def test_bench_only_json():
+    proc = _run("bench", "--only", "sim", "--json")
+    assert proc.returncode == 0, proc.stderr
+    figures = json.loads(proc.stdout)
+    assert list(figures) == ["sim"] and figures["sim"]["realtime_factor"] > 1
+    bad = _run("bench", "--only", "nope")
+    assert bad.returncode == 2 and "known: " in bad.stderr
+
+
+def _ports(proc: subprocess.Popen) -> tuple[str, str]:
+    left = proc.stdout.readline().split()
+    right = proc.stdout.readline().split()
+    assert left[:1] == ["left"] and right[:1] == ["right"], (left, right)
+    return left[1], right[1]
+
+
+def test_virtual_every_option():
+    """All options at once: the hand serves a client with the given config and stops by itself
+    after --duration."""
+    from qddhand import HandConfig, Hand
+
+    duration = 3.0
+    t0 = time.monotonic()
+    proc = subprocess.Popen([QDDHAND, "virtual", "--baud", "1500000", "--latency", "0.0005",
+                             "--drop-rate", "0", "--corrupt-rate", "0", "--seed", "7",
+                             "--config", str(MY_HAND), "--duration", str(duration)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        ports = _ports(proc)
+        with Hand.connect(*ports, config=HandConfig.from_toml(MY_HAND)) as hand:
+            hand.left.joint_impedance([1.2, 0.6], stiffness=0.5, damping=0.01)
+            hand.run(0.5)
+            assert hand.left.state.t > 0.4
+        assert proc.wait(timeout=duration + 15) == 0, proc.stderr.read()
+        assert time.monotonic() - t0 >= duration
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_virtual_until_ctrl_c_and_as_a_module():
+    for argv in ([QDDHAND, "virtual"], [sys.executable, "-m", "qddhand.virtual", "--seed", "2"]):
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            ports = _ports(proc)
+            assert all(os.path.exists(p) for p in ports)
+            time.sleep(0.5)
+            assert proc.poll() is None  # still serving
+            proc.send_signal(signal.SIGINT)
+            assert proc.wait(timeout=15) == 0
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--drop-rate", "2"), "drop_rate"),
+    (("--corrupt-rate", "-0.1"), "corrupt_rate"),
+    (("--baud", "0"), "baud"),
+    (("--seed", "-1"), "seed"),
+    (("--latency", "-1"), "latency"),
+    (("--duration", "0"), "--duration"),
+    (("--config", "no_such_hand.toml"), "no_such_hand.toml"),
+    (("--no-such-option",), "unrecognized arguments"),
+])
+def test_virtual_rejects_bad_values(args, message):
+    proc = _run("virtual", *args, timeout=30)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
