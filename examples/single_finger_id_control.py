@@ -3,7 +3,7 @@
     python examples/single_finger_id_control.py [--plot FILE] [--quick]
 
 Runs the registered result (the same function as ``qddhand reproduce R2`` and the test),
-prints its measured metrics and whether they meet the SPEC's criteria, and writes its figure.
+prints its measured metrics and whether they meet their criteria (docs/hand.md), and writes its figure.
 """
 
 from __future__ import annotations

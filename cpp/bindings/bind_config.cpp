@@ -121,7 +121,7 @@ void bind_config(py::module_& m) {
   auto cls = py::class_<Config>(m, "HandConfigBase",
       "The hand description (SI units). Sections: finger, hand, transmission, motor, driver, "
       "encoder, control, contact; e.g. cfg.motor.kv. Defaults are the thesis values and the "
-      "documented assumptions of SPEC section 1.");
+      "documented assumptions of docs/hand.md section 5.");
   cls.def(py::init<>())
       .def("get", [](Config& c, const std::string& name) { return field_or_throw(name).ref(c); },
            py::arg("name"), "Value of a dotted field, e.g. get('motor.kv').")

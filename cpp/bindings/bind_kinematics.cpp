@@ -20,7 +20,7 @@ JointLimits<double> limits_from(const py::object& lower, const py::object& upper
 
 void bind_kinematics(py::module_& m) {
   py::class_<Transmission<double>>(m, "Transmission",
-      "Belt + bevel differential of one finger: theta = G q, tau_q = G^T tau_theta (SPEC 2).")
+      "Belt + bevel differential of one finger: theta = G q, tau_q = G^T tau_theta (docs/hand.md 3).")
       .def(py::init([](double n1, double n2) {
              Transmission<double> t;
              const Status s = Transmission<double>::create(n1, n2, &t);

@@ -22,11 +22,11 @@ _Gains = Union[float, ArrayLike]
 _SideLike = Union[str, int]
 
 # --------------------------------------------------------------------------------------------
-# Transmission, kinematics, hand frame (bind_kinematics.cpp; SPEC section 2)
+# Transmission, kinematics, hand frame (bind_kinematics.cpp; docs/hand.md section 3)
 # --------------------------------------------------------------------------------------------
 
 class Transmission:
-    """Belt + bevel differential of one finger: theta = G q, tau_q = G^T tau_theta (SPEC 2)."""
+    """Belt + bevel differential of one finger: theta = G q, tau_q = G^T tau_theta (docs/hand.md 3)."""
 
     def __init__(self, n1: float = 2.57, n2: float = 1.0) -> None:
         """n1: belt reduction (> 0); n2: bevel ratio into joint 2 (> 0). ValueError naming it."""
@@ -165,7 +165,7 @@ def cartesian_impedance_torque(
     tau_joint (N m, (2,)), force (N, (2,)), special_case_active, force_limited."""
 
 # --------------------------------------------------------------------------------------------
-# FOC maths (bind_foc.cpp; SPEC section 3)
+# FOC maths (bind_foc.cpp; docs/hand.md section 4)
 # --------------------------------------------------------------------------------------------
 
 def clarke(abc: ArrayLike) -> _FloatArray:
@@ -233,7 +233,7 @@ class HandConfigSection:
 class HandConfigBase:
     """The hand description (SI units). Sections: finger, hand, transmission, motor, driver,
     encoder, control, contact; e.g. cfg.motor.kv. Defaults are the thesis values and the
-    documented assumptions of SPEC section 1."""
+    documented assumptions of docs/hand.md section 5."""
 
     def __init__(self) -> None: ...
     def get(self, name: str) -> float:

@@ -26,7 +26,7 @@ class HandConfig(_core.HandConfigBase):
     """All parameters of a hand, in SI units, validated field by field.
 
     ``HandConfig()`` and ``HandConfig.thesis()`` give the thesis values and the documented
-    assumptions of SPEC section 1. Sections: ``finger``, ``hand``, ``transmission``, ``motor``,
+    assumptions of docs/hand.md section 5. Sections: ``finger``, ``hand``, ``transmission``, ``motor``,
     ``driver``, ``encoder``, ``control``, ``contact``.
     """
 

@@ -1,7 +1,7 @@
-"""The single-finger thesis results R1-R6 and the workspace R16 (SPEC section 5), measured on
+"""The single-finger thesis results R1-R6 and the workspace R16 (docs/hand.md section 6), measured on
 the internal simulated hand (:mod:`qddhand.sim`): the plant in C++ under the firmware's own
 controllers. Each ``run(plot=None, quick=False, seed=0)`` runs its experiment, measures its
-metrics from the recorded signals and judges them against the SPEC's criteria; ``quick``
+metrics from the recorded signals and judges them against their criteria (docs/hand.md); ``quick``
 shortens the runs where the criteria still hold (tests use it).
 
     qddhand reproduce R3 --json --plot r3.png

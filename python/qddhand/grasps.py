@@ -1,4 +1,4 @@
-"""The grasp library: the thesis's grasps and manipulations (chapter 4, SPEC section 5 R7-R15)
+"""The grasp library: the thesis's grasps and manipulations (chapter 4, R7-R15 in docs/hand.md)
 written once against the public Hand/Finger API, so they run on any backend -- the MuJoCo world,
 the virtual hand or the real fingers.
 
@@ -8,7 +8,7 @@ finger states and exist on every backend; object measurements (object pose, cont
 break events) come from the world backend's extras (``object_pose_hand``, ``contact_force``,
 ``peak_finger_force``, ``events``, ``move_hand``) and are None where the backend has none.
 
-Geometry is given in the hand frame (SPEC section 2; m): ``center`` is where the object is,
+Geometry is given in the hand frame (docs/hand.md section 3; m): ``center`` is where the object is,
 ``half_width`` its half extent along the grip direction X. Desired points for the Cartesian
 impedance lie *inside* the object (force closure): the spring between the desired and the actual
 fingertip position is the grip force.

@@ -1,4 +1,4 @@
-"""The Hand API (SPEC section 6): one interface over every backend.
+"""The Hand API (README, "Using it"): one interface over every backend.
 
 Backends:
 
@@ -29,7 +29,7 @@ SIDES: Tuple[str, str] = ("left", "right")
 
 @dataclasses.dataclass(frozen=True)
 class FingerState:
-    """One finger's measured state, SI units, finger frame (see SPEC section 2)."""
+    """One finger's measured state, SI units, finger frame (see docs/hand.md section 3)."""
 
     theta: np.ndarray  #: joint angles (rad)
     theta_dot: np.ndarray  #: joint velocities (rad/s)

@@ -1,8 +1,8 @@
-"""The registry of reproducible thesis results (SPEC section 5) and of benchmarks.
+"""The registry of reproducible thesis results (docs/hand.md section 6) and of benchmarks.
 
 Each result is a function ``run(plot: str | None = None, quick: bool = False) -> Result`` that
 runs its experiment in simulation, measures its metrics from the run, judges them against the
-SPEC's criteria and optionally writes its figure. ``qddhand reproduce R3`` and the tests call
+criteria of docs/hand.md and optionally writes its figure. ``qddhand reproduce R3`` and the tests call
 the same function, so the metrics come from one place.
 """
 
@@ -26,7 +26,7 @@ class Result:
     plot: str | None = None
 
     def to_json(self) -> Dict[str, Any]:
-        """The SPEC's JSON form: ``{"id", "passed", "metrics"}`` (+ criteria and plot path)."""
+        """The JSON form `qddhand reproduce --json` prints: ``{"id", "passed", "metrics"}`` (+ criteria and plot path)."""
         out: Dict[str, Any] = {"id": self.id, "passed": bool(self.passed), "metrics": _plain(self.metrics)}
         if self.criteria:
             out["criteria"] = self.criteria

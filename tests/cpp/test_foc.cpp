@@ -1,4 +1,4 @@
-// FOC maths (SPEC section 3): Clarke/Park and their inverses, balanced currents in the rotor
+// FOC maths (docs/hand.md section 4): Clarke/Park and their inverses, balanced currents in the rotor
 // frame, space-vector modulation, the PI with anti-windup, and one closed current loop.
 #include "core_testing.hpp"
 

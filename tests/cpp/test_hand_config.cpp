@@ -31,7 +31,7 @@ TYPED_TEST(HandConfigTest, DefaultsAreTheThesisValuesAndValidate) {
   EXPECT_EQ(c.finger.theta2_min, -kPi<T> / T(2));
   EXPECT_EQ(c.finger.theta2_max, T(3) * kPi<T> / T(4));
   EXPECT_EQ(c.control.impedance_rate * c.control.foc_ratio, T(5000));  // 1 kHz / 5 kHz
-  // kt = 60 / (2 pi KV) = 0.0265 N m/A for the 360 KV motor (SPEC section 1).
+  // kt = 60 / (2 pi KV) = 0.0265 N m/A for the 360 KV motor (docs/hand.md section 5).
   EXPECT_NEAR(torque_constant(c), T(0.0265258), T(1e-6));
 }
 

@@ -1,4 +1,4 @@
-// Joint-space and Cartesian impedance (SPEC section 3): torques for known states, the tau*
+// Joint-space and Cartesian impedance (docs/hand.md section 4): torques for known states, the tau*
 // special case exactly at its threshold, the per-axis force limit, and command validation.
 #include "core_testing.hpp"
 

@@ -1,4 +1,4 @@
-// Planar 2R finger kinematics and the hand frame (SPEC section 2): forward kinematics at known
+// Planar 2R finger kinematics and the hand frame (docs/hand.md section 3): forward kinematics at known
 // poses, the Jacobian against finite differences, the inverse over the whole workspace, limits,
 // workspace sampling and the mirrored two-finger hand frame.
 #include <vector>

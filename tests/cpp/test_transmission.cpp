@@ -1,4 +1,4 @@
-// The belt + bevel differential (SPEC section 2): the gear matrix, its inverse, round trips,
+// The belt + bevel differential (docs/hand.md section 3): the gear matrix, its inverse, round trips,
 // and the power balance tau_q^T q_dot = tau_theta^T theta_dot that the thesis's printed torque
 // map breaks.
 #include "core_testing.hpp"

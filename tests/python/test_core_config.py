@@ -26,7 +26,7 @@ def test_thesis_defaults() -> None:
     assert cfg.finger.theta2_min == pytest.approx(-math.pi / 2)
     assert cfg.finger.theta2_max == pytest.approx(3 * math.pi / 4)
     assert cfg.control.impedance_rate * cfg.control.foc_ratio == 5000
-    # kt = 60 / (2 pi KV) (SPEC section 1)
+    # kt = 60 / (2 pi KV) (docs/hand.md section 5)
     assert cfg.torque_constant == pytest.approx(60 / (2 * math.pi * 360), rel=1e-12)
     cfg.validate()
 

@@ -186,7 +186,7 @@ def test_hand_frame_mirrors_the_fingers(elbows_out: bool) -> None:
 
 def test_hand_frame_from_config_and_the_pinch() -> None:
     """The default hand (elbows out): both tips reach a pinch 15 mm above the palm on the
-    theta2 > 0 branch, each elbow outside its tip; the SPEC-wording frame cannot get there."""
+    theta2 > 0 branch, each elbow outside its tip; the thesis-wording frame cannot get there."""
     cfg = qh.HandConfig()
     assert cfg.hand.elbows_out == 1.0
     h = core.HandFrame.from_config(cfg)
@@ -201,7 +201,7 @@ def test_hand_frame_from_config_and_the_pinch() -> None:
         elbow = h.to_hand(side, f.elbow(theta))
         assert abs(elbow[0]) > abs(p[0]) + 0.01
     inward = core.HandFrame(elbows_out=False)
-    for side, p in pinch.items():  # SPEC-wording frame: only theta2 past its limits gets there
+    for side, p in pinch.items():  # thesis-wording frame: only theta2 past its limits gets there
         with pytest.raises(ValueError, match="outside the joint limits"):
             f.inverse(inward.to_finger(side, p))
 

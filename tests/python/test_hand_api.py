@@ -1,4 +1,4 @@
-"""The Hand API of SPEC section 6 on the internal simulated hand: the names, the units and
+"""The Hand API (README, "Using it") on the internal simulated hand: the names, the units and
 the rule that bad input raises (naming the argument) before anything reaches a motor."""
 
 from __future__ import annotations

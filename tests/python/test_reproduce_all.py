@@ -1,6 +1,6 @@
 """The full runs behind `qddhand reproduce --all` (the figures README reports), through the
-command line a user types: every result of SPEC section 5 passes its criterion, and the JSON
-is the SPEC's form. The other result tests run the short (``quick``) variants."""
+command line a user types: every result of docs/hand.md section 6 passes its criterion, and the JSON
+is the documented form. The other result tests run the short (``quick``) variants."""
 
 from __future__ import annotations
 

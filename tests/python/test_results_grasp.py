@@ -1,4 +1,4 @@
-"""Results R7-R13 in the MuJoCo world (quick runs): each passes its SPEC criterion, and the
+"""Results R7-R13 in the MuJoCo world (quick runs): each passes its criterion (docs/hand.md), and the
 metrics behind the verdict say what the criterion says."""
 
 import json

@@ -1,5 +1,5 @@
 """Results R14-R15 in the MuJoCo world (quick runs) on the default hand: elbows out, the
-theta2 > 0 branch, the tau* special case on. Each passes its SPEC criterion, and the metrics
+theta2 > 0 branch, the tau* special case on. Each passes its criterion (docs/hand.md), and the metrics
 behind the verdict agree with the physics of the task."""
 
 import math

@@ -1,6 +1,6 @@
-"""Results R1-R6 and R16 (SPEC section 5) on the internal simulated hand: each passes its own
+"""Results R1-R6 and R16 (docs/hand.md section 6) on the internal simulated hand: each passes its own
 criteria, its metrics are measured (they move when the experiment changes), it writes its
-figure, and the CLI prints the SPEC's JSON form."""
+figure, and the CLI prints its JSON form."""
 
 from __future__ import annotations
 

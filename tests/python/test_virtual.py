@@ -169,7 +169,7 @@ def test_trajectory_runs_on_the_mcu(vh):
             hand.run(0.8)
         x = rec.data["left.x"]
         dist = np.linalg.norm(x - c, axis=1)
-        assert np.all(np.abs(dist - r) < 0.01)  # SPEC R4: tracking error < 1 cm
+        assert np.all(np.abs(dist - r) < 0.01)  # R4 (docs/hand.md): tracking error < 1 cm
         angles = np.unwrap(np.arctan2(x[:, 1] - c[1], x[:, 0] - c[0]))
         assert angles[-1] - angles[0] > 0.6 * 2 * math.pi * 0.8  # it goes round
 

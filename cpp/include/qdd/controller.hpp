@@ -1,7 +1,7 @@
 #pragma once
 //! The whole control stack of one finger, as the ESP32 runs it and as the simulated plant drives
 //! it: encoder tracking, the impedance loop, current limits, thermal protection, the
-//! smack-and-snatch trigger, and one FOC loop per motor, scheduled 5:1 (SPEC section 3).
+//! smack-and-snatch trigger, and one FOC loop per motor, scheduled 5:1 (docs/hand.md section 4).
 //!
 //! The caller calls tick() at the FOC rate with raw sensor readings and applies the duties it
 //! returns; every foc_ratio-th tick also runs the impedance loop. Everything is caller-owned and

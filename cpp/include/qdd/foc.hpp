@@ -1,5 +1,5 @@
 #pragma once
-//! Field-oriented current control of one BLDC motor (SPEC section 3; thesis section 2.4).
+//! Field-oriented current control of one BLDC motor (docs/hand.md section 4; thesis section 2.4).
 //!
 //! phase currents -> Clarke (amplitude-invariant) -> Park with the electrical angle -> PI on
 //! i_q (reference tau/kt) and i_d (reference 0) -> inverse Park -> space-vector modulation ->
@@ -23,7 +23,7 @@ struct DirectQuadrature {  //!< rotor-frame quantities (A or V)
 };
 
 //! Amplitude-invariant Clarke: i_alpha = 2/3 (a - b/2 - c/2), i_beta = (b - c)/sqrt(3).
-//! Balanced currents of amplitude I give |i_alpha + j i_beta| = I (SPEC section 3).
+//! Balanced currents of amplitude I give |i_alpha + j i_beta| = I (docs/hand.md section 4).
 template <class T>
 AlphaBeta<T> clarke(const PhaseValues<T>& p) {
   const T inv_sqrt3 = T(0.57735026918962576451);

@@ -1,6 +1,6 @@
 #pragma once
 //! The hand description: every physical and control parameter in one caller-owned struct, with
-//! the documented defaults of SPEC section 1, and one table of its fields (name, unit, rule) that
+//! the documented defaults of docs/hand.md section 5, and one table of its fields (name, unit, rule) that
 //! serves validation, TOML loading (Python), and the protocol's parameter registers alike.
 //!
 //! Every value is stored in the core's scalar type so that the table is uniform; counts and
@@ -17,7 +17,7 @@ namespace qdd {
 template <class T>
 struct HandConfig {
   struct Finger {
-    T l1 = T(0.055);           //!< proximal link (m); not in the thesis: chosen, SPEC section 1
+    T l1 = T(0.055);           //!< proximal link (m); not in the thesis: chosen, docs/hand.md section 5
     T l2 = T(0.045);           //!< distal link (m); chosen likewise
     T theta1_min = T(0);       //!< thesis joint limits (rad)
     T theta1_max = T(3);
@@ -32,7 +32,7 @@ struct HandConfig {
     T base_height = T(0.03);   //!< joint-1 axes above the palm surface (m); assumption
     //! 1: each finger's X points away from the other finger, so the preferred theta2 > 0 branch
     //! bends the elbows outward and the fingertips close near the palm (the default; README,
-    //! "departures"); 0: X toward the other finger, SPEC section 2's wording, elbows inward.
+    //! "departures"); 0: X toward the other finger, the thesis's wording, elbows inward.
     T elbows_out = T(1);
   } hand;
   struct Transmission {
@@ -41,7 +41,7 @@ struct HandConfig {
   } transmission;
   struct Motor {
     T kv = T(360);                   //!< BDUAV 5010 360KV (rpm/V, thesis); kt = 60/(2 pi kv)
-    T pole_pairs = T(7);             //!< 12N14P outrunner; SPEC section 1
+    T pole_pairs = T(7);             //!< 12N14P outrunner; docs/hand.md section 5
     T phase_resistance = T(0.20);    //!< per phase (ohm); assumption for a 5010 360KV
     T phase_inductance = T(80e-6);   //!< per phase, d = q (H); assumption
     T rotor_inertia = T(3.0e-5);     //!< outrunner bell (kg m^2); assumption from 92 g, 50 mm
@@ -68,7 +68,7 @@ struct HandConfig {
     T counts_per_rev = T(16384);  //!< AS5048A, 14 bit (thesis)
   } encoder;
   struct Control {
-    T impedance_rate = T(1000);   //!< outer loop (Hz); SPEC suggested default
+    T impedance_rate = T(1000);   //!< outer loop (Hz); chosen, docs/hand.md section 5
     T foc_ratio = T(5);           //!< FOC steps per impedance step (thesis: 5x)
     T current_kp = T(0.15);       //!< i_q/i_d PI proportional gain (V/A): ~L x 300 Hz x 2 pi
     T current_ki = T(400);        //!< integral gain (V/(A s)): ~R x 300 Hz x 2 pi
@@ -228,7 +228,7 @@ inline Status validate(const HandConfig<T>& config, const char** bad_field) {
   return Status::kOk;
 }
 
-//! Torque constant (N m/A) from the KV rating: kt = 60 / (2 pi kv) (SPEC section 1).
+//! Torque constant (N m/A) from the KV rating: kt = 60 / (2 pi kv) (docs/hand.md section 5).
 template <class T>
 inline T torque_constant(const HandConfig<T>& config) {
   return T(60) / (T(2) * kPi<T> * config.motor.kv);

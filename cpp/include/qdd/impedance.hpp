@@ -1,5 +1,5 @@
 #pragma once
-//! Joint-space and Cartesian impedance laws (SPEC section 3; thesis eqs. 2.12-2.17).
+//! Joint-space and Cartesian impedance laws (docs/hand.md section 4; thesis eqs. 2.12-2.17).
 //! Pure functions of caller-owned commands and the measured state: no state, no heap.
 
 #include "qdd/kinematics.hpp"

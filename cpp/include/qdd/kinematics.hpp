@@ -1,5 +1,5 @@
 #pragma once
-//! Planar 2R finger kinematics and the two-finger hand frame (SPEC section 2).
+//! Planar 2R finger kinematics and the two-finger hand frame (docs/hand.md section 3).
 //!
 //! Finger frame: origin at joint 1, X toward the other finger (the grip direction), Y away from
 //! the palm. theta1 is measured from X, theta2 from link 1. Forward kinematics (thesis eq. 2.8):
@@ -33,7 +33,7 @@ struct JointLimits {
 template <class T>
 class Finger2R {
  public:
-  //! The documented defaults of SPEC section 1: l1 = 55 mm, l2 = 45 mm, thesis joint limits.
+  //! The documented defaults of docs/hand.md section 5: l1 = 55 mm, l2 = 45 mm, thesis joint limits.
   Finger2R() : l1_(T(0.055)), l2_(T(0.045)) {}
 
   //! Validates lengths (finite, > 0) and limits; fills *out, untouched on error.

@@ -1,10 +1,10 @@
 #pragma once
-//! The belt + bevel differential of one finger (SPEC section 2).
+//! The belt + bevel differential of one finger (docs/hand.md section 3).
 //!
 //! Motor angles q = (q1, q2) map to joint angles theta = G q with
 //!   G = [[1/(2 n1), -1/(2 n1)], [1/(2 n1 n2), 1/(2 n1 n2)]].
 //! Torques map by virtual work, tau_q = G^T tau_theta, so that tau_q^T dq = tau_theta^T dtheta.
-//! (The thesis prints 2 G^T, which breaks that power balance; see SPEC section 2.)
+//! (The thesis prints 2 G^T, which breaks that power balance; see README, departures.)
 
 #include "qdd/types.hpp"
 

@@ -21,7 +21,7 @@
 //! extrapolated in between.
 //!
 //! Where the numbers come from (all from the hand description, HandConfig, unless noted):
-//!   motor.kv -> kt = 60/(2 pi KV) and flux lambda = kt/(3/2 p) (thesis KV, SPEC section 1);
+//!   motor.kv -> kt = 60/(2 pi KV) and flux lambda = kt/(3/2 p) (thesis KV, docs/hand.md section 5);
 //!   motor.pole_pairs, phase_resistance, phase_inductance, rotor_inertia, viscous/coulomb
 //!   friction, cogging_amplitude/periods, thermal_* -- documented assumptions there; copper's
 //!   tempco 0.00393/K (physics); driver.* (12 V bus from the thesis, DRV8302 sense gain, ESP32

@@ -98,7 +98,7 @@ struct MotorParams {
   //! Copper's resistance rise per kelvin above ambient (1/K); physical constant 0.00393.
   double resistance_tempco = 0.00393;
 
-  //! From a hand description (SPEC section 1 and the documented assumptions in hand_config.hpp).
+  //! From a hand description (docs/hand.md section 5 and the documented assumptions in hand_config.hpp).
   static MotorParams from_config(const HandConfig<double>& c) {
     MotorParams p;
     p.kt = torque_constant(c);

@@ -14,7 +14,7 @@ struct MotorPins {
   int encoder_cs;           // AS5048A chip select
 };
 
-// Motor 0 and motor 1 of this finger (see SPEC section 1: q1, q2 drive the differential).
+// Motor 0 and motor 1 of this finger (see docs/hand.md sections 1 and 3: q1, q2 drive the differential).
 // Each motor sits on its own MCPWM unit, which SimpleFOC needs for low-side sensing; the
 // ESP32 has two, hence two motors per ESP32.
 constexpr MotorPins kMotor[2] = {

@@ -1,8 +1,8 @@
-"""Results R7-R13 (SPEC section 5): grasps and in-hand manipulation in the MuJoCo world.
+"""Results R7-R13 (docs/hand.md section 6): grasps and in-hand manipulation in the MuJoCo world.
 
 Each ``run(plot=None, quick=False, seed=0)`` builds its world (``seed``: the sensor noise), runs a grasp of :mod:`qddhand.grasps` on
 the hand's own motors and controllers (``Hand.simulated(world="mujoco")``), judges the measured
-outcome against the SPEC's criterion and optionally draws it. Tolerances come from physics: a
+outcome against its criterion (docs/hand.md) and optionally draws it. Tolerances come from physics: a
 held object may sag by the fingers' compliance, a force-limited finger may press harder than its
 limit by the Coulomb friction of its motors reflected to the fingertip.
 
@@ -70,7 +70,7 @@ def tip_friction_force(config: HandConfig, x_finger: Sequence[float]) -> float:
 def finger_weight_at_tip(hand: Hand, side: int) -> float:
     """|F_x| (N) the finger's own weight adds at its fingertip in its present pose: the links'
     gravity torques (MuJoCo's bias forces with the finger at rest) through J^-T. The impedance
-    law neglects gravity (SPEC section 3), so a force-limited finger presses by this much more
+    law neglects gravity (docs/hand.md section 4), so a force-limited finger presses by this much more
     or less than its limit."""
     b = hand.backend
     th = b.data.qpos[b._qadr[side]]

@@ -6,7 +6,7 @@ rotor inertia reflected through the transmission (``Transmission.reflected_inert
 for this differential) becomes each joint's armature -- :class:`qddhand.core.FingerDrive` leaves
 it out so that MuJoCo integrates it with the links.
 
-Frames (SPEC section 2). The hand body carries the hand frame in its local x-z plane: local x is
+Frames (docs/hand.md section 3). The hand body carries the hand frame in its local x-z plane: local x is
 hand X (left base to right base), local z is hand Y (away from the palm), local y is normal to
 the finger plane. Each finger's base body carries its finger frame the same way (turned half a
 turn about z where finger X is -hand X, which mirrors finger X and keeps finger Y: the left

@@ -1,7 +1,7 @@
-"""Objects for the MuJoCo world: what the thesis's hand grasps (SPEC section 5, R7-R15).
+"""Objects for the MuJoCo world: what the thesis's hand grasps (R7-R15, docs/hand.md section 6).
 
 An object is a :class:`WorldObject`: a name, a shape, a mass, a friction coefficient, a place
-in the *hand frame* (SPEC section 2: X from the left finger's base to the right's, Y away from
+in the *hand frame* (docs/hand.md section 3: X from the left finger's base to the right's, Y away from
 the palm; metres) and, for fragile objects, a ``break_force`` (N): the first time a contact force
 on it passes that value the world records a break event with the peak force.
 

@@ -1,4 +1,4 @@
-"""Results R14-R15 (SPEC section 5): pushing an object against the palm, and picking a coin
+"""Results R14-R15 (docs/hand.md section 6): pushing an object against the palm, and picking a coin
 off a table edge, in the MuJoCo world, with the default hand: ``hand.elbows_out`` (each finger's
 X points away from the other finger), the preferred theta2 > 0 branch, the tau* special case
 on. Shared helpers live in :mod:`.experiments`.
