@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every check of the project, as CI runs it: system packages, the Python package, the C++ tests
-# (plain and under ASan+UBSan), the strict and cross-compiled core, fuzzing, and pytest.
+# Every check of the project, as CI runs it: system packages; the Python package as a user gets
+# it (pip install . on a bare machine, a wheel and an sdist, the wheel installed offline); the
+# C++ tests (plain and under ASan+UBSan), the strict and cross-compiled core, fuzzing, and pytest.
 # Usage: bash tests/run_all.sh        (from the repository root; needs root or sudo for apt)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,10 +21,68 @@ if [ -n "$missing" ]; then
 fi
 echo "ok: $APT_PACKAGES"
 
-step "python package (pip install into $VENV)"
+# The package as a new user gets it. CMake must not see the system's Eigen (libeigen3-dev is
+# installed above for the C++ test builds): Eigen has to come from the PyPI build requirement.
+HIDE_SYSTEM_EIGEN="-DCMAKE_IGNORE_PATH=/usr/share/eigen3/cmake;/usr/lib/cmake/eigen3;/usr/include/eigen3"
+VERSION=$(sed -n 's/^version = "\(.*\)"$/\1/p' pyproject.toml)
+# Offline: in a network namespace of its own where the kernel allows one, else pip's --no-index.
+offline() { if unshare -n true 2>/dev/null; then unshare -n "$@"; else "$@"; fi; }
+
+step "bare machine: pip install . into a fresh venv, the system's Eigen hidden from CMake"
+BARE=$ROOT/build/bare
+rm -rf "$BARE" && mkdir -p "$BARE"
+if cmake -S . -B "$BARE/hidden-check" -DQDD_EIGEN=system -DQDD_BUILD_HOST=OFF \
+     "$HIDE_SYSTEM_EIGEN" >/dev/null 2>&1; then
+  echo "FAIL: $HIDE_SYSTEM_EIGEN does not hide the system's Eigen from CMake"; exit 1
+fi
+python3 -m venv "$BARE/venv"
+t0=$SECONDS
+CMAKE_ARGS="$HIDE_SYSTEM_EIGEN" "$BARE/venv/bin/pip" install -q \
+  --config-settings=build-dir="$BARE/cmake" .
+echo "pip install . took $((SECONDS - t0)) s (C++ core built from scratch)"
+grep '^Eigen3_DIR:' "$BARE/cmake/CMakeCache.txt"
+grep -q '^Eigen3_DIR:.*cmeel\.prefix' "$BARE/cmake/CMakeCache.txt" \
+  || { echo "FAIL: Eigen did not come from the cmeel-eigen build requirement"; exit 1; }
+(cd "$BARE" && venv/bin/qddhand demo --plot grasp.png)
+test -s "$BARE/grasp.png"
+
+step "wheel and sdist (python -m build), the wheel installed offline into a fresh venv"
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
-"$VENV/bin/python" -m pip install -q --upgrade pip
-"$VENV/bin/python" -m pip install -q ".[test]"
+"$VENV/bin/python" -m pip install -q --upgrade pip build
+DIST=$ROOT/build/dist
+rm -rf "$DIST"
+# The sdist first, then the wheel from the unpacked sdist: a file the build needs but the sdist
+# lacks fails here.
+CMAKE_ARGS="$HIDE_SYSTEM_EIGEN" "$VENV/bin/python" -m build --outdir "$DIST" . >"$DIST.log" 2>&1 \
+  || { tail -40 "$DIST.log"; exit 1; }
+SDIST=$(ls "$DIST"/qddhand-"$VERSION".tar.gz)
+WHEEL=$(ls "$DIST"/qddhand-"$VERSION"-*.whl)
+tar tzf "$SDIST" >"$DIST/sdist.txt"
+for f in pyproject.toml CMakeLists.txt README.md LICENSE cmake/FindEigenAnywhere.cmake \
+         cpp/include/qdd/controller.hpp cpp/bindings/module.cpp firmware/CMakeLists.txt \
+         firmware/app firmware/host python/qddhand/__init__.py docs/hand.md; do
+  grep -q "^qddhand-$VERSION/$f" "$DIST/sdist.txt" || { echo "FAIL: sdist lacks $f"; exit 1; }
+done
+if grep -E "^qddhand-$VERSION/(build|\.venv[^/]*|\.ci)/" "$DIST/sdist.txt"; then
+  echo "FAIL: the sdist holds build outputs or CI files"; exit 1
+fi
+echo "sdist $(basename "$SDIST"): $(du -k "$SDIST" | cut -f1) KiB; wheel $(basename "$WHEEL"): $(du -k "$WHEEL" | cut -f1) KiB"
+# The wheelhouse: the wheel and its runtime dependencies, fetched now while online.
+WHEELHOUSE=$ROOT/build/wheelhouse
+mkdir -p "$WHEELHOUSE" && rm -f "$WHEELHOUSE"/qddhand-*.whl
+"$VENV/bin/pip" wheel -q --wheel-dir "$WHEELHOUSE" "$WHEEL"
+OFFLINE=$ROOT/build/offline
+rm -rf "$OFFLINE" && python3 -m venv "$OFFLINE/venv"
+offline "$OFFLINE/venv/bin/pip" install -q --no-index --find-links "$WHEELHOUSE" qddhand
+got=$(cd "$OFFLINE" && offline venv/bin/qddhand --version)
+[ "$got" = "qddhand $VERSION" ] || { echo "FAIL: qddhand --version says '$got'"; exit 1; }
+echo "$got"
+(cd "$OFFLINE" && offline venv/bin/qddhand demo --plot grasp.png)
+test -s "$OFFLINE/grasp.png"
+
+step "python package for the tests (the wheel above, into $VENV)"
+"$VENV/bin/python" -m pip install -q "$WHEEL[test]"
+"$VENV/bin/python" -m pip install -q --force-reinstall --no-deps "$WHEEL"
 "$VENV/bin/python" -c "import qddhand; print('qddhand', qddhand.__version__)"
 
 step "C++ tests (GoogleTest, ctest)"
