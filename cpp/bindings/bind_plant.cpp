@@ -1,8 +1,10 @@
 // The simulated plant: FingerDrive (motors + sensors + controller for a world simulator),
-// FingerPlant (the whole simulated finger) and HandSim (two fingers under their controllers).
+// FingerPlant (the whole simulated finger) and HandSim (the firmware app on two plants).
 #include <pybind11/stl.h>
 
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "common.hpp"
 #include "plant/finger_plant.hpp"
@@ -49,32 +51,254 @@ sim::Surface surface_from(const py::object& point, const py::object& normal) {
   return s;
 }
 
-Array rows2(const double* data, std::size_t rows) {
-  Array out({static_cast<py::ssize_t>(rows), py::ssize_t(2)});
-  std::copy(data, data + 2 * rows, out.mutable_data());
-  return out;
-}
-Array rows1(const double* data, std::size_t rows) {
-  Array out(static_cast<py::ssize_t>(rows));
-  std::copy(data, data + rows, out.mutable_data());
-  return out;
-}
-
 void raise_fault(sim::PlantFault f, int side) {
   if (f == sim::PlantFault::kNone) return;
   throw std::runtime_error(std::string("simulation diverged (") + (side == 0 ? "left" : "right") +
                            " finger): " + sim::plant_fault_text(f));
 }
 
-int side_index(const py::object& side) {
-  if (py::isinstance<py::str>(side)) return static_cast<int>(side_from(side.cast<std::string>()));
-  if (py::isinstance<py::int_>(side)) {
-    const int s = side.cast<int>();
-    if (s == 0 || s == 1) return s;
-  }
-  throw py::value_error("side: expected 'left', 'right', 0 or 1");
+
+
+// ---- HandSim: the firmware application on the internal plant ------------------------------
+// Kept cheap per call (state and commands are the hot path of a Python control loop): sides
+// are ints, a float64 (2,) array is read in place, anything else goes through to_vec2.
+
+int finger_index(int side) {
+  if (side != 0 && side != 1)
+    throw py::value_error("side: expected 0 (left) or 1 (right), got " + std::to_string(side));
+  return side;
 }
 
+Vec2<float> vec2f(const py::handle& h, const char* name, bool pair = false) {
+  if (Array::check_(h)) {
+    const auto a = py::reinterpret_borrow<Array>(h);
+    if (a.ndim() == 1 && a.shape(0) == 2)
+      return Vec2<float>(static_cast<float>(a.data()[0]), static_cast<float>(a.data()[1]));
+  }
+  const py::object o = py::reinterpret_borrow<py::object>(h);
+  const Vec2d v = pair ? pair_from(o, name) : to_vec2(o, name);
+  return Vec2<float>(static_cast<float>(v[0]), static_cast<float>(v[1]));
+}
+
+Vec2<float> limit_f(const py::handle& h) {
+  const float inf = std::numeric_limits<float>::infinity();
+  return h.is_none() ? Vec2<float>(inf, inf) : vec2f(h, "force_limit", true);
+}
+
+CartesianImpedanceCommand<float> cartesian_f(const py::handle& x_d, const py::handle& k,
+                                             const py::handle& b, const py::handle& fl) {
+  CartesianImpedanceCommand<float> c;
+  c.x_d = vec2f(x_d, "x_d");
+  c.stiffness = vec2f(k, "stiffness", true);
+  c.damping = vec2f(b, "damping", true);
+  c.force_limit = limit_f(fl);
+  return c;
+}
+
+// A (N, 7) path (qddhand.paths) as segments; ValueError naming the bad row.
+std::vector<TrajectorySegment<float>> segments_from(const py::object& path) {
+  Array a = Array::ensure(path);
+  if (!a || a.ndim() != 2 || a.shape(1) != 7 || a.shape(0) == 0)
+    throw py::value_error("path: expected an (N, 7) segment array (qddhand.paths)");
+  std::vector<TrajectorySegment<float>> out(static_cast<std::size_t>(a.shape(0)));
+  const double* r = a.data();
+  for (std::size_t i = 0; i < out.size(); ++i, r += 7) {
+    const double kind = r[0];
+    if (kind != 0.0 && kind != 1.0 && kind != 2.0)
+      throw py::value_error("path: row " + std::to_string(i) + " has kind " + std::to_string(kind) +
+                            "; expected 0 hold, 1 line, 2 circle");
+    TrajectorySegment<float>& s = out[i];
+    s.kind = static_cast<TrajectorySegmentKind>(static_cast<int>(kind));
+    s.duration = static_cast<float>(r[1]);
+    s.point = Vec2<float>(static_cast<float>(r[2]), static_cast<float>(r[3]));
+    s.radius = static_cast<float>(r[4]);
+    s.angle0 = static_cast<float>(r[5]);
+    s.angle1 = static_cast<float>(r[6]);
+    const Status st = s.check();
+    if (st != Status::kOk)
+      throw py::value_error("path: row " + std::to_string(i) + " " + status_reason(st));
+  }
+  return out;
+}
+
+std::uint16_t register_id(int reg) {
+  std::size_t count = 0;
+  config_fields<float>(&count);
+  if (reg < 0 || static_cast<std::size_t>(reg) >= count)
+    throw py::value_error("register: expected 0.." + std::to_string(count - 1) +
+                          " (an index into HandConfig.field_names()), got " + std::to_string(reg));
+  return static_cast<std::uint16_t>(reg);
+}
+
+void check_app(const char* command, const HandSim& h, int side, Status s) {
+  if (s != Status::kOk) check_command(command, s, h.app(side).faults());
+}
+
+void bind_hand_sim(py::module_& m) {
+  py::class_<HandSim>(m, "HandSim",
+      "The simulated two-finger hand: the finger firmware application (FingerApp, float, the "
+      "ESP32's code) of each finger on its plant (motors, driver, sensors, finger dynamics, "
+      "double), run and recorded in C++. Commands go to the app's command API and raise "
+      "CommandRefusedError when it refuses; sides are 0 (left) and 1 (right); SI units.")
+      .def(py::init([](const HandConfig<double>& cfg, std::uint64_t seed, int substeps,
+                       bool finger_attached, bool gravity, const py::object& gravity_vector,
+                       const std::string& hold, bool sensor_noise, int mechanical_ratio) {
+             check_config(cfg);
+             return new HandSim(cfg, seed, plant_options(substeps, finger_attached, gravity,
+                                                         gravity_vector, hold, sensor_noise,
+                                                         mechanical_ratio));
+           }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 2,
+           py::arg("finger_attached") = true, py::arg("gravity") = true,
+           py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
+      // -- commands (the app's command API) --
+      .def("set_idle", [](HandSim& h, int side) {
+             const int s = finger_index(side);
+             check_app("set_idle", h, s, h.app(s).set_idle());
+           }, py::arg("side"), "Zero current (also ends the safe state).")
+      .def("set_joint_impedance", [](HandSim& h, int side, const py::handle& theta_d,
+                                     const py::handle& k, const py::handle& b) {
+             const int s = finger_index(side);
+             JointImpedanceCommand<float> c;
+             c.theta_d = vec2f(theta_d, "theta_d");
+             c.stiffness = vec2f(k, "stiffness", true);
+             c.damping = vec2f(b, "damping", true);
+             check_app("joint_impedance", h, s, h.app(s).set_joint_impedance(c));
+           }, py::arg("side"), py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
+           "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
+      .def("set_cartesian_impedance", [](HandSim& h, int side, const py::handle& x_d,
+                                         const py::handle& k, const py::handle& b,
+                                         const py::handle& fl) {
+             const int s = finger_index(side);
+             check_app("cartesian_impedance", h, s,
+                       h.app(s).set_cartesian_impedance(cartesian_f(x_d, k, b, fl)));
+           }, py::arg("side"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
+           py::arg("force_limit") = py::none(),
+           "Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m), "
+           "force_limit (N, None or inf for none).")
+      .def("arm_trigger", [](HandSim& h, int side, double displacement, const py::handle& x_d,
+                             const py::handle& k, const py::handle& b, const py::handle& fl) {
+             const int s = finger_index(side);
+             StiffnessTrigger<float> t;
+             t.displacement = static_cast<float>(displacement);
+             t.then = cartesian_f(x_d, k, b, fl);
+             check_app("arm_trigger", h, s, h.app(s).arm_trigger(t));
+           }, py::arg("side"), py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"),
+           py::arg("damping"), py::arg("force_limit") = py::none(),
+           "Smack-and-snatch: once the tip moved more than displacement (m), switch to this "
+           "Cartesian command.")
+      .def("disarm_trigger", [](HandSim& h, int side) {
+             const int s = finger_index(side);
+             check_app("disarm_trigger", h, s, h.app(s).disarm_trigger());
+           }, py::arg("side"))
+      .def("clear_faults", [](HandSim& h, int side) {
+             const int s = finger_index(side);
+             check_app("clear_faults", h, s, h.app(s).clear_faults());
+           }, py::arg("side"), "Clears latched controller and firmware faults (mode stays).")
+      .def("follow", [](HandSim& h, int side, const py::object& path, const py::handle& k,
+                        const py::handle& b, const py::handle& fl, bool loop) {
+             const int s = finger_index(side);
+             const std::vector<TrajectorySegment<float>> seg = segments_from(path);
+             if (loop && seg.size() > firmware::kTrajectoryCapacity)
+               throw py::value_error("path: a looping path must fit the trajectory ring (" +
+                                     std::to_string(firmware::kTrajectoryCapacity) +
+                                     " segments), got " + std::to_string(seg.size()));
+             firmware::TrajectoryGains g;
+             g.stiffness = vec2f(k, "stiffness", true);
+             g.damping = vec2f(b, "damping", true);
+             g.force_limit = limit_f(fl);
+             check_app("follow", h, s, h.follow(s, seg.data(), seg.size(), g, loop));
+           }, py::arg("side"), py::arg("path"), py::arg("stiffness"), py::arg("damping"),
+           py::arg("force_limit") = py::none(), py::arg("loop") = false,
+           "Plays an (N, 7) path (qddhand.paths) on the app's ring from the fingertip, topping "
+           "the ring up from C++ each impedance period; a looping path must fit the ring.")
+      .def("stop_trajectory", [](HandSim& h, int side) {
+             const int s = finger_index(side);
+             check_app("stop_trajectory", h, s, h.stop_trajectory(s));
+           }, py::arg("side"), "Stops the ring where it is; the rest of the path is dropped.")
+      .def("path_pending", [](const HandSim& h, int side) { return h.path_pending(finger_index(side)); },
+           py::arg("side"), "Segments of the path not yet handed to the ring.")
+      .def("get_param", [](const HandSim& h, int side, int reg) {
+             const int s = finger_index(side);
+             float v = 0.0f;
+             check_app("get_param", h, s, h.app(s).get_param(register_id(reg), &v));
+             return static_cast<double>(v);
+           }, py::arg("side"), py::arg("register"),
+           "Reads a register (index into HandConfig.field_names()) from the app.")
+      .def("set_param", [](HandSim& h, int side, int reg, double value) {
+             const int s = finger_index(side);
+             float v = static_cast<float>(value);
+             check_app("set_param", h, s, h.app(s).set_param(register_id(reg), &v));
+             return static_cast<double>(v);
+           }, py::arg("side"), py::arg("register"), py::arg("value"),
+           "Writes a register (idle only); returns the value the app holds.")
+      .def("set_heartbeat", &HandSim::set_heartbeat, py::arg("on"),
+           "Feeds (True, default) or starves both watchdogs each impedance period.")
+      .def_property_readonly("heartbeat", &HandSim::heartbeat, "Heartbeat on.")
+      .def("place", [](HandSim& h, int side, const py::object& theta) {
+             const int s = finger_index(side);
+             const Vec2d th = to_vec2(theta, "theta");
+             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
+             h.place(s, th);
+           }, py::arg("side"), py::arg("theta"),
+           "Puts a finger at rest at theta (rad) and re-homes its encoders there.")
+      // -- running, state, recording --
+      .def("run", [](HandSim& h, long periods) {
+             if (periods < 0) throw py::value_error("periods: must be >= 0");
+             int side = 0;
+             sim::PlantFault f;
+             {
+               py::gil_scoped_release release;
+               f = h.run(periods, &side);
+             }
+             raise_fault(f, side);
+           }, py::arg("periods"),
+           "Runs impedance periods in C++; RuntimeError naming the likely cause on divergence.")
+      .def("state", [](const HandSim& h, int side) {
+             const int s = finger_index(side);
+             return StateView{h.time(), h.app(s).report(), h.truth(s), record::kInternal};
+           }, py::arg("side"), "The finger's FingerState: the app's report and the plant's truth.")
+      .def("start_recording", [](HandSim& h, std::size_t capacity) {
+             if (capacity > (std::size_t(1) << 26)) throw py::value_error("capacity: too large");
+             h.start_recording(capacity);
+           }, py::arg("capacity"), "Reserves `capacity` rows and starts recording.")
+      .def("stop_recording", [](HandSim& h) {
+             h.stop_recording();
+             return recording_dict(h.recorder(0), h.recorder(1));
+           }, "Stops recording; {'t', '<side>.<column>'}, one row per impedance period.")
+      .def_property_readonly("recording", &HandSim::recording)
+      .def_property_readonly("rows", [](const HandSim& h) { return h.recorder(0).rows(); })
+      .def_property_readonly("time", &HandSim::time, "Hand time (s).")
+      .def_property_readonly("period", &HandSim::period,
+                             "Impedance period now (s), from the left app (follows impedance_rate).")
+      .def_property_readonly("foc_period", [](const HandSim& h) {
+             return static_cast<double>(h.app(0).foc_period()); }, "FOC period now (s).")
+      .def("faults", [](const HandSim& h, int side) {
+             return static_cast<int>(h.app(finger_index(side)).faults()); }, py::arg("side"),
+           "Latched fault bits (FaultBits | FirmwareFaultBits).")
+      .def_property_readonly("torque_constant", [](const HandSim& h) {
+             return static_cast<double>(h.app(0).controller().torque_constant()); }, "kt (N m/A).")
+      .def_property_readonly("substep", [](const HandSim& h) { return h.plant(0).substep(); },
+                             "Plant integration sub-step (s).")
+      // -- the plant (simulation only) --
+      .def("set_external_force", [](HandSim& h, int side, const py::object& f) {
+             const Vec2d v = to_vec2(f, "force");
+             if (!is_finite(v)) throw_if_error(Status::kNotFinite, "force");
+             h.plant(finger_index(side)).set_external_force(v);
+           }, py::arg("side"), py::arg("force"), "Fingertip force (N, finger frame), held.")
+      .def("set_external_motor_torque", [](HandSim& h, int side, const py::object& t) {
+             const Vec2d v = to_vec2(t, "torque");
+             if (!is_finite(v)) throw_if_error(Status::kNotFinite, "torque");
+             h.plant(finger_index(side)).set_external_motor_torque(v);
+           }, py::arg("side"), py::arg("torque"), "Torques on the rotors (N m), held.")
+      .def("set_surface", [](HandSim& h, int side, const py::object& point,
+                             const py::object& normal) {
+             h.plant(finger_index(side)).set_surface(surface_from(point, normal));
+           }, py::arg("side"), py::arg("point"), py::arg("normal"),
+           "A fixed surface through point (m) with outward normal, finger frame.")
+      .def("clear_surface", [](HandSim& h, int side) {
+             h.plant(finger_index(side)).set_surface(sim::Surface{}); }, py::arg("side"));
+}
 
 }  // namespace
 
@@ -223,147 +447,7 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("time", &FingerPlant::time, "Plant time (s).")
       .def_property_readonly("foc_period", &FingerPlant::foc_period, "FOC period (s).");
 
-  py::class_<HandSim>(m, "HandSim",
-      "The simulated two-finger hand: two plants (motors, driver, sensors, finger dynamics), "
-      "each under its own FingerController (the firmware's control stack), run and recorded in "
-      "C++. Sides are 'left'/'right' or 0/1; SI units.")
-      .def(py::init([](const HandConfig<double>& cfg, std::uint64_t seed, int substeps,
-                       bool finger_attached, bool gravity, const py::object& gravity_vector,
-                       const std::string& hold, bool sensor_noise, int mechanical_ratio) {
-             check_config(cfg);
-             return new HandSim(cfg, seed, plant_options(substeps, finger_attached, gravity,
-                                                         gravity_vector, hold, sensor_noise,
-                                                         mechanical_ratio));
-           }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 2,
-           py::arg("finger_attached") = true, py::arg("gravity") = true,
-           py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
-           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
-      .def("set_joint_angles", [](HandSim& h, const py::object& side, const py::object& theta) {
-             const Vec2d th = to_vec2(theta, "theta");
-             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
-             h.set_joint_angles(side_index(side), th);
-           }, py::arg("side"), py::arg("theta"), "Puts a finger at rest at theta (rad), re-homed.")
-      .def("joint_impedance", [](HandSim& h, const py::object& side, const py::object& theta_d,
-                                 const py::object& k, const py::object& b) {
-             throw_if_error(h.controller(side_index(side)).set_joint_impedance(joint_command(theta_d, k, b)),
-                            "joint impedance command");
-           }, py::arg("side"), py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"))
-      .def("cartesian_impedance", [](HandSim& h, const py::object& side, const py::object& x_d,
-                                     const py::object& k, const py::object& b, const py::object& fl) {
-             throw_if_error(h.controller(side_index(side)).set_cartesian_impedance(cartesian_command(x_d, k, b, fl)),
-                            "cartesian impedance command");
-           }, py::arg("side"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none())
-      .def("idle", [](HandSim& h, const py::object& side) { h.controller(side_index(side)).set_idle(); },
-           py::arg("side"))
-      .def("arm_trigger", [](HandSim& h, const py::object& side, double displacement,
-                             const py::object& x_d, const py::object& k, const py::object& b,
-                             const py::object& fl) {
-             StiffnessTrigger<double> trig;
-             throw_if_error(check_positive(displacement), "displacement");
-             trig.displacement = displacement;
-             trig.then = cartesian_command(x_d, k, b, fl);
-             throw_if_error(h.controller(side_index(side)).arm_trigger(trig), "trigger");
-           }, py::arg("side"), py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"),
-           py::arg("damping"), py::arg("force_limit") = py::none())
-      .def("set_special_case", [](HandSim& h, const py::object& side, bool enabled,
-                                  double threshold, double tau_star) {
-             SpecialCase<double> sc{enabled, threshold, tau_star};
-             throw_if_error(h.controller(side_index(side)).set_special_case(sc), "special case");
-           }, py::arg("side"), py::arg("enabled"), py::arg("theta2_threshold") = 0.05,
-           py::arg("tau_star") = 0.03, "tau* special case: threshold (rad), tau_star (N m).")
-      .def("clear_faults", [](HandSim& h, const py::object& side) {
-             h.controller(side_index(side)).clear_faults(); }, py::arg("side"))
-      .def("set_trajectory", [](HandSim& h, const py::object& side, const py::object& rows) {
-             Array a = Array::ensure(rows);
-             if (!a || a.ndim() != 2 || a.shape(1) != 2)
-               throw py::value_error("x_d: expected shape (N, 2) (m)");
-             for (py::ssize_t i = 0; i < a.size(); ++i)
-               if (!std::isfinite(a.data()[i])) throw py::value_error("x_d: must be finite");
-             h.set_trajectory(side_index(side), a.data(), static_cast<std::size_t>(a.shape(0)));
-           }, py::arg("side"), py::arg("x_d"),
-           "One desired fingertip position (m) per impedance period, used from the next run().")
-      .def("clear_trajectory", [](HandSim& h, const py::object& side) {
-             h.clear_trajectory(side_index(side)); }, py::arg("side"))
-      .def("trajectory_remaining", [](const HandSim& h, const py::object& side) {
-             return h.trajectory_remaining(side_index(side)); }, py::arg("side"))
-      .def("run", [](HandSim& h, long periods) {
-             if (periods < 0) throw py::value_error("periods: must be >= 0");
-             int side = 0;
-             sim::PlantFault f;
-             {
-               py::gil_scoped_release release;
-               f = h.run(periods, &side);
-             }
-             raise_fault(f, side);
-           }, py::arg("periods"),
-           "Runs impedance periods in C++; RuntimeError naming the likely cause on divergence.")
-      .def("set_external_force", [](HandSim& h, const py::object& side, const py::object& f) {
-             const Vec2d v = to_vec2(f, "force");
-             if (!is_finite(v)) throw_if_error(Status::kNotFinite, "force");
-             h.plant(side_index(side)).set_external_force(v);
-           }, py::arg("side"), py::arg("force"), "Fingertip force (N, finger frame), held.")
-      .def("set_external_motor_torque", [](HandSim& h, const py::object& side, const py::object& t) {
-             const Vec2d v = to_vec2(t, "torque");
-             if (!is_finite(v)) throw_if_error(Status::kNotFinite, "torque");
-             h.plant(side_index(side)).set_external_motor_torque(v);
-           }, py::arg("side"), py::arg("torque"), "Torques on the rotors (N m), held.")
-      .def("set_surface", [](HandSim& h, const py::object& side, const py::object& point,
-                             const py::object& normal) {
-             h.plant(side_index(side)).set_surface(surface_from(point, normal));
-           }, py::arg("side"), py::arg("point"), py::arg("normal"),
-           "A fixed surface through point (m) with outward normal, finger frame.")
-      .def("clear_surface", [](HandSim& h, const py::object& side) {
-             h.plant(side_index(side)).set_surface(sim::Surface{}); }, py::arg("side"))
-      .def("state", [](const HandSim& h, const py::object& side) {
-             const int s = side_index(side);
-             const FingerPlant& p = h.plant(s);
-             py::dict d = controller_state_dict(h.controller(s).state());
-             d["t"] = p.time();
-             d["theta_true"] = from_vec2(p.theta());
-             d["theta_dot_true"] = from_vec2(p.theta_dot());
-             d["x_true"] = from_vec2(p.x());
-             d["q_true"] = from_vec2(p.q());
-             d["contact_force"] = from_vec2(p.contact_force());
-             d["shaft_torque"] = from_vec2(p.shaft_torque());
-             d["i_q_true"] = from_vec2(Vec2d(p.i_q(0), p.i_q(1)));
-             d["i_d_true"] = from_vec2(Vec2d(p.i_d(0), p.i_d(1)));
-             d["temperature_true"] = from_vec2(p.winding_temperature());
-             d["x_desired"] = from_vec2(h.controller(s).cartesian_command().x_d);
-             d["theta_desired"] = from_vec2(h.controller(s).joint_command().theta_d);
-             return d;
-           }, py::arg("side"), "Controller state plus plant truth (dict of numpy arrays).")
-      .def("start_recording", [](HandSim& h, std::size_t capacity) {
-             if (capacity > (std::size_t(1) << 26)) throw py::value_error("capacity: too large");
-             h.start_recording(capacity);
-           }, py::arg("capacity"), "Preallocates `capacity` rows and starts recording.")
-      .def("stop_recording", [](HandSim& h) {
-             h.stop_recording();
-             py::dict d;
-             const std::size_t n = h.rows();
-             d["t"] = rows1(h.time_column(), n);
-             const char* sides[2] = {"left.", "right."};
-             for (int s = 0; s < 2; ++s) {
-               for (int k = 0; k < static_cast<int>(sim::Signal::kCount); ++k) {
-                 const auto sig = static_cast<sim::Signal>(k);
-                 d[py::str(std::string(sides[s]) + sim::signal_name(sig))] = rows2(h.signal(s, sig), n);
-               }
-               for (int k = 0; k < static_cast<int>(sim::Flag::kCount); ++k) {
-                 const auto f = static_cast<sim::Flag>(k);
-                 d[py::str(std::string(sides[s]) + sim::flag_name(f))] = rows1(h.flag(s, f), n);
-               }
-             }
-             return d;
-           }, "Stops recording; dict of numpy arrays, one row per impedance period.")
-      .def_property_readonly("recording", &HandSim::recording)
-      .def_property_readonly("rows", &HandSim::rows)
-      .def_property_readonly("time", &HandSim::time, "Hand time (s).")
-      .def_property_readonly("period", &HandSim::period, "Impedance period (s).")
-      .def_property_readonly("foc_period", [](const HandSim& h) { return h.controller(0).foc_period(); })
-      .def_property_readonly("substep", [](const HandSim& h) { return h.plant(0).substep(); },
-                             "Plant integration sub-step (s).")
-      .def_property_readonly("torque_constant", [](const HandSim& h) {
-             return h.controller(0).torque_constant(); }, "kt (N m/A).");
+  bind_hand_sim(m);
 }
 
 }  // namespace qdd::py_bind

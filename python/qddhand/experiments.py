@@ -1,6 +1,7 @@
 """The single-finger thesis results R1-R6 and the workspace R16 (SPEC section 5), measured on
-the internal simulated hand (:mod:`qddhand.sim`): the plant in C++ under the firmware's own
-controllers. Each ``run(plot=None, quick=False, seed=0)`` runs its experiment, measures its
+the internal simulated hand (:mod:`qddhand.sim`): the plant in C++ under the firmware
+application itself; paths are the firmware's trajectory ring playing :mod:`qddhand.paths`
+segments (R4: one circle segment, R5: four lines). Each ``run(plot=None, quick=False, seed=0)`` runs its experiment, measures its
 metrics from the recorded signals and judges them against the SPEC's criteria; ``quick``
 shortens the runs where the criteria still hold (tests use it).
 
@@ -13,14 +14,14 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from . import _core, plots
+from . import _core, paths, plots
 from .config import HandConfig
 from .results import Result, register
 from .sim import SimBackend
 
 __all__ = ["r1_torque_constant", "r2_id_control", "r3_stiffness", "r4_circle",
            "r5_rectangle", "r6_special_case", "r16_workspace", "circle_path",
-           "rectangle_path"]
+           "rectangle_path", "circle_segments", "rectangle_segments"]
 
 _INF2 = np.array([np.inf, np.inf])
 
@@ -52,7 +53,7 @@ def r1_torque_constant(plot: Optional[str] = None, quick: bool = False, seed: in
     tr = _core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
     levels = np.linspace(-6.0, 6.0, 7 if quick else 13)  # A, inside motor.max_current = 8 A
     be.step(1)  # the controller has measured theta once
-    theta = be.state(0)["theta"]
+    theta = be.state(0).theta
     k_joint = 1.0  # N m/rad: theta_d offset (rad) = joint torque (N m)
     currents, torques = [], []
     for i_ref in levels:
@@ -90,7 +91,7 @@ def _r2_run(id_control: bool, quick: bool, seed: int) -> Dict[str, np.ndarray]:
     cfg = HandConfig.thesis()
     be = SimBackend(cfg, seed, finger_attached=False, id_control=id_control)
     be.step(1)  # the controller has measured theta once
-    theta = be.state(0)["theta"]
+    theta = be.state(0).theta
     be.set_joint_impedance(0, theta, _pair(0.3), _pair(0.004))
     be.step(100)
     be.start_recording(4000)
@@ -133,31 +134,35 @@ def r2_id_control(plot: Optional[str] = None, quick: bool = False, seed: int = 0
 @register("R3")
 def r3_stiffness(plot: Optional[str] = None, quick: bool = False, seed: int = 0,
                  stiffness: float = 100.0) -> Result:
-    """R3: the fingertip presses a scale (a fixed compliant surface above it, normal -Y) with
-    Cartesian impedance ky = 1 N/cm; x_d is moved into the surface step by step. The slope of
-    the scale's force vs the displacement the finger sees (y_d - y from its encoders) must be
-    within 3 % of ky, and the force must reach 8.2 N (thesis)."""
+    """R3: the fingertip presses a scale (a fixed compliant surface below it, toward the palm,
+    normal +Y) with Cartesian impedance ky = 1 N/cm; x_d is moved into the surface step by
+    step. The slope of the scale's force vs the displacement the finger sees (y - y_d from its
+    encoders) must be within 3 % of ky, and the force must reach 8.2 N (thesis).
+
+    The scale lies toward the palm because 8.2 N at 1 N/cm needs x_d 8.2 cm beyond the
+    surface: pressing away from the palm would put x_d beyond the finger's reach l1 + l2,
+    which the firmware refuses (kUnreachable); toward the palm it stays within reach."""
     cfg = HandConfig.thesis()
     # A digital scale is a load cell: far stiffer than the default table contact (assumption:
     # 2e5 N/m, i.e. 0.04 mm at 8.2 N), so the finger barely moves while the force rises.
     cfg.contact.stiffness = 2.0e5
     cfg.contact.damping = 100.0
-    y_s = 0.075  # scale surface (m, finger frame)
-    be = SimBackend(cfg, seed, surface=((0.0, y_s), (0.0, -1.0)))
+    y_s = 0.07  # scale surface (m, finger frame)
+    be = SimBackend(cfg, seed, surface=((0.0, y_s), (0.0, 1.0)))
     fk = _core.Finger2R.from_config(cfg)
-    be.set_joint_angles(0, fk.inverse([0.0, y_s - 0.004]))
+    be.place(0, fk.inverse([0.0, y_s + 0.004]))
     k = np.array([stiffness, stiffness])
     b = np.array([2.0, 2.0])
     f_max = 8.2  # N, the thesis's largest tested tip force
     steps = np.linspace(0.01, (f_max + 1.0) / stiffness, 5 if quick else 9)  # past 8.2 N
     disp, force, y_meas = [], [], []
     for d in steps:
-        x_d = np.array([0.0, y_s + d])
+        x_d = np.array([0.0, y_s - d])
         be.set_cartesian_impedance(0, x_d, k, b, _INF2)
         be.step(300 if quick else 500)
         m = _mean_state(be, 200 if quick else 400, ["x", "contact_force", "x_desired"])
-        disp.append(m["x_desired"][1] - m["x"][1])
-        force.append(-m["contact_force"][1])
+        disp.append(m["x"][1] - m["x_desired"][1])
+        force.append(m["contact_force"][1])
         y_meas.append(m["x"][1])
     disp, force = np.array(disp), np.array(force)
     slope, intercept = np.polyfit(disp, force, 1)
@@ -169,7 +174,7 @@ def r3_stiffness(plot: Optional[str] = None, quick: bool = False, seed: int = 0,
         xs = np.linspace(0, disp.max(), 2)
         ax[0, 0].plot(xs * 100, slope * xs + intercept, "-", label=f"fit: {slope / 100:.3f} N/cm")
         ax[0, 0].plot(xs * 100, stiffness * xs, "k--", label=f"commanded ky = {stiffness / 100:.2f} N/cm")
-        ax[0, 0].set_xlabel("displacement y_d - y (cm)")
+        ax[0, 0].set_xlabel("displacement y - y_d (cm)")
         ax[0, 0].set_ylabel("force (N)")
         ax[0, 0].grid(True, alpha=0.3)
         ax[0, 0].legend(fontsize=8)
@@ -204,17 +209,34 @@ def rectangle_path(seconds_per_lap: float = 8.0, laps: float = 1.0, period: floa
     return pts[i] + frac[:, None] * (pts[i + 1] - pts[i])
 
 
-def _track(path: np.ndarray, stiffness: float, damping: float, seed: int,
-           finger_attached: bool = True) -> Dict[str, np.ndarray]:
-    """The left finger follows ``path`` (one x_d per period) from rest at its start."""
+def circle_segments(seconds: float) -> np.ndarray:
+    """The thesis circle as one :mod:`qddhand.paths` circle segment: 1 rad/s from angle 0."""
+    return paths.circle((0.0, 0.06), 0.02, 0.0, seconds, seconds)
+
+
+def rectangle_segments(seconds_per_lap: float = 8.0,
+                       corners: Tuple[float, float, float, float] = (-0.02, 0.05, 0.02, 0.075)) -> np.ndarray:
+    """One lap of :func:`rectangle_path` as four lines from (x0, y0), constant speed."""
+    x0, y0, x1, y1 = corners
+    pts = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]])
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    return paths.concat(*(paths.line(p, seconds_per_lap * s / seg.sum()) for p, s in zip(pts[1:], seg)))
+
+
+def _track(segments: np.ndarray, start: np.ndarray, periods: int, stiffness: float,
+           damping: float, seed: int, finger_attached: bool = True,
+           loop: bool = False) -> Dict[str, np.ndarray]:
+    """The left finger, placed at rest at ``start`` and held there for one period, follows
+    ``segments`` on the firmware's ring for ``periods`` impedance periods."""
     cfg = HandConfig.thesis()
     be = SimBackend(cfg, seed, finger_attached=finger_attached)
     fk = _core.Finger2R.from_config(cfg)
-    be.set_joint_angles(0, fk.inverse(path[0]))
-    be.set_cartesian_impedance(0, path[0], _pair(stiffness), _pair(damping), _INF2)
-    be.set_trajectory(0, path)
-    be.start_recording(len(path))
-    be.step(len(path))
+    be.place(0, fk.inverse(start))
+    be.set_cartesian_impedance(0, np.asarray(start, dtype=float), _pair(stiffness), _pair(damping), _INF2)
+    be.step(1)  # the ring starts from the measured fingertip
+    be.follow(0, segments, _pair(stiffness), _pair(damping), _INF2, loop)
+    be.start_recording(periods)
+    be.step(periods)
     return be.stop_recording()
 
 
@@ -243,13 +265,14 @@ def r4_circle(plot: Optional[str] = None, quick: bool = False, seed: int = 0) ->
     base's) and more damping cures it (< 1/3 of it); motors-only mean error below the finger's.
     """
     seconds = 2 * np.pi * (1.0 if quick else 2.0)
-    path = circle_path(seconds)
+    path = circle_path(seconds)  # for the figure
+    seg, n = circle_segments(seconds), len(path)
     damping = 1.5  # N s/m, constant across the sweep
     sweep = [200.0, 500.0, 1500.0, 5000.0]  # N/m; 200 is the base run ("Fig. circle-A")
     cure_damping = 6.0
-    runs = {k: _track(path, k, damping, seed) for k in sweep}
-    cured = _track(path, sweep[-1], cure_damping, seed)
-    detached = _track(path, sweep[0], damping, seed, finger_attached=False)
+    runs = {k: _track(seg, path[0], n, k, damping, seed) for k in sweep}
+    cured = _track(seg, path[0], n, sweep[-1], cure_damping, seed)
+    detached = _track(seg, path[0], n, sweep[0], damping, seed, finger_attached=False)
     err = {k: _errors(d) for k, d in runs.items()}
     mean_err = [float(err[k].mean()) for k in sweep]
     osc = {k: _oscillation(d) for k, d in runs.items()}
@@ -287,10 +310,11 @@ def r4_circle(plot: Optional[str] = None, quick: bool = False, seed: int = 0) ->
 
 @register("R5")
 def r5_rectangle(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
-    """R5: a 4 cm x 2.5 cm rectangle at 1.6 cm/s, k = 500 N/m, b = 1.5 N s/m. Small error:
+    """R5: a 4 cm x 2.5 cm rectangle at 1.6 cm/s (four lines, looping on the firmware's ring),
+    k = 500 N/m, b = 1.5 N s/m. Small error:
     mean below 2.5 mm and max below 5 mm after the first 0.5 s (start from rest)."""
-    path = rectangle_path(8.0, 1.0 if quick else 2.0)
-    d = _track(path, 500.0, 1.5, seed)
+    path = rectangle_path(8.0, 1.0 if quick else 2.0)  # for the figure
+    d = _track(rectangle_segments(8.0), path[0], len(path), 500.0, 1.5, seed, loop=True)
     e = _errors(d)[500:]
     passed = bool(e.mean() < 0.0025 and e.max() < 0.005)
     if plot:
@@ -312,7 +336,7 @@ def _r6_run(special: bool, seconds: float, seed: int) -> Dict[str, np.ndarray]:
     cfg = HandConfig.thesis()
     be = SimBackend(cfg, seed, special_case=special)
     fk = _core.Finger2R.from_config(cfg)
-    be.set_joint_angles(0, _wrong_branch(fk, _R6_START))
+    be.place(0, _wrong_branch(fk, _R6_START))
     be.set_cartesian_impedance(0, _R6_TARGET, _pair(200.0), _pair(2.0), _INF2)
     n = int(round(seconds / be.period))
     be.start_recording(n)

@@ -1,35 +1,24 @@
-"""The internal simulated hand: :class:`SimBackend` over the C++ plant (``_core.HandSim``).
+"""The internal simulated hand: :class:`SimBackend` over the C++ hand (``_core.HandSim``).
 
-Each finger is a C++ plant -- two BLDC motors in the d-q frame with back-EMF, cogging and
-friction, a 12 V PWM driver, noisy quantised current sensing, 16384-count encoders, the belt and
-bevel differential and the 2R finger's rigid-body dynamics with hard stops -- driven by the very
-``FingerController`` the firmware runs (FOC at 5 kHz, impedance at 1 kHz by default). Long runs
-stay in C++: ``step(n)`` runs ``n`` impedance periods in one call, and recordings are written
-in C++ into preallocated buffers.
+Each finger is the finger firmware application -- the very code the ESP32 runs, in float:
+modes, the trajectory ring, the trigger, limits, faults, the watchdog -- on a C++ plant: two
+BLDC motors in the d-q frame with back-EMF, cogging and friction, a 12 V PWM driver, noisy
+quantised current sensing, 16384-count encoders, the belt and bevel differential and the 2R
+finger's rigid-body dynamics with hard stops (cpp/src/plant/hand_sim.hpp). Commands go to the
+application's command API directly; ``step(n)`` runs ``n`` impedance periods in one C++ call,
+feeding the watchdog and the trajectory ring as the host does over serial, and recordings are
+written in C++ (one row per impedance period, the internal backend's columns of the schema,
+``qddhand.SCHEMA``).
 
     import qddhand as qh
     with qh.Hand.simulated(gravity=False) as hand:
         hand.left.cartesian_impedance([0.0, 0.06], stiffness=100, damping=2)
         hand.run(1.0)
-
-Recorded signals (``rec.data``, one row per impedance period, ``<side>.<name>``, (N, 2) unless
-noted; ``t`` (N,) is the time at the end of each period):
-
-* desired: ``x_desired`` (m), ``theta_desired`` (rad);
-* commanded by the controller: ``force`` (N), ``tau_joint_desired``, ``tau_joint``,
-  ``tau_motor`` (N m), ``iq_ref`` (A), ``u_q``, ``u_d`` (V);
-* measured by the controller's sensors: ``theta``, ``theta_dot``, ``x``, ``x_dot``, ``q``,
-  ``q_dot``, ``i_q``, ``i_d``, ``temperature`` (its estimate, deg C);
-* true plant state (what hardware cannot see): ``theta_true``, ``theta_dot_true``, ``x_true``,
-  ``contact_force`` (N, surface on tip), ``i_q_true``, ``i_d_true``, ``shaft_torque`` (N m),
-  ``temperature_true`` (deg C);
-* flags (N,): ``mode``, ``special_case_active``, ``force_limited``, ``current_limited``,
-  ``trigger_fired``, ``faults``.
 """
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, FrozenSet, Optional, Sequence
 
 import numpy as np
 
@@ -41,7 +30,7 @@ __all__ = ["SimBackend", "SimulationDiverged", "DEFAULT_POSE"]
 #: Joint angles (rad) each finger starts at unless ``theta0`` says otherwise.
 DEFAULT_POSE = np.array([np.pi / 2, np.pi / 4])
 
-_CHUNK_ROWS = 20000  # recorder buffer per chunk (rows = impedance periods)
+_RESERVE_ROWS = 20000  # rows reserved when a recording starts (it grows beyond that)
 
 
 class SimulationDiverged(RuntimeError):
@@ -69,7 +58,8 @@ def _vec2(value: Any, name: str) -> np.ndarray:
 
 
 class SimBackend:
-    """The C++ plant behind :class:`qddhand.Hand` (see ``Hand.simulated()``).
+    """The internal simulated hand behind :class:`qddhand.Hand` (``Hand.simulated()``); it
+    implements :class:`qddhand.hand.Backend`.
 
     Options (all keyword):
 
@@ -89,6 +79,9 @@ class SimBackend:
     * ``sensor_noise`` (True): False makes current sensing ideal.
     * ``hold`` ("free"): "locked" holds the rotors on a dynamometer (torque tests).
     """
+
+    kind = "internal"
+    capabilities: FrozenSet[str] = frozenset({"place", "truth", "external_force"})
 
     def __init__(self, config: HandConfig, seed: int = 0, *, finger_attached: bool = True,
                  gravity: bool = True, gravity_vector: Sequence[float] = (0.0, -9.81),
@@ -121,101 +114,97 @@ class SimBackend:
                                   finger_attached=bool(finger_attached), gravity=bool(gravity),
                                   gravity_vector=_vec2(gravity_vector, "gravity_vector"),
                                   hold=str(hold), sensor_noise=bool(sensor_noise))
-        self.period: float = self._sim.period
-        self._chunks: List[Dict[str, np.ndarray]] = []
-        self._recording = False
-        self._closed = False
+        self._fields = HandConfig.field_names()
         for s, name in enumerate(("left", "right")):
             pose = theta0.get(name) if isinstance(theta0, dict) else theta0
-            if pose is not None:
-                self._sim.set_joint_angles(s, _vec2(pose, "theta0"))
-            else:
-                self._sim.set_joint_angles(s, DEFAULT_POSE)
+            self._sim.place(s, _vec2(DEFAULT_POSE if pose is None else pose, "theta0"))
             surf = surface.get(name) if isinstance(surface, dict) else surface
             if surf is not None:
                 if len(surf) != 2:
                     raise ValueError("surface: expected (point, normal) in the finger frame (m)")
                 self._sim.set_surface(s, _vec2(surf[0], "surface point"),
                                       _vec2(surf[1], "surface normal"))
+        # The hot path of a Python control loop: bound C++ methods, no Python in between.
+        self.state = self._sim.state
+        self.set_cartesian_impedance = self._sim.set_cartesian_impedance
+        self.set_joint_impedance = self._sim.set_joint_impedance
 
-    # -- the Backend protocol -------------------------------------------------------------
-    def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
-                            damping: np.ndarray) -> None:
-        self._sim.joint_impedance(_side(side), theta_d, stiffness, damping)
-
-    def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
-                                damping: np.ndarray, force_limit: np.ndarray) -> None:
-        self._sim.cartesian_impedance(_side(side), x_d, stiffness, damping, force_limit)
+    # -- the Backend protocol (hand.py); every command is the firmware app's --------------
+    @property
+    def period(self) -> float:
+        """The impedance period now (s): follows ``control.impedance_rate``."""
+        return self._sim.period
 
     def set_idle(self, side: int) -> None:
-        self._sim.idle(_side(side))
+        self._sim.set_idle(side)
 
     def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
                     damping: np.ndarray, force_limit: np.ndarray) -> None:
-        self._sim.arm_trigger(_side(side), float(displacement), x_d, stiffness, damping,
-                              force_limit)
+        self._sim.arm_trigger(side, float(displacement), x_d, stiffness, damping, force_limit)
+
+    def disarm_trigger(self, side: int) -> None:
+        self._sim.disarm_trigger(side)
+
+    def clear_faults(self, side: int) -> None:
+        self._sim.clear_faults(side)
+
+    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+               force_limit: np.ndarray, loop: bool) -> None:
+        """Plays ``path`` ((N, 7), :mod:`qddhand.paths`) on the app's ring; C++ tops the ring
+        up each impedance period (a looping path must fit the ring)."""
+        self._sim.follow(side, path, stiffness, damping, force_limit, bool(loop))
+
+    def stop_trajectory(self, side: int) -> None:
+        self._sim.stop_trajectory(side)
+
+    def get_param(self, side: int, name: str) -> float:
+        return self._sim.get_param(side, self._fields.index(name))
+
+    def set_param(self, side: int, name: str, value: float) -> float:
+        held = self._sim.set_param(side, self._fields.index(name), float(value))
+        self.config.set(name, held)  # the hand's description follows what the finger holds
+        return held
+
+    def set_heartbeat(self, on: bool) -> None:
+        self._sim.set_heartbeat(bool(on))
+
+    def place(self, side: int, theta: np.ndarray) -> None:
+        """Puts a finger at rest at ``theta`` (rad) and re-homes its encoders there."""
+        self._sim.place(_side(side), _vec2(theta, "theta"))
 
     def step(self, periods: int) -> None:
         """Runs ``periods`` impedance periods in C++; :class:`SimulationDiverged` on runaway."""
-        if self._recording and self._sim.rows + periods > self._capacity:
-            self._flush(max(int(periods), _CHUNK_ROWS))
         try:
             self._sim.run(periods)
         except RuntimeError as exc:
             raise SimulationDiverged(str(exc)) from None
 
-    def state(self, side: int) -> Dict[str, Any]:
-        return self._sim.state(_side(side))
-
-    def start_recording(self, capacity: int = _CHUNK_ROWS) -> None:
-        self._chunks = []
-        self._capacity = int(capacity)
-        self._sim.start_recording(self._capacity)
-        self._recording = True
-
-    def _flush(self, next_capacity: int) -> None:
-        self._chunks.append(self._sim.stop_recording())
-        self._capacity = next_capacity
-        self._sim.start_recording(next_capacity)
+    def start_recording(self, capacity: int = _RESERVE_ROWS) -> None:
+        """Starts recording; ``capacity`` rows are reserved up front (more still fit)."""
+        self._sim.start_recording(int(capacity))
 
     def stop_recording(self) -> Dict[str, np.ndarray]:
-        if not self._recording:
+        if not self._sim.recording:
             return {}
-        self._chunks.append(self._sim.stop_recording())
-        self._recording = False
-        chunks, self._chunks = self._chunks, []
-        if len(chunks) == 1:
-            return chunks[0]
-        return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+        return self._sim.stop_recording()
 
     def time(self) -> float:
         return self._sim.time
 
     def close(self) -> None:
-        """Stops any recording and drops its buffers (the plant itself is a few kB)."""
-        if self._recording:
+        """Stops any recording (the plant itself is a few kB)."""
+        if self._sim.recording:
             self._sim.stop_recording()
-            self._recording = False
-        self._chunks = []
-        self._closed = True
 
     # -- simulation extras ----------------------------------------------------------------
     @property
     def sim(self) -> "_core.HandSim":
-        """The C++ hand (for what the protocol does not cover)."""
+        """The C++ hand (plant extras, faults, torque constant)."""
         return self._sim
 
-    def set_trajectory(self, side: Any, x_d: Any) -> None:
-        """One desired fingertip position (m, finger frame) per impedance period, (N, 2): the
-        finger (in Cartesian mode) follows it over the next N periods without Python."""
-        arr = np.asarray(x_d, dtype=float)
-        if arr.ndim != 2 or arr.shape[1] != 2:
-            raise ValueError(f"x_d: expected shape (N, 2) (m), got {arr.shape}")
-        self._sim.set_trajectory(_side(side), np.ascontiguousarray(arr))
-
     def set_joint_angles(self, side: Any, theta: Any) -> None:
-        """Puts a finger at rest at ``theta`` (rad) and re-homes its encoders there."""
-        self._sim.set_joint_angles(_side(side), _vec2(theta, "theta"))
+        """Same as :meth:`place`."""
+        self.place(side, theta)
 
     def set_external_force(self, side: Any, force: Any) -> None:
         """A fingertip force (N, finger frame), held until changed."""
@@ -236,6 +225,10 @@ class SimBackend:
 
     def set_special_case(self, side: Any, enabled: bool, theta2_threshold: float = 0.05,
                          tau_star: float = 0.03) -> None:
-        """The tau* rule: threshold (rad), tau* (N m)."""
-        self._sim.set_special_case(_side(side), bool(enabled), float(theta2_threshold),
-                                   float(tau_star))
+        """The tau* rule (idle only: these are the app's registers control.special_case,
+        control.theta2_threshold (rad), control.tau_star (N m))."""
+        s = _side(side)
+        for name, value in (("control.special_case", 1.0 if enabled else 0.0),
+                            ("control.theta2_threshold", theta2_threshold),
+                            ("control.tau_star", tau_star)):
+            self.set_param(s, name, float(value))

@@ -1,7 +1,8 @@
 // The simulated plant: the electrical model against its closed-form solution and its power
 // balance, the finger dynamics against energy conservation and the potential's gradient, the
 // sensors' resolution, hard stops, determinism, and the plant under the firmware's controller
-// (a static stiffness test whose tolerance is the friction and cogging the model contains).
+// (a static stiffness test under the firmware app whose tolerance is the friction and cogging
+// the model contains; tests/cpp/test_hand_sim.cpp covers the rest of HandSim).
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
@@ -260,30 +261,31 @@ TEST(FingerPlant, LockedRotorsDoNotMove) {
   EXPECT_GT(std::fabs(p.shaft_torque()[0]), 0.01);  // torque reaches the dynamometer
 }
 
-TEST(HandSim, StaticStiffnessUnderTheFirmwareController) {
-  // The controller's Cartesian spring against an external tip force: displacement F/k, to
-  // within what friction and cogging can hold (their torques seen at the tip).
+TEST(HandSim, StaticStiffnessUnderTheFirmwareApp) {
+  // The app's Cartesian spring against an external tip force: displacement F/k, to within
+  // what friction and cogging can hold (their torques seen at the tip).
   HandConfig<double> c = thesis();
   PlantOptions o;
   o.gravity = false;
   HandSim h(c, 0, o);
-  CartesianImpedanceCommand<double> cmd;
-  cmd.x_d = Vec2<double>(0.0, 0.07);
-  cmd.stiffness = Vec2<double>(300, 300);
-  cmd.damping = Vec2<double>(3, 3);
+  CartesianImpedanceCommand<float> cmd;
+  cmd.x_d = Vec2<float>(0.0f, 0.07f);
+  cmd.stiffness = Vec2<float>(300, 300);
+  cmd.damping = Vec2<float>(3, 3);
+  const Vec2<double> x_d = cmd.x_d.cast<double>();
   Vec2<double> theta;
-  ASSERT_EQ(h.controller(0).kinematics().inverse(cmd.x_d, &theta), Status::kOk);
-  h.set_joint_angles(0, theta);
-  ASSERT_EQ(h.controller(0).set_cartesian_impedance(cmd), Status::kOk);
+  ASSERT_EQ(h.plant(0).kinematics().inverse(x_d, &theta), Status::kOk);
+  h.place(0, theta);
+  ASSERT_EQ(h.app(0).set_cartesian_impedance(cmd), Status::kOk);
   const Vec2<double> f(1.5, -0.9);
   h.plant(0).set_external_force(f);
   ASSERT_EQ(h.run(1500), PlantFault::kNone);
-  const Vec2<double> disp = h.plant(0).x() - cmd.x_d;
+  const Vec2<double> disp = h.plant(0).x() - x_d;
   // Loss torques per motor (Coulomb + cogging) through G^-T, seen at the tip through J^-T.
   const double loss = c.motor.coulomb_friction + c.motor.cogging_amplitude;
   const Vec2<double> tau_j = h.plant(0).transmission().joint_torques(Vec2<double>(loss, loss)).cwiseAbs() +
                              h.plant(0).transmission().joint_torques(Vec2<double>(loss, -loss)).cwiseAbs();
-  const Mat2<double> jac = h.controller(0).kinematics().jacobian(h.plant(0).theta());
+  const Mat2<double> jac = h.plant(0).kinematics().jacobian(h.plant(0).theta());
   const Vec2<double> f_loss = (jac.transpose().inverse() * tau_j).cwiseAbs();
   for (int i = 0; i < 2; ++i)
     EXPECT_NEAR(disp[i], f[i] / cmd.stiffness[i], f_loss.norm() / cmd.stiffness[i] + 1e-4);

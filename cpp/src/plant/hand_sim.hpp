@@ -1,101 +1,100 @@
 #pragma once
-//! The simulated two-finger hand: two FingerPlants, each driven by its own
-//! qdd::FingerController<double> (the firmware's control stack) exactly as the MCU drives the
-//! hardware -- sense, tick, apply, advance one FOC period -- plus what makes long runs cheap
-//! from Python: per-period desired trajectories held in C++ and a recorder writing one row per
-//! impedance period into preallocated buffers.
+//! The simulated two-finger hand (Hand.simulated()): two copies of the finger firmware
+//! application (qdd::firmware::FingerApp, float: the code the ESP32 runs), each over a HAL
+//! backed by its FingerPlant (double). Commands go to the app's command API directly (no
+//! bytes); each impedance period the host side of the loop does what the PC does over serial
+//! -- feeds the watchdog (heartbeat) and keeps the trajectory ring topped up from the rest of
+//! a path -- then runs the app's FOC ticks, re-reading its FOC period before each one, so a
+//! SetParam of control.impedance_rate takes effect at once. One record row per impedance
+//! period per finger (record::FingerRecorder, the internal backend's columns).
 
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
+#include "finger_app.hpp"
 #include "plant/finger_plant.hpp"
+#include "record/recorder.hpp"
 
 namespace qdd::sim {
 
-//! The recorded signals, each two columns (one per joint/motor/axis) except the last few.
-//! Names are "<side>.<name>" in Python; desired, commanded, measured and true values apart.
-enum class Signal : std::uint8_t {
-  // desired (what the user asked for)
-  kXDesired, kThetaDesired,
-  // commanded (what the controller computed)
-  kForce, kTauJointDesired, kTauJoint, kTauMotor, kIqRef, kUq, kUd,
-  // measured (what the controller sees through its sensors)
-  kTheta, kThetaDot, kX, kXDot, kQ, kQDot, kIq, kId, kTemperature,
-  // truth (the plant's state, which hardware cannot see)
-  kThetaTrue, kThetaDotTrue, kXTrue, kContactForce, kIqTrue, kIdTrue, kShaftTorque,
-  kTemperatureTrue,
-  kCount
+//! A finger's HAL over its plant: the plant's clock, its sensors (converted to float), its
+//! PWM input; no serial port (the app is driven through its command API).
+class PlantHal final : public firmware::Hal {
+ public:
+  explicit PlantHal(FingerPlant* plant) : plant_(plant) {}
+  std::uint32_t micros() override;                            //!< plant time (us, wraps)
+  void read_sensors(FingerSensors<float>* sensors) override;  //!< FingerPlant::sense()
+  void write_duties(const FingerDuties<float>& duties) override;  //!< FingerPlant::apply()
+  std::size_t serial_read(std::uint8_t*, std::size_t) override { return 0; }  //!< no link
+  std::size_t serial_write(const std::uint8_t*, std::size_t n) override { return n; }  //!< discarded
+
+ private:
+  FingerPlant* plant_;
 };
-//! The Python-side name of a signal, e.g. "x_desired".
-const char* signal_name(Signal s);
-//! One-column flags recorded per finger.
-enum class Flag : std::uint8_t {
-  kMode, kSpecialCase, kForceLimited, kCurrentLimited, kTriggerFired, kFaults, kCount
-};
-//! The Python-side name of a flag, e.g. "special_case_active".
-const char* flag_name(Flag f);
 
 class HandSim {
  public:
-  //! Both fingers at rest at theta = (pi/2, pi/4), controllers idle and referenced.
+  //! Both fingers at rest at theta = (pi/2, pi/4), apps idle, encoders referenced there.
+  //! Precondition: config passed validate() (the binding checks it).
   HandSim(const HandConfig<double>& config, std::uint64_t seed, const PlantOptions& options = {});
+  HandSim(const HandSim&) = delete;             // the HALs point into this object
+  HandSim& operator=(const HandSim&) = delete;  //!< not copyable
 
-  FingerPlant& plant(int side) { return plant_[side]; }                //!< side 0 left, 1 right
-  const FingerPlant& plant(int side) const { return plant_[side]; }   //!< read only
-  FingerController<double>& controller(int side) { return ctrl_[side]; }  //!< its control stack
-  const FingerController<double>& controller(int side) const { return ctrl_[side]; }  //!< r/o
+  FingerPlant& plant(int side) { return plant_[side]; }               //!< side 0 left, 1 right
+  const FingerPlant& plant(int side) const { return plant_[side]; }  //!< read only
+  firmware::FingerApp& app(int side) { return app_[side]; }          //!< commands go here
+  const firmware::FingerApp& app(int side) const { return app_[side]; }  //!< read only
 
   //! Puts a finger at rest at theta (rad) and re-references its encoders there (homing).
-  void set_joint_angles(int side, const Vec2<double>& theta);
-  //! Per-period desired fingertip positions (m, finger frame, row-major (n, 2)): while rows
-  //! remain, each impedance period replaces the Cartesian command's x_d by the next row (the
-  //! finger must be in Cartesian mode; its gains stay). Copied.
-  void set_trajectory(int side, const double* rows, std::size_t n);
-  //! Stops a trajectory (the last x_d stays).
-  void clear_trajectory(int side) { traj_[side].clear(); traj_pos_[side] = 0; }
-  //! Rows of a trajectory not yet used.
-  std::size_t trajectory_remaining(int side) const { return traj_[side].size() / 2 - traj_pos_[side]; }
+  void place(int side, const Vec2<double>& theta);
 
-  //! Runs `periods` impedance periods (foc_ratio FOC ticks each). Stops early when a plant
-  //! diverges; returns the fault (kNone when all periods ran) and which side in *side.
+  //! Plays a path of n segments through the app's ring: validates every segment (nothing
+  //! changes on error), loads what fits, starts the ring from the fingertip with these gains,
+  //! and keeps the rest here; run() appends it as slots free. A looping path must fit the
+  //! ring (kBufferTooSmall otherwise). The app's status otherwise.
+  Status follow(int side, const TrajectorySegment<float>* segments, std::size_t n,
+                const firmware::TrajectoryGains& gains, bool loop);
+  //! Stops the ring where it is and drops the rest of the path.
+  Status stop_trajectory(int side);
+  //! Segments of a path not yet handed to the ring.
+  std::size_t path_pending(int side) const { return path_[side].size() - path_next_[side]; }
+
+  //! Feeds (true, the default) or starves both apps' watchdogs each impedance period.
+  void set_heartbeat(bool on) { heartbeat_ = on; }
+  bool heartbeat() const { return heartbeat_; }  //!< heartbeat on
+
+  //! Runs `periods` impedance periods of each finger at its app's current rate. Stops early
+  //! when a plant diverges; returns the fault (kNone when all ran) and its side in *side.
   PlantFault run(long periods, int* side = nullptr);
 
-  //! Starts recording with room for `capacity` rows (allocated now, never during run()).
+  //! Starts both recorders with room for `capacity` rows (more rows still fit, by growing).
   void start_recording(std::size_t capacity);
-  //! Stops recording; the buffers stay readable until the next start.
-  void stop_recording() { recording_ = false; }
-  bool recording() const { return recording_; }  //!< a recording is running
-  std::size_t rows() const { return rows_; }  //!< rows recorded
-  std::size_t capacity() const { return capacity_; }  //!< rows reserved
-  //! Recorded time column (s), rows() entries.
-  const double* time_column() const { return t_.data(); }
-  //! A recorded two-column signal, row-major (rows(), 2).
-  const double* signal(int side, Signal s) const {
-    return sig_[side][static_cast<int>(s)].data();
-  }
-  //! A recorded one-column flag (rows()).
-  const double* flag(int side, Flag f) const { return flags_[side][static_cast<int>(f)].data(); }
+  void stop_recording();                                   //!< rows stay readable
+  bool recording() const { return rec_[0].recording(); }  //!< between start and stop
+  const record::FingerRecorder& recorder(int side) const { return rec_[side]; }  //!< rows
 
+  //! What only the simulator knows about a finger now.
+  record::PlantTruth truth(int side) const;
   double time() const { return plant_[0].time(); }  //!< hand time (s)
-  double period() const { return ctrl_[0].impedance_period(); }  //!< impedance period (s)
-  const HandConfig<double>& config() const { return config_; }   //!< description in use
+  //! The left app's impedance period now (s), 1 / control.impedance_rate in double.
+  double period() const {
+    return 1.0 / static_cast<double>(app_[0].config().control.impedance_rate);
+  }
+  const HandConfig<double>& config() const { return config_; }  //!< description at start
 
  private:
-  void record_row();
-  Vec2<double> value(int side, Signal s) const;
-  double flag_value(int side, Flag f) const;
+  void feed(int side);
 
   HandConfig<double> config_;
   FingerPlant plant_[2];
-  FingerController<double> ctrl_[2];
-  std::vector<double> traj_[2];
-  std::size_t traj_pos_[2] = {0, 0};
-  std::vector<double> t_;
-  std::vector<double> sig_[2][static_cast<int>(Signal::kCount)];
-  std::vector<double> flags_[2][static_cast<int>(Flag::kCount)];
-  std::size_t rows_ = 0, capacity_ = 0;
-  bool recording_ = false;
+  PlantHal hal_[2];
+  firmware::FingerApp app_[2];
+  record::FingerRecorder rec_[2]{record::FingerRecorder(record::kInternal),
+                                 record::FingerRecorder(record::kInternal)};
+  std::vector<TrajectorySegment<float>> path_[2];
+  std::size_t path_next_[2] = {0, 0};
+  bool heartbeat_ = true;
 };
 
 }  // namespace qdd::sim
