@@ -8,6 +8,11 @@ Figures (numbers, not pass/fail):
 * ``step_overhead_us``: what ``hand.step()`` costs beyond the C++ work of one period (goal
   <= 5 us): the time of one ``hand.step()`` minus the time per period inside a long run
   (not clamped, so timing noise can make it slightly negative).
+* ``state_read_us``: one ``finger.state`` read from Python (goal <= 3 us); ``state_x_us`` the
+  same plus reading ``.x`` from it.
+* ``cartesian_command_us``: one ``finger.cartesian_impedance(x_d, k, b)`` from Python through
+  the Hand API's argument checks (goal <= 3 us); ``backend_cartesian_command_us`` the backend
+  call alone with checked arrays (what the Hand API adds is the difference).
 * ``core_*``: the core figures from ``qddhand._core.bench_core_steps`` when it is built in.
 """
 
@@ -18,7 +23,7 @@ from typing import Any, Dict
 
 import numpy as np
 
-from . import _core
+from . import _core, paths
 from .config import HandConfig
 from .hand import Hand
 from .results import register_bench
@@ -27,19 +32,29 @@ __all__ = ["bench_sim"]
 
 
 def _busy_hand() -> Hand:
-    """Both fingers tracking circles under Cartesian impedance (every part of the plant works)."""
+    """Both fingers following circles on the firmware's trajectory ring under Cartesian
+    impedance (every part of the plant and of the application works)."""
     hand = Hand.simulated(HandConfig.thesis())
-    path = np.c_[0.02 * np.cos(np.arange(20000) * 1e-3), 0.02 * np.sin(np.arange(20000) * 1e-3) + 0.06]
     for f in hand.fingers:
-        f.cartesian_impedance(path[0], stiffness=300.0, damping=2.0)
-    for s in (0, 1):
-        hand.backend.set_trajectory(s, path)
+        f.follow(paths.circle((0.0, 0.06), 0.02, 0.0, 20.0, 20.0), stiffness=300.0, damping=2.0)
     return hand
+
+
+def _per_call_us(fn, n: int, repeats: int) -> float:
+    """Best of ``repeats`` runs of ``n`` calls, in us per call."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        best = min(best, time.perf_counter() - t0)
+    return best / n * 1e6
 
 
 @register_bench("sim")
 def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
-    """Real-time factor of the simulated hand and the Python overhead of ``hand.step()``."""
+    """Real-time factor of the simulated hand, the Python overhead of ``hand.step()``, and the
+    cost of reading a finger's state and sending it a Cartesian command."""
     hand = _busy_hand()
     periods = int(round(seconds / hand.period))
     best = np.inf
@@ -48,22 +63,26 @@ def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
         hand.backend.step(periods)
         best = min(best, time.perf_counter() - t0)
     per_period_us = best / periods * 1e6
-    n = 3000
-    step_best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            hand.step()
-        step_best = min(step_best, time.perf_counter() - t0)
-    step_us = step_best / n * 1e6
+    step_us = _per_call_us(hand.step, 3000, repeats)
+    finger = hand.left
+    x_d, k, b, inf = np.array([0.0, 0.07]), np.array([300.0, 300.0]), np.array([2.0, 2.0]), np.array([np.inf, np.inf])
+    state_us = _per_call_us(lambda: finger.state, 20000, repeats)
+    state_x_us = _per_call_us(lambda: finger.state.x, 20000, repeats)
+    cmd_us = _per_call_us(lambda: finger.cartesian_impedance(x_d, 300.0, 2.0), 20000, repeats)
+    backend = hand.backend
+    raw_cmd_us = _per_call_us(lambda: backend.set_cartesian_impedance(0, x_d, k, b, inf), 20000, repeats)
     out: Dict[str, Any] = {
         "realtime_factor": seconds / best,
         "period_cpp_us": per_period_us,
         "hand_step_us": step_us,
         "step_overhead_us": step_us - per_period_us,  # raw: may read slightly < 0 (noise)
+        "state_read_us": state_us,
+        "state_x_us": state_x_us,
+        "cartesian_command_us": cmd_us,
+        "backend_cartesian_command_us": raw_cmd_us,
         "substeps_per_foc_period": int(hand.backend.options["substeps"]),
         "electrical_steps_per_mechanical_step": int(hand.backend.options["mechanical_ratio"]),
-        "foc_rate_hz": 1.0 / hand.backend.sim.foc_period,
+        "foc_rate_hz": 1.0 / hand.backend.sim.foc_period,  # the app's, live
         "impedance_rate_hz": 1.0 / hand.period,
     }
     hand.close()

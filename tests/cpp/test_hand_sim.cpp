@@ -42,6 +42,42 @@ double loss_force(const HandSim& h, const HandConfig<double>& c) {
   return (jac.transpose().inverse() * tau).cwiseAbs().norm();
 }
 
+TEST(HandSim, IsTheFirmwareAppOverThePlantAndNothingElse) {
+  // The loop by hand -- the firmware app ticking over a PlantHal, the plant advancing by the
+  // app's FOC period, a heartbeat per impedance period -- reproduces HandSim bit for bit.
+  const HandConfig<double> c;
+  const std::uint64_t seed = 4;
+  const Vec2<double> theta0(1.3, 0.9);
+  CartesianImpedanceCommand<float> cmd;
+  cmd.x_d = Vec2<float>(0.01f, 0.075f);
+  cmd.stiffness = Vec2<float>(300, 300);
+  cmd.damping = Vec2<float>(2, 2);
+  HandSim h(c, seed);
+  h.place(0, theta0);
+  ASSERT_EQ(h.app(0).set_cartesian_impedance(cmd), Status::kOk);
+  ASSERT_EQ(h.run(200), PlantFault::kNone);
+
+  FingerPlant plant(c, Side::kLeft, 2 * seed);  // HandSim seeds the left plant 2 * seed
+  PlantHal hal(&plant);
+  firmware::FingerApp app;
+  ASSERT_EQ(app.init(&hal, convert_config<float>(c), 0), Status::kOk);
+  plant.set_joint_angles(theta0);
+  std::uint32_t raw[2];
+  plant.encoder_raw(raw);
+  app.set_encoder_reference(raw, plant.q().cast<float>());
+  ASSERT_EQ(app.set_cartesian_impedance(cmd), Status::kOk);
+  for (int p = 0; p < 200; ++p) {
+    app.heartbeat();
+    for (std::uint32_t k = 0; k < app.foc_ratio(); ++k) {
+      app.foc_tick();
+      plant.advance(static_cast<double>(app.foc_period()));
+    }
+  }
+  EXPECT_EQ(plant.theta(), h.plant(0).theta());
+  EXPECT_EQ(app.report().i_q, h.app(0).report().i_q);
+  EXPECT_EQ(app.report().x, h.app(0).report().x);
+}
+
 TEST(HandSim, ImpedanceRateParamChangesThePeriodTheVelocityAndTheRows) {
   const HandConfig<double> c;
   HandSim h(c, 1);

@@ -37,7 +37,8 @@ def test_cartesian_impedance_moves_the_tip_to_x_d() -> None:
         np.testing.assert_allclose(hand.right.state.theta, [1.2, 0.6], atol=0.05)
         # Measured and commanded are consistent: x = FK(theta).
         fk = qh.core.Finger2R(hand.config.finger.l1, hand.config.finger.l2)
-        np.testing.assert_allclose(fk.forward(hand.left.state.theta), hand.left.state.x, atol=1e-12)
+        # (the firmware computes in float: 1e-6 m of rounding)
+        np.testing.assert_allclose(fk.forward(hand.left.state.theta), hand.left.state.x, atol=1e-6)
 
 
 def test_step_and_record() -> None:
@@ -67,8 +68,8 @@ def test_bad_commands_raise_and_never_reach_a_motor(call, arg) -> None:
             call(hand.left)
         hand.run(0.05)
         st = hand.left.state
-        assert st.extra["mode"] == int(qh.core.ControlMode.IDLE)
-        assert np.all(st.extra["iq_ref"] == 0.0)
+        assert st.mode == int(qh.core.ControlMode.IDLE)
+        assert np.all(st.iq_ref == 0.0)
 
 
 def test_constructor_arguments_are_checked() -> None:
@@ -93,35 +94,23 @@ def test_config_from_toml_reaches_the_plant(tmp_path) -> None:
         assert hand.t == pytest.approx(0.1, abs=1e-9)
 
 
-class _NoTrajectory:
-    """A backend proxy without set_trajectory: Hand.follow must feed the path per period."""
-
-    def __init__(self, inner):
-        self._inner = inner
-        self.config, self.period = inner.config, inner.period
-
-    def __getattr__(self, name):
-        if name == "set_trajectory":
-            raise AttributeError(name)
-        return getattr(self._inner, name)
-
-
-def test_follow_is_the_same_in_cpp_and_fed_per_period() -> None:
-    from qddhand.sim import SimBackend
-
+def test_follow_of_per_period_samples_passes_every_kept_sample() -> None:
+    # (N, 2) targets, one per period, become lines through every fifth sample
+    # (paths.from_samples) played by the firmware's ring: the target passes each kept sample
+    # at its period and holds the last one after the path.
     t = np.arange(400) * 1e-3
     path = np.c_[0.02 * np.cos(t), 0.02 * np.sin(t) + 0.06]
-    runs = []
-    for wrap in (False, True):
-        be = SimBackend(qh.HandConfig.thesis(), 2)
-        hand = qh.Hand(_NoTrajectory(be) if wrap else be)
-        assert hand.left.follow(path, stiffness=300, damping=2) == len(path)
+    with qh.Hand.simulated(seed=2) as hand:
+        hand.left.place(qh.core.Finger2R().inverse(path[0]))
+        hand.left.cartesian_impedance(path[0], 300, 2)
+        hand.step()
+        assert hand.left.follow(path, stiffness=300, damping=2) == pytest.approx(0.4)
         with hand.record() as rec:
             hand.run(0.5)  # 400 path periods, then 100 holding the last point
-        runs.append(rec.data)
-    np.testing.assert_array_equal(runs[0]["left.x_desired"], runs[1]["left.x_desired"])
-    np.testing.assert_array_equal(runs[0]["left.x"], runs[1]["left.x"])
-    np.testing.assert_allclose(runs[0]["left.x_desired"][:400], path)
-    np.testing.assert_allclose(runs[0]["left.x_desired"][-1], path[-1])
-    with pytest.raises(ValueError, match="x_d"):
-        hand.left.follow(np.zeros((3, 3)), 100, 1)
+        with pytest.raises(ValueError, match="path"):
+            hand.left.follow(np.zeros((3, 3)), 100, 1)
+    xd = rec.data["left.x_desired"]
+    np.testing.assert_allclose(xd[4:400:5], path[4::5], atol=2e-6)  # float ring
+    np.testing.assert_allclose(xd[-1], path[-1], atol=2e-6)
+    # Between knots the lines cut the 2 cm circle's chord: 5 mrad of arc, 0.06 um of sagitta.
+    np.testing.assert_allclose(np.linalg.norm(xd[:400] - [0.0, 0.06], axis=1), 0.02, atol=1e-6)

@@ -1,6 +1,7 @@
 """The internal simulated hand (qddhand.sim over _core.HandSim / _core.FingerDrive): determinism,
 recordings, input checking, divergence reporting and the physics the results rely on, with
-tolerances from the model's own parameters (friction, cogging, contact stiffness)."""
+tolerances from the model's own parameters (friction, cogging, contact stiffness); and that
+its fingers are the firmware application (periods, watchdog, refusals, the trajectory ring)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ import numpy as np
 import pytest
 
 import qddhand as qh
-from qddhand import _core
+from qddhand import _core, paths
+from qddhand.hand import SCHEMA, CommandRefusedError
 from qddhand.sim import SimBackend, SimulationDiverged
 
 INF2 = np.array([np.inf, np.inf])
@@ -46,7 +48,7 @@ def test_recording_has_one_row_per_period_and_keeps_signals_apart() -> None:
         assert d[f"{side}.mode"].shape == (250,)
     # Desired, measured (encoders) and true positions are different signals.
     assert not np.array_equal(d["left.x"], d["left.x_true"])
-    np.testing.assert_allclose(d["left.x_desired"][-1], [0.0, 0.065])
+    np.testing.assert_allclose(d["left.x_desired"][-1], [0.0, 0.065], atol=1e-8)  # float app
 
 
 def test_recording_longer_than_one_buffer_is_seamless() -> None:
@@ -59,16 +61,11 @@ def test_recording_longer_than_one_buffer_is_seamless() -> None:
     np.testing.assert_allclose(np.diff(d["t"]), be.period, rtol=1e-9)
 
 
-def test_trajectory_is_followed_period_by_period_in_cpp() -> None:
-    be = SimBackend(qh.HandConfig.thesis(), 0)
-    path = np.c_[np.linspace(-0.01, 0.01, 300), np.full(300, 0.07)]
-    be.set_cartesian_impedance(0, path[0], pair(400), pair(2), INF2)
-    be.set_trajectory(0, path)
-    be.start_recording(300)
-    be.step(300)
-    d = be.stop_recording()
-    np.testing.assert_allclose(d["left.x_desired"], path)
-    assert be.sim.trajectory_remaining(0) == 0
+def test_recording_has_the_internal_columns_of_the_schema() -> None:
+    d = circle_run(0, periods=20)
+    want = {f"{side}.{c['name']}" for c in SCHEMA if "internal" in c["backends"]
+            for side in ("left", "right")}
+    assert set(d) == want | {"t"}
 
 
 def test_bad_input_raises_naming_the_argument() -> None:
@@ -84,8 +81,10 @@ def test_bad_input_raises_naming_the_argument() -> None:
     be = SimBackend(cfg, 0)
     with pytest.raises(ValueError, match="side"):
         be.set_joint_angles("middle", [1.0, 0.5])
-    with pytest.raises(ValueError, match="x_d"):
-        be.set_trajectory(0, np.zeros((10, 3)))
+    with pytest.raises(ValueError, match="path"):
+        be.follow(0, np.zeros((10, 3)), pair(100), pair(1), INF2, False)
+    with pytest.raises(ValueError, match="ring"):
+        be.follow(0, paths.polyline(np.full((9, 2), 0.05), 0.1), pair(100), pair(1), INF2, True)
     with pytest.raises(ValueError, match="normal"):
         be.set_surface(0, [0.0, 0.07], [0.0, 0.0])
     with pytest.raises(ValueError, match="theta"):
@@ -138,21 +137,21 @@ def test_motors_only_feel_no_gravity_and_an_attached_finger_does() -> None:
     for be in (on, off):
         be.set_idle(0)
         be.step(200)
-    assert np.linalg.norm(off.state(0)["theta_true"] - qh.sim.DEFAULT_POSE) < 1e-6
-    assert np.linalg.norm(on.state(0)["theta_true"] - qh.sim.DEFAULT_POSE) > 1e-3
+    assert np.linalg.norm(off.state(0).theta_true - qh.sim.DEFAULT_POSE) < 1e-6
+    assert np.linalg.norm(on.state(0).theta_true - qh.sim.DEFAULT_POSE) > 1e-3
 
 
 def test_locked_rotors_hold_still_under_current() -> None:
     be = SimBackend(qh.HandConfig.thesis(), 0, hold="locked", finger_attached=False)
     be.step(1)
-    th = be.state(0)["theta_true"].copy()
+    th = be.state(0).theta_true.copy()
     be.set_joint_impedance(0, th + [0.0, 0.5], pair(1.0), pair(0.0))
     be.step(100)
     s = be.state(0)
-    np.testing.assert_array_equal(s["theta_true"], th)
+    np.testing.assert_array_equal(s.theta_true, th)
     kt = be.sim.torque_constant
     # The dynamometer reads kt i_q minus cogging at the locked angle.
-    np.testing.assert_allclose(s["shaft_torque"], kt * s["i_q_true"],
+    np.testing.assert_allclose(s.shaft_torque, kt * s.i_q_true,
                                atol=be.config.motor.cogging_amplitude + 1e-9)
 
 
@@ -187,11 +186,10 @@ def test_sub_step_is_converged() -> None:
     for sub, ratio in ((2, 2), (8, 1)):
         be = SimBackend(qh.HandConfig.thesis(), 0, substeps=sub, mechanical_ratio=ratio,
                         sensor_noise=False)
-        t = np.arange(1500) * 1e-3
-        path = np.c_[0.02 * np.cos(2 * t), 0.02 * np.sin(2 * t) + 0.06]
-        be.set_joint_angles(0, _core.Finger2R().inverse(path[0]))
-        be.set_cartesian_impedance(0, path[0], pair(500), pair(2), INF2)
-        be.set_trajectory(0, path)
+        start = np.array([0.02, 0.06])
+        be.place(0, _core.Finger2R().inverse(start))
+        be.set_cartesian_impedance(0, start, pair(500), pair(2), INF2)
+        be.follow(0, paths.circle((0.0, 0.06), 0.02, 0.0, 3.0, 1.5), pair(500), pair(2), INF2, False)
         be.start_recording(1500)
         be.step(1500)
         runs[sub] = be.stop_recording()
@@ -211,7 +209,7 @@ def _locked_at(current: float) -> SimBackend:
     kt = be.sim.torque_constant
     tr = _core.Transmission(be.config.transmission.n1, be.config.transmission.n2)
     tau = tr.joint_torques(np.array([kt * current, kt * current]))
-    be.set_joint_impedance(0, be.state(0)["theta"] + tau, pair(1.0), pair(0.0))
+    be.set_joint_impedance(0, be.state(0).theta + tau, pair(1.0), pair(0.0))
     return be
 
 
@@ -223,8 +221,8 @@ def test_windings_heat_and_the_estimate_trails_the_copper() -> None:
     be.step(100_000)
     s = be.state(0)
     m = be.config.motor
-    rise_true = s["temperature_true"] - m.ambient_temperature
-    rise_est = s["temperature"] - m.ambient_temperature
+    rise_true = s.temperature_true - m.ambient_temperature
+    rise_est = s.temperature - m.ambient_temperature
     tau_th = m.thermal_resistance * m.thermal_capacitance
     p0 = 1.5 * m.phase_resistance * 6.0 ** 2
     first_order = p0 * m.thermal_resistance * (1 - np.exp(-100.0 / tau_th))
@@ -237,13 +235,13 @@ def test_thermal_protection_latches_and_cuts_the_current() -> None:
     be = _locked_at(8.0)  # at motor.max_current: the estimate passes 80 C after ~2.6 min
     for _ in range(40):
         be.step(5000)
-        if be.state(0)["faults"]:
+        if be.state(0).faults:
             break
     s = be.state(0)
-    assert s["faults"] & _core.FAULT_OVER_TEMPERATURE
-    assert s["temperature_true"].max() > be.config.motor.max_temperature - 5.0  # really hot
+    assert s.fault_names == ["over_temperature"]
+    assert s.temperature_true.max() > be.config.motor.max_temperature - 5.0  # really hot
     be.step(50)
-    np.testing.assert_allclose(be.state(0)["i_q_true"], 0.0, atol=0.1)  # offsets only
+    np.testing.assert_allclose(be.state(0).i_q_true, 0.0, atol=0.1)  # offsets only
 
 
 def test_finger_drive_rehomes_after_a_teleport() -> None:
@@ -256,26 +254,106 @@ def test_finger_drive_rehomes_after_a_teleport() -> None:
     np.testing.assert_allclose(d.state["theta"], [2.5, -1.0], atol=1e-3)
 
 
-def test_hand_sim_is_the_firmware_loop_over_the_plant() -> None:
-    # The same loop by hand -- the firmware's FingerController ticking on a FingerPlant's raw
-    # readings -- reproduces HandSim bit for bit: HandSim adds no control of its own.
-    cfg = qh.HandConfig.thesis()
-    seed, theta0 = 4, np.array([1.3, 0.9])
-    hand = _core.HandSim(cfg, seed)
-    hand.set_joint_angles(0, theta0)
-    hand.cartesian_impedance(0, [0.01, 0.075], 300.0, 2.0)
-    hand.run(200)
+# ---- the fingers are the firmware application ---------------------------------------------
 
-    plant = _core.FingerPlant(cfg, "left", 2 * seed)  # HandSim seeds the left plant 2 * seed
-    plant.set_joint_angles(theta0)
-    ctrl = _core.FingerController(cfg)
-    ctrl.set_encoder_reference(plant.encoder_raw, plant.q)  # homing, as HandSim does
-    ctrl.cartesian_impedance([0.01, 0.075], 300.0, 2.0)
-    for _ in range(200 * int(cfg.control.foc_ratio)):
-        raw, currents = plant.sense()
-        plant.apply(ctrl.tick(raw, currents))
-        plant.advance(plant.foc_period)
-    np.testing.assert_array_equal(plant.theta, hand.state(0)["theta_true"])
-    np.testing.assert_array_equal(ctrl.state["i_q"], hand.state(0)["i_q"])
-    with pytest.raises(ValueError, match="duties"):
-        plant.apply(np.full((2, 3), 1.5))
+def test_impedance_rate_is_a_live_register_of_the_app() -> None:
+    # SetParam control.impedance_rate = 500 Hz on both fingers: the period doubles, the rows
+    # come every 2 ms, the hand's description follows, and the velocity estimate divides by
+    # the new period (its mean matches the true joint velocity, not twice it).
+    with qh.Hand.simulated(gravity=False) as hand:
+        for f in hand.fingers:
+            assert f.set_param("control.impedance_rate", 500.0) == 500.0
+            assert f.get_param("control.impedance_rate") == 500.0
+        assert hand.period == pytest.approx(2e-3, rel=1e-12)
+        assert hand.config.control.impedance_rate == 500.0
+        theta = hand.left.state.theta.copy()
+        hand.left.joint_impedance(theta + [0.4, 0.0], 0.3, 0.02)
+        with hand.record() as rec:
+            hand.run(0.4)
+    d = rec.data
+    assert d["t"].shape == (200,)
+    np.testing.assert_allclose(np.diff(d["t"]), 2e-3, rtol=1e-9)
+    est, true = d["left.theta_dot"][:, 0], d["left.theta_dot_true"][:, 0]
+    assert np.abs(true).max() > 0.3  # rad/s: a real swing
+    # The estimate trails the truth by its low-pass (control.velocity_filter, 2 ms) and one
+    # period: over the run their means agree to that lag times the mean acceleration.
+    lag = hand.config.control.velocity_filter + 2e-3
+    assert abs(est.mean() - true.mean()) < lag * np.abs(np.diff(true)).sum() / 0.4 + 0.01
+
+
+def test_watchdog_trips_with_the_heartbeat_off_and_faults_clear() -> None:
+    with qh.Hand.simulated() as hand:
+        timeout = hand.config.control.watchdog_timeout
+        hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
+        hand.run(2 * timeout)  # heartbeat on: fed every period
+        assert hand.left.faults == []
+        hand.set_heartbeat(False)
+        hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
+        t_cmd = hand.t
+        with hand.record() as rec:
+            hand.run(timeout + 0.05)
+        trip = np.flatnonzero(rec.data["left.faults"].astype(int) & _core.FAULTS["watchdog"]["bit"])
+        assert trip.size
+        assert timeout <= rec.data["t"][trip[0]] - t_cmd <= timeout + hand.period + 1e-9
+        assert rec.data["left.safe_state"][-1] == 1.0
+        assert hand.left.faults == ["watchdog"]
+        assert hand.right.faults == []  # idle: nothing to guard
+        with pytest.raises(CommandRefusedError, match="watchdog.*clear_faults"):
+            hand.left.cartesian_impedance([0.0, 0.07], 100, 1)
+        hand.set_heartbeat(True)
+        hand.left.clear_faults()
+        hand.left.cartesian_impedance([0.0, 0.07], 100, 1)
+        hand.run(0.01)
+        assert hand.left.faults == [] and hand.left.state.mode == 2
+
+
+def test_refusals_raise_command_refused_with_the_reason() -> None:
+    with qh.Hand.simulated() as hand:
+        with pytest.raises(CommandRefusedError, match="cartesian_impedance.*unreachable"):
+            hand.left.cartesian_impedance([0.0, 0.2], 100, 1)  # beyond l1 + l2 = 0.1 m
+        hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
+        with pytest.raises(CommandRefusedError, match="set_param.*wrong_mode.*idle"):
+            hand.left.set_param("control.safe_damping", 0.05)
+        hand.left.idle()
+        with pytest.raises(CommandRefusedError, match="set_param"):
+            hand.left.set_param("control.safe_damping", -1.0)  # the field's rule: >= 0
+        assert hand.left.get_param("control.safe_damping") == pytest.approx(0.02)
+        assert issubclass(CommandRefusedError, ValueError)
+
+
+def test_a_path_longer_than_the_ring_plays_through_the_feeder() -> None:
+    # 50 lines (the ring holds 8) along y = 7 cm at 10 mm/s: every knot is reached at its time,
+    # and the tip tracks within what the spring must spend on the motor losses and the damper.
+    cfg = qh.HandConfig.thesis()
+    k, b, v = 500.0, 3.0, 0.01
+    with qh.Hand.simulated(gravity=False) as hand:
+        start = np.array([-0.01, 0.07])
+        hand.left.place(_core.Finger2R.from_config(cfg).inverse(start))
+        hand.left.cartesian_impedance(start, k, b)
+        hand.step()
+        knots = np.c_[np.linspace(-0.01, 0.01, 51)[1:], np.full(50, 0.07)]
+        seconds = hand.left.follow(paths.polyline(knots, 0.0004 / v), k, b)
+        assert seconds == pytest.approx(2.0)
+        assert hand.backend.sim.path_pending(0) == 42
+        with hand.record() as rec:
+            hand.run(seconds + 0.05)
+        assert hand.backend.sim.path_pending(0) == 0
+    d = rec.data
+    per = int(round(0.04 / hand.period))
+    np.testing.assert_allclose(d["left.x_desired"][per - 1::per][:50], knots, atol=2e-6)
+    assert d["left.trajectory_running"][-1] == 0.0
+    loss = 2 * (cfg.motor.cogging_amplitude + cfg.motor.coulomb_friction) * 2 * cfg.transmission.n1
+    lever = 0.03  # m: shortest lever of the joints about the tip here (as above)
+    err = np.linalg.norm(d["left.x"] - d["left.x_desired"], axis=1)
+    assert err.max() < (loss / lever + b * v) / k + 1e-4
+
+
+def test_place_is_homing_and_truth_is_offered() -> None:
+    with qh.Hand.simulated() as hand:
+        assert hand.kind == "internal"
+        assert hand.capabilities == {"place", "truth", "external_force"}
+        hand.right.place([1.2, 0.4])
+        hand.step()
+        np.testing.assert_allclose(hand.right.state.theta, [1.2, 0.4], atol=1e-3)
+        np.testing.assert_allclose(hand.right.state.theta_true, [1.2, 0.4], atol=1e-3)
+        assert hand.right.state.backend == "internal"
