@@ -14,7 +14,7 @@ import argparse
 import numpy as np
 
 import qddhand as qh
-from qddhand import plots
+from qddhand import paths, plots
 
 
 def main() -> None:
@@ -26,14 +26,18 @@ def main() -> None:
     args = ap.parse_args()
 
     with qh.Hand.simulated() as hand:
-        t = np.arange(int(round(args.seconds / hand.period))) * hand.period
-        path = np.c_[0.02 * np.cos(t), 0.02 * np.sin(t) + 0.06]  # m, finger frame
         finger = hand.left
-        hand.backend.set_joint_angles(0, qh.core.Finger2R().inverse(path[0]))  # start on the path
-        # One x_d per 1 kHz period; the simulated hand follows it in C++.
-        finger.follow(path, stiffness=args.stiffness, damping=args.damping)
+        start = np.array([0.02, 0.06])  # m, finger frame: the circle at t = 0
+        finger.place(qh.core.Finger2R.from_config(hand.config).inverse(start))  # on the path
+        finger.cartesian_impedance(start, stiffness=args.stiffness, damping=args.damping)
+        hand.step()  # the firmware has measured the fingertip once
+        # One circle segment at 1 rad/s, played by the firmware's trajectory ring.
+        finger.follow(paths.circle((0.0, 0.06), 0.02, 0.0, args.seconds, args.seconds),
+                      stiffness=args.stiffness, damping=args.damping)
         with hand.record() as rec:
             hand.run(args.seconds)
+        t = np.arange(len(rec.data["t"])) * hand.period
+        path = np.c_[0.02 * np.cos(t), 0.02 * np.sin(t) + 0.06]  # for the figure
     x = rec.data["left.x"]  # measured by the encoders
     err = np.linalg.norm(x - rec.data["left.x_desired"], axis=1)
     print(f"k = {args.stiffness:g} N/m: mean error {err.mean() * 1e3:.2f} mm, max {err.max() * 1e3:.2f} mm")

@@ -462,9 +462,10 @@ class FingerPlant:
         """FOC period (s)."""
 
 class HandSim:
-    """The simulated two-finger hand: two plants (motors, driver, sensors, finger dynamics),
-    each under its own FingerController, run and recorded in C++. Sides are "left"/"right" or
-    0/1; SI units."""
+    """The simulated two-finger hand: the finger firmware application (FingerApp, float) of
+    each finger on its plant (motors, driver, sensors, finger dynamics), run and recorded in
+    C++. Commands go to the app and raise CommandRefusedError when it refuses; sides are 0
+    (left) and 1 (right); SI units."""
 
     def __init__(
         self,
@@ -480,25 +481,25 @@ class HandSim:
     ) -> None:
         """gravity_vector in m/s^2 (finger frame); substeps: electrical steps per FOC tick;
         mechanical_ratio: electrical steps per mechanical step (at most substeps)."""
-    def run(self, periods: int) -> None:
-        """Runs impedance periods in C++; RuntimeError naming the likely cause on divergence."""
-    def joint_impedance(
-        self, side: _SideLike, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains
+    def set_idle(self, side: int) -> None:
+        """Zero current (also ends the safe state)."""
+    def set_joint_impedance(
+        self, side: int, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains
     ) -> None:
         """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
-    def cartesian_impedance(
+    def set_cartesian_impedance(
         self,
-        side: _SideLike,
+        side: int,
         x_d: ArrayLike,
         stiffness: _Gains,
         damping: _Gains,
         force_limit: Optional[_Gains] = None,
     ) -> None:
-        """Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m),
-        force_limit (N, None for none)."""
+        """Cartesian impedance: x_d (m, finger frame, |x_d| <= l1 + l2), stiffness (N/m),
+        damping (N s/m), force_limit (N, None or inf for none)."""
     def arm_trigger(
         self,
-        side: _SideLike,
+        side: int,
         displacement: float,
         x_d: ArrayLike,
         stiffness: _Gains,
@@ -506,36 +507,53 @@ class HandSim:
         force_limit: Optional[_Gains] = None,
     ) -> None:
         """Smack-and-snatch trigger: past displacement (m), switch to this Cartesian command."""
-    def idle(self, side: _SideLike) -> None:
-        """Zero current (limp)."""
-    def clear_faults(self, side: _SideLike) -> None:
-        """Clears latched faults."""
-    def set_special_case(
-        self, side: _SideLike, enabled: bool, theta2_threshold: float = 0.05, tau_star: float = 0.03
+    def disarm_trigger(self, side: int) -> None:
+        """Disarms a waiting trigger."""
+    def clear_faults(self, side: int) -> None:
+        """Clears latched controller and firmware faults (the mode stays)."""
+    def follow(
+        self,
+        side: int,
+        path: ArrayLike,
+        stiffness: _Gains,
+        damping: _Gains,
+        force_limit: Optional[_Gains] = None,
+        loop: bool = False,
     ) -> None:
-        """tau* special case: threshold (rad), tau_star (N m)."""
-    def set_joint_angles(self, side: _SideLike, theta: ArrayLike) -> None:
-        """Puts a finger at rest at theta (rad), re-homed."""
-    def set_external_force(self, side: _SideLike, force: ArrayLike) -> None:
-        """Fingertip force (N, finger frame), held."""
-    def set_external_motor_torque(self, side: _SideLike, torque: ArrayLike) -> None:
-        """Torques on the rotors (N m), held."""
-    def set_surface(self, side: _SideLike, point: ArrayLike, normal: ArrayLike) -> None:
-        """A fixed surface through point (m) with outward normal, finger frame."""
-    def clear_surface(self, side: _SideLike) -> None:
-        """Removes the surface."""
-    def set_trajectory(self, side: _SideLike, x_d: ArrayLike) -> None:
-        """One desired fingertip position (m, (N, 2)) per impedance period, from the next run()."""
-    def clear_trajectory(self, side: _SideLike) -> None:
-        """Drops the remaining trajectory."""
-    def trajectory_remaining(self, side: _SideLike) -> int:
-        """Trajectory periods not yet used."""
+        """Plays an (N, 7) path (qddhand.paths) on the app's ring, topped up from C++."""
+    def stop_trajectory(self, side: int) -> None:
+        """Stops the ring where it is; the rest of the path is dropped."""
+    def path_pending(self, side: int) -> int:
+        """Segments of the path not yet handed to the ring."""
+    def get_param(self, side: int, register: int) -> float:
+        """Reads a register (index into HandConfig.field_names())."""
+    def set_param(self, side: int, register: int, value: float) -> float:
+        """Writes a register (idle only); returns the value the app holds."""
+    def set_heartbeat(self, on: bool) -> None:
+        """Feeds (True) or starves both watchdogs each impedance period."""
+    @property
+    def heartbeat(self) -> bool:
+        """Heartbeat on."""
+    def place(self, side: int, theta: ArrayLike) -> None:
+        """Puts a finger at rest at theta (rad) and re-homes its encoders there."""
+    def run(self, periods: int) -> None:
+        """Runs impedance periods in C++; RuntimeError naming the likely cause on divergence."""
+    def state(self, side: int) -> Any:
+        """The finger's FingerState: the app's report and the plant's truth."""
     def start_recording(self, capacity: int) -> None:
-        """Preallocates capacity rows and starts recording."""
+        """Reserves capacity rows and starts recording."""
     def stop_recording(self) -> Dict[str, _FloatArray]:
-        """Stops recording; dict of numpy arrays, one row per impedance period."""
-    def state(self, side: _SideLike) -> Dict[str, Any]:
-        """Controller state plus plant truth (dict of numpy arrays, SI units)."""
+        """Stops recording; {'t', '<side>.<column>'}, one row per impedance period."""
+    def faults(self, side: int) -> int:
+        """Latched fault bits (FaultBits | FirmwareFaultBits)."""
+    def set_external_force(self, side: int, force: ArrayLike) -> None:
+        """Fingertip force (N, finger frame), held."""
+    def set_external_motor_torque(self, side: int, torque: ArrayLike) -> None:
+        """Torques on the rotors (N m), held."""
+    def set_surface(self, side: int, point: ArrayLike, normal: ArrayLike) -> None:
+        """A fixed surface through point (m) with outward normal, finger frame."""
+    def clear_surface(self, side: int) -> None:
+        """Removes the surface."""
     @property
     def recording(self) -> bool:
         """True while recording."""
@@ -547,25 +565,16 @@ class HandSim:
         """Hand time (s)."""
     @property
     def period(self) -> float:
-        """Impedance period (s)."""
+        """Impedance period now (s), from the left app (follows impedance_rate)."""
     @property
     def foc_period(self) -> float:
-        """FOC period (s)."""
+        """FOC period now (s)."""
     @property
     def substep(self) -> float:
         """Plant integration sub-step (s)."""
     @property
     def torque_constant(self) -> float:
         """kt (N m/A)."""
-
-# --------------------------------------------------------------------------------------------
-# Link protocol, serial client and virtual hand (bind_serial.cpp, bind_virtual.cpp)
-# --------------------------------------------------------------------------------------------
-
-#: Protocol version spoken by this build (checked in the handshake).
-PROTOCOL_VERSION: int
-#: Bytes on the wire per message type, e.g. {"telemetry": 71, ...}.
-PROTOCOL_WIRE_SIZES: Dict[str, int]
 
 def protocol_encode(type: int, seq: int, payload: bytes) -> bytes:
     """One frame on the wire (COBS + CRC-16 + 0x00 delimiter), for tests and tools."""

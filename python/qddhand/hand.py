@@ -124,6 +124,16 @@ class Backend(Protocol):
 
 def _pair(value: Any, name: str, *, non_negative: bool = False, allow_inf: bool = False) -> np.ndarray:
     """A (2,) float array from a scalar or a pair; ValueError/TypeError naming ``name``."""
+    # Fast path for the common arguments (a Python number, a float64 (2,) array): checked
+    # with plain floats, since numpy's per-call overhead would dominate a command's cost.
+    t = type(value)
+    if t is float or t is int or (t is np.ndarray and value.shape == (2,) and value.dtype == np.float64):
+        a, b = (float(value), float(value)) if t is not np.ndarray else value.tolist()
+        if a != a or b != b or (not allow_inf and not (math.isfinite(a) and math.isfinite(b))):
+            raise ValueError(f"{name}: must be finite, got {[a, b]}")
+        if non_negative and (a < 0 or b < 0):
+            raise ValueError(f"{name}: must be >= 0, got {[a, b]}")
+        return np.array((a, b))
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -139,9 +149,13 @@ def _pair(value: Any, name: str, *, non_negative: bool = False, allow_inf: bool 
     return arr
 
 
+_NO_LIMIT = np.array([np.inf, np.inf])
+_NO_LIMIT.flags.writeable = False  # shared by every call without a limit
+
+
 def _limit(force_limit: Any) -> np.ndarray:
     if force_limit is None:
-        return np.array([np.inf, np.inf])
+        return _NO_LIMIT
     return _pair(force_limit, "force_limit", non_negative=True, allow_inf=True)
 
 
