@@ -272,7 +272,10 @@ void bind_hand_sim(py::module_& m) {
       .def_property_readonly("period", &HandSim::period,
                              "Impedance period now (s), from the left app (follows impedance_rate).")
       .def_property_readonly("foc_period", [](const HandSim& h) {
-             return static_cast<double>(h.app(0).foc_period()); }, "FOC period now (s).")
+             const HandConfig<float>& c = h.app(0).config();
+             return 1.0 / (static_cast<double>(c.control.impedance_rate) *
+                           static_cast<double>(c.control.foc_ratio));
+           }, "FOC period now (s), from the left app's description.")
       .def("faults", [](const HandSim& h, int side) {
              return static_cast<int>(h.app(finger_index(side)).faults()); }, py::arg("side"),
            "Latched fault bits (FaultBits | FirmwareFaultBits).")
