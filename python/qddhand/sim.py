@@ -166,10 +166,14 @@ class SimBackend:
         return held
 
     def set_heartbeat(self, on: bool) -> None:
+        """Off: only commands feed the watchdog, as from a silent host over serial (the
+        segments the feeder appends to a playing path are commands too)."""
         self._sim.set_heartbeat(bool(on))
 
     def place(self, side: int, theta: np.ndarray) -> None:
-        """Puts a finger at rest at ``theta`` (rad) and re-homes its encoders there."""
+        """Puts a finger at rest at ``theta`` (rad) and re-homes its encoders there. The
+        firmware measures the new pose at its next impedance tick: step once before reading
+        the state or starting a path (a path's first line starts at the measured tip)."""
         self._sim.place(_side(side), _vec2(theta, "theta"))
 
     def step(self, periods: int) -> None:
