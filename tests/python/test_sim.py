@@ -357,3 +357,22 @@ def test_place_is_homing_and_truth_is_offered() -> None:
         np.testing.assert_allclose(hand.right.state.theta, [1.2, 0.4], atol=1e-3)
         np.testing.assert_allclose(hand.right.state.theta_true, [1.2, 0.4], atol=1e-3)
         assert hand.right.state.backend == "internal"
+
+
+def test_a_joint_past_its_limit_trips_the_active_finger_into_the_safe_state() -> None:
+    cfg = qh.HandConfig.thesis()
+    beyond = [cfg.finger.theta1_max + _core.JOINT_LIMIT_MARGIN + 0.05, 0.5]
+    with qh.Hand.simulated(finger_attached=False) as hand:  # motors only: no stop pushes back
+        hand.left.place(beyond)
+        hand.run(0.01)
+        assert hand.left.faults == []  # idle: nothing moves, nothing trips
+        hand.left.joint_impedance(beyond, 0.2, 0.01)
+        hand.step()
+        st = hand.left.state
+        assert st.fault_names == ["joint_limit"] and st.safe_state == 1.0
+        with pytest.raises(CommandRefusedError, match="joint_limit"):
+            hand.left.joint_impedance(beyond, 0.2, 0.01)
+        hand.left.clear_faults()
+        hand.left.idle()
+        hand.step()  # the report shows it from the next tick on (idle: no trip again)
+        assert hand.left.faults == []
