@@ -80,7 +80,7 @@ def test_bad_input_raises_naming_the_argument() -> None:
         SimBackend({"motor": {}}, 0)  # type: ignore[arg-type]
     be = SimBackend(cfg, 0)
     with pytest.raises(ValueError, match="side"):
-        be.set_joint_angles("middle", [1.0, 0.5])
+        be.place("middle", [1.0, 0.5])
     with pytest.raises(ValueError, match="path"):
         be.follow(0, np.zeros((10, 3)), pair(100), pair(1), INF2, False)
     with pytest.raises(ValueError, match="ring"):
@@ -88,7 +88,7 @@ def test_bad_input_raises_naming_the_argument() -> None:
     with pytest.raises(ValueError, match="normal"):
         be.set_surface(0, [0.0, 0.07], [0.0, 0.0])
     with pytest.raises(ValueError, match="theta"):
-        be.set_joint_angles(0, [np.nan, 0.0])
+        be.place(0, [np.nan, 0.0])
     with pytest.raises(ValueError, match="hold"):
         SimBackend(cfg, 0, hold="clamped")
 
@@ -98,7 +98,7 @@ def test_divergence_stops_the_run_and_names_the_cause() -> None:
     cfg.contact.stiffness = 1e9  # far too stiff for the 100 us sub-step
     cfg.contact.damping = 0.0
     be = SimBackend(cfg, 0, surface={"left": ((0.0, 0.075), (0.0, -1.0))})
-    be.set_joint_angles(0, _core.Finger2R().inverse([0.0, 0.074]))
+    be.place(0, _core.Finger2R().inverse([0.0, 0.074]))
     be.set_cartesian_impedance(0, np.array([0.0, 0.09]), pair(300), pair(2), INF2)
     with pytest.raises(SimulationDiverged, match="contact.stiffness"):
         be.step(3000)
@@ -109,7 +109,7 @@ def test_contact_force_balances_the_commanded_force_at_rest() -> None:
     # loss torques of the motors seen at the tip (cogging + Coulomb of both motors).
     cfg = qh.HandConfig.thesis()
     be = SimBackend(cfg, 1, gravity=False, surface={"left": ((0.0, 0.075), (0.0, -1.0))})
-    be.set_joint_angles(0, _core.Finger2R().inverse([0.0, 0.073]))
+    be.place(0, _core.Finger2R().inverse([0.0, 0.073]))
     be.set_cartesian_impedance(0, np.array([0.0, 0.095]), pair(200), pair(2), INF2)
     be.step(800)
     be.start_recording(200)
