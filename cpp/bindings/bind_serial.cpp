@@ -1,9 +1,13 @@
 // The serial client of one finger (qdd::serial::FingerLink) as _core.SerialFinger, with the
-// protocol's sizes and the link exceptions. Link statuses become exceptions here, nowhere else.
+// protocol's sizes and the link exceptions. Link statuses become exceptions here, nowhere else:
+// a refusal by the device is a DeviceRefusedError (a CommandRefusedError) whose message names
+// the command (and the register) and the remedy; everything else is a LinkError subtype.
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "common.hpp"
 #include "qdd/protocol.hpp"
@@ -23,207 +27,196 @@ PyObject* g_timeout = nullptr;
 PyObject* g_version = nullptr;
 PyObject* g_refused = nullptr;
 
-[[noreturn]] void raise_link(LinkStatus s, const std::string& what) {
-  PyObject* type = g_link_error;
-  switch (s) {
-    case LinkStatus::kDisconnected: type = g_disconnected; break;
-    case LinkStatus::kTimeout: type = g_timeout; break;
-    case LinkStatus::kVersionMismatch: type = g_version; break;
-    case LinkStatus::kRefused: type = g_refused; break;
-    default: break;
-  }
-  PyErr_SetString(type, what.c_str());
-  throw py::error_already_set();
-}
-
-void check(LinkStatus s, const std::string& what, const std::string& error) {
-  if (s != LinkStatus::kOk) raise_link(s, what + ": " + error);
-}
-
 void put2(const Vec2d& v, float* out) {
   out[0] = static_cast<float>(v[0]);
   out[1] = static_cast<float>(v[1]);
+}
+
+void put_gains(const py::object& k, const py::object& b, const py::object& f, float* ks,
+               float* bs, float* fs) {
+  put2(pair_from(k, "stiffness"), ks);
+  put2(pair_from(b, "damping"), bs);
+  if (f.is_none()) {
+    fs[0] = fs[1] = std::numeric_limits<float>::infinity();
+  } else {
+    put2(pair_from(f, "force_limit"), fs);
+  }
 }
 
 p::CartesianImpedanceMsg cartesian_msg(const py::object& x_d, const py::object& k,
                                        const py::object& b, const py::object& f) {
   p::CartesianImpedanceMsg m;
   put2(to_vec2(x_d, "x_d"), m.x_d);
-  put2(to_vec2(k, "stiffness"), m.stiffness);
-  put2(to_vec2(b, "damping"), m.damping);
-  put2(to_vec2(f, "force_limit"), m.force_limit);
+  put_gains(k, b, f, m.stiffness, m.damping, m.force_limit);
   return m;
 }
 
-Array pair(const float* v) { return from_vec2(Vec2d(v[0], v[1])); }
-
-py::dict sample_dict(const serial::TelemetrySample& s) {
-  py::dict d;
-  const p::Telemetry& t = s.t;
-  d["t"] = s.device_time;
-  d["host_time"] = s.host_time;
-  d["q"] = pair(t.q);
-  d["q_dot"] = pair(t.q_dot);
-  d["theta"] = from_vec2(s.theta);
-  d["theta_dot"] = from_vec2(s.theta_dot);
-  d["x"] = from_vec2(s.x);
-  d["x_dot"] = from_vec2(s.x_dot);
-  d["i_q"] = pair(t.i_q);
-  d["i_d"] = pair(t.i_d);
-  d["tau_joint"] = pair(t.tau_joint);
-  d["tau_motor"] = pair(t.tau_motor);
-  d["temperature"] = pair(t.temperature);
-  d["faults"] = static_cast<int>(t.faults);
-  d["flags"] = static_cast<int>(t.flags);
-  d["mode"] = static_cast<int>(t.mode);
-  d["special_case_active"] = (t.flags & qdd::kReportSpecialCase) != 0;
-  d["force_limited"] = (t.flags & qdd::kReportForceLimited) != 0;
-  d["current_limited"] = (t.flags & qdd::kReportCurrentLimited) != 0;
-  d["trigger_armed"] = (t.flags & qdd::kReportTriggerArmed) != 0;
-  d["trigger_fired"] = (t.flags & qdd::kReportTriggerFired) != 0;
-  d["trajectory_running"] = (t.flags & qdd::kReportTrajectory) != 0;
-  d["ack_seq"] = static_cast<int>(t.ack_seq);
-  d["rx_ok"] = static_cast<int>(t.rx_ok);
-  d["rx_bad"] = static_cast<int>(t.rx_bad);
-  d["seq"] = static_cast<int>(s.seq);
-  return d;
+std::vector<p::TrajSegmentMsg> segments_from(const py::object& path) {
+  Array a = Array::ensure(path);
+  if (!a || a.ndim() != 2 || a.shape(1) != 7)
+    throw py::value_error("path: expected an (N, 7) segment array (qddhand.paths)");
+  std::vector<p::TrajSegmentMsg> out(static_cast<std::size_t>(a.shape(0)));
+  const double* d = a.data();
+  for (std::size_t i = 0; i < out.size(); ++i, d += 7) {
+    const double kind = d[0];
+    if (!(kind == 0 || kind == 1 || kind == 2))
+      throw py::value_error("path: row " + std::to_string(i) +
+                            ": kind must be 0 (hold), 1 (line) or 2 (circle)");
+    p::TrajSegmentMsg& s = out[i];
+    s.kind = static_cast<std::uint8_t>(kind);
+    s.duration = static_cast<float>(d[1]);
+    s.point[0] = static_cast<float>(d[2]);
+    s.point[1] = static_cast<float>(d[3]);
+    s.radius = static_cast<float>(d[4]);
+    s.angle0 = static_cast<float>(d[5]);
+    s.angle1 = static_cast<float>(d[6]);
+  }
+  return out;
 }
 
-py::dict record_dict(const std::vector<serial::TelemetrySample>& rows) {
-  const py::ssize_t n = static_cast<py::ssize_t>(rows.size());
-  auto vec = [&](auto get) {
-    Array a({n, py::ssize_t(2)});
-    double* o = a.mutable_data();
-    for (py::ssize_t i = 0; i < n; ++i) {
-      const Vec2d v = get(rows[static_cast<std::size_t>(i)]);
-      o[2 * i] = v[0];
-      o[2 * i + 1] = v[1];
-    }
-    return a;
-  };
-  auto f2 = [](const float* v) { return Vec2d(v[0], v[1]); };
-  auto scalar = [&](auto get) {
-    Array a({n});
-    double* o = a.mutable_data();
-    for (py::ssize_t i = 0; i < n; ++i) o[i] = get(rows[static_cast<std::size_t>(i)]);
-    return a;
-  };
-  using S = serial::TelemetrySample;
+std::string register_name(int reg) {
+  std::size_t count = 0;
+  const ConfigField<float>* fields = config_fields<float>(&count);
+  if (reg >= 0 && static_cast<std::size_t>(reg) < count) return fields[reg].name;
+  return "register " + std::to_string(reg);
+}
+
+int register_of(const py::object& name) {
+  if (py::isinstance<py::int_>(name)) {
+    const int reg = name.cast<int>();
+    if (reg < 0 || reg > 0xFFFF) throw py::value_error("name: register id out of range 0..65535");
+    return reg;
+  }
+  if (!py::isinstance<py::str>(name))
+    throw py::type_error("name: expected a dotted parameter name or a register id");
+  const std::string n = name.cast<std::string>();
+  std::size_t count = 0;
+  const ConfigField<float>* fields = config_fields<float>(&count);
+  for (std::size_t i = 0; i < count; ++i)
+    if (n == fields[i].name) return static_cast<int>(i);
+  throw py::value_error("name: unknown parameter '" + n + "'; see HandConfig.field_names()");
+}
+
+StateView view_of(const serial::FingerSample& s) {
+  StateView v;
+  v.t = s.device_time;
+  v.report = s.report;
+  v.backend = record::kSerial;
+  return v;
+}
+
+py::dict recorder_dict(const record::FingerRecorder& r) {
   py::dict d;
-  d["t"] = scalar([](const S& s) { return s.device_time; });
-  d["host_time"] = scalar([](const S& s) { return s.host_time; });
-  d["seq"] = scalar([](const S& s) { return double(s.seq); });
-  d["q"] = vec([&](const S& s) { return f2(s.t.q); });
-  d["q_dot"] = vec([&](const S& s) { return f2(s.t.q_dot); });
-  d["theta"] = vec([](const S& s) { return s.theta; });
-  d["theta_dot"] = vec([](const S& s) { return s.theta_dot; });
-  d["x"] = vec([](const S& s) { return s.x; });
-  d["x_dot"] = vec([](const S& s) { return s.x_dot; });
-  d["i_q"] = vec([&](const S& s) { return f2(s.t.i_q); });
-  d["i_d"] = vec([&](const S& s) { return f2(s.t.i_d); });
-  d["tau_joint"] = vec([&](const S& s) { return f2(s.t.tau_joint); });
-  d["tau_motor"] = vec([&](const S& s) { return f2(s.t.tau_motor); });
-  d["temperature"] = vec([&](const S& s) { return f2(s.t.temperature); });
-  d["desired"] = vec([](const S& s) { return s.desired; });
-  d["desired_kind"] = scalar([](const S& s) { return double(s.desired_kind); });
-  d["faults"] = scalar([](const S& s) { return double(s.t.faults); });
-  d["flags"] = scalar([](const S& s) { return double(s.t.flags); });
+  const auto rows = static_cast<py::ssize_t>(r.rows());
+  Array t(rows);
+  std::copy(r.time().begin(), r.time().end(), t.mutable_data());
+  d["t"] = t;
+  for (std::size_t k = 0; k < record::kColumnCount; ++k) {
+    const record::ColumnInfo& c = record::columns()[k];
+    if ((c.backends & r.backend()) == 0) continue;
+    Array a = c.width == 1 ? Array(rows) : Array({rows, static_cast<py::ssize_t>(2)});
+    const std::vector<double>& v = r.values(c.id);
+    std::copy(v.begin(), v.end(), a.mutable_data());
+    d[c.name] = a;
+  }
   return d;
 }
 
 class SerialFinger {
  public:
   SerialFinger(const std::string& port, double baud, double timeout, double heartbeat,
-               double telemetry_rate, std::uint32_t session_id, int retries) {
+               const py::object& telemetry_rate, std::uint32_t session_id, int retries,
+               const py::object& config) {
     if (retries < 0 || retries > 10) throw py::value_error("retries: expected 0..10");
-    retries_ = retries;
     if (!(timeout > 0) || !std::isfinite(timeout))
       throw py::value_error("timeout: must be finite and > 0 (s)");
-    if (!(telemetry_rate >= 0) || !std::isfinite(telemetry_rate))
-      throw py::value_error("telemetry_rate: must be finite and >= 0 (Hz)");
     serial::LinkOptions o;
+    if (!telemetry_rate.is_none()) {
+      const double r = telemetry_rate.cast<double>();
+      if (!(r >= 0) || !std::isfinite(r))
+        throw py::value_error("telemetry_rate: must be None (every impedance tick) or finite "
+                              "and >= 0 (Hz)");
+      o.telemetry_rate = r;
+    }
     o.baud = baud;
     o.timeout = timeout;
     o.heartbeat = heartbeat;
-    o.telemetry_rate = telemetry_rate;
+    o.retries = retries;
     o.session_id = session_id;
+    HandConfig<double> cfg{};
+    if (!config.is_none()) cfg = config.cast<HandConfig<double>>();
+    check_config(cfg);
     std::string error;
     LinkStatus s;
     {
       py::gil_scoped_release release;
-      s = link_.open(port, o, &error);
+      s = link_.open(port, o, convert_config<float>(cfg), &error);
     }
-    if (s != LinkStatus::kOk) raise_link(s, error);
     port_ = port;
+    if (s != LinkStatus::kOk) fail(s, Status::kOk, "connect", error);
   }
 
-  // One request; an idempotent one (setpoints, gains, idle, parameters, clear) is re-sent
-  // with a fresh seq when its answer times out (a frame lost on a noisy line), up to retries_.
-  LinkStatus send(p::MsgType type, const std::uint8_t* payload, std::size_t n, p::Frame* reply,
-                  Status* st, std::string* error, std::uint16_t* seq) {
-    const bool idempotent = type != p::MsgType::kTrajAppend && type != p::MsgType::kArmTrigger &&
-                            type != p::MsgType::kTrajStart;
-    LinkStatus s = LinkStatus::kTimeout;
-    py::gil_scoped_release release;
-    for (int attempt = 0; attempt <= (idempotent ? retries_ : 0); ++attempt) {
-      *seq = link_.next_seq();
-      s = link_.request(type, payload, n, reply, st, error);
-      if (s != LinkStatus::kTimeout) break;
+  [[noreturn]] void fail(LinkStatus s, Status st, const std::string& command,
+                         const std::string& error) const {
+    if (s == LinkStatus::kRefused) {
+      serial::FingerSample last;
+      const std::uint8_t faults = link_.latest(&last) ? last.report.faults : 0;
+      const std::string msg = refusal_message(command, st, faults) + " [" + port_ + "]";
+      PyErr_SetString(g_refused, msg.c_str());
+      throw py::error_already_set();
     }
-    return s;
+    PyObject* type = g_link_error;
+    switch (s) {
+      case LinkStatus::kDisconnected: type = g_disconnected; break;
+      case LinkStatus::kTimeout: type = g_timeout; break;
+      case LinkStatus::kVersionMismatch: type = g_version; break;
+      default: break;
+    }
+    const std::string msg = port_ + ": " + command + ": " + error;
+    PyErr_SetString(type, msg.c_str());
+    throw py::error_already_set();
+  }
+
+  // One command: waits for its answer (GIL released), raises on anything but kOk.
+  int send(p::MsgType type, const std::uint8_t* payload, std::size_t n, const char* what) {
+    Status st = Status::kOk;
+    std::string error;
+    std::uint16_t seq = 0;
+    LinkStatus s;
+    {
+      py::gil_scoped_release release;
+      s = link_.request(type, payload, n, nullptr, &st, &error, &seq);
+    }
+    if (s != LinkStatus::kOk) fail(s, st, what, error);
+    return seq;
   }
 
   template <class Msg>
-  int command(p::MsgType type, const Msg& msg, const char* what, std::uint8_t kind = 0,
-              const Vec2d* desired = nullptr) {
+  int command(p::MsgType type, const Msg& msg, const char* what) {
     std::uint8_t payload[p::kMaxPayload];
     p::Writer w(payload, sizeof(payload));
     msg.encode(w);
-    p::Frame reply;
-    Status st = Status::kOk;
-    std::string error;
-    std::uint16_t seq = 0;
-    const LinkStatus s = send(type, payload, w.size(), &reply, &st, &error, &seq);
-    check(s, port_ + ": " + what, error);
-    if (desired) link_.note_desired(kind, *desired);
-    return seq;
+    return send(type, payload, w.size(), what);
   }
 
-  int empty(p::MsgType type, const char* what) {
-    p::Frame reply;
+  float param(bool set, const py::object& name, double value) {
+    const int reg = register_of(name);
+    float v = static_cast<float>(value);
     Status st = Status::kOk;
     std::string error;
-    std::uint16_t seq = 0;
-    const LinkStatus s = send(type, nullptr, 0, &reply, &st, &error, &seq);
-    check(s, port_ + ": " + what, error);
-    return seq;
-  }
-
-  float param(bool set, int reg, float value) {
-    if (reg < 0 || reg > 0xFFFF) throw py::value_error("reg: out of range");
-    std::uint8_t payload[p::kParamSize];
-    p::Writer w(payload, sizeof(payload));
-    p::ParamMsg m;
-    m.reg = static_cast<std::uint16_t>(reg);
-    m.value = value;
-    m.encode(w, set);
-    p::Frame reply;
-    Status st = Status::kOk;
-    std::string error;
-    std::uint16_t seq = 0;
-    const LinkStatus s = send(set ? p::MsgType::kSetParam : p::MsgType::kGetParam, payload,
-                              w.size(), &reply, &st, &error, &seq);
-    check(s, port_ + (set ? ": set_param " : ": get_param ") + std::to_string(reg), error);
-    p::ParamMsg back;
-    p::Reader r(reply.payload, reply.length);
-    if (reply.type != p::MsgType::kParamValue || !back.decode(r, true) || !r.done())
-      raise_link(LinkStatus::kBadReply, port_ + ": malformed parameter reply");
-    return back.value;
+    LinkStatus s;
+    {
+      py::gil_scoped_release release;
+      s = link_.param(set, static_cast<std::uint16_t>(reg), &v, &st, &error);
+    }
+    if (s != LinkStatus::kOk)
+      fail(s, st, std::string(set ? "set_param " : "get_param ") + register_name(reg), error);
+    return v;
   }
 
   FingerLink link_;
   std::string port_;
-  int retries_ = 1;
+  record::FingerRecorder last_recording_{record::kSerial};
 };
 
 }  // namespace
@@ -281,6 +274,8 @@ void bind_serial(py::module_& m) {
     return p::kHeaderSize + payload + p::kCrcSize + 1 + 1;
   };
   sizes["telemetry"] = wire(p::kTelemetrySize);
+  sizes["hello"] = wire(p::kHelloSize);
+  sizes["set_param"] = wire(p::kParamSize);
   sizes["joint_impedance"] = wire(p::kJointSize);
   sizes["cartesian_impedance"] = wire(p::kCartesianSize);
   sizes["ack"] = wire(p::kAckSize);
@@ -290,11 +285,15 @@ void bind_serial(py::module_& m) {
 
   py::class_<SerialFinger>(m, "SerialFinger",
       "One finger over its serial port (real or virtual): handshake, commands acknowledged by "
-      "the MCU, telemetry in a reader thread, heartbeat for the MCU watchdog.")
-      .def(py::init<const std::string&, double, double, double, double, std::uint32_t, int>(),
+      "the MCU, telemetry decoded into the finger's report in a reader thread, heartbeat for "
+      "the MCU watchdog, the trajectory feeder (docs/protocol.md).")
+      .def(py::init<const std::string&, double, double, double, const py::object&, std::uint32_t,
+                    int, const py::object&>(),
            py::arg("port"), py::arg("baud") = 921600.0, py::arg("timeout") = 0.5,
-           py::arg("heartbeat") = 0.05, py::arg("telemetry_rate") = 1000.0,
-           py::arg("session_id") = 0, py::arg("retries") = 1)
+           py::arg("heartbeat") = 0.05, py::arg("telemetry_rate") = py::none(),
+           py::arg("session_id") = 0, py::arg("retries") = 1, py::arg("config") = py::none(),
+           "telemetry_rate None: every impedance tick (follows control.impedance_rate). config: "
+           "the hand description telemetry is rebuilt with (default: the thesis hand).")
       .def_property_readonly("port", [](const SerialFinger& f) { return f.port_; })
       .def_property_readonly("connected", [](const SerialFinger& f) { return f.link_.connected(); })
       .def_property_readonly("device", [](const SerialFinger& f) {
@@ -308,35 +307,30 @@ void bind_serial(py::module_& m) {
         d["impedance_rate"] = r.impedance_rate;
         return d;
       })
-      .def("set_kinematics", [](SerialFinger& f, double n1, double n2, double l1, double l2) {
-        Transmission<double> tr;
-        Finger2R<double> fk;
-        throw_if_error(Transmission<double>::create(n1, n2, &tr), "n1/n2");
-        throw_if_error(Finger2R<double>::create(l1, l2, JointLimits<double>{}, &fk), "l1/l2");
-        f.link_.set_kinematics(tr, fk);
-      }, py::arg("n1"), py::arg("n2"), py::arg("l1"), py::arg("l2"))
+      .def("set_config", [](SerialFinger& f, const HandConfig<double>& cfg) {
+        check_config(cfg);
+        throw_if_error(f.link_.set_config(convert_config<float>(cfg)), "config");
+      }, py::arg("config"), "The hand description telemetry is rebuilt with.")
+      .def_property_readonly("config", [](const SerialFinger& f) {
+        return convert_config<double>(f.link_.config());
+      }, "The description in use here (follows every applied set_param).")
       .def("joint_impedance", [](SerialFinger& f, const py::object& theta_d, const py::object& k,
                                  const py::object& b) {
         p::JointImpedanceMsg m;
-        const Vec2d td = to_vec2(theta_d, "theta_d");
-        put2(td, m.theta_d);
-        put2(to_vec2(k, "stiffness"), m.stiffness);
-        put2(to_vec2(b, "damping"), m.damping);
-        return f.command(p::MsgType::kJointImpedance, m, "joint_impedance", 1, &td);
+        put2(to_vec2(theta_d, "theta_d"), m.theta_d);
+        put2(pair_from(k, "stiffness"), m.stiffness);
+        put2(pair_from(b, "damping"), m.damping);
+        return f.command(p::MsgType::kJointImpedance, m, "joint_impedance");
       }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
          "Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq.")
       .def("cartesian_impedance", [](SerialFinger& f, const py::object& x_d, const py::object& k,
                                      const py::object& b, const py::object& fl) {
-        const p::CartesianImpedanceMsg m = cartesian_msg(x_d, k, b, fl);
-        const Vec2d xd = to_vec2(x_d, "x_d");
-        return f.command(p::MsgType::kCartesianImpedance, m, "cartesian_impedance", 2, &xd);
-      }, py::arg("x_d"), py::arg("stiffness"), py::arg("damping"), py::arg("force_limit"),
-         "Cartesian impedance (m, N/m, N s/m, N); returns the command's seq.")
-      .def("idle", [](SerialFinger& f) {
-        const int seq = f.empty(p::MsgType::kSetIdle, "idle");
-        f.link_.note_desired(0, Vec2d(0, 0));
-        return seq;
-      })
+        return f.command(p::MsgType::kCartesianImpedance, cartesian_msg(x_d, k, b, fl),
+                         "cartesian_impedance");
+      }, py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
+         py::arg("force_limit") = py::none(),
+         "Cartesian impedance (m, N/m, N s/m, N; None = no limit); returns the command's seq.")
+      .def("idle", [](SerialFinger& f) { return f.send(p::MsgType::kSetIdle, nullptr, 0, "idle"); })
       .def("arm_trigger", [](SerialFinger& f, double displacement, const py::object& x_d,
                              const py::object& k, const py::object& b, const py::object& fl) {
         p::ArmTriggerMsg m;
@@ -344,54 +338,57 @@ void bind_serial(py::module_& m) {
         m.then = cartesian_msg(x_d, k, b, fl);
         return f.command(p::MsgType::kArmTrigger, m, "arm_trigger");
       }, py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-         py::arg("force_limit"))
+         py::arg("force_limit") = py::none())
       .def("disarm_trigger", [](SerialFinger& f) {
-        return f.empty(p::MsgType::kDisarmTrigger, "disarm_trigger");
+        return f.send(p::MsgType::kDisarmTrigger, nullptr, 0, "disarm_trigger");
       })
       .def("clear_faults", [](SerialFinger& f) {
-        return f.empty(p::MsgType::kClearFaults, "clear_faults");
+        return f.send(p::MsgType::kClearFaults, nullptr, 0, "clear_faults");
       })
       .def("set_telemetry", [](SerialFinger& f, double rate) {
         p::SetTelemetryMsg m;
         m.rate_hz = static_cast<float>(rate);
         return f.command(p::MsgType::kSetTelemetry, m, "set_telemetry");
       }, py::arg("rate_hz"))
-      .def("get_param", [](SerialFinger& f, int reg) { return f.param(false, reg, 0.0f); },
-           py::arg("reg"), "Reads register reg (index into HandConfig.fields()).")
-      .def("set_param", [](SerialFinger& f, int reg, double value) {
-        return f.param(true, reg, static_cast<float>(value));
-      }, py::arg("reg"), py::arg("value"), "Writes register reg (idle mode only).")
-      .def("trajectory_append", [](SerialFinger& f, const std::string& kind, double duration,
-                                   const py::object& point, double radius, double angle0,
-                                   double angle1) {
-        p::TrajSegmentMsg m;
-        if (kind == "hold") m.kind = static_cast<std::uint8_t>(p::SegmentKind::kHold);
-        else if (kind == "line") m.kind = static_cast<std::uint8_t>(p::SegmentKind::kLine);
-        else if (kind == "circle") m.kind = static_cast<std::uint8_t>(p::SegmentKind::kCircle);
-        else throw py::value_error("kind: expected 'hold', 'line' or 'circle', got '" + kind + "'");
-        m.duration = static_cast<float>(duration);
-        put2(to_vec2(point, "point"), m.point);
-        m.radius = static_cast<float>(radius);
-        m.angle0 = static_cast<float>(angle0);
-        m.angle1 = static_cast<float>(angle1);
-        return f.command(p::MsgType::kTrajAppend, m, "trajectory_append");
-      }, py::arg("kind"), py::arg("duration"), py::arg("point"), py::arg("radius") = 0.0,
-         py::arg("angle0") = 0.0, py::arg("angle1") = 0.0)
-      .def("trajectory_start", [](SerialFinger& f, const py::object& k, const py::object& b,
-                                  const py::object& fl, bool loop) {
-        p::TrajStartMsg m;
-        put2(to_vec2(k, "stiffness"), m.stiffness);
-        put2(to_vec2(b, "damping"), m.damping);
-        put2(to_vec2(fl, "force_limit"), m.force_limit);
-        m.loop = loop ? 1 : 0;
-        return f.command(p::MsgType::kTrajStart, m, "trajectory_start");
-      }, py::arg("stiffness"), py::arg("damping"), py::arg("force_limit"), py::arg("loop") = false)
-      .def("trajectory_clear", [](SerialFinger& f) {
-        return f.empty(p::MsgType::kTrajClear, "trajectory_clear");
-      })
+      .def("get_param", [](SerialFinger& f, const py::object& name) {
+        return f.param(false, name, 0.0);
+      }, py::arg("name"), "Reads a parameter by dotted name or register id.")
+      .def("set_param", [](SerialFinger& f, const py::object& name, double value) {
+        return f.param(true, name, value);
+      }, py::arg("name"), py::arg("value"),
+         "Writes a parameter (idle only); returns the value the device holds.")
+      .def("follow", [](SerialFinger& f, const py::object& path, const py::object& k,
+                        const py::object& b, const py::object& fl, bool loop) {
+        const std::vector<p::TrajSegmentMsg> segs = segments_from(path);
+        p::TrajStartMsg start;
+        put_gains(k, b, fl, start.stiffness, start.damping, start.force_limit);
+        start.loop = loop ? 1 : 0;
+        Status st = Status::kOk;
+        std::string error;
+        int failed = -1;
+        LinkStatus s;
+        {
+          py::gil_scoped_release release;
+          s = f.link_.follow(segs, start, &st, &error, &failed);
+        }
+        if (s != LinkStatus::kOk) {
+          std::string what = "follow";
+          if (failed >= 0) what += " (segment " + std::to_string(failed) + ")";
+          if (s == LinkStatus::kRefused && st == Status::kBufferTooSmall && loop)
+            what += ": " + error;
+          f.fail(s, st, what, error);
+        }
+      }, py::arg("path"), py::arg("stiffness"), py::arg("damping"),
+         py::arg("force_limit") = py::none(), py::arg("loop") = false,
+         "Plays an (N, 7) path on the MCU's ring, streaming what does not fit (feeder).")
+      .def("stop_trajectory", [](SerialFinger& f) {
+        return f.send(p::MsgType::kTrajClear, nullptr, 0, "stop_trajectory");
+      }, "Stops and empties the ring (the finger holds its last target).")
+      .def_property_readonly("feed_queued", [](const SerialFinger& f) { return f.link_.feed_queued(); },
+                             "Path segments the feeder has not sent yet.")
       .def("ping", [](SerialFinger& f) {
         const double t0 = serial::now_seconds();
-        f.empty(p::MsgType::kPing, "ping");
+        f.send(p::MsgType::kPing, nullptr, 0, "ping");
         return serial::now_seconds() - t0;
       }, "Round trip of a ping (s).")
       .def("send_raw", [](SerialFinger& f, const py::bytes& data) {
@@ -401,36 +398,54 @@ void bind_serial(py::module_& m) {
           py::gil_scoped_release release;
           ok = f.link_.write_raw(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
         }
-        if (!ok) raise_link(LinkStatus::kDisconnected, f.port_ + ": write failed");
+        if (!ok) f.fail(LinkStatus::kDisconnected, Status::kOk, "send_raw", "write failed");
       }, py::arg("data"), "Writes raw bytes (fault-injection tests).")
       .def("state", [](SerialFinger& f) -> py::object {
-        serial::TelemetrySample s;
+        serial::FingerSample s;
         if (!f.link_.latest(&s)) return py::none();
-        return sample_dict(s);
-      }, "Latest telemetry as a dict (None before the first frame).")
+        return py::cast(view_of(s));
+      }, "The finger's state from the latest telemetry (FingerState, backend 'serial', t = "
+         "device time), None before the first frame.")
+      .def("telemetry", [](SerialFinger& f) -> py::object {
+        serial::FingerSample s;
+        if (!f.link_.latest(&s)) return py::none();
+        py::dict d;
+        d["t"] = s.device_time;
+        d["host_time"] = s.host_time;
+        d["seq"] = s.seq;
+        d["ack_seq"] = s.ack_seq;
+        d["rx_ok"] = s.rx_ok;
+        d["rx_bad"] = s.rx_bad;
+        return d;
+      }, "Link fields of the latest telemetry frame: t, host_time, seq, ack_seq, rx_ok, rx_bad.")
       .def("wait_device_time", [](SerialFinger& f, double t, double timeout) {
         LinkStatus s;
         {
           py::gil_scoped_release release;
           s = f.link_.wait_device_time(t, timeout);
         }
-        check(s, f.port_ + ": waiting for device time " + std::to_string(t) + " s",
-              serial::link_status_name(s));
+        if (s != LinkStatus::kOk)
+          f.fail(s, Status::kOk, "waiting for device time " + std::to_string(t) + " s",
+                 serial::link_status_name(s));
       }, py::arg("t"), py::arg("timeout"))
       .def("wait_ack", [](SerialFinger& f, int seq, double timeout) {
         LinkStatus s;
-        serial::TelemetrySample out;
+        serial::FingerSample out;
         {
           py::gil_scoped_release release;
           s = f.link_.wait_ack_seq(static_cast<std::uint16_t>(seq), timeout, &out);
         }
-        check(s, f.port_ + ": waiting for telemetry acknowledging seq " + std::to_string(seq),
-              serial::link_status_name(s));
-        return sample_dict(out);
+        if (s != LinkStatus::kOk)
+          f.fail(s, Status::kOk, "waiting for telemetry acknowledging seq " + std::to_string(seq),
+                 serial::link_status_name(s));
+        return view_of(out);
       }, py::arg("seq"), py::arg("timeout"),
-         "Waits for telemetry whose ack_seq reached seq; returns that telemetry.")
+         "Waits for telemetry whose ack_seq reached seq; returns that state.")
       .def("start_recording", [](SerialFinger& f) { f.link_.start_recording(); })
-      .def("stop_recording", [](SerialFinger& f) { return record_dict(f.link_.stop_recording()); })
+      .def("stop_recording", [](SerialFinger& f) {
+        f.last_recording_ = f.link_.stop_recording();
+        return recorder_dict(f.last_recording_);
+      }, "Stops recording; {'t': device time, column: values} for the serial columns.")
       .def("set_heartbeat", [](SerialFinger& f, bool on) { f.link_.set_heartbeat(on); },
            py::arg("on"))
       .def("stats", [](const SerialFinger& f) {
@@ -443,13 +458,24 @@ void bind_serial(py::module_& m) {
         d["telemetry"] = s.telemetry;
         d["telemetry_lost"] = s.telemetry_lost;
         d["commands"] = s.commands;
+        d["resends"] = s.resends;
         d["unmatched_replies"] = s.unmatched_replies;
+        d["feed_sent"] = s.feed_sent;
+        d["feed_refused"] = s.feed_refused;
+        d["feed_underruns"] = s.feed_underruns;
         return d;
       })
       .def("close", [](SerialFinger& f) {
         py::gil_scoped_release release;
         f.link_.close();
       });
+
+  m.def("serial_recording", [](SerialFinger& left, SerialFinger& right) {
+    left.last_recording_ = left.link_.stop_recording();
+    right.last_recording_ = right.link_.stop_recording();
+    return recording_dict(left.last_recording_, right.last_recording_);
+  }, py::arg("left"), py::arg("right"),
+     "Stops both fingers' recordings; the hand recording {'t', '<side>.t', '<side>.<column>'}.");
 }
 
 }  // namespace qdd::py_bind

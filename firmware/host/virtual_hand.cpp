@@ -214,8 +214,6 @@ class VirtualFinger final : public firmware::Hal {
   }
 
   void loop() {
-    const double foc_dt = plant_.foc_period();
-    const int ratio = static_cast<int>(config_.control.foc_ratio);
     byte_time_ = 10.0 / options_.baud;
     rtf_ = options_.realtime_factor > 0 ? options_.realtime_factor : 1.0;
 #ifdef __linux__
@@ -224,8 +222,13 @@ class VirtualFinger final : public firmware::Hal {
 #endif
     wall0_ = wall_seconds();
     sim0_ = time_;
-    int tick = 0;
+    std::uint32_t tick = 0;
     while (!stop_.load()) {
+      // Re-read before every tick: a SetParam of control.impedance_rate (or foc_ratio)
+      // changes the firmware's periods at once, and the plant must advance by the period the
+      // firmware believes in, or its velocity estimate and telemetry clock run off the truth.
+      const double foc_dt = static_cast<double>(app_.foc_period());
+      const std::uint32_t ratio = app_.foc_ratio();
       pump_from_host();
       app_.foc_tick();
       plant_.apply(duties_);
@@ -246,7 +249,7 @@ class VirtualFinger final : public firmware::Hal {
       // so that replies leave in the same period.
       app_.poll();
       pump_to_host(foc_dt);
-      if (++tick % ratio == 0) publish();
+      if (++tick % (ratio > 0 ? ratio : 1) == 0) publish();
     }
   }
 

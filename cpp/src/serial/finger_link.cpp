@@ -1,4 +1,5 @@
-// Serial client of one finger: termios, reader thread, request/reply, heartbeat, recording.
+// Serial client of one finger: termios, reader thread, request/reply with re-sends, heartbeat,
+// telemetry -> FingerReport, recording, and the trajectory feeder (see finger_link.hpp).
 #include "serial/finger_link.hpp"
 
 #include <fcntl.h>
@@ -9,6 +10,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <utility>
 
 namespace qdd::serial {
 
@@ -48,12 +50,41 @@ speed_t speed_of(double baud) {
   return B921600;
 }
 
+// Sequence numbers wrap: seq `s` has been reached by `now` when it lies within half the range
+// behind it.
+bool reached(std::uint16_t now, std::uint16_t s) {
+  return static_cast<std::uint16_t>(now - s) < 0x8000u;
+}
+
+// Commands after which a running trajectory is over on the device (the feeder stops too).
+bool ends_trajectory(p::MsgType t) {
+  return t == p::MsgType::kSetIdle || t == p::MsgType::kJointImpedance ||
+         t == p::MsgType::kCartesianImpedance || t == p::MsgType::kTrajClear;
+}
+
+constexpr std::size_t kRecordReserve = 20000;     // rows (20 s at 1 kHz) reserved at start
+constexpr std::size_t kRecordMaxRows = 10000000;  // bound on one recording (~2.8 h at 1 kHz)
+
 }  // namespace
 
+bool idempotent(p::MsgType type) {
+  switch (type) {
+    case p::MsgType::kArmTrigger:
+    case p::MsgType::kTrajAppend:
+    case p::MsgType::kTrajStart: return false;
+    default: return true;
+  }
+}
+
+
 LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
-                            std::string* error) {
+                            const HandConfig<float>& config, std::string* error) {
   close();
   options_ = options;
+  if (set_config(config) != Status::kOk) {
+    *error = "the hand description's transmission or finger geometry is invalid";
+    return LinkStatus::kOpenFailed;
+  }
   fd_ = ::open(port.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd_ < 0) {
     *error = "cannot open serial port " + port + ": " + std::strerror(errno);
@@ -85,11 +116,13 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
     replies_.clear();
     waiting_.clear();
     have_latest_ = false;
-    recording_ = false;
-    record_.clear();
+    recorder_ = record::FingerRecorder(record::kSerial);
     stats_ = LinkStats{};
     time_wraps_ = 0;
     last_time_us_ = 0;
+    feed_queue_.clear();
+    feed_in_flight_.clear();
+    feeding_ = false;
   }
   stop_.store(false);
   disconnected_.store(false);
@@ -112,8 +145,14 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
   Status device_status = Status::kOk;
   // The handshake and the rate request are idempotent: re-sent when a noisy line eats them.
   LinkStatus s = LinkStatus::kTimeout;
-  for (int attempt = 0; attempt < 3 && s == LinkStatus::kTimeout; ++attempt)
-    s = request_msg(p::MsgType::kHello, hello, &reply, &device_status, error);
+  {
+    std::uint8_t payload[p::kHelloSize];
+    p::Writer w(payload, sizeof(payload));
+    hello.encode(w);
+    for (int attempt = 0; attempt < 3 && s == LinkStatus::kTimeout; ++attempt)
+      s = request_once(p::MsgType::kHello, payload, w.size(), &reply, &device_status, error,
+                       nullptr, options_.timeout);
+  }
   if (s == LinkStatus::kRefused && device_status == Status::kVersionMismatch) {
     *error = port + ": the device does not speak protocol version " +
              std::to_string(p::kProtocolVersion);
@@ -142,12 +181,15 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
     return LinkStatus::kBadReply;
   }
   p::SetTelemetryMsg tel;
-  tel.rate_hz = static_cast<float>(options.telemetry_rate);
+  tel.rate_hz = static_cast<float>(options.telemetry_rate < 0 ? device_.impedance_rate
+                                                             : options.telemetry_rate);
   s = LinkStatus::kTimeout;
   for (int attempt = 0; attempt < 3 && s == LinkStatus::kTimeout; ++attempt)
     s = request_msg(p::MsgType::kSetTelemetry, tel, nullptr, &device_status, error);
   if (s != LinkStatus::kOk) {
-    *error = port + ": telemetry rate refused (" + *error + ")";
+    *error = port + ": telemetry rate " + std::to_string(tel.rate_hz) + " Hz refused (" +
+             *error + "; at most the device's impedance rate, " +
+             std::to_string(device_.impedance_rate) + " Hz)";
     close();
     return s;
   }
@@ -158,14 +200,23 @@ void FingerLink::close() {
   if (fd_ < 0) return;
   if (!disconnected_.load()) {
     // Best effort: leave the finger limp and quiet (no waiting: the device may be gone).
+    std::lock_guard<std::mutex> wlock(write_mutex_);
     p::Frame f;
-    f.type = p::MsgType::kSetIdle;
-    f.seq = seq_++;
-    f.length = 0;
-    write_frame(f);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      f.type = p::MsgType::kSetIdle;
+      f.seq = take_seq();
+      f.length = 0;
+      feed_queue_.clear();
+      feeding_ = false;
+    }
+    write_locked(f);
     p::SetTelemetryMsg tel;
-    p::pack(p::MsgType::kSetTelemetry, seq_++, tel, &f);
-    write_frame(f);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      p::pack(p::MsgType::kSetTelemetry, take_seq(), tel, &f);
+    }
+    write_locked(f);
   }
   stop_.store(true);
   const std::uint8_t b = 1;
@@ -175,23 +226,48 @@ void FingerLink::close() {
     if (fd >= 0) ::close(fd);
     fd = -1;
   }
-  ::close(fd_);
-  fd_ = -1;
+  {
+    std::lock_guard<std::mutex> wlock(write_mutex_);
+    ::close(fd_);
+    fd_ = -1;
+  }
   disconnected_.store(true);
   cv_.notify_all();
 }
 
-void FingerLink::set_kinematics(const Transmission<double>& tr, const Finger2R<double>& finger) {
+Status FingerLink::set_config(const HandConfig<float>& config) {
+  Transmission<float> tr;
+  Finger2R<float> finger;
+  Status s = Transmission<float>::create(config.transmission.n1, config.transmission.n2, &tr);
+  if (s == Status::kOk) s = make_finger(config, &finger);
+  if (s != Status::kOk) return s;
   std::lock_guard<std::mutex> lock(mutex_);
+  config_ = config;
   transmission_ = tr;
   finger_ = finger;
+  return Status::kOk;
 }
 
-bool FingerLink::write_frame(const p::Frame& f) {
+HandConfig<float> FingerLink::config() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return config_;
+}
+
+std::uint16_t FingerLink::take_seq() {
+  const std::uint16_t s = seq_++;
+  if (seq_ == 0) seq_ = 1;  // 0 is the heartbeat's
+  return s;
+}
+
+std::uint16_t FingerLink::next_seq() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return seq_;
+}
+
+bool FingerLink::write_locked(const p::Frame& f) {
   std::uint8_t wire[p::kMaxWire];
   std::size_t n = 0;
   if (p::encode_frame(f, wire, sizeof(wire), &n) != Status::kOk) return false;
-  std::lock_guard<std::mutex> lock(write_mutex_);
   if (fd_ < 0) return false;
   std::size_t done = 0;
   const double deadline = now_seconds() + options_.timeout;
@@ -213,6 +289,11 @@ bool FingerLink::write_frame(const p::Frame& f) {
   std::lock_guard<std::mutex> slock(mutex_);
   stats_.bytes_tx += n;
   return true;
+}
+
+bool FingerLink::write_frame(const p::Frame& f) {
+  std::lock_guard<std::mutex> lock(write_mutex_);
+  return write_locked(f);
 }
 
 bool FingerLink::write_raw(const std::uint8_t* data, std::size_t n) {
@@ -242,8 +323,24 @@ void FingerLink::mark_disconnected() {
 
 LinkStatus FingerLink::request(p::MsgType type, const std::uint8_t* payload, std::size_t n,
                                p::Frame* reply, Status* device_status, std::string* error,
-                               double timeout) {
+                               std::uint16_t* seq, double timeout) {
   if (timeout < 0) timeout = options_.timeout;
+  const int tries = 1 + (idempotent(type) ? (options_.retries < 0 ? 0 : options_.retries) : 0);
+  LinkStatus s = LinkStatus::kTimeout;
+  for (int attempt = 0; attempt < tries; ++attempt) {
+    if (attempt > 0) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.resends;
+    }
+    s = request_once(type, payload, n, reply, device_status, error, seq, timeout);
+    if (s != LinkStatus::kTimeout) break;
+  }
+  return s;
+}
+
+LinkStatus FingerLink::request_once(p::MsgType type, const std::uint8_t* payload, std::size_t n,
+                                    p::Frame* reply, Status* device_status, std::string* error,
+                                    std::uint16_t* seq_out, double timeout) {
   *device_status = Status::kOk;
   if (fd_ < 0 || disconnected_.load()) {
     *error = "the device is disconnected";
@@ -256,13 +353,23 @@ LinkStatus FingerLink::request(p::MsgType type, const std::uint8_t* payload, std
     *device_status = Status::kBufferTooSmall;
     return LinkStatus::kRefused;
   }
+  bool written = false;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    f.seq = seq_++;
-    if (seq_ == 0) seq_ = 1;
-    waiting_.push_back(f.seq);
-    ++stats_.commands;
+    std::lock_guard<std::mutex> wlock(write_mutex_);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      f.seq = take_seq();
+      waiting_.push_back(f.seq);
+      ++stats_.commands;
+      if (ends_trajectory(type)) {
+        feed_queue_.clear();
+        feeding_ = false;
+      }
+    }
+    written = write_locked(f);
   }
+  if (seq_out) *seq_out = f.seq;
+  std::unique_lock<std::mutex> lock(mutex_);
   auto unregister = [&]() {
     for (auto it = waiting_.begin(); it != waiting_.end(); ++it)
       if (*it == f.seq) {
@@ -270,45 +377,33 @@ LinkStatus FingerLink::request(p::MsgType type, const std::uint8_t* payload, std
         break;
       }
   };
-  if (!write_frame(f)) {
-    std::lock_guard<std::mutex> lock(mutex_);
+  if (!written) {
     unregister();
     *error = disconnected_.load() ? "the device is disconnected" : "write timed out";
     return disconnected_.load() ? LinkStatus::kDisconnected : LinkStatus::kTimeout;
   }
-  std::unique_lock<std::mutex> lock(mutex_);
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
-  p::Frame got;
-  bool found = false;
-  while (!found) {
+  auto take = [&](p::Frame* out) {
     for (auto it = replies_.begin(); it != replies_.end(); ++it)
       if (it->seq == f.seq) {
-        got = *it;
+        *out = *it;
         replies_.erase(it);
-        found = true;
-        break;
+        return true;
       }
-    if (found) break;
+    return false;
+  };
+  p::Frame got;
+  while (!take(&got)) {
     if (disconnected_.load()) {
       unregister();
       *error = "the device disconnected while waiting for an answer";
       return LinkStatus::kDisconnected;
     }
-    if (cv_.wait_until(lock, deadline) == std::cv_status::timeout) {
-      // one last look
-      for (auto it = replies_.begin(); it != replies_.end(); ++it)
-        if (it->seq == f.seq) {
-          got = *it;
-          replies_.erase(it);
-          found = true;
-          break;
-        }
-      if (!found) {
-        unregister();
-        *error = "no answer within " + std::to_string(timeout) + " s";
-        return LinkStatus::kTimeout;
-      }
+    if (cv_.wait_until(lock, deadline) == std::cv_status::timeout && !take(&got)) {
+      unregister();
+      *error = "no answer within " + std::to_string(timeout) + " s";
+      return LinkStatus::kTimeout;
     }
   }
   unregister();
@@ -322,6 +417,7 @@ LinkStatus FingerLink::request(p::MsgType type, const std::uint8_t* payload, std
     }
     *device_status = static_cast<Status>(a.status);
     if (a.status != 0 || got.type == p::MsgType::kError) {
+      if (*device_status == Status::kOk) *device_status = Status::kBadFrame;  // an Error says so
       *error = std::string("device refused: ") + status_name(*device_status);
       return LinkStatus::kRefused;
     }
@@ -329,13 +425,108 @@ LinkStatus FingerLink::request(p::MsgType type, const std::uint8_t* payload, std
   return LinkStatus::kOk;
 }
 
-void FingerLink::note_desired(std::uint8_t kind, const Vec2<double>& value) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  desired_kind_ = kind;
-  desired_ = value;
+LinkStatus FingerLink::param(bool set, std::uint16_t reg, float* value, Status* device_status,
+                             std::string* error) {
+  std::uint8_t payload[p::kParamSize];
+  p::Writer w(payload, sizeof(payload));
+  p::ParamMsg m;
+  m.reg = reg;
+  m.value = *value;
+  m.encode(w, set);
+  p::Frame reply;
+  const LinkStatus s = request(set ? p::MsgType::kSetParam : p::MsgType::kGetParam, payload,
+                               w.size(), &reply, device_status, error);
+  if (s != LinkStatus::kOk) return s;
+  p::ParamMsg back;
+  p::Reader r(reply.payload, reply.length);
+  if (reply.type != p::MsgType::kParamValue || !back.decode(r, true) || !r.done() ||
+      back.reg != reg) {
+    *error = "malformed parameter reply";
+    return LinkStatus::kBadReply;
+  }
+  *value = back.value;
+  if (!set) return LinkStatus::kOk;
+  std::size_t count = 0;
+  const ConfigField<float>* fields = config_fields<float>(&count);
+  if (reg >= count) return LinkStatus::kOk;  // the device knows more registers than we do
+  HandConfig<float> cfg = config();
+  fields[reg].ref(cfg) = back.value;
+  set_config(cfg);  // the device validated the whole description
+  if (std::strcmp(fields[reg].name, "control.impedance_rate") == 0 && options_.telemetry_rate < 0) {
+    // "Every tick" follows the new impedance rate (the device keeps a rate in Hz).
+    p::SetTelemetryMsg tel;
+    tel.rate_hz = back.value;
+    Status st = Status::kOk;
+    const LinkStatus t = request_msg(p::MsgType::kSetTelemetry, tel, nullptr, &st, error);
+    if (t != LinkStatus::kOk) {
+      *device_status = st;
+      *error = "telemetry rate after the new impedance rate: " + *error;
+      return t;
+    }
+  }
+  return LinkStatus::kOk;
 }
 
-bool FingerLink::latest(TelemetrySample* out) const {
+LinkStatus FingerLink::follow(const std::vector<p::TrajSegmentMsg>& path,
+                              const p::TrajStartMsg& start, Status* device_status,
+                              std::string* error, int* failed_segment) {
+  *failed_segment = -1;
+  *device_status = Status::kOk;
+  if (path.empty()) {
+    *device_status = Status::kOutOfRange;
+    *error = "the path has no segments";
+    return LinkStatus::kRefused;
+  }
+  std::uint16_t clear_seq = 0;
+  LinkStatus s = request(p::MsgType::kTrajClear, nullptr, 0, nullptr, device_status, error,
+                         &clear_seq);  // also stops the feeder of an earlier path
+  if (s != LinkStatus::kOk) return s;
+  // The ring's room, from the first telemetry that shows the clear (-1: no telemetry).
+  int room = -1;
+  if (options_.telemetry_rate != 0) {
+    FingerSample after;
+    if (wait_ack_seq(clear_seq, options_.timeout, &after) == LinkStatus::kOk)
+      room = after.report.trajectory_free;
+  }
+  if (start.loop && room >= 0 && path.size() > static_cast<std::size_t>(room)) {
+    *device_status = Status::kBufferTooSmall;
+    *error = "a looping path must fit the ring: " + std::to_string(path.size()) +
+             " segments, the ring takes " + std::to_string(room);
+    return LinkStatus::kRefused;
+  }
+  std::size_t sent = 0;
+  for (; sent < path.size() && (room < 0 || sent < static_cast<std::size_t>(room)); ++sent) {
+    s = request_msg(p::MsgType::kTrajAppend, path[sent], nullptr, device_status, error);
+    if (s == LinkStatus::kRefused && *device_status == Status::kBufferTooSmall && room < 0 &&
+        sent > 0 && !start.loop)
+      break;  // ring full (room unknown without telemetry): the feeder takes the rest
+    if (s != LinkStatus::kOk) {
+      *failed_segment = static_cast<int>(sent);
+      return s;
+    }
+  }
+  if (sent < path.size() && options_.telemetry_rate == 0) {
+    *device_status = Status::kBufferTooSmall;
+    *error = "a path longer than the ring needs telemetry to stream (telemetry_rate is 0)";
+    return LinkStatus::kRefused;
+  }
+  std::uint16_t start_seq = 0;
+  s = request_msg(p::MsgType::kTrajStart, start, nullptr, device_status, error, &start_seq);
+  if (s != LinkStatus::kOk) return s;
+  std::lock_guard<std::mutex> lock(mutex_);
+  feed_queue_.assign(path.begin() + static_cast<std::ptrdiff_t>(sent), path.end());
+  feed_in_flight_.clear();
+  feed_start_seq_ = start_seq;
+  feeding_ = !feed_queue_.empty();
+  return LinkStatus::kOk;
+}
+
+std::size_t FingerLink::feed_queued() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return feed_queue_.size();
+}
+
+bool FingerLink::latest(FingerSample* out) const {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!have_latest_) return false;
   *out = latest_;
@@ -355,18 +546,14 @@ LinkStatus FingerLink::wait_device_time(double device_time, double timeout) {
   return LinkStatus::kOk;
 }
 
-LinkStatus FingerLink::wait_ack_seq(std::uint16_t seq, double timeout, TelemetrySample* out) {
+LinkStatus FingerLink::wait_ack_seq(std::uint16_t seq, double timeout, FingerSample* out) {
   std::unique_lock<std::mutex> lock(mutex_);
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
-  // Sequence numbers wrap: "reached" means within half the range ahead.
-  auto reached = [&]() {
-    return have_latest_ &&
-           static_cast<std::uint16_t>(latest_.t.ack_seq - seq) < 0x8000u;
-  };
-  while (!reached()) {
+  auto done = [&]() { return have_latest_ && reached(latest_.ack_seq, seq); };
+  while (!done()) {
     if (disconnected_.load()) return LinkStatus::kDisconnected;
-    if (cv_.wait_until(lock, deadline) == std::cv_status::timeout && !reached())
+    if (cv_.wait_until(lock, deadline) == std::cv_status::timeout && !done())
       return LinkStatus::kTimeout;
   }
   if (out) *out = latest_;
@@ -375,15 +562,14 @@ LinkStatus FingerLink::wait_ack_seq(std::uint16_t seq, double timeout, Telemetry
 
 void FingerLink::start_recording() {
   std::lock_guard<std::mutex> lock(mutex_);
-  record_.clear();
-  recording_ = true;
+  recorder_.start(kRecordReserve);
 }
 
-std::vector<TelemetrySample> FingerLink::stop_recording() {
+record::FingerRecorder FingerLink::stop_recording() {
   std::lock_guard<std::mutex> lock(mutex_);
-  recording_ = false;
-  std::vector<TelemetrySample> out;
-  out.swap(record_);
+  recorder_.stop();
+  record::FingerRecorder out = std::move(recorder_);
+  recorder_ = record::FingerRecorder(record::kSerial);
   return out;
 }
 
@@ -392,40 +578,65 @@ LinkStats FingerLink::stats() const {
   return stats_;
 }
 
-void FingerLink::on_frame(const p::Frame& f) {
-  if (f.type == p::MsgType::kTelemetry) {
-    p::Telemetry t;
-    if (!p::unpack(f, &t)) {
-      ++stats_.bad_frames;
-      return;
-    }
-    ++stats_.telemetry;
-    if (have_latest_) {
-      const std::uint16_t gap = static_cast<std::uint16_t>(f.seq - last_tel_seq_ - 1);
-      if (gap < 0x8000u) stats_.telemetry_lost += gap;
-      if (t.time_us < last_time_us_ && last_time_us_ - t.time_us > 0x80000000u) ++time_wraps_;
-    }
-    last_tel_seq_ = f.seq;
-    last_time_us_ = t.time_us;
-    TelemetrySample s;
-    s.t = t;
-    s.seq = f.seq;
-    s.device_time = (static_cast<double>(time_wraps_) * 4294967296.0 + t.time_us) * 1e-6;
-    s.host_time = now_seconds();
-    const Vec2<double> q_dot(t.q_dot[0], t.q_dot[1]);
-    const Vec2<double> theta = transmission_.joint_angles(Vec2<double>(t.q[0], t.q[1]));
-    s.theta = theta;
-    s.x = finger_.forward(theta);
-    s.theta_dot = transmission_.joint_velocities(q_dot);
-    s.x_dot = finger_.jacobian(theta) * s.theta_dot;
-    s.desired = desired_;
-    s.desired_kind = desired_kind_;
-    latest_ = s;
-    have_latest_ = true;
-    if (recording_ && record_.size() < 10000000u) record_.push_back(s);
-    cv_.notify_all();
+void FingerLink::on_telemetry(const p::Frame& f, bool can_feed, std::vector<p::Frame>* out) {
+  p::Telemetry t;
+  if (!p::unpack(f, &t)) {
+    ++stats_.bad_frames;
     return;
   }
+  ++stats_.telemetry;
+  if (have_latest_) {
+    const std::uint16_t gap = static_cast<std::uint16_t>(f.seq - last_tel_seq_ - 1);
+    if (gap < 0x8000u) stats_.telemetry_lost += gap;
+    if (t.time_us < last_time_us_ && last_time_us_ - t.time_us > 0x80000000u) ++time_wraps_;
+  }
+  last_tel_seq_ = f.seq;
+  last_time_us_ = t.time_us;
+  FingerSample& s = latest_;
+  p::report_from_telemetry(t, transmission_, finger_, &s.report);
+  s.device_time = (static_cast<double>(time_wraps_) * 4294967296.0 + t.time_us) * 1e-6;
+  s.host_time = now_seconds();
+  s.seq = f.seq;
+  s.ack_seq = t.ack_seq;
+  s.rx_ok = t.rx_ok;
+  s.rx_bad = t.rx_bad;
+  have_latest_ = true;
+  if (recorder_.recording() && recorder_.rows() < kRecordMaxRows)
+    recorder_.add(s.device_time, s.report, nullptr);
+  if (feeding_) {
+    // Appends the device has served are in this frame's trajectory_free (ack_seq passed
+    // them); the others are still in flight and will take a slot each.
+    std::size_t k = 0;
+    for (std::uint16_t q : feed_in_flight_)
+      if (!reached(t.ack_seq, q)) feed_in_flight_[k++] = q;
+    feed_in_flight_.resize(k);
+    if (reached(t.ack_seq, feed_start_seq_)) {
+      if ((t.flags & kReportTrajectory) == 0) {
+        // The ring stopped: another command, a fault, or it ran dry before we caught up.
+        if (!feed_queue_.empty()) ++stats_.feed_underruns;
+        feed_queue_.clear();
+        feed_in_flight_.clear();
+        feeding_ = false;
+      } else if (can_feed) {
+        int room = static_cast<int>(t.trajectory_free) - static_cast<int>(feed_in_flight_.size());
+        for (; room > 0 && !feed_queue_.empty(); --room) {
+          p::Frame a;
+          p::pack(p::MsgType::kTrajAppend, take_seq(), feed_queue_.front(), &a);
+          feed_queue_.pop_front();
+          feed_in_flight_.push_back(a.seq);
+          out->push_back(a);
+          ++stats_.feed_sent;
+          ++stats_.commands;
+        }
+        if (feed_queue_.empty()) feeding_ = false;
+      }
+    }
+  }
+  cv_.notify_all();
+}
+
+void FingerLink::on_frame(const p::Frame& f, bool can_feed, std::vector<p::Frame>* out) {
+  if (f.type == p::MsgType::kTelemetry) return on_telemetry(f, can_feed, out);
   for (std::uint16_t w : waiting_)
     if (w == f.seq) {
       replies_.push_back(f);
@@ -433,12 +644,25 @@ void FingerLink::on_frame(const p::Frame& f) {
       cv_.notify_all();
       return;
     }
-  if (f.type != p::MsgType::kPong) ++stats_.unmatched_replies;  // heartbeats expect none
+  if (f.type == p::MsgType::kPong) return;  // heartbeats expect none
+  ++stats_.unmatched_replies;
+  p::AckMsg a;
+  if (f.type == p::MsgType::kAck && p::unpack(f, &a) &&
+      a.command == static_cast<std::uint8_t>(p::MsgType::kTrajAppend) && a.status != 0) {
+    ++stats_.feed_refused;  // it took no slot
+    for (auto it = feed_in_flight_.begin(); it != feed_in_flight_.end(); ++it)
+      if (*it == f.seq) {
+        feed_in_flight_.erase(it);
+        break;
+      }
+  }
 }
 
 void FingerLink::reader_loop() {
   p::FrameReader reader;
   std::uint8_t buf[4096];
+  std::vector<p::Frame> out;
+  out.reserve(16);
   while (!stop_.load()) {
     pollfd fds[2] = {{fd_, POLLIN, 0}, {wake_[0], POLLIN, 0}};
     int wait_ms = 20;
@@ -455,19 +679,27 @@ void FingerLink::reader_loop() {
     if (r > 0 && (fds[0].revents & POLLIN)) {
       const ssize_t n = ::read(fd_, buf, sizeof(buf));
       if (n > 0) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        stats_.bytes_rx += static_cast<std::uint64_t>(n);
-        p::Frame f;
-        Status err = Status::kOk;
-        for (ssize_t i = 0; i < n; ++i) {
-          const auto res = reader.push(buf[i], &f, &err);
-          if (res == p::FrameReader::Result::kFrame) {
-            ++stats_.frames_rx;
-            on_frame(f);
-          } else if (res == p::FrameReader::Result::kError) {
-            ++stats_.bad_frames;
+        // The feeder writes only when the port is free right now (a request being written
+        // holds it): its frames then take their seqs and leave in order, and the reader never
+        // waits for the writer.
+        std::unique_lock<std::mutex> wlock(write_mutex_, std::try_to_lock);
+        out.clear();
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          stats_.bytes_rx += static_cast<std::uint64_t>(n);
+          p::Frame f;
+          Status err = Status::kOk;
+          for (ssize_t i = 0; i < n; ++i) {
+            const auto res = reader.push(buf[i], &f, &err);
+            if (res == p::FrameReader::Result::kFrame) {
+              ++stats_.frames_rx;
+              on_frame(f, wlock.owns_lock(), &out);
+            } else if (res == p::FrameReader::Result::kError) {
+              ++stats_.bad_frames;
+            }
           }
         }
+        for (const p::Frame& a : out) write_locked(a);
       } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
         mark_disconnected();
         break;

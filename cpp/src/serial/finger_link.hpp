@@ -1,9 +1,19 @@
 #pragma once
-//! The host side of one finger's serial link (host only): a termios port in raw mode, a reader
-//! thread that decodes frames into a latest-state buffer, request/reply matching by sequence
-//! number with timeouts, a heartbeat that feeds the MCU's watchdog, and recording of the
-//! telemetry stream. Nothing blocks without a bound: every wait has a timeout, and a vanished
-//! device (EIO/hang-up) wakes every waiter with kDisconnected.
+//! The host side of one finger's serial link (host only; docs/protocol.md is the protocol): a
+//! termios port in raw mode, a reader thread that decodes telemetry into the finger's
+//! FingerReport (protocol::report_from_telemetry, with the kinematics of the hand
+//! description), request/reply matching by sequence number with timeouts and re-sends, a
+//! heartbeat that feeds the MCU's watchdog, recording with the serial backend's columns, and
+//! the trajectory feeder that streams a path of any length through the MCU's 8-slot ring.
+//! Nothing blocks without a bound: every wait has a timeout, and a vanished device (EIO,
+//! hang-up) wakes every waiter with kDisconnected.
+//!
+//! Re-sends (LinkOptions::retries): a command whose answer times out is sent again, with a
+//! fresh seq, only when applying it twice equals applying it once -- Hello, Ping, SetIdle,
+//! JointImpedance, CartesianImpedance, DisarmTrigger, ClearFaults, SetTelemetry, GetParam,
+//! SetParam, TrajClear. Never re-sent: ArmTrigger (a second arming would measure the
+//! displacement from a later position), TrajAppend (a segment would play twice) and TrajStart
+//! (the path would restart). A lost answer to one of those surfaces as kTimeout.
 //!
 //! No exceptions here (the bindings turn statuses into Python exceptions); errors come back as
 //! a LinkStatus plus a sentence.
@@ -19,6 +29,8 @@
 
 #include "qdd/core.hpp"
 #include "qdd/protocol.hpp"
+#include "qdd/report.hpp"
+#include "record/recorder.hpp"
 
 namespace qdd::serial {
 
@@ -29,34 +41,37 @@ enum class LinkStatus : std::uint8_t {
   kDisconnected,     //!< the device vanished (hang-up, I/O error) or the link is closed
   kTimeout,          //!< no answer within the timeout
   kVersionMismatch,  //!< the device speaks another protocol version
-  kRefused,          //!< the device answered with an error status (see device_status)
+  kRefused,          //!< the device answered with a refusal (see the status returned)
   kBadReply,         //!< an answer of the wrong type or length
 };
 
 //! A human name for a LinkStatus; never null.
 const char* link_status_name(LinkStatus s);
 
+//! Telemetry rate meaning "every impedance tick" (follows control.impedance_rate).
+constexpr double kTelemetryEveryTick = -1.0;
+
 //! Link settings.
 struct LinkOptions {
   double baud = 921600;            //!< bits/s (the pty ignores it; a USB-UART bridge does not)
   double timeout = 0.5;            //!< reply timeout (s)
   double heartbeat = 0.05;         //!< ping period (s); <= 0 disables (the watchdog will trip)
-  double telemetry_rate = 1000;    //!< requested telemetry rate (Hz)
+  //! Telemetry (Hz); kTelemetryEveryTick: the device's impedance rate, re-requested after an
+  //! applied SetParam of control.impedance_rate; 0: off.
+  double telemetry_rate = kTelemetryEveryTick;
+  int retries = 1;                 //!< re-sends of an idempotent command on a timeout (0..10)
   std::uint32_t session_id = 0;    //!< 0: derived from the clock
 };
 
-//! One received telemetry frame with the host's receive time and derived velocities.
-struct TelemetrySample {
-  protocol::Telemetry t{};      //!< as sent
-  std::uint16_t seq = 0;        //!< frame sequence number
-  double device_time = 0;       //!< device clock unwrapped (s)
-  double host_time = 0;         //!< steady clock at receipt (s)
-  Vec2<double> theta{0, 0};      //!< G q (rad)
-  Vec2<double> x{0, 0};          //!< fk(theta) (m)
-  Vec2<double> theta_dot{0, 0};  //!< G q_dot (rad/s)
-  Vec2<double> x_dot{0, 0};      //!< J(theta) theta_dot (m/s)
-  Vec2<double> desired{0, 0};    //!< setpoint of the last command sent (theta_d or x_d)
-  std::uint8_t desired_kind = 0;  //!< 0 none/idle, 1 joint (theta_d), 2 Cartesian (x_d)
+//! The finger as the latest telemetry frame shows it.
+struct FingerSample {
+  FingerReport report{};      //!< rebuilt from telemetry (report_from_telemetry)
+  double device_time = 0;     //!< device clock unwrapped (s)
+  double host_time = 0;       //!< steady clock at receipt (s)
+  std::uint16_t seq = 0;      //!< telemetry frame sequence number
+  std::uint16_t ack_seq = 0;  //!< seq of the last command the device applied
+  std::uint16_t rx_ok = 0;    //!< device's count of valid frames received (wraps)
+  std::uint16_t rx_bad = 0;   //!< device's count of rejected frames (wraps)
 };
 
 //! Link statistics (host side).
@@ -67,8 +82,12 @@ struct LinkStats {
   std::uint64_t bad_frames = 0;         //!< framing or CRC failures
   std::uint64_t telemetry = 0;          //!< telemetry frames decoded
   std::uint64_t telemetry_lost = 0;     //!< gaps in the telemetry sequence numbers
-  std::uint64_t commands = 0;           //!< command frames sent
-  std::uint64_t unmatched_replies = 0;  //!< replies nobody waited for
+  std::uint64_t commands = 0;           //!< command frames sent (re-sends included)
+  std::uint64_t resends = 0;            //!< of which re-sends after a timeout
+  std::uint64_t unmatched_replies = 0;  //!< replies nobody waited for (feeder acks included)
+  std::uint64_t feed_sent = 0;          //!< TrajAppend frames the feeder streamed
+  std::uint64_t feed_refused = 0;       //!< of which the device refused
+  std::uint64_t feed_underruns = 0;     //!< the ring stopped with segments still queued
 };
 
 //! The client of one finger.
@@ -81,8 +100,10 @@ class FingerLink {
 
   //! Opens the port, starts the reader, handshakes (protocol version check) and requests the
   //! telemetry rate, each sent up to 3 times on a timeout (so a silent device fails after
-  //! 3 x options.timeout). On failure everything is closed again and *error says why.
-  LinkStatus open(const std::string& port, const LinkOptions& options, std::string* error);
+  //! 3 x options.timeout). `config` gives the kinematics telemetry is rebuilt with (replace
+  //! it with set_config()). On failure everything is closed again and *error says why.
+  LinkStatus open(const std::string& port, const LinkOptions& options,
+                  const HandConfig<float>& config, std::string* error);
   //! Sends idle (best effort), stops the reader and closes the port. Safe to call twice.
   void close();
   //! True between a successful open() and close()/disconnection.
@@ -90,48 +111,77 @@ class FingerLink {
 
   //! The device's handshake answer.
   const protocol::HelloReply& device() const { return device_; }
-  //! Kinematics used to derive theta_dot and x_dot from telemetry.
-  void set_kinematics(const Transmission<double>& tr, const Finger2R<double>& finger);
+  //! The hand description telemetry is rebuilt with (transmission + make_finger); kept in
+  //! step with every SetParam the device applies through param().
+  Status set_config(const HandConfig<float>& config);
+  //! The description in use here.
+  HandConfig<float> config() const;
 
-  //! Sends a command and waits for its Ack/Error/ParamValue/Pong (matched by seq). kRefused
-  //! with *device_status set when the device declined. *reply (optional) gets the answer.
+  //! One request: sends it, waits for its Ack/Error/ParamValue/Pong/HelloReply (matched by
+  //! seq), re-sends an idempotent one on a timeout (see the file comment). kRefused with
+  //! *device_status when the device declined (Ack with a status, or Error). *reply
+  //! (optional) gets the answer, *seq (optional) the seq that was answered.
   LinkStatus request(protocol::MsgType type, const std::uint8_t* payload, std::size_t n,
                      protocol::Frame* reply, Status* device_status, std::string* error,
-                     double timeout = -1);
+                     std::uint16_t* seq = nullptr, double timeout = -1);
   //! A typed request.
   template <class Msg>
   LinkStatus request_msg(protocol::MsgType type, const Msg& msg, protocol::Frame* reply,
-                         Status* device_status, std::string* error) {
+                         Status* device_status, std::string* error,
+                         std::uint16_t* seq = nullptr) {
     std::uint8_t payload[protocol::kMaxPayload];
     protocol::Writer w(payload, sizeof(payload));
     msg.encode(w);
-    return request(type, payload, w.size(), reply, device_status, error);
+    return request(type, payload, w.size(), reply, device_status, error, seq);
   }
+  //! GetParam (set false) or SetParam of register reg; *value in: the value to write, out:
+  //! what the device holds. An applied SetParam updates config() (and the kinematics), and
+  //! one of control.impedance_rate re-requests an every-tick telemetry rate.
+  LinkStatus param(bool set, std::uint16_t reg, float* value, Status* device_status,
+                   std::string* error);
+
+  //! Plays a path on the MCU's ring: TrajClear, appends what the ring takes, TrajStart, and
+  //! queues the rest for the feeder, which streams it from the reader thread as the
+  //! telemetry's trajectory_free shows room (segments in flight counted). A looping path must
+  //! fit the ring (kRefused with kBufferTooSmall otherwise, nothing sent). *failed_segment
+  //! names the segment a refusal was about (-1: the start or the clear).
+  LinkStatus follow(const std::vector<protocol::TrajSegmentMsg>& path,
+                    const protocol::TrajStartMsg& start, Status* device_status,
+                    std::string* error, int* failed_segment);
+  //! Segments still queued on the host (not yet sent to the ring).
+  std::size_t feed_queued() const;
+
   //! Writes raw bytes to the port (fault-injection tests: garbage, truncated frames).
   bool write_raw(const std::uint8_t* data, std::size_t n);
-  //! Remembers the setpoint of the last motion command (recorded as "desired").
-  void note_desired(std::uint8_t kind, const Vec2<double>& value);
 
   //! Latest telemetry; false if none arrived yet.
-  bool latest(TelemetrySample* out) const;
+  bool latest(FingerSample* out) const;
   //! Waits until the device clock reaches device_time (s). kTimeout / kDisconnected otherwise.
   LinkStatus wait_device_time(double device_time, double timeout);
   //! Waits for telemetry whose ack_seq reached seq (the command is in effect).
-  LinkStatus wait_ack_seq(std::uint16_t seq, double timeout, TelemetrySample* out);
+  LinkStatus wait_ack_seq(std::uint16_t seq, double timeout, FingerSample* out);
   //! Sequence number the next request will use.
-  std::uint16_t next_seq() const { return seq_; }
+  std::uint16_t next_seq() const;
 
-  void start_recording();                        //!< clears and starts the buffer
-  std::vector<TelemetrySample> stop_recording();  //!< returns what was recorded
+  //! Clears and starts the recorder (one row per telemetry frame, time = device time).
+  void start_recording();
+  //! Stops it and returns what was recorded.
+  record::FingerRecorder stop_recording();
   LinkStats stats() const;                        //!< counters
   //! Enables or disables the heartbeat (tests stop it to trip the watchdog).
   void set_heartbeat(bool on) { heartbeat_on_.store(on); }
 
  private:
   void reader_loop();
-  void on_frame(const protocol::Frame& f);
+  void on_frame(const protocol::Frame& f, bool can_feed, std::vector<protocol::Frame>* out);
+  void on_telemetry(const protocol::Frame& f, bool can_feed, std::vector<protocol::Frame>* out);
+  bool write_locked(const protocol::Frame& f);  // write_mutex_ held
   bool write_frame(const protocol::Frame& f);
   void mark_disconnected();
+  LinkStatus request_once(protocol::MsgType type, const std::uint8_t* payload, std::size_t n,
+                          protocol::Frame* reply, Status* device_status, std::string* error,
+                          std::uint16_t* seq, double timeout);
+  std::uint16_t take_seq();  // mutex_ held
 
   int fd_ = -1;
   int wake_[2] = {-1, -1};  // self-pipe that stops the reader
@@ -140,29 +190,39 @@ class FingerLink {
   std::atomic<bool> stop_{false};
   std::atomic<bool> disconnected_{false};
   std::atomic<bool> heartbeat_on_{true};
+  // Lock order: write_mutex_ before mutex_. Seqs are taken under both, so frames leave in
+  // seq order (the device's ack_seq then only moves forward).
   std::mutex write_mutex_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<protocol::Frame> replies_;
   std::vector<std::uint16_t> waiting_;
-  TelemetrySample latest_{};
+  FingerSample latest_{};
   bool have_latest_ = false;
-  bool recording_ = false;
-  std::vector<TelemetrySample> record_;
+  record::FingerRecorder recorder_{record::kSerial};
   LinkStats stats_{};
   std::uint32_t last_time_us_ = 0;
   std::uint64_t time_wraps_ = 0;
   std::uint16_t last_tel_seq_ = 0;
   std::uint16_t seq_ = 1;
-  std::uint8_t desired_kind_ = 0;
-  Vec2<double> desired_{0, 0};
   protocol::HelloReply device_{};
-  Transmission<double> transmission_{};
-  Finger2R<double> finger_{};
+  HandConfig<float> config_{};
+  Transmission<float> transmission_{};
+  Finger2R<float> finger_{};
+  // The feeder (under mutex_): segments not yet sent, appends sent but not yet reflected in
+  // telemetry (their seqs), and the TrajStart seq that telemetry must pass before its
+  // trajectory flag means anything.
+  std::deque<protocol::TrajSegmentMsg> feed_queue_;
+  std::vector<std::uint16_t> feed_in_flight_;
+  std::uint16_t feed_start_seq_ = 0;
+  bool feeding_ = false;
   std::atomic<double> last_tx_{0};
 };
 
 //! Steady clock (s).
 double now_seconds();
+
+//! True when a resent copy of this command does what one copy does (see the file comment).
+bool idempotent(protocol::MsgType type);
 
 }  // namespace qdd::serial
