@@ -416,8 +416,13 @@ void bind_serial(py::module_& m) {
         d["ack_seq"] = s.ack_seq;
         d["rx_ok"] = s.rx_ok;
         d["rx_bad"] = s.rx_bad;
+        d["mode"] = static_cast<int>(s.report.mode);
+        d["flags"] = static_cast<int>(s.report.flags);
+        d["faults"] = static_cast<int>(s.report.faults);
+        d["trajectory_free"] = static_cast<int>(s.report.trajectory_free);
         return d;
-      }, "Link fields of the latest telemetry frame: t, host_time, seq, ack_seq, rx_ok, rx_bad.")
+      }, "Raw fields of the latest telemetry frame: t, host_time, seq, ack_seq, rx_ok, rx_bad, "
+         "mode, flags, faults, trajectory_free (bytes as ints; docs/protocol.md).")
       .def("wait_device_time", [](SerialFinger& f, double t, double timeout) {
         LinkStatus s;
         {

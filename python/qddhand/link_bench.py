@@ -69,12 +69,16 @@ def _stats(x: List[float]) -> Dict[str, float]:
             "max_ms": float(np.max(a))}
 
 
-def _telemetry_values(st: Dict[str, Any]) -> List[Any]:
-    vals: List[Any] = [int(round(st["t"] * 1e6)), int(st["ack_seq"])]
-    for k in ("q", "q_dot", "theta", "x", "i_q", "i_d", "tau_joint", "tau_motor",
-              "temperature"):
-        vals.extend(float(v) for v in st[k])
-    vals += [int(st["faults"]), int(st["flags"]), int(st["rx_ok"]), int(st["rx_bad"])]
+def _telemetry_values(finger: Any) -> List[Any]:
+    """The values one telemetry frame carries (docs/protocol.md), as numbers."""
+    st, raw = finger.state(), finger.telemetry()
+    vals: List[Any] = [int(round(raw["t"] * 1e6)), int(raw["ack_seq"]), int(raw["mode"]),
+                       int(raw["flags"]), int(raw["faults"]), int(raw["trajectory_free"])]
+    desired = st.theta_desired if raw["mode"] == 1 else st.x_desired
+    for v in (st.q, st.q_dot, desired, st.i_q, st.i_d, st.tau_joint, st.tau_motor,
+              st.temperature, st.force_command):
+        vals.extend(float(x) for x in v)
+    vals += [int(raw["rx_ok"]), int(raw["rx_bad"])]
     return vals
 
 
@@ -86,12 +90,11 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
     out: Dict[str, Any] = {"baud": BAUD}
     with VirtualHand() as vh:
         left_port, right_port = vh.ports
-        fingers = [_core.SerialFinger(p, telemetry_rate=1000.0) for p in (left_port, right_port)]
+        fingers = [_core.SerialFinger(p) for p in (left_port, right_port)]  # every tick: 1 kHz
         try:
             f = fingers[0]
             time.sleep(0.05)
-            st = f.state()
-            theta = np.asarray(st["theta"])
+            theta = f.state().theta
             # Requests at random phase to the 1 kHz telemetry, as a client's would be (back to
             # back they phase-lock to it and every one waits behind a telemetry frame).
             rng = np.random.default_rng(0)
@@ -107,9 +110,9 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
                 host0 = time.monotonic()
                 seq = f.joint_impedance(target, [0.5, 0.5], [0.01, 0.01])
                 ack.append(time.perf_counter() - t0)
-                tel = f.wait_ack(seq, 0.5)
-                # host_time is the reader thread's steady clock at receipt (same clock)
-                to_tel.append(float(tel["host_time"]) - host0)
+                f.wait_ack(seq, 0.5)
+                # what the client sees: the waiter wakes on the frame's arrival
+                to_tel.append(time.monotonic() - host0)
             f.idle()
             out["ping_round_trip"] = _stats(ping)
             out["command_ack_round_trip"] = _stats(ack)
@@ -121,7 +124,7 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
                 g.start_recording()
             t_end = time.monotonic() + stream_seconds
             while time.monotonic() < t_end:
-                fingers[1].joint_impedance(np.asarray(fingers[1].state()["theta"]),
+                fingers[1].joint_impedance(fingers[1].state().theta,
                                            [0.5, 0.5], [0.01, 0.01])
                 time.sleep(0.01)
             recs = [g.stop_recording() for g in fingers]
@@ -143,7 +146,7 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
 
             bin_b = binary_cycle_bytes()
             ascii_b = simplefoc_ascii_bytes([*target, 0.5, 0.5, 0.01, 0.01],
-                                            _telemetry_values(fingers[0].state()))
+                                            _telemetry_values(fingers[0]))
             bin_cycle = bin_b["command"] + bin_b["ack"] + bin_b["telemetry"]
             ascii_cycle = ascii_b["command"] + ascii_b["telemetry"]
             out["bytes_per_cycle"] = {
@@ -155,8 +158,8 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
             }
             out["goals"] = {
                 # The issue's goal is command -> telemetry <= 1 ms median; the acknowledgement
-                # alone is reported too. At 921600 baud a 71-byte telemetry frame alone takes
-                # 0.77 ms on the wire, so command -> telemetry cannot reach 1 ms here.
+                # alone is reported too. At 921600 baud a 69-byte telemetry frame alone takes
+                # 0.75 ms on the wire, so command -> telemetry cannot reach 1 ms here.
                 "command_ack_median_le_1ms": out["command_ack_round_trip"]["median_ms"] <= 1.0,
                 "command_to_telemetry_median_le_1ms":
                     out["command_to_telemetry"]["median_ms"] <= 1.0,

@@ -166,5 +166,5 @@ def test_watchdog_trips_within_its_timeout(hand, hand_kind):
     backend.clear_faults(0)
     finger.joint_impedance(finger.state.theta, K, B)
     hand.run(0.02)
-    assert not (finger.state.extra["faults"] & FAULT_WATCHDOG)
+    assert not (int(finger.state.faults) & FAULT_WATCHDOG)
     finger.idle()

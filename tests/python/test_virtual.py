@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import qddhand as qh
-from qddhand import _core
+from qddhand import _core, paths
 from qddhand.remote import (DeviceRefusedError, DisconnectedError, LinkError, LinkTimeoutError,
                             VersionMismatchError)
 from qddhand.virtual import VirtualHand
@@ -68,10 +68,10 @@ def test_bad_frames_are_counted_and_never_applied(vh):
         bad = sum(after[k] - before[k] for k in ("rx_bad_crc", "rx_bad_frame", "rx_bad_payload"))
         assert bad >= sent_bad
         assert after["commands_applied"] == before["commands_applied"]
-        assert f.state()["mode"] == 0  # still idle
-        assert f.state()["rx_bad"] >= sent_bad  # reported in telemetry too
+        assert f.state().mode == 0  # still idle
+        assert f.telemetry()["rx_bad"] >= sent_bad  # reported in telemetry too
         seq = f.joint_impedance([1.6, 0.9], [0.5, 0.5], [0.01, 0.01])  # link still works
-        assert f.wait_ack(seq, 0.5)["mode"] == 1
+        assert f.wait_ack(seq, 0.5).mode == 1
     finally:
         f.close()
 
@@ -120,7 +120,7 @@ def test_impaired_link_counts_bad_frames_and_keeps_running(impairment):
             assert st["telemetry_lost"] >= st["bad_frames"] // 2
             counter = "bytes_corrupted" if impairment == "corrupt_rate" else "bytes_dropped"
             assert v.stats(0)[counter] > 0
-            assert np.all(np.isfinite(f.state()["theta"]))
+            assert np.all(np.isfinite(f.state().theta))
         finally:
             f.close()
 
@@ -146,24 +146,23 @@ def test_registers_follow_the_field_table(vh):
         assert backend.get_param(0, "control.safe_damping") == pytest.approx(0.02)
         assert backend.set_param(0, "control.safe_damping", 0.03) == pytest.approx(0.03)
         assert backend.get_param(0, "control.safe_damping") == pytest.approx(0.03)
-        with pytest.raises(DeviceRefusedError):
+        with pytest.raises(DeviceRefusedError,
+                           match=r"set_param control.safe_damping: refused: negative"):
             backend.set_param(0, "control.safe_damping", -1.0)  # rule: >= 0
         with pytest.raises(ValueError):
             backend.set_param(0, "no.such_field", 1.0)
         hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
-        with pytest.raises(DeviceRefusedError):  # only while idle
+        with pytest.raises(DeviceRefusedError, match="refused: wrong_mode"):  # only while idle
             backend.set_param(0, "control.safe_damping", 0.04)
 
 
 def test_trajectory_runs_on_the_mcu(vh):
     with vh.connect() as hand:
-        backend = hand.backend
         c = np.array([0.0, 0.06])
         r = 0.02
-        segs = [{"kind": "line", "duration": 0.3, "point": c + [r, 0.0]},
-                {"kind": "circle", "duration": 1.0, "point": c, "radius": r, "angle0": 0.0,
-                 "angle1": 2 * math.pi}]
-        backend.run_trajectory(0, segs, stiffness=400.0, damping=4.0)
+        hand.left.follow(paths.concat(paths.line(c + [r, 0.0], 0.3),
+                                      paths.circle(c, r, 0.0, 2 * math.pi, 1.0)),
+                         stiffness=400.0, damping=4.0)
         hand.run(0.4)
         with hand.record() as rec:
             hand.run(0.8)
@@ -213,9 +212,10 @@ class FakeDevice:
         os.close(self._slave)
 
 
-def _hello_reply(seq, payload, version=1, finger=0):
+def _hello_reply(seq, payload, version=_core.PROTOCOL_VERSION, finger=0):
     _, session = struct.unpack("<HI", payload)
-    body = struct.pack("<HIBIHf", version, 0x000100, finger, session, 49, 1000.0)
+    body = struct.pack("<HIBIHf", version, 0x000200, finger, session,
+                       len(qh.HandConfig.field_names()), 1000.0)
     return _core.protocol_encode(HELLO_REPLY, seq, body)
 
 
@@ -245,7 +245,7 @@ def test_corrupted_replies_are_counted_not_believed():
         if t == HELLO:
             return [_hello_reply(seq, p)]
         ack = _core.protocol_encode(0x83, seq, bytes([t, 0, 0]))
-        tel = bytearray(_core.protocol_encode(TELEMETRY, 1, bytes(64)))
+        tel = bytearray(_core.protocol_encode(TELEMETRY, 1, bytes(62)))
         tel[10] ^= 0x01  # CRC must catch it
         return [ack, bytes(tel)]
 
@@ -279,11 +279,11 @@ def test_stiffness_trigger_fires_on_the_mcu():
         hand.run(0.1)
         finger.arm_trigger(0.003, x0, 300.0, 3.0)
         hand.run(0.05)
-        assert finger.state.extra["trigger_armed"] and not finger.state.extra["trigger_fired"]
+        assert finger.state.trigger_armed and not finger.state.trigger_fired
         v.set_external_force(0, [-0.5, 0.0])  # would push 25 mm against 20 N/m
         hand.run(0.6)
         st = finger.state
-        assert st.extra["trigger_fired"] and not st.extra["trigger_armed"]
+        assert st.trigger_fired and not st.trigger_armed
         assert np.linalg.norm(st.x - x0) < 0.003 + 0.5 / 300.0
 
 
@@ -324,5 +324,67 @@ def test_state_reports_the_fingertip_force_its_torques_stand_for():
         v.set_external_force(0, [0.5, 0.0])
         hand.run(0.6)
         st = finger.state
-        assert st.extra["force"] == pytest.approx(k * (x_d - st.x), abs=0.03)
-        assert st.extra["force"][0] == pytest.approx(-0.5, abs=0.03)
+        assert st.force == pytest.approx(k * (x_d - st.x), abs=0.03)
+        assert st.force[0] == pytest.approx(-0.5, abs=0.03)
+
+
+def test_follow_streams_a_path_longer_than_the_ring(vh):
+    """A 40-segment circle (5x the 8-slot ring) plays through the firmware's ring, kept topped
+    up by the client's feeder: every segment is sent once, none refused, the ring never runs
+    dry, the target stays on the polygon (|x_d - c| between r cos(pi/40) and r, which a skipped
+    segment's chord would break) and the fingertip within SPEC R4's 1 cm of the circle."""
+    n, r, c = 40, 0.02, np.array([0.0, 0.07])
+    ang = np.linspace(0.0, 2 * math.pi, n + 1)
+    ring = c + r * np.c_[np.cos(ang), np.sin(ang)]
+    path = paths.concat(paths.line(ring[0], 0.3), paths.polyline(ring[1:], 0.05))
+    assert len(path) == n + 1
+    with vh.connect() as hand:
+        finger = hand.left
+        finger.joint_impedance([1.2, 0.6], 0.8, 0.02)
+        hand.run(0.3)
+        duration = finger.follow(path, stiffness=400.0, damping=4.0)
+        with hand.record() as rec:
+            hand.run(duration + 0.05)
+        stats = hand.backend.link_stats(0)
+        assert stats["feed_sent"] == len(path) - 8  # the first 8 went before TrajStart
+        assert stats["feed_refused"] == 0 and stats["feed_underruns"] == 0
+        t, x, x_d = rec.data["left.t"], rec.data["left.x"], rec.data["left.x_desired"]
+        on_circle = t > t[0] + 0.35  # after the lead-in line and the first segment
+        rad_d = np.linalg.norm(x_d[on_circle] - c, axis=1)
+        assert np.all(rad_d >= r * math.cos(math.pi / n) - 1e-6)
+        assert np.all(rad_d <= r + 1e-6)
+        turn = np.unwrap(np.arctan2(x_d[on_circle, 1] - c[1], x_d[on_circle, 0] - c[0]))
+        assert turn[-1] - turn[0] > 2 * math.pi * (1 - 2.0 / n)
+        assert np.all(np.abs(np.linalg.norm(x[on_circle] - c, axis=1) - r) < 0.01)
+        np.testing.assert_allclose(x_d[-1], ring[-1], atol=1e-6)
+
+
+def test_impedance_rate_change_paces_telemetry_and_velocity(vh):
+    """control.impedance_rate 1000 -> 500 Hz: telemetry (every tick) comes every 2 ms of
+    device time, and the reported q_dot is the firmware's filtered difference quotient of the
+    reported q over those 2 ms (v += dt/(tau + dt) ((q - q_prev)/dt - v)), not 1 ms (the virtual
+    hand once kept its 1 ms FOC clock: q_dot read 0.497x the truth)."""
+    with vh.connect() as hand:
+        finger = hand.left
+        assert hand.backend.set_param(0, "control.impedance_rate", 500.0) == 500.0
+        assert hand.period == pytest.approx(0.002)
+        finger.joint_impedance(finger.state.theta, 0.5, 0.01)
+        hand.run(0.1)
+        finger.joint_impedance(finger.state.theta + [0.3, -0.3], 0.5, 0.01)
+        with hand.record() as rec:
+            hand.run(0.3)
+        assert hand.backend.link_stats(0)["telemetry_lost"] == 0
+    t, q, q_dot = rec.data["left.t"], rec.data["left.q"], rec.data["left.q_dot"]
+    assert len(t) > 100
+    np.testing.assert_allclose(np.diff(t), 0.002, atol=1e-6)
+    tau = hand.config.control.velocity_filter
+    alpha = 0.002 / (tau + 0.002)
+    v = q_dot[0].copy()
+    model = [v.copy()]
+    for k in range(1, len(t)):
+        v = v + alpha * ((q[k] - q[k - 1]) / 0.002 - v)
+        model.append(v.copy())
+    model = np.asarray(model)
+    assert np.abs(q_dot).max() > 1.0  # it moved (rad/s at the motors)
+    # float32 q (~5 rad): 5e-7 rad / 2 ms = 2.4e-4 rad/s per difference
+    np.testing.assert_allclose(q_dot, model, atol=2e-3)
