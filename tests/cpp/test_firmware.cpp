@@ -2,6 +2,7 @@
 // and counting of bad frames, watchdog, telemetry rate, parameter registers, trajectories.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -422,4 +423,210 @@ TEST_F(FirmwareTest, OverTemperatureIsReportedAndBlocksMotion) {
   replies();
   send(wire(p::MsgType::kJointImpedance, 4, joint_cmd()));
   EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kFault));
+}
+
+namespace {
+
+std::vector<std::uint8_t> wire_raw(p::MsgType type, std::uint16_t seq,
+                                   const std::vector<std::uint8_t>& payload) {
+  p::Frame f;
+  p::make_frame(type, seq, payload.data(), payload.size(), &f);
+  std::vector<std::uint8_t> w(p::kMaxWire);
+  std::size_t n = 0;
+  p::encode_frame(f, w.data(), w.size(), &n);
+  w.resize(n);
+  return w;
+}
+
+std::vector<std::uint8_t> param_wire(bool set, std::uint16_t seq, std::uint16_t reg, float v) {
+  p::ParamMsg m;
+  m.reg = reg;
+  m.value = v;
+  std::vector<std::uint8_t> payload(p::kParamSize);
+  p::Writer w(payload.data(), payload.size());
+  m.encode(w, set);
+  payload.resize(w.size());
+  return wire_raw(set ? p::MsgType::kSetParam : p::MsgType::kGetParam, seq, payload);
+}
+
+std::uint16_t register_of(const char* name) {
+  std::size_t count = 0;
+  const qdd::ConfigField<float>* fields = qdd::config_fields<float>(&count);
+  return static_cast<std::uint16_t>(qdd::find_config_field<float>(name) - fields);
+}
+
+}  // namespace
+
+// docs/protocol.md, "Replies": which refusals are an Ack with a status and which an Error, and
+// which frames move ack_seq.
+TEST_F(FirmwareTest, DispatchAnswersAsTheProtocolDocumentSays) {
+  handshake();
+  auto only = [&](p::MsgType type, std::uint16_t seq) {
+    const auto frames = replies();
+    EXPECT_EQ(frames.size(), 1u);
+    p::AckMsg a;
+    if (frames.size() == 1) {
+      EXPECT_EQ(frames[0].type, type);
+      EXPECT_EQ(frames[0].seq, seq);
+      p::unpack(frames[0], &a);
+    }
+    return a;
+  };
+  // Wrong payload length, unknown type, a device->host type: Error bad_frame.
+  send(wire_raw(p::MsgType::kJointImpedance, 10, std::vector<std::uint8_t>(23, 0)));
+  EXPECT_EQ(only(p::MsgType::kError, 10).status, static_cast<std::uint8_t>(Status::kBadFrame));
+  send(wire_raw(static_cast<p::MsgType>(0x7F), 11, {}));
+  EXPECT_EQ(only(p::MsgType::kError, 11).status, static_cast<std::uint8_t>(Status::kBadFrame));
+  send(wire_raw(p::MsgType::kAck, 12, {0, 0, 0}));
+  EXPECT_EQ(only(p::MsgType::kError, 12).status, static_cast<std::uint8_t>(Status::kBadFrame));
+  // Ping: Pong echoes up to 16 bytes; 17 is an Error.
+  const std::vector<std::uint8_t> echo = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+  send(wire_raw(p::MsgType::kPing, 13, echo));
+  {
+    const auto frames = replies();
+    ASSERT_EQ(frames.size(), 1u);
+    EXPECT_EQ(frames[0].type, p::MsgType::kPong);
+    EXPECT_EQ(std::vector<std::uint8_t>(frames[0].payload, frames[0].payload + frames[0].length),
+              echo);
+  }
+  std::vector<std::uint8_t> long_ping(17, 7);
+  send(wire_raw(p::MsgType::kPing, 14, long_ping));
+  EXPECT_EQ(only(p::MsgType::kError, 14).status, static_cast<std::uint8_t>(Status::kBadFrame));
+  // A command's refusal is an Ack with the status; ack_seq does not move.
+  p::Telemetry t;
+  p::CartesianImpedanceMsg far;
+  far.x_d[0] = 5.0f;  // 5 m: beyond l1 + l2
+  far.stiffness[0] = far.stiffness[1] = 100.0f;
+  send(wire(p::MsgType::kCartesianImpedance, 15, far));
+  EXPECT_EQ(only(p::MsgType::kAck, 15).status, static_cast<std::uint8_t>(Status::kUnreachable));
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.ack_seq, 0);
+  // GetParam / SetParam refusals are Errors with the register's low byte as detail.
+  std::size_t count = 0;
+  qdd::config_fields<float>(&count);
+  send(param_wire(false, 16, static_cast<std::uint16_t>(0x0100 + count), 0.0f));
+  p::AckMsg e = only(p::MsgType::kError, 16);
+  EXPECT_EQ(e.status, static_cast<std::uint8_t>(Status::kUnknownField));
+  EXPECT_EQ(e.detail, static_cast<std::uint8_t>(count & 0xFF));
+  const std::uint16_t damping = register_of("control.safe_damping");
+  send(param_wire(true, 17, damping, -1.0f));
+  e = only(p::MsgType::kError, 17);
+  EXPECT_EQ(e.status, static_cast<std::uint8_t>(Status::kNegative));
+  EXPECT_EQ(e.detail, damping & 0xFF);
+  // GetParam answers without moving ack_seq; an applied SetParam moves it.
+  send(param_wire(false, 18, damping, 0.0f));
+  EXPECT_EQ(replies().at(0).type, p::MsgType::kParamValue);
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.ack_seq, 0);
+  send(param_wire(true, 19, damping, 0.04f));
+  EXPECT_EQ(replies().at(0).type, p::MsgType::kParamValue);
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.ack_seq, 19);
+  // An applied command moves it; Hello and ClearFaults leave the mode as it was.
+  send(wire(p::MsgType::kJointImpedance, 20, joint_cmd()));
+  EXPECT_EQ(only(p::MsgType::kAck, 20).status, 0);
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.ack_seq, 20);
+  p::Hello h;
+  h.session_id = 5;
+  send(wire(p::MsgType::kHello, 21, h));
+  EXPECT_EQ(replies().at(0).type, p::MsgType::kHelloReply);
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kJoint);
+  EXPECT_EQ(app.session_id(), 5u);
+  send(wire_empty(p::MsgType::kClearFaults, 22));
+  EXPECT_EQ(only(p::MsgType::kAck, 22).status, 0);
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kJoint);
+}
+
+// SetParam control.impedance_rate 500 Hz: foc_period() doubles, telemetry (asked at 1 kHz:
+// divider round(500 / 1000) -> 1) comes every 2 ms of device time, and q_dot is right for an
+// encoder turning at a constant 3 rad/s when the caller ticks at the new foc_period().
+TEST_F(FirmwareTest, ImpedanceRateChangeRepacesTicksTelemetryAndVelocity) {
+  handshake();
+  p::SetTelemetryMsg tel;
+  tel.rate_hz = 1000.0f;
+  send(wire(p::MsgType::kSetTelemetry, 2, tel));
+  EXPECT_EQ(last_ack().status, 0);
+  send(param_wire(true, 3, register_of("control.impedance_rate"), 500.0f));
+  ASSERT_EQ(replies().at(0).type, p::MsgType::kParamValue);
+  EXPECT_FLOAT_EQ(app.foc_period(), 1.0f / 2500.0f);
+  EXPECT_EQ(app.telemetry_divider(), 1u);
+  const double omega = 3.0;  // rad/s on both motors
+  double t = 0, q0[2] = {0, 0};
+  std::uint32_t raw0[2] = {hal.raw[0], hal.raw[1]};
+  for (int m = 0; m < 2; ++m) q0[m] = raw0[m] / 16384.0 * 2 * qdd::kPi<double>;
+  while (t < 0.2) {
+    const float dt = app.foc_period();
+    t += dt;
+    hal.now_us = static_cast<std::uint32_t>(std::lround(t * 1e6));
+    for (int m = 0; m < 2; ++m)
+      hal.raw[m] = static_cast<std::uint32_t>(
+                       std::lround((q0[m] + omega * t) / (2 * qdd::kPi<double>) * 16384.0)) %
+                   16384u;
+    app.foc_tick();
+    app.poll();
+  }
+  std::vector<std::uint32_t> times;
+  p::Telemetry last;
+  for (const p::Frame& f : replies())
+    if (f.type == p::MsgType::kTelemetry && p::unpack(f, &last)) times.push_back(last.time_us);
+  ASSERT_GT(times.size(), 90u);
+  for (std::size_t i = 1; i < times.size(); ++i) EXPECT_NEAR(times[i] - times[i - 1], 2000.0, 1.0);
+  // One count (0.38 mrad) per 2 ms is 0.19 rad/s of quantisation, filtered.
+  EXPECT_NEAR(last.q_dot[0], omega, 0.1);
+  EXPECT_NEAR(last.q_dot[1], omega, 0.1);
+}
+
+// A path of 20 segments through the 8-slot ring over the protocol: the host appends while
+// Telemetry.trajectory_free shows room; a full ring refuses with buffer_too_small (an Ack).
+TEST_F(FirmwareTest, TrajectoryStreamsThroughTheProtocol) {
+  handshake();
+  p::SetTelemetryMsg tel;
+  tel.rate_hz = 1000.0f;
+  send(wire(p::MsgType::kSetTelemetry, 2, tel));
+  replies();
+  run(0.002);
+  const qdd::Vec2<float> x0 = app.report().x;
+  auto segment = [&](int i) {
+    p::TrajSegmentMsg s;
+    s.kind = static_cast<std::uint8_t>(p::SegmentKind::kHold);
+    s.duration = 0.01f;
+    s.point[0] = x0[0] + 1e-3f * static_cast<float>(i);
+    s.point[1] = x0[1];
+    return s;
+  };
+  std::uint16_t seq = 10;
+  int next = 0;
+  for (; next < 8; ++next) {
+    send(wire(p::MsgType::kTrajAppend, seq++, segment(next)));
+    EXPECT_EQ(last_ack().status, 0);
+  }
+  send(wire(p::MsgType::kTrajAppend, seq++, segment(next)));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kBufferTooSmall));
+  p::TrajStartMsg start;
+  start.stiffness[0] = start.stiffness[1] = 100.0f;
+  start.force_limit[0] = start.force_limit[1] = INFINITY;
+  send(wire(p::MsgType::kTrajStart, seq++, start));
+  EXPECT_EQ(last_ack().status, 0);
+  std::vector<float> targets;
+  for (int tick = 0; tick < 300; ++tick) {
+    run(0.001);
+    p::Telemetry t;
+    for (const p::Frame& f : replies())
+      if (f.type == p::MsgType::kTelemetry) p::unpack(f, &t);
+    targets.push_back(app.controller().cartesian_command().x_d[0]);
+    for (int room = t.trajectory_free; room > 0 && next < 20; --room, ++next) {
+      send(wire(p::MsgType::kTrajAppend, seq++, segment(next)));
+      EXPECT_EQ(last_ack().status, 0);
+    }
+  }
+  EXPECT_EQ(next, 20);
+  EXPECT_FALSE(app.trajectory().running());
+  // Every segment's point was the target for its 10 ms, in order.
+  for (int i = 0; i < 20; ++i) {
+    const float want = x0[0] + 1e-3f * static_cast<float>(i);
+    const auto hits = std::count_if(targets.begin(), targets.end(),
+                                    [&](float v) { return std::fabs(v - want) < 1e-6f; });
+    EXPECT_GE(hits, 9) << "segment " << i;
+  }
 }

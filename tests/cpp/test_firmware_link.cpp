@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <cstdlib>
 #include <mutex>
@@ -109,7 +110,8 @@ TEST(FirmwareLink, HandshakeCommandsAndTelemetryOverAPty) {
   std::string error;
   qdd::serial::LinkOptions opt;
   opt.telemetry_rate = 500;
-  ASSERT_EQ(link.open(dev.path(), opt, &error), LinkStatus::kOk) << error;
+  ASSERT_EQ(link.open(dev.path(), opt, qdd::HandConfig<float>{}, &error), LinkStatus::kOk)
+      << error;
   EXPECT_EQ(link.device().protocol_version, p::kProtocolVersion);
   EXPECT_EQ(link.device().finger_id, 0);
 
@@ -118,13 +120,20 @@ TEST(FirmwareLink, HandshakeCommandsAndTelemetryOverAPty) {
   m.theta_d[1] = -0.2f;
   m.stiffness[0] = m.stiffness[1] = 0.5f;
   Status st = Status::kOk;
-  const std::uint16_t seq = link.next_seq();
-  ASSERT_EQ(link.request_msg(p::MsgType::kJointImpedance, m, nullptr, &st, &error),
+  std::uint16_t seq = 0;
+  ASSERT_EQ(link.request_msg(p::MsgType::kJointImpedance, m, nullptr, &st, &error, &seq),
             LinkStatus::kOk)
       << error;
-  qdd::serial::TelemetrySample s;
+  qdd::serial::FingerSample s;
   ASSERT_EQ(link.wait_ack_seq(seq, 0.5, &s), LinkStatus::kOk);
-  EXPECT_EQ(s.t.mode, static_cast<int>(qdd::ControlMode::kJoint));
+  EXPECT_EQ(s.report.mode, qdd::ControlMode::kJoint);
+  // The report is rebuilt with the core's maps: theta = G q, x = fk(theta).
+  qdd::Transmission<float> tr;
+  const qdd::HandConfig<float> cfg{};
+  ASSERT_EQ(qdd::Transmission<float>::create(cfg.transmission.n1, cfg.transmission.n2, &tr),
+            Status::kOk);
+  EXPECT_NEAR((tr.joint_angles(s.report.q) - s.report.theta).norm(), 0.0f, 1e-6f);
+  EXPECT_TRUE(std::isnan(s.report.iq_ref[0]));  // not carried by telemetry
   EXPECT_EQ(dev.mode(), qdd::ControlMode::kJoint);
 
   // A refused command comes back as kRefused with the device's status.
@@ -147,13 +156,15 @@ TEST(FirmwareLink, VanishedDeviceFailsFastAndCleanly) {
   PtyDevice dev;
   FingerLink link;
   std::string error;
-  ASSERT_EQ(link.open(dev.path(), qdd::serial::LinkOptions{}, &error), LinkStatus::kOk) << error;
+  ASSERT_EQ(link.open(dev.path(), qdd::serial::LinkOptions{}, qdd::HandConfig<float>{}, &error),
+            LinkStatus::kOk)
+      << error;
   dev.vanish();
   const auto t0 = std::chrono::steady_clock::now();
   Status st = Status::kOk;
   LinkStatus s = LinkStatus::kOk;
   for (int i = 0; i < 50 && s == LinkStatus::kOk; ++i) {
-    s = link.request(p::MsgType::kPing, nullptr, 0, nullptr, &st, &error, 0.2);
+    s = link.request(p::MsgType::kPing, nullptr, 0, nullptr, &st, &error, nullptr, 0.2);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   EXPECT_TRUE(s == LinkStatus::kDisconnected || s == LinkStatus::kTimeout)
@@ -168,7 +179,50 @@ TEST(FirmwareLink, VanishedDeviceFailsFastAndCleanly) {
 TEST(FirmwareLink, MissingPortIsAnOpenError) {
   FingerLink link;
   std::string error;
-  EXPECT_EQ(link.open("/dev/does-not-exist", qdd::serial::LinkOptions{}, &error),
+  EXPECT_EQ(link.open("/dev/does-not-exist", qdd::serial::LinkOptions{},
+                      qdd::HandConfig<float>{}, &error),
             LinkStatus::kOpenFailed);
   EXPECT_NE(error.find("cannot open"), std::string::npos);
+}
+
+TEST(FirmwareLink, FeederStreamsAPathLongerThanTheRing) {
+  PtyDevice dev;
+  FingerLink link;
+  std::string error;
+  ASSERT_EQ(link.open(dev.path(), qdd::serial::LinkOptions{}, qdd::HandConfig<float>{}, &error),
+            LinkStatus::kOk)
+      << error;
+  qdd::serial::FingerSample s;
+  ASSERT_EQ(link.wait_device_time(0.01, 1.0), LinkStatus::kOk);
+  ASSERT_TRUE(link.latest(&s));
+  // 20 holds of 10 ms around the (motionless) fingertip: 2.5 rings' worth.
+  std::vector<p::TrajSegmentMsg> path(20);
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    path[i].kind = static_cast<std::uint8_t>(p::SegmentKind::kHold);
+    path[i].duration = 0.01f;
+    path[i].point[0] = s.report.x[0] + 1e-4f * static_cast<float>(i);
+    path[i].point[1] = s.report.x[1];
+  }
+  p::TrajStartMsg start;
+  start.stiffness[0] = start.stiffness[1] = 50.0f;
+  start.force_limit[0] = start.force_limit[1] = INFINITY;
+  Status st = Status::kOk;
+  int failed = 0;
+  ASSERT_EQ(link.follow(path, start, &st, &error, &failed), LinkStatus::kOk) << error;
+  EXPECT_EQ(link.feed_queued(), 12u);  // the ring took 8 before the start
+  const double t0 = s.device_time;
+  ASSERT_EQ(link.wait_device_time(t0 + 0.35, 2.0), LinkStatus::kOk);
+  ASSERT_TRUE(link.latest(&s));
+  const auto stats = link.stats();
+  EXPECT_EQ(stats.feed_sent, 12u);
+  EXPECT_EQ(stats.feed_refused, 0u);
+  EXPECT_EQ(stats.feed_underruns, 0u);
+  EXPECT_EQ(link.feed_queued(), 0u);
+  EXPECT_EQ(s.report.flags & qdd::kReportTrajectory, 0);  // played to its end
+  EXPECT_NEAR(s.report.x_desired[0], path.back().point[0], 1e-6f);
+  // A looping path must fit the ring: refused before anything is appended.
+  start.loop = 1;
+  EXPECT_EQ(link.follow(path, start, &st, &error, &failed), LinkStatus::kRefused);
+  EXPECT_EQ(st, Status::kBufferTooSmall);
+  link.close();
 }
