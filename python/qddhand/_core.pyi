@@ -564,7 +564,7 @@ class HandSim:
 
 #: Protocol version spoken by this build (checked in the handshake).
 PROTOCOL_VERSION: int
-#: Bytes on the wire per message type, e.g. {"telemetry": 71, ...}.
+#: Bytes on the wire per message type, e.g. {"telemetry": 69, ...}.
 PROTOCOL_WIRE_SIZES: Dict[str, int]
 
 def protocol_encode(type: int, seq: int, payload: bytes) -> bytes:
@@ -582,15 +582,18 @@ class LinkTimeoutError(LinkError, TimeoutError):
 class DisconnectedError(LinkError):
     """The device went away (port closed or vanished)."""
 
-class DeviceRefusedError(LinkError, ValueError):
-    """The device refused a command (validation, mode or latched fault)."""
+class DeviceRefusedError(LinkError, CommandRefusedError):
+    """The device refused a command (validation, mode or latched fault); the message names
+    the command, the register for parameters, and the remedy."""
 
 class VersionMismatchError(LinkError):
     """The device speaks another protocol version."""
 
 class SerialFinger:
     """One finger over its serial port (real or virtual): handshake, commands acknowledged by
-    the MCU, telemetry in a reader thread, heartbeat for the MCU watchdog."""
+    the MCU, telemetry decoded into the finger's report in a reader thread, heartbeat for the
+    MCU watchdog, the trajectory feeder (docs/protocol.md). A refusal raises
+    DeviceRefusedError naming the command (and the register) and the remedy."""
 
     def __init__(
         self,
@@ -598,14 +601,17 @@ class SerialFinger:
         baud: float = 921600.0,
         timeout: float = 0.5,
         heartbeat: float = 0.05,
-        telemetry_rate: float = 1000.0,
+        telemetry_rate: Optional[float] = None,
         session_id: int = 0,
         retries: int = 1,
+        config: Optional[HandConfigBase] = None,
     ) -> None:
-        """baud (bit/s), timeout (s), heartbeat period (s), telemetry_rate (Hz); retries:
-        re-sends of an idempotent command whose answer timed out (0..10)."""
+        """baud (bit/s), timeout (s), heartbeat period (s), telemetry_rate (Hz; None: every
+        impedance tick, following control.impedance_rate); retries: re-sends of an idempotent
+        command whose answer timed out (0..10); config: the hand description telemetry is
+        rebuilt with (default: the thesis hand)."""
     def close(self) -> None:
-        """Closes the port."""
+        """Sends idle (best effort) and closes the port."""
     @property
     def connected(self) -> bool:
         """True while the link is up."""
@@ -615,21 +621,27 @@ class SerialFinger:
     @property
     def device(self) -> Dict[str, Any]:
         """What the device reported in the handshake."""
+    @property
+    def config(self) -> HandConfigBase:
+        """The description in use here (follows every applied set_param)."""
+    def set_config(self, config: HandConfigBase) -> None:
+        """The hand description telemetry is rebuilt with."""
     def ping(self) -> float:
         """Round trip of a ping (s)."""
     def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> int:
         """Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq."""
     def cartesian_impedance(
-        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains]
+        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains,
+        force_limit: Optional[_Gains] = None,
     ) -> int:
-        """Cartesian impedance (m, N/m, N s/m, N); returns the command's seq."""
+        """Cartesian impedance (m, N/m, N s/m, N; None = no limit); returns the command's seq."""
     def arm_trigger(
         self,
         displacement: float,
         x_d: ArrayLike,
         stiffness: _Gains,
         damping: _Gains,
-        force_limit: Optional[_Gains],
+        force_limit: Optional[_Gains] = None,
     ) -> int:
         """Smack-and-snatch trigger: past displacement (m), this Cartesian command; seq."""
     def disarm_trigger(self) -> int:
@@ -637,47 +649,48 @@ class SerialFinger:
     def idle(self) -> int:
         """Zero current; seq."""
     def clear_faults(self) -> int:
-        """Clears latched faults; seq."""
+        """Clears latched faults (the mode stays); seq."""
     def set_telemetry(self, rate_hz: float) -> int:
-        """Telemetry rate (Hz, 0 = off); seq."""
+        """Telemetry rate (Hz, 0 = off; the device runs every round(impedance_rate / hz) ticks); seq."""
     def set_heartbeat(self, on: bool) -> None:
         """Turns the watchdog heartbeat on or off (off: fault-injection tests)."""
-    def set_kinematics(self, n1: float, n2: float, l1: float, l2: float) -> None:
-        """Transmission ratios and link lengths (m) used to interpret telemetry."""
-    def get_param(self, reg: int) -> float:
-        """Reads register reg (index into HandConfig.fields()), in its SI unit."""
-    def set_param(self, reg: int, value: float) -> float:
-        """Writes register reg (idle mode only); returns the value the device holds."""
-    def trajectory_append(
-        self,
-        kind: str,
-        duration: float,
-        point: ArrayLike,
-        radius: float = 0.0,
-        angle0: float = 0.0,
-        angle1: float = 0.0,
-    ) -> int:
-        """Appends a segment (duration s, point m, radius m, angles rad) to the MCU's ring; seq."""
-    def trajectory_clear(self) -> int:
-        """Empties the MCU's trajectory ring; seq."""
-    def trajectory_start(
-        self, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains], loop: bool = False
-    ) -> int:
-        """Plays the ring under Cartesian impedance (N/m, N s/m, N); seq."""
-    def state(self) -> Optional[Dict[str, Any]]:
-        """Latest telemetry as a dict (SI units), None before the first frame."""
-    def wait_ack(self, seq: int, timeout: float) -> Dict[str, Any]:
-        """Waits (timeout s) for telemetry whose ack_seq reached seq; returns that telemetry."""
+    def get_param(self, name: Union[str, int]) -> float:
+        """Reads a parameter by dotted name or register id (index into HandConfig.fields())."""
+    def set_param(self, name: Union[str, int], value: float) -> float:
+        """Writes a parameter (idle mode only); returns the value the device holds."""
+    def follow(
+        self, path: ArrayLike, stiffness: _Gains, damping: _Gains,
+        force_limit: Optional[_Gains] = None, loop: bool = False,
+    ) -> None:
+        """Plays an (N, 7) path (qddhand.paths) on the MCU's ring, streaming what does not fit."""
+    def stop_trajectory(self) -> int:
+        """Stops and empties the ring; seq."""
+    @property
+    def feed_queued(self) -> int:
+        """Path segments the feeder has not sent yet."""
+    def state(self) -> Optional[FingerState]:
+        """The state from the latest telemetry (backend 'serial', t = device time), or None."""
+    def telemetry(self) -> Optional[Dict[str, Any]]:
+        """Raw fields of the latest frame: t, host_time, seq, ack_seq, rx_ok, rx_bad, mode,
+        flags, faults, trajectory_free."""
+    def wait_ack(self, seq: int, timeout: float) -> FingerState:
+        """Waits (timeout s) for telemetry whose ack_seq reached seq; returns that state."""
     def wait_device_time(self, t: float, timeout: float) -> None:
         """Waits (timeout s) until the device clock passes t (s)."""
     def start_recording(self) -> None:
-        """Starts recording telemetry."""
+        """Starts recording telemetry (the serial backend's columns)."""
     def stop_recording(self) -> Dict[str, _FloatArray]:
-        """Stops recording; dict of numpy arrays, one row per telemetry frame."""
+        """Stops recording; {'t': device time, column: values}, one row per telemetry frame."""
     def stats(self) -> Dict[str, Any]:
-        """Link counters."""
+        """Link counters (bytes, frames, lost telemetry, re-sends, feeder)."""
     def send_raw(self, data: bytes) -> None:
         """Writes raw bytes (fault-injection tests)."""
+
+def serial_recording(left: SerialFinger, right: SerialFinger) -> Dict[str, _FloatArray]:
+    """Stops both fingers' recordings; {'t', '<side>.t', '<side>.<column>'}."""
+
+#: Telemetry flag bits by state column name: {"bit": mask, "what": sentence}.
+REPORT_FLAGS: Dict[str, Dict[str, Any]]
 
 class VirtualHand:
     """Both fingers' firmware running here on the simulated plant, one pseudo-terminal per
