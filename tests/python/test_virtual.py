@@ -388,3 +388,28 @@ def test_impedance_rate_change_paces_telemetry_and_velocity(vh):
     assert np.abs(q_dot).max() > 1.0  # it moved (rad/s at the motors)
     # float32 q (~5 rad): 5e-7 rad / 2 ms = 2.4e-4 rad/s per difference
     np.testing.assert_allclose(q_dot, model, atol=2e-3)
+
+
+def test_refusals_name_the_command_and_are_command_refused_errors(vh):
+    """A device refusal is a DeviceRefusedError, which is the contract's CommandRefusedError:
+    the 5 m target is unreachable (|x_d| > l1 + l2), a looping path must fit the 8-slot ring,
+    and a latched fault names itself and the remedy."""
+    with vh.connect() as hand:
+        assert issubclass(DeviceRefusedError, qh.hand.CommandRefusedError)
+        with pytest.raises(qh.hand.CommandRefusedError,
+                           match=r"^cartesian_impedance: refused: unreachable"):
+            hand.left.cartesian_impedance([5.0, 0.0], 100.0, 1.0)
+        assert hand.left.state.mode == 0  # nothing applied
+        ring = paths.polyline(np.c_[np.zeros(9), np.linspace(0.06, 0.07, 9)], 0.05)
+        with pytest.raises(DeviceRefusedError, match=r"^follow: a looping path must fit the ring: 9 segments.*buffer_too_small"):
+            hand.left.follow(ring, 100.0, 1.0, loop=True)
+        hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
+        hand.set_heartbeat(False)
+        hand.run(hand.config.control.watchdog_timeout + 0.05)
+        assert "watchdog" in hand.left.faults
+        with pytest.raises(DeviceRefusedError, match=r"refused: fault .*watchdog.*clear_faults"):
+            hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
+        hand.set_heartbeat(True)
+        hand.left.clear_faults()
+        hand.run(0.01)
+        assert hand.left.faults == [] and hand.left.state.safe_state == 1.0  # mode unchanged
