@@ -471,6 +471,18 @@ void bind_serial(py::module_& m) {
         return view_of(out);
       }, py::arg("seq"), py::arg("timeout"),
          "Waits for telemetry whose ack_seq reached seq; returns that state.")
+      .def("wait_applied", [](SerialFinger& f, double timeout) {
+        LinkStatus s;
+        {
+          py::gil_scoped_release release;
+          s = f.link_.wait_applied(timeout, nullptr);
+        }
+        if (s != LinkStatus::kOk)
+          f.fail(s, Status::kOk, "waiting for telemetry showing the last command",
+                 serial::link_status_name(s));
+      }, py::arg("timeout"),
+         "Waits until telemetry reflects every command this client had applied (causality for "
+         "step()).")
       .def("start_recording", [](SerialFinger& f) { f.link_.start_recording(); })
       .def("stop_recording", [](SerialFinger& f) {
         f.last_recording_ = f.link_.stop_recording();

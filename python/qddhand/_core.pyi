@@ -677,6 +677,8 @@ class SerialFinger:
         """Waits (timeout s) for telemetry whose ack_seq reached seq; returns that state."""
     def wait_device_time(self, t: float, timeout: float) -> None:
         """Waits (timeout s) until the device clock passes t (s)."""
+    def wait_applied(self, timeout: float) -> None:
+        """Waits (timeout s) until telemetry reflects every command this client had applied."""
     def start_recording(self) -> None:
         """Starts recording telemetry (the serial backend's columns)."""
     def stop_recording(self) -> Dict[str, _FloatArray]:

@@ -170,10 +170,14 @@ class SerialBackend:
 
     # -- time, state, recording ---------------------------------------------------------
     def step(self, periods: int) -> None:
-        """Waits (real time, device clock of the left finger) for ``periods`` periods."""
+        """Waits (real time, device clock of the left finger) for ``periods`` periods, and at
+        least until both fingers' telemetry shows every command sent before the call (so the
+        state after a step reflects them, as on a simulator: about 1 ms after an Ack)."""
         n = int(periods)
         if n < 0:
             raise ValueError(f"periods: must be >= 0, got {periods!r}")
+        for f in self._fingers:
+            f.wait_applied(self._timeout)
         now = self.time()
         base = now if self._target is None or self._target < now - 0.1 else self._target
         self._target = base + n * self.period

@@ -118,6 +118,7 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
     have_latest_ = false;
     recorder_ = record::FingerRecorder(record::kSerial);
     stats_ = LinkStats{};
+    applied_any_ = false;
     time_wraps_ = 0;
     last_time_us_ = 0;
     feed_queue_.clear();
@@ -422,6 +423,12 @@ LinkStatus FingerLink::request_once(p::MsgType type, const std::uint8_t* payload
       return LinkStatus::kRefused;
     }
   }
+  if (got.type == p::MsgType::kAck ||
+      (got.type == p::MsgType::kParamValue && type == p::MsgType::kSetParam)) {
+    std::lock_guard<std::mutex> relock(mutex_);  // it moved the device's ack_seq
+    last_applied_ = f.seq;
+    applied_any_ = true;
+  }
   return LinkStatus::kOk;
 }
 
@@ -558,6 +565,19 @@ LinkStatus FingerLink::wait_ack_seq(std::uint16_t seq, double timeout, FingerSam
   }
   if (out) *out = latest_;
   return LinkStatus::kOk;
+}
+
+LinkStatus FingerLink::wait_applied(double timeout, FingerSample* out) {
+  std::uint16_t seq = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!applied_any_) {
+      if (out && have_latest_) *out = latest_;
+      return LinkStatus::kOk;
+    }
+    seq = last_applied_;
+  }
+  return wait_ack_seq(seq, timeout, out);
 }
 
 void FingerLink::start_recording() {

@@ -160,6 +160,10 @@ class FingerLink {
   LinkStatus wait_device_time(double device_time, double timeout);
   //! Waits for telemetry whose ack_seq reached seq (the command is in effect).
   LinkStatus wait_ack_seq(std::uint16_t seq, double timeout, FingerSample* out);
+  //! Waits for telemetry showing the last command this client had applied (its Ack ok, or
+  //! an applied SetParam): after it, latest() reflects every command sent before the call.
+  //! kOk at once when none was applied yet.
+  LinkStatus wait_applied(double timeout, FingerSample* out);
   //! Sequence number the next request will use.
   std::uint16_t next_seq() const;
 
@@ -205,6 +209,8 @@ class FingerLink {
   std::uint64_t time_wraps_ = 0;
   std::uint16_t last_tel_seq_ = 0;
   std::uint16_t seq_ = 1;
+  std::uint16_t last_applied_ = 0;  // seq of the last request the device applied
+  bool applied_any_ = false;
   protocol::HelloReply device_{};
   HandConfig<float> config_{};
   Transmission<float> transmission_{};
