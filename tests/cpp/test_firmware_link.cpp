@@ -136,6 +136,14 @@ TEST(FirmwareLink, HandshakeCommandsAndTelemetryOverAPty) {
   EXPECT_TRUE(std::isnan(s.report.iq_ref[0]));  // not carried by telemetry
   EXPECT_EQ(dev.mode(), qdd::ControlMode::kJoint);
 
+  // After wait_applied the latest state reflects every command applied before it.
+  ASSERT_EQ(link.request(p::MsgType::kSetIdle, nullptr, 0, nullptr, &st, &error), LinkStatus::kOk);
+  ASSERT_EQ(link.wait_applied(0.5, &s), LinkStatus::kOk);
+  EXPECT_EQ(s.report.mode, qdd::ControlMode::kIdle);
+  ASSERT_EQ(link.request_msg(p::MsgType::kJointImpedance, m, nullptr, &st, &error),
+            LinkStatus::kOk);
+  ASSERT_EQ(link.wait_applied(0.5, &s), LinkStatus::kOk);
+  EXPECT_EQ(s.report.mode, qdd::ControlMode::kJoint);
   // A refused command comes back as kRefused with the device's status.
   m.damping[0] = -1.0f;
   EXPECT_EQ(link.request_msg(p::MsgType::kJointImpedance, m, nullptr, &st, &error),
@@ -225,4 +233,16 @@ TEST(FirmwareLink, FeederStreamsAPathLongerThanTheRing) {
   EXPECT_EQ(link.follow(path, start, &st, &error, &failed), LinkStatus::kRefused);
   EXPECT_EQ(st, Status::kBufferTooSmall);
   link.close();
+}
+
+TEST(FirmwareLink, OnlyIdempotentCommandsAreResent) {
+  using qdd::serial::idempotent;
+  for (p::MsgType t : {p::MsgType::kHello, p::MsgType::kPing, p::MsgType::kSetIdle,
+                       p::MsgType::kJointImpedance, p::MsgType::kCartesianImpedance,
+                       p::MsgType::kDisarmTrigger, p::MsgType::kClearFaults,
+                       p::MsgType::kSetTelemetry, p::MsgType::kGetParam, p::MsgType::kSetParam,
+                       p::MsgType::kTrajClear})
+    EXPECT_TRUE(idempotent(t)) << static_cast<int>(t);
+  for (p::MsgType t : {p::MsgType::kArmTrigger, p::MsgType::kTrajAppend, p::MsgType::kTrajStart})
+    EXPECT_FALSE(idempotent(t)) << static_cast<int>(t);
 }
