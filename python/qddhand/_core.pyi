@@ -559,6 +559,148 @@ class HandSim:
         """kt (N m/A)."""
 
 # --------------------------------------------------------------------------------------------
+# The state and recording schema (bind_record.cpp; docs/state.md)
+# --------------------------------------------------------------------------------------------
+
+#: The column table: one dict per column (name, width, unit, frame, source, backends, meaning).
+SCHEMA: Tuple[Dict[str, Any], ...]
+#: Fault bits by name: {"bit": mask, "what": sentence} (qdd/report.hpp kFaultNames).
+FAULTS: Dict[str, Dict[str, Any]]
+#: Rad beyond a joint limit that trips the joint_limit fault.
+JOINT_LIMIT_MARGIN: float
+
+def fault_names(faults: int) -> List[str]:
+    """Names of the fault bits set in a faults byte, e.g. ['watchdog']."""
+
+class CommandRefusedError(ValueError):
+    """The firmware application refused a command; the message names it and the remedy."""
+
+class FingerState:
+    """One finger's state after the latest impedance tick, the same on every backend (SI
+    units, finger frame; docs/state.md). A column the backend does not produce raises
+    AttributeError."""
+
+    @property
+    def t(self) -> float:
+        """Hand time (s); device time over serial."""
+    @property
+    def backend(self) -> str:
+        """'internal', 'mujoco' or 'serial'."""
+    @property
+    def fault_names(self) -> List[str]:
+        """Names of the latched faults; [] when none."""
+    def to_dict(self) -> Dict[str, Any]:
+        """Every column this backend produces, and 't'."""
+    @property
+    def mode(self) -> float:
+        """control mode: 0 idle, 1 joint, 2 Cartesian; backends: internal, mujoco, serial."""
+    @property
+    def faults(self) -> float:
+        """latched fault bits (names: qddhand.fault_names); 0 when none; backends: internal, mujoco, serial."""
+    @property
+    def special_case_active(self) -> float:
+        """1 while the tau* rule replaces the joint-2 torque; backends: internal, mujoco, serial."""
+    @property
+    def force_limited(self) -> float:
+        """1 when the Cartesian force limit clamped this tick; backends: internal, mujoco, serial."""
+    @property
+    def current_limited(self) -> float:
+        """1 when a motor current reference hit motor.max_current; backends: internal, mujoco, serial."""
+    @property
+    def trigger_armed(self) -> float:
+        """1 while a stiffness trigger waits; backends: internal, mujoco, serial."""
+    @property
+    def trigger_fired(self) -> float:
+        """1 once the armed trigger has fired; backends: internal, mujoco, serial."""
+    @property
+    def trajectory_running(self) -> float:
+        """1 while the firmware's trajectory ring plays; backends: internal, mujoco, serial."""
+    @property
+    def safe_state(self) -> float:
+        """1 in the damping-only safe state after a watchdog or joint-limit trip; backends: internal, mujoco, serial."""
+    @property
+    def q(self) -> _FloatArray:
+        """motor angles from the encoders (multi-turn) (rad); backends: internal, mujoco, serial."""
+    @property
+    def q_dot(self) -> _FloatArray:
+        """motor velocities, filtered encoder differences over one impedance period (rad/s); backends: internal, mujoco, serial."""
+    @property
+    def theta(self) -> _FloatArray:
+        """joint angles, G q (rad); backends: internal, mujoco, serial."""
+    @property
+    def theta_dot(self) -> _FloatArray:
+        """joint velocities, G q_dot (rad/s); backends: internal, mujoco, serial."""
+    @property
+    def x(self) -> _FloatArray:
+        """fingertip position, fk(theta) (m); backends: internal, mujoco, serial."""
+    @property
+    def x_dot(self) -> _FloatArray:
+        """fingertip velocity, J(theta) theta_dot (m/s); backends: internal, mujoco, serial."""
+    @property
+    def i_q(self) -> _FloatArray:
+        """measured quadrature currents (A); backends: internal, mujoco, serial."""
+    @property
+    def i_d(self) -> _FloatArray:
+        """measured direct currents (A); backends: internal, mujoco, serial."""
+    @property
+    def tau_joint(self) -> _FloatArray:
+        """joint torques the motor references stand for, after the current limit (N m); backends: internal, mujoco, serial."""
+    @property
+    def tau_motor(self) -> _FloatArray:
+        """motor torque references after the current limit (N m); backends: internal, mujoco, serial."""
+    @property
+    def temperature(self) -> _FloatArray:
+        """winding temperature estimates of the thermal model (degC); backends: internal, mujoco, serial."""
+    @property
+    def force(self) -> _FloatArray:
+        """fingertip force the applied joint torques stand for, J^-T tau_joint (proprioception); NaN at a singular pose (N); backends: internal, mujoco, serial."""
+    @property
+    def force_command(self) -> _FloatArray:
+        """the Cartesian law's force after the force limit; 0 in joint and idle mode (N); backends: internal, mujoco, serial."""
+    @property
+    def x_desired(self) -> _FloatArray:
+        """Cartesian setpoint in effect (trajectory samples included); NaN unless Cartesian (m); backends: internal, mujoco, serial."""
+    @property
+    def theta_desired(self) -> _FloatArray:
+        """joint setpoint in effect; NaN unless joint mode (rad); backends: internal, mujoco, serial."""
+    @property
+    def iq_ref(self) -> _FloatArray:
+        """i_q references (not carried by telemetry) (A); backends: internal, mujoco."""
+    @property
+    def u_q(self) -> _FloatArray:
+        """commanded U_q (not carried by telemetry) (V); backends: internal, mujoco."""
+    @property
+    def u_d(self) -> _FloatArray:
+        """commanded U_d (not carried by telemetry) (V); backends: internal, mujoco."""
+    @property
+    def tau_joint_desired(self) -> _FloatArray:
+        """the impedance law's joint torques before limits (not carried by telemetry) (N m); backends: internal, mujoco."""
+    @property
+    def theta_true(self) -> _FloatArray:
+        """true joint angles (rad); backends: internal, mujoco."""
+    @property
+    def theta_dot_true(self) -> _FloatArray:
+        """true joint velocities (rad/s); backends: internal, mujoco."""
+    @property
+    def x_true(self) -> _FloatArray:
+        """true fingertip position (m); backends: internal, mujoco."""
+    @property
+    def contact_force(self) -> _FloatArray:
+        """contact force on the finger: the surface (internal) or every contact of the finger's links (MuJoCo), on the finger (N); backends: internal, mujoco."""
+    @property
+    def i_q_true(self) -> _FloatArray:
+        """true quadrature currents (A); backends: internal, mujoco."""
+    @property
+    def i_d_true(self) -> _FloatArray:
+        """true direct currents (A); backends: internal, mujoco."""
+    @property
+    def temperature_true(self) -> _FloatArray:
+        """true winding temperatures (degC); backends: internal, mujoco."""
+    @property
+    def shaft_torque(self) -> _FloatArray:
+        """torque each motor delivers to the transmission (the internal plant's dynamometer) (N m); backends: internal."""
+
+# --------------------------------------------------------------------------------------------
 # Link protocol, serial client and virtual hand (bind_serial.cpp, bind_virtual.cpp)
 # --------------------------------------------------------------------------------------------
 
