@@ -576,6 +576,157 @@ class HandSim:
     def torque_constant(self) -> float:
         """kt (N m/A)."""
 
+# --------------------------------------------------------------------------------------------
+# The state and recording schema (bind_record.cpp; docs/state.md)
+# --------------------------------------------------------------------------------------------
+
+#: The column table: one dict per column (name, width, unit, frame, source, backends, meaning).
+SCHEMA: Tuple[Dict[str, Any], ...]
+#: Fault bits by name: {"bit": mask, "what": sentence} (qdd/report.hpp kFaultNames).
+FAULTS: Dict[str, Dict[str, Any]]
+#: Rad beyond a joint limit that trips the joint_limit fault.
+JOINT_LIMIT_MARGIN: float
+
+def fault_names(faults: int) -> List[str]:
+    """Names of the fault bits set in a faults byte, e.g. ['watchdog']."""
+
+class CommandRefusedError(ValueError):
+    """The firmware application refused a command; the message names it and the remedy."""
+
+class FingerState:
+    """One finger's state after the latest impedance tick, the same on every backend (SI
+    units, finger frame; docs/state.md). A column the backend does not produce raises
+    AttributeError."""
+
+    @property
+    def t(self) -> float:
+        """Hand time (s); device time over serial."""
+    @property
+    def backend(self) -> str:
+        """'internal', 'mujoco' or 'serial'."""
+    @property
+    def fault_names(self) -> List[str]:
+        """Names of the latched faults; [] when none."""
+    def to_dict(self) -> Dict[str, Any]:
+        """Every column this backend produces, and 't'."""
+    @property
+    def mode(self) -> float:
+        """control mode: 0 idle, 1 joint, 2 Cartesian; backends: internal, mujoco, serial."""
+    @property
+    def faults(self) -> float:
+        """latched fault bits (names: qddhand.fault_names); 0 when none; backends: internal, mujoco, serial."""
+    @property
+    def special_case_active(self) -> float:
+        """1 while the tau* rule replaces the joint-2 torque; backends: internal, mujoco, serial."""
+    @property
+    def force_limited(self) -> float:
+        """1 when the Cartesian force limit clamped this tick; backends: internal, mujoco, serial."""
+    @property
+    def current_limited(self) -> float:
+        """1 when a motor current reference hit motor.max_current; backends: internal, mujoco, serial."""
+    @property
+    def trigger_armed(self) -> float:
+        """1 while a stiffness trigger waits; backends: internal, mujoco, serial."""
+    @property
+    def trigger_fired(self) -> float:
+        """1 once the armed trigger has fired; backends: internal, mujoco, serial."""
+    @property
+    def trajectory_running(self) -> float:
+        """1 while the firmware's trajectory ring plays; backends: internal, mujoco, serial."""
+    @property
+    def safe_state(self) -> float:
+        """1 in the damping-only safe state after a watchdog or joint-limit trip; backends: internal, mujoco, serial."""
+    @property
+    def q(self) -> _FloatArray:
+        """motor angles from the encoders (multi-turn) (rad); backends: internal, mujoco, serial."""
+    @property
+    def q_dot(self) -> _FloatArray:
+        """motor velocities, filtered encoder differences over one impedance period (rad/s); backends: internal, mujoco, serial."""
+    @property
+    def theta(self) -> _FloatArray:
+        """joint angles, G q (rad); backends: internal, mujoco, serial."""
+    @property
+    def theta_dot(self) -> _FloatArray:
+        """joint velocities, G q_dot (rad/s); backends: internal, mujoco, serial."""
+    @property
+    def x(self) -> _FloatArray:
+        """fingertip position, fk(theta) (m); backends: internal, mujoco, serial."""
+    @property
+    def x_dot(self) -> _FloatArray:
+        """fingertip velocity, J(theta) theta_dot (m/s); backends: internal, mujoco, serial."""
+    @property
+    def i_q(self) -> _FloatArray:
+        """measured quadrature currents (A); backends: internal, mujoco, serial."""
+    @property
+    def i_d(self) -> _FloatArray:
+        """measured direct currents (A); backends: internal, mujoco, serial."""
+    @property
+    def tau_joint(self) -> _FloatArray:
+        """joint torques the motor references stand for, after the current limit (N m); backends: internal, mujoco, serial."""
+    @property
+    def tau_motor(self) -> _FloatArray:
+        """motor torque references after the current limit (N m); backends: internal, mujoco, serial."""
+    @property
+    def temperature(self) -> _FloatArray:
+        """winding temperature estimates of the thermal model (degC); backends: internal, mujoco, serial."""
+    @property
+    def force(self) -> _FloatArray:
+        """fingertip force the applied joint torques stand for, J^-T tau_joint (proprioception); NaN at a singular pose (N); backends: internal, mujoco, serial."""
+    @property
+    def force_command(self) -> _FloatArray:
+        """the Cartesian law's force after the force limit; 0 in joint and idle mode (N); backends: internal, mujoco, serial."""
+    @property
+    def x_desired(self) -> _FloatArray:
+        """Cartesian setpoint in effect (trajectory samples included); NaN unless Cartesian (m); backends: internal, mujoco, serial."""
+    @property
+    def theta_desired(self) -> _FloatArray:
+        """joint setpoint in effect; NaN unless joint mode (rad); backends: internal, mujoco, serial."""
+    @property
+    def iq_ref(self) -> _FloatArray:
+        """i_q references (not carried by telemetry) (A); backends: internal, mujoco."""
+    @property
+    def u_q(self) -> _FloatArray:
+        """commanded U_q (not carried by telemetry) (V); backends: internal, mujoco."""
+    @property
+    def u_d(self) -> _FloatArray:
+        """commanded U_d (not carried by telemetry) (V); backends: internal, mujoco."""
+    @property
+    def tau_joint_desired(self) -> _FloatArray:
+        """the impedance law's joint torques before limits (not carried by telemetry) (N m); backends: internal, mujoco."""
+    @property
+    def theta_true(self) -> _FloatArray:
+        """true joint angles (rad); backends: internal, mujoco."""
+    @property
+    def theta_dot_true(self) -> _FloatArray:
+        """true joint velocities (rad/s); backends: internal, mujoco."""
+    @property
+    def x_true(self) -> _FloatArray:
+        """true fingertip position (m); backends: internal, mujoco."""
+    @property
+    def contact_force(self) -> _FloatArray:
+        """contact force on the finger: the surface (internal) or every contact of the finger's links (MuJoCo), on the finger (N); backends: internal, mujoco."""
+    @property
+    def i_q_true(self) -> _FloatArray:
+        """true quadrature currents (A); backends: internal, mujoco."""
+    @property
+    def i_d_true(self) -> _FloatArray:
+        """true direct currents (A); backends: internal, mujoco."""
+    @property
+    def temperature_true(self) -> _FloatArray:
+        """true winding temperatures (degC); backends: internal, mujoco."""
+    @property
+    def shaft_torque(self) -> _FloatArray:
+        """torque each motor delivers to the transmission (the internal plant's dynamometer) (N m); backends: internal."""
+
+# --------------------------------------------------------------------------------------------
+# Link protocol, serial client and virtual hand (bind_serial.cpp, bind_virtual.cpp)
+# --------------------------------------------------------------------------------------------
+
+#: Protocol version spoken by this build (checked in the handshake).
+PROTOCOL_VERSION: int
+#: Bytes on the wire per message type, e.g. {"telemetry": 69, ...}.
+PROTOCOL_WIRE_SIZES: Dict[str, int]
+
 def protocol_encode(type: int, seq: int, payload: bytes) -> bytes:
     """One frame on the wire (COBS + CRC-16 + 0x00 delimiter), for tests and tools."""
 
@@ -591,15 +742,18 @@ class LinkTimeoutError(LinkError, TimeoutError):
 class DisconnectedError(LinkError):
     """The device went away (port closed or vanished)."""
 
-class DeviceRefusedError(LinkError, ValueError):
-    """The device refused a command (validation, mode or latched fault)."""
+class DeviceRefusedError(LinkError, CommandRefusedError):
+    """The device refused a command (validation, mode or latched fault); the message names
+    the command, the register for parameters, and the remedy."""
 
 class VersionMismatchError(LinkError):
     """The device speaks another protocol version."""
 
 class SerialFinger:
     """One finger over its serial port (real or virtual): handshake, commands acknowledged by
-    the MCU, telemetry in a reader thread, heartbeat for the MCU watchdog."""
+    the MCU, telemetry decoded into the finger's report in a reader thread, heartbeat for the
+    MCU watchdog, the trajectory feeder (docs/protocol.md). A refusal raises
+    DeviceRefusedError naming the command (and the register) and the remedy."""
 
     def __init__(
         self,
@@ -607,14 +761,17 @@ class SerialFinger:
         baud: float = 921600.0,
         timeout: float = 0.5,
         heartbeat: float = 0.05,
-        telemetry_rate: float = 1000.0,
+        telemetry_rate: Optional[float] = None,
         session_id: int = 0,
         retries: int = 1,
+        config: Optional[HandConfigBase] = None,
     ) -> None:
-        """baud (bit/s), timeout (s), heartbeat period (s), telemetry_rate (Hz); retries:
-        re-sends of an idempotent command whose answer timed out (0..10)."""
+        """baud (bit/s), timeout (s), heartbeat period (s), telemetry_rate (Hz; None: every
+        impedance tick, following control.impedance_rate); retries: re-sends of an idempotent
+        command whose answer timed out (0..10); config: the hand description telemetry is
+        rebuilt with (default: the thesis hand)."""
     def close(self) -> None:
-        """Closes the port."""
+        """Sends idle (best effort) and closes the port."""
     @property
     def connected(self) -> bool:
         """True while the link is up."""
@@ -624,21 +781,27 @@ class SerialFinger:
     @property
     def device(self) -> Dict[str, Any]:
         """What the device reported in the handshake."""
+    @property
+    def config(self) -> HandConfigBase:
+        """The description in use here (follows every applied set_param)."""
+    def set_config(self, config: HandConfigBase) -> None:
+        """The hand description telemetry is rebuilt with."""
     def ping(self) -> float:
         """Round trip of a ping (s)."""
     def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> int:
         """Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq."""
     def cartesian_impedance(
-        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains]
+        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains,
+        force_limit: Optional[_Gains] = None,
     ) -> int:
-        """Cartesian impedance (m, N/m, N s/m, N); returns the command's seq."""
+        """Cartesian impedance (m, N/m, N s/m, N; None = no limit); returns the command's seq."""
     def arm_trigger(
         self,
         displacement: float,
         x_d: ArrayLike,
         stiffness: _Gains,
         damping: _Gains,
-        force_limit: Optional[_Gains],
+        force_limit: Optional[_Gains] = None,
     ) -> int:
         """Smack-and-snatch trigger: past displacement (m), this Cartesian command; seq."""
     def disarm_trigger(self) -> int:
@@ -646,47 +809,50 @@ class SerialFinger:
     def idle(self) -> int:
         """Zero current; seq."""
     def clear_faults(self) -> int:
-        """Clears latched faults; seq."""
+        """Clears latched faults (the mode stays); seq."""
     def set_telemetry(self, rate_hz: float) -> int:
-        """Telemetry rate (Hz, 0 = off); seq."""
+        """Telemetry rate (Hz, 0 = off; the device runs every round(impedance_rate / hz) ticks); seq."""
     def set_heartbeat(self, on: bool) -> None:
         """Turns the watchdog heartbeat on or off (off: fault-injection tests)."""
-    def set_kinematics(self, n1: float, n2: float, l1: float, l2: float) -> None:
-        """Transmission ratios and link lengths (m) used to interpret telemetry."""
-    def get_param(self, reg: int) -> float:
-        """Reads register reg (index into HandConfig.fields()), in its SI unit."""
-    def set_param(self, reg: int, value: float) -> float:
-        """Writes register reg (idle mode only); returns the value the device holds."""
-    def trajectory_append(
-        self,
-        kind: str,
-        duration: float,
-        point: ArrayLike,
-        radius: float = 0.0,
-        angle0: float = 0.0,
-        angle1: float = 0.0,
-    ) -> int:
-        """Appends a segment (duration s, point m, radius m, angles rad) to the MCU's ring; seq."""
-    def trajectory_clear(self) -> int:
-        """Empties the MCU's trajectory ring; seq."""
-    def trajectory_start(
-        self, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains], loop: bool = False
-    ) -> int:
-        """Plays the ring under Cartesian impedance (N/m, N s/m, N); seq."""
-    def state(self) -> Optional[Dict[str, Any]]:
-        """Latest telemetry as a dict (SI units), None before the first frame."""
-    def wait_ack(self, seq: int, timeout: float) -> Dict[str, Any]:
-        """Waits (timeout s) for telemetry whose ack_seq reached seq; returns that telemetry."""
+    def get_param(self, name: Union[str, int]) -> float:
+        """Reads a parameter by dotted name or register id (index into HandConfig.fields())."""
+    def set_param(self, name: Union[str, int], value: float) -> float:
+        """Writes a parameter (idle mode only); returns the value the device holds."""
+    def follow(
+        self, path: ArrayLike, stiffness: _Gains, damping: _Gains,
+        force_limit: Optional[_Gains] = None, loop: bool = False,
+    ) -> None:
+        """Plays an (N, 7) path (qddhand.paths) on the MCU's ring, streaming what does not fit."""
+    def stop_trajectory(self) -> int:
+        """Stops and empties the ring; seq."""
+    @property
+    def feed_queued(self) -> int:
+        """Path segments the feeder has not sent yet."""
+    def state(self) -> Optional[FingerState]:
+        """The state from the latest telemetry (backend 'serial', t = device time), or None."""
+    def telemetry(self) -> Optional[Dict[str, Any]]:
+        """Raw fields of the latest frame: t, host_time, seq, ack_seq, rx_ok, rx_bad, mode,
+        flags, faults, trajectory_free."""
+    def wait_ack(self, seq: int, timeout: float) -> FingerState:
+        """Waits (timeout s) for telemetry whose ack_seq reached seq; returns that state."""
     def wait_device_time(self, t: float, timeout: float) -> None:
         """Waits (timeout s) until the device clock passes t (s)."""
+    def wait_applied(self, timeout: float) -> None:
+        """Waits (timeout s) until telemetry reflects every command this client had applied."""
     def start_recording(self) -> None:
-        """Starts recording telemetry."""
+        """Starts recording telemetry (the serial backend's columns)."""
     def stop_recording(self) -> Dict[str, _FloatArray]:
-        """Stops recording; dict of numpy arrays, one row per telemetry frame."""
+        """Stops recording; {'t': device time, column: values}, one row per telemetry frame."""
     def stats(self) -> Dict[str, Any]:
-        """Link counters."""
+        """Link counters (bytes, frames, lost telemetry, re-sends, feeder)."""
     def send_raw(self, data: bytes) -> None:
         """Writes raw bytes (fault-injection tests)."""
+
+def serial_recording(left: SerialFinger, right: SerialFinger) -> Dict[str, _FloatArray]:
+    """Stops both fingers' recordings; {'t', '<side>.t', '<side>.<column>'}."""
+
+#: Telemetry flag bits by state column name: {"bit": mask, "what": sentence}.
+REPORT_FLAGS: Dict[str, Dict[str, Any]]
 
 class VirtualHand:
     """Both fingers' firmware running here on the simulated plant, one pseudo-terminal per
