@@ -55,6 +55,7 @@ void FingerApp::set_encoder_reference(const std::uint32_t raw[2], const Vec2<flo
   controller_.set_encoder_reference(raw, q);
   last_raw_[0] = raw[0];
   last_raw_[1] = raw[1];
+  if (hal_ != nullptr) publish_report();  // the homed pose is reported at once
 }
 
 Status FingerApp::reconfigure(const HandConfig<float>& config) {

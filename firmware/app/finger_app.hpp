@@ -63,7 +63,8 @@ class FingerApp {
   //! Configures the controller (float) and resets everything. kOk or the config's error.
   //! hal may have no serial port (serial_read returns 0) for a direct backend.
   Status init(Hal* hal, const HandConfig<float>& config, std::uint8_t finger_id);
-  //! Encoder calibration (homing pose on the hand, the truth in simulation).
+  //! Encoder calibration (homing pose on the hand, the truth in simulation); the report shows
+  //! the homed pose at once.
   void set_encoder_reference(const std::uint32_t raw[2], const Vec2<float>& q);
   //! Motor m's electrical angle at q = 0 (rad) and encoder direction (+1/-1), from alignment.
   Status set_electrical_offset(int m, float offset_rad, float direction) {

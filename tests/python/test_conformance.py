@@ -67,14 +67,20 @@ def _kind(hand) -> str:
     return hand.kind  # "internal", "mujoco" or "serial"
 
 
+def _motor_hold(cfg) -> float:
+    """Torque (N m) a motor can hold against a spring without turning: Coulomb friction plus
+    the cogging torque's amplitude (a spring can rest on a cogging slope)."""
+    return cfg.motor.coulomb_friction + cfg.motor.cogging_amplitude
+
+
 def _friction_band(hand, theta: np.ndarray) -> np.ndarray:
-    """Per-axis bound (N) of the fingertip force that the motors' Coulomb friction can hold
-    against a spring: J^-T G^T f over every sign combination of the two motors' friction."""
+    """Per-axis bound (N) of the fingertip force that the motors can hold against a spring:
+    J^-T G^T f over every sign combination of the two motors' holding torque."""
     cfg = hand.config
     tr = qh.core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
     fk = qh.core.Finger2R.from_config(cfg)
     j = np.asarray(fk.jacobian(theta))
-    c = cfg.motor.coulomb_friction
+    c = _motor_hold(cfg)
     band = np.zeros(2)
     for s in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
         tau = np.asarray(tr.joint_torques(np.array(s, dtype=float) * c))
@@ -158,7 +164,7 @@ def _settle(hand, seconds: float):
 @pytest.mark.parametrize("k", [150.0, 600.0])
 def test_cartesian_step_settles_within_the_friction_band(hand, k):
     """A 6 mm Cartesian step in -Y: every backend settles within the band where motor friction
-    can hold the spring (|x - x_d| <= band / k per axis), plus 0.3 mm for sensor noise and the
+    and cogging can hold the spring (|x - x_d| <= band / k per axis), plus 0.3 mm for sensor noise and the
     encoders' resolution at the tip."""
     x0 = np.asarray(hand.left.state.x)
     x_d = x0 + [0.0, -0.006]
@@ -171,14 +177,14 @@ def test_cartesian_step_settles_within_the_friction_band(hand, k):
 
 def test_joint_step_settles_within_the_friction_band(hand):
     """A joint step of (+0.2, -0.2) rad at K = 0.3 N m/rad: settles within the joint-side
-    friction band G^T f / K (plus 5 mrad: encoder resolution and noise)."""
+    friction and cogging band G^T f / K (plus 5 mrad: encoder resolution and noise)."""
     K = 0.3
     target = START + [0.2, -0.2]
     hand.left.joint_impedance(target, stiffness=K, damping=0.01)
     st = _settle(hand, 0.8)
     cfg = hand.config
     tr = qh.core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
-    f = cfg.motor.coulomb_friction
+    f = _motor_hold(cfg)
     band = np.max([np.abs(np.asarray(tr.joint_torques(np.array(s) * f)))
                    for s in ((1, 1), (1, -1), (-1, 1), (-1, -1))], axis=0) / K + 5e-3
     assert np.all(np.abs(np.asarray(st.theta) - target) <= band), (st.theta, target, band)
@@ -256,10 +262,12 @@ def test_circle_path_is_followed_by_the_firmware_ring(hand):
     of a 63 mm/s target at this stiffness: under 1.5 mm)."""
     k, r = 800.0, 0.01
     x0 = np.asarray(hand.left.state.x)
-    center = x0 - [r, 0.0]
+    inward = -x0 / np.linalg.norm(x0)  # the circle runs through x0 and inside the reach
+    center = x0 + r * inward
+    a0 = math.atan2(-inward[1], -inward[0])
     hand.left.cartesian_impedance(x0, stiffness=k, damping=3.0)
     hand.run(0.1)
-    circle = paths.circle(center, r, 0.0, 2 * math.pi, 1.0)
+    circle = paths.circle(center, r, a0, a0 + 2 * math.pi, 1.0)
     assert hand.left.follow(circle, stiffness=k, damping=3.0) == pytest.approx(1.0)
     with hand.record() as rec:
         hand.run(1.0)

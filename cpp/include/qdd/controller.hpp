@@ -145,6 +145,13 @@ class FingerController {
     }
     referenced_ = true;
     last_q_valid_ = false;  // a deliberate re-reference is not a jump
+    // A homed finger knows its pose at once (at rest), before the next impedance update.
+    state_.q = q_true;
+    state_.q_dot = Vec2<T>(T(0), T(0));
+    state_.theta = transmission_.joint_angles(q_true);
+    state_.theta_dot = Vec2<T>(T(0), T(0));
+    state_.x = finger_.forward(state_.theta);
+    state_.x_dot = Vec2<T>(T(0), T(0));
   }
   //! The electrical angle at encoder zero for motor m (rad), from an alignment run.
   Status set_electrical_offset(int m, T offset_rad, T direction) {
