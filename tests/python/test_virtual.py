@@ -332,7 +332,7 @@ def test_follow_streams_a_path_longer_than_the_ring(vh):
     """A 40-segment circle (5x the 8-slot ring) plays through the firmware's ring, kept topped
     up by the client's feeder: every segment is sent once, none refused, the ring never runs
     dry, the target stays on the polygon (|x_d - c| between r cos(pi/40) and r, which a skipped
-    segment's chord would break) and the fingertip within SPEC R4's 1 cm of the circle."""
+    segment's chord would break) and the fingertip within R4's 1 cm of the circle (docs/hand.md)."""
     n, r, c = 40, 0.02, np.array([0.0, 0.07])
     ang = np.linspace(0.0, 2 * math.pi, n + 1)
     ring = c + r * np.c_[np.cos(ang), np.sin(ang)]
