@@ -12,7 +12,6 @@ namespace qdd::py_bind {
 
 namespace {
 
-using sim::FingerDrive;
 using sim::FingerPlant;
 using sim::HandSim;
 using sim::PlantOptions;
@@ -79,70 +78,7 @@ int side_index(const py::object& side) {
 }  // namespace
 
 void bind_plant(py::module_& m) {
-  py::class_<FingerDrive>(m, "FingerDrive",
-      "Motors, drivers, sensors and the finger's controller (the firmware's FingerController) "
-      "with the mechanism supplied from outside: advance(theta, theta_dot, dt) runs the FOC "
-      "ticks covering dt and returns the mean joint torques (N m) the motors deliver. Rotor "
-      "inertia is not included: add Transmission.reflected_inertia as joint armature.")
-      .def(py::init([](const HandConfig<double>& cfg, const std::string& side, std::uint64_t seed) {
-             check_config(cfg);
-             return new FingerDrive(cfg, side_from(side), seed);
-           }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0)
-      .def("joint_impedance", [](FingerDrive& d, const py::object& theta_d, const py::object& k,
-                                 const py::object& b) {
-             throw_if_error(d.controller().set_joint_impedance(joint_command(theta_d, k, b)),
-                            "joint impedance command");
-           }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
-           "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
-      .def("cartesian_impedance", [](FingerDrive& d, const py::object& x_d, const py::object& k,
-                                     const py::object& b, const py::object& fl) {
-             throw_if_error(d.controller().set_cartesian_impedance(cartesian_command(x_d, k, b, fl)),
-                            "cartesian impedance command");
-           }, py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none(),
-           "Cartesian impedance in the finger frame: x_d (m), stiffness (N/m), damping (N s/m), "
-           "force_limit (N, None for none).")
-      .def("idle", [](FingerDrive& d) { d.controller().set_idle(); }, "Zero current (limp).")
-      .def("arm_trigger", [](FingerDrive& d, double displacement, const py::object& x_d,
-                             const py::object& k, const py::object& b, const py::object& fl) {
-             StiffnessTrigger<double> trig;
-             trig.displacement = displacement;
-             throw_if_error(check_positive(displacement), "displacement");
-             trig.then = cartesian_command(x_d, k, b, fl);
-             throw_if_error(d.controller().arm_trigger(trig), "trigger");
-           }, py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none(),
-           "Smack-and-snatch: once the tip moved more than displacement (m), switch to this "
-           "Cartesian command.")
-      .def("clear_faults", [](FingerDrive& d) { d.controller().clear_faults(); })
-      .def("set_joint_angles", [](FingerDrive& d, const py::object& theta) {
-             const Vec2d th = to_vec2(theta, "theta");
-             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
-             d.set_joint_angles(th);
-           }, py::arg("theta"),
-           "Re-homes the encoders at theta (rad), currents to zero (after a world teleport).")
-      .def("advance", [](FingerDrive& d, const py::object& theta, const py::object& theta_dot,
-                         double dt) {
-             const Vec2d th = to_vec2(theta, "theta"), thd = to_vec2(theta_dot, "theta_dot");
-             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
-             if (!is_finite(thd)) throw_if_error(Status::kNotFinite, "theta_dot");
-             if (!(dt > 0.0) || !std::isfinite(dt)) throw py::value_error("dt: must be finite and > 0 (s)");
-             return from_vec2(d.advance(th, thd, dt));
-           }, py::arg("theta"), py::arg("theta_dot"), py::arg("dt"),
-           "Runs round(dt / foc_period) FOC ticks (at least one) at this joint state; returns "
-           "the mean joint torques (2,) in N m.")
-      .def_property_readonly("state", [](const FingerDrive& d) {
-             py::dict s = controller_state_dict(d.controller().state());
-             s["t"] = d.time();
-             s["i_q_true"] = from_vec2(Vec2d(d.i_q(0), d.i_q(1)));
-             s["i_d_true"] = from_vec2(Vec2d(d.i_d(0), d.i_d(1)));
-             s["temperature_true"] = from_vec2(d.winding_temperature());
-             return s;
-           }, "The controller's state (dict of numpy arrays, SI units) plus true currents.")
-      .def_property_readonly("foc_period", &FingerDrive::foc_period, "FOC period (s).")
-      .def_property_readonly("impedance_period", &FingerDrive::impedance_period,
-                             "Impedance period (s).")
-      .def_property_readonly("time", &FingerDrive::time, "Drive time (s).");
+  bind_finger_drive(m);  // FingerDrive, the MuJoCo world's finger: bind_drive.cpp
 
   py::class_<FingerPlant>(m, "FingerPlant",
       "One simulated finger as hardware: sense() gives what the MCU reads (raw encoder counts, "

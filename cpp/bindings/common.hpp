@@ -74,6 +74,7 @@ void bind_foc(py::module_& m);
 void bind_config(py::module_& m);
 void bind_controller(py::module_& m);
 void bind_plant(py::module_& m);
+void bind_finger_drive(py::module_& m);  //!< FingerDrive (called by bind_plant)
 void bind_bench(py::module_& m);    //!< core step timings (bench_core_steps)
 void bind_serial(py::module_& m);   //!< serial client (issue 4)
 void bind_virtual(py::module_& m);  //!< virtual hand (issue 4)

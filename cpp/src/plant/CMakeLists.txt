@@ -1,7 +1,7 @@
 # The simulated plant (host only): motors, driver, sensors and finger mechanics, driven by the
-# same qdd::FingerController the firmware runs.
+# finger firmware application (FingerDrive runs it on a world simulator's mechanism).
 add_library(qdd_plant STATIC finger_plant.cpp hand_sim.cpp)
 add_library(qdd::plant ALIAS qdd_plant)
 target_include_directories(qdd_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(qdd_plant PUBLIC qdd::core)
+target_link_libraries(qdd_plant PUBLIC qdd::core qdd_record qdd_firmware_app)
 target_compile_options(qdd_plant PRIVATE ${QDD_WARNINGS})

@@ -23,9 +23,18 @@ const char* plant_fault_text(PlantFault f) {
   return "unknown plant fault";
 }
 
+LinkDynamics LinkDynamics::from_config(const HandConfig<double>& config) {
+  LinkDynamics d;
+  d.l1 = config.finger.l1;
+  d.l2 = config.finger.l2;
+  d.m1 = config.finger.link1_mass;
+  d.m2 = config.finger.link2_mass;
+  return d;
+}
+
 Mat2<double> LinkDynamics::mass_matrix(const Vec2<double>& theta) const {
-  const double lc1 = 0.5 * l1, lc2 = 0.5 * l2;
-  const double i1 = m1 * l1 * l1 / 12.0, i2 = m2 * l2 * l2 / 12.0;
+  const double lc1 = link(0).com, lc2 = link(1).com;
+  const double i1 = link(0).inertia, i2 = link(1).inertia;
   const double c2 = std::cos(theta[1]);
   Mat2<double> m;
   m(0, 0) = i1 + m1 * lc1 * lc1 + i2 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2);
@@ -37,13 +46,13 @@ Mat2<double> LinkDynamics::mass_matrix(const Vec2<double>& theta) const {
 
 Vec2<double> LinkDynamics::coriolis(const Vec2<double>& theta,
                                     const Vec2<double>& theta_dot) const {
-  const double hh = m2 * l1 * 0.5 * l2 * std::sin(theta[1]);
+  const double hh = m2 * l1 * link(1).com * std::sin(theta[1]);
   const double w1 = theta_dot[0], w2 = theta_dot[1];
   return Vec2<double>(-hh * (2.0 * w1 * w2 + w2 * w2), hh * w1 * w1);
 }
 
 Vec2<double> LinkDynamics::gravity(const Vec2<double>& theta, const Vec2<double>& g) const {
-  const double lc1 = 0.5 * l1, lc2 = 0.5 * l2;
+  const double lc1 = link(0).com, lc2 = link(1).com;
   const double s1 = std::sin(theta[0]), c1 = std::cos(theta[0]);
   const double s12 = std::sin(theta[0] + theta[1]), c12 = std::cos(theta[0] + theta[1]);
   // g(theta) = dV/dtheta with V = -sum m_i g . p_ci (centres of mass at mid-link).
@@ -99,10 +108,7 @@ FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint6
   if (mech_ratio_ > options_.substeps) mech_ratio_ = options_.substeps;
   Transmission<double>::create(config.transmission.n1, config.transmission.n2, &transmission_);
   make_finger(config, &finger_);
-  links_.l1 = config.finger.l1;
-  links_.l2 = config.finger.l2;
-  links_.m1 = config.finger.link1_mass;
-  links_.m2 = config.finger.link2_mass;
+  links_ = LinkDynamics::from_config(config);
   foc_dt_ = 1.0 / (config.control.impedance_rate * config.control.foc_ratio);
   h_ = foc_dt_ / options_.substeps;
   armature_ = transmission_.reflected_inertia(config.motor.rotor_inertia);
@@ -241,8 +247,8 @@ void FingerPlant::mechanical_step() {
       const double s2 = std::sin(theta_[1]), c2 = std::cos(theta_[1]);
       const double s12 = s1 * c2 + c1 * s2, c12 = c1 * c2 - s1 * s2;
       const double l1 = links_.l1, l2 = links_.l2, m1 = links_.m1, m2 = links_.m2;
-      const double lc1 = 0.5 * l1, lc2 = 0.5 * l2;
-      const double i1 = m1 * l1 * l1 / 12.0, i2 = m2 * l2 * l2 / 12.0;
+      const double lc1 = links_.link(0).com, lc2 = links_.link(1).com;
+      const double i1 = links_.link(0).inertia, i2 = links_.link(1).inertia;
       mass(0, 0) += i1 + m1 * lc1 * lc1 + i2 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2);
       mass(0, 1) += i2 + m2 * (lc2 * lc2 + l1 * lc2 * c2);
       mass(1, 0) = mass(0, 1);
@@ -296,65 +302,153 @@ void FingerPlant::mechanical_step() {
   }
 }
 
+// ---- FingerDrive: the firmware application on the world's mechanism ----------------------
+
+std::uint32_t FingerDrive::WorldHal::micros() {
+  return static_cast<std::uint32_t>(static_cast<std::uint64_t>(d_->time_ * 1e6 + 0.5));
+}
+
+void FingerDrive::WorldHal::read_sensors(FingerSensors<float>* s) {
+  const FingerSensors<double> m = d_->motors_.sense(d_->q_now_);
+  for (int k = 0; k < 2; ++k) {
+    s->encoder_raw[k] = m.encoder_raw[k];
+    s->currents[k].a = static_cast<float>(m.currents[k].a);
+    s->currents[k].b = static_cast<float>(m.currents[k].b);
+    s->currents[k].c = static_cast<float>(m.currents[k].c);
+  }
+}
+
+void FingerDrive::WorldHal::write_duties(const FingerDuties<float>& f) {
+  FingerDuties<double> d;
+  for (int k = 0; k < 2; ++k)
+    d.motor[k] = {static_cast<double>(f.motor[k].a), static_cast<double>(f.motor[k].b),
+                  static_cast<double>(f.motor[k].c)};
+  d_->motors_.apply(d);
+}
+
 FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed)
-    : config_(config), side_(side) {
-  controller_.configure(config, nullptr);  // precondition: config passed validate()
-  h_ = controller_.foc_period() / substeps_;
-  motors_.configure(config, seed, h_, true);
+    : config_(config), side_(side), seed_(seed) {
+  // Precondition: config passed validate() (the bindings check it), so init cannot fail.
+  Transmission<double>::create(config.transmission.n1, config.transmission.n2, &transmission_);
+  make_finger(config, &finger_);
+  app_.init(&hal_, convert_config<float>(config), static_cast<std::uint8_t>(side));
+  retime();
+  feed_.reserve(64);
+}
+
+void FingerDrive::retime() {
+  foc_dt_ = static_cast<double>(app_.foc_period());
+  h_ = foc_dt_ / substeps_;
+  motors_.configure(config_, seed_, h_, true);
 }
 
 void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
-  const Vec2<double> q = controller_.transmission().motor_angles(theta);
+  const Vec2<double> q = transmission_.motor_angles(theta);
   for (int m = 0; m < 2; ++m) motors_.motor(m).reset();
   motors_.step(q, Vec2<double>::Zero());
   std::uint32_t raw[2];
   motors_.encoder_raw(q, raw);
-  controller_.set_encoder_reference(raw, q);
+  app_.set_encoder_reference(raw, Vec2<float>(static_cast<float>(q[0]), static_cast<float>(q[1])));
+  q_now_ = q;
+  tau_last_.setZero();
   referenced_ = true;
+}
+
+Status FingerDrive::follow(const TrajectorySegment<float>* segments, std::size_t n,
+                           const firmware::TrajectoryGains& gains, bool loop) {
+  if (n == 0) return Status::kOutOfRange;
+  if (loop && n > firmware::kTrajectoryCapacity) return Status::kBufferTooSmall;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Status s = segments[k].check();
+    if (s != Status::kOk) return s;
+  }
+  stop_trajectory();
+  feed_.assign(segments, segments + n);
+  feed_next_ = 0;
+  while (feed_next_ < feed_.size() && app_.trajectory().free() > 0)
+    app_.trajectory_append(feed_[feed_next_++]);  // checked above: cannot fail
+  const Status s = app_.trajectory_start(gains, loop);
+  if (s != Status::kOk) stop_trajectory();
+  return s;
+}
+
+Status FingerDrive::stop_trajectory() {
+  feed_.clear();
+  feed_next_ = 0;
+  return app_.trajectory_clear();
+}
+
+void FingerDrive::impedance_period_start() {
+  if (heartbeat_) app_.heartbeat();
+  if (feed_next_ >= feed_.size()) return;
+  if (!app_.trajectory().running()) {  // stopped by a command, a fault or a trip: feed ends
+    feed_.clear();
+    feed_next_ = 0;
+    return;
+  }
+  while (feed_next_ < feed_.size() && app_.trajectory().free() > 0) {
+    if (app_.trajectory_append(feed_[feed_next_]) != Status::kOk) break;
+    ++feed_next_;
+  }
 }
 
 Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>& theta_dot,
                                   double dt) {
-  const Transmission<double>& tr = controller_.transmission();
-  const Vec2<double> q0 = tr.motor_angles(theta);
-  const Vec2<double> q_dot = tr.motor_velocities(theta_dot);
-  if (!referenced_) {
-    std::uint32_t raw[2];
-    motors_.encoder_raw(q0, raw);
-    controller_.set_encoder_reference(raw, q0);
-    referenced_ = true;
-  }
-  const double foc_dt = controller_.foc_period();
-  long ticks = std::lround(dt / foc_dt);
-  if (ticks < 1) ticks = 1;
+  const Vec2<double> q0 = transmission_.motor_angles(theta);
+  const Vec2<double> q_dot = transmission_.motor_velocities(theta_dot);
+  if (!referenced_) set_joint_angles(theta);
+  const double t_start = time_;
+  target_ += dt;
+  impedance_ticks_run_ = 0;
   Vec2<double> sum(0.0, 0.0);
-  double t_local = 0.0;
-  FingerDuties<double> duties;
-  for (long k = 0; k < ticks; ++k) {
-    const FingerSensors<double> s = motors_.sense(q0 + t_local * q_dot);
-    controller_.tick(s, &duties);
-    motors_.apply(duties);
+  int n = 0;
+  // Ticks whose start lies before the world's new time (half a tick of slack against rounding).
+  for (int guard = 0; guard < 100000; ++guard) {
+    if (static_cast<double>(app_.foc_period()) != foc_dt_) retime();  // impedance_rate changed
+    if (time_ + 0.5 * foc_dt_ > target_) break;
+    const double t_local = time_ - t_start;
+    q_now_ = q0 + t_local * q_dot;
+    const firmware::FingerApp& app = app_;
+    const bool impedance = app.controller().state().ticks % app.foc_ratio() == 0;
+    if (impedance) impedance_period_start();
+    app_.foc_tick();
     for (int i = 0; i < substeps_; ++i) {
-      const Vec2<double> q = q0 + t_local * q_dot;
+      const double tl = time_ - t_start;
+      const Vec2<double> q = q0 + tl * q_dot;
       motors_.step(q, q_dot);
       for (int m = 0; m < 2; ++m)
         sum[m] += motors_.motor(m).electromagnetic_torque() - motors_.motor(m).cogging_torque(q[m]);
-      t_local += h_;
+      ++n;
+      time_ += h_;
+    }
+    if (impedance) {
+      ++impedance_ticks_run_;
+      truth_.theta = theta + t_local * theta_dot;
+      truth_.theta_dot = theta_dot;
+      truth_.x = finger_.forward(truth_.theta);
+      for (int m = 0; m < 2; ++m) {
+        truth_.i_q[m] = motors_.motor(m).i_q();
+        truth_.i_d[m] = motors_.motor(m).i_d();
+        truth_.temperature[m] = motors_.motor(m).temperature();
+      }
+      if (recorder_.recording()) recorder_.add(time_, app_.report(), &truth_);
     }
   }
-  time_ += t_local;
-  Vec2<double> mean = sum / static_cast<double>(ticks * substeps_);
-  // Friction, applied by a world that integrates explicitly over t_local: capped at the torque
-  // that stops the rotor within the step (J_r |w| / dt), so that the stiff regularised Coulomb
-  // law can slow a rotor to rest but never flip its velocity back and forth (chatter).
+  if (n == 0) return tau_last_;
+  const double span = time_ - t_start;
+  Vec2<double> mean = sum / static_cast<double>(n);
+  // Friction, applied by a world that integrates explicitly over the span: capped at the torque
+  // that stops the rotor within it (J_r |w| / span), so that the stiff regularised Coulomb law
+  // can slow a rotor to rest but never flip its velocity back and forth (chatter).
   const double j_r = config_.motor.rotor_inertia;
   for (int m = 0; m < 2; ++m) {
     double f = motors_.motor(m).friction_torque(q_dot[m], coulomb_speed_);
-    const double cap = j_r * std::fabs(q_dot[m]) / t_local;
+    const double cap = j_r * std::fabs(q_dot[m]) / span;
     if (std::fabs(f) > cap) f = f > 0.0 ? cap : -cap;
     mean[m] -= f;
   }
-  return tr.joint_torques(mean);
+  tau_last_ = transmission_.joint_torques(mean);
+  return tau_last_;
 }
 
 }  // namespace qdd::sim

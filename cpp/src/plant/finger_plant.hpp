@@ -31,10 +31,14 @@
 //!   share of friction in the belt/differential, runaway thresholds) are PlantOptions below,
 //!   each marked as an assumption. The encoder is mounted with its zero at electrical zero.
 
+#include <cstddef>
 #include <cstdint>
+#include <vector>
 
+#include "finger_app.hpp"
 #include "plant/motor_model.hpp"
 #include "qdd/core.hpp"
+#include "record/recorder.hpp"
 
 namespace qdd::sim {
 
@@ -87,11 +91,27 @@ enum class PlantFault : std::uint8_t {
 //! A human sentence naming the likely cause of a plant fault; never null.
 const char* plant_fault_text(PlantFault f);
 
+//! One link's mass properties as the plant models it (and the MuJoCo world copies): a uniform
+//! rod of the link's length with the fingertip lumped into link 2's finger.link2_mass.
+struct LinkInertial {
+  double mass = 0.0;     //!< kg (finger.link1_mass / link2_mass)
+  double com = 0.0;      //!< centre of mass from the link's own joint, along the link (m)
+  double inertia = 0.0;  //!< about the centre of mass, normal to the finger plane (kg m^2)
+};
+
 //! The 2R finger's link dynamics: M(theta), C(theta, theta_dot) theta_dot, g(theta).
 //! Uniform links with the centre of mass at mid-length, tip mass lumped into link 2.
 struct LinkDynamics {
   double l1 = 0.055, l2 = 0.045;  //!< link lengths (m)
   double m1 = 0.02, m2 = 0.012;   //!< link masses (kg)
+  //! The links of a hand description (finger.l1, l2, link1_mass, link2_mass).
+  static LinkDynamics from_config(const HandConfig<double>& config);
+  //! Link i's (0 or 1) mass, centre of mass and inertia: the one computation the plant and
+  //! the world's MJCF share.
+  LinkInertial link(int i) const {
+    const double l = i == 0 ? l1 : l2, m = i == 0 ? m1 : m2;
+    return LinkInertial{m, 0.5 * l, m * l * l / 12.0};
+  }
   //! Inertia matrix (kg m^2).
   Mat2<double> mass_matrix(const Vec2<double>& theta) const;
   //! Coriolis and centrifugal torques C theta_dot (N m).
@@ -215,48 +235,110 @@ class FingerPlant {
   PlantFault fault_ = PlantFault::kNone;
 };
 
-//! Motors, sensors and the finger's controller, with the mechanism supplied from outside (the
-//! MuJoCo world): the world passes the joint state, the drive runs the FOC ticks and returns the
-//! joint torques the motors deliver. Rotor inertia is not included: the world adds
-//! Transmission::reflected_inertia as joint armature.
+//! The finger firmware application driven from a world simulator (MuJoCo) that owns the
+//! finger's mechanism: qdd::firmware::FingerApp (float, the code the ESP32 runs) over a "world
+//! HAL" -- micros() from drive time, read_sensors from the motors at the motor angles of the
+//! world's joint state (q = G^-1 theta, advanced by q_dot within a step), write_duties to the
+//! motors, no serial port. Commands go to app() directly. Around the app the drive keeps what a
+//! host keeps: a trajectory feeder (segments beyond the ring's eight topped up each impedance
+//! period), the heartbeat that feeds the app's watchdog, and a FingerRecorder of the MuJoCo
+//! columns (record/schema.hpp) with the world's truth. Rotor inertia is not included: the world
+//! adds Transmission::reflected_inertia as joint armature.
 class FingerDrive {
  public:
+  //! A drive for a validated description; the motors' sensor noise is seeded with seed.
   FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed);
-  //! The firmware's control stack for this finger (commands go here).
-  FingerController<double>& controller() { return controller_; }
-  const FingerController<double>& controller() const { return controller_; }  //!< read only
-  //! Runs the FOC ticks covering dt (rounded to whole FOC periods, at least one) with the given
-  //! joint state (the angle is advanced by theta_dot inside dt for the encoder readings), and
-  //! returns the mean joint torque (N m) the motors deliver: G^-T (kt i_q - cogging - friction),
-  //! with each rotor's friction capped at J_r |q_dot| / dt (it may stop a rotor within the
-  //! world's step, never reverse it: explicit coupling stays chatter-free).
+
+  //! The firmware application (its command API; re-read foc_period() as it changes).
+  firmware::FingerApp& app() { return app_; }
+  const firmware::FingerApp& app() const { return app_; }  //!< read only
+
+  //! Runs the FOC ticks that fall within the next dt of world time (drive time follows world
+  //! time, so a changed control.impedance_rate re-times the ticks from the next one on) at the
+  //! world's joint state theta, theta_dot (the angle advanced by theta_dot within dt for the
+  //! encoder readings). Returns the mean joint torque (N m) the motors delivered over those
+  //! ticks, G^-T (kt i_q - cogging - friction), with each rotor's friction capped at
+  //! J_r |q_dot| / dt (it may stop a rotor within the world's step, never reverse it: explicit
+  //! coupling stays chatter-free); the previous torque when no tick fell within dt.
+  //! Each impedance tick first tops up the ring from the feeder and feeds the watchdog (when
+  //! the heartbeat is on), and after it records one row.
   Vec2<double> advance(const Vec2<double>& theta, const Vec2<double>& theta_dot, double dt);
+  //! Impedance ticks the latest advance() ran (0 or 1 when dt is at most one period).
+  int impedance_ticks_run() const { return impedance_ticks_run_; }
   //! Re-homes the encoders at joint angles theta (rad) and zeroes the currents: for a world
   //! that teleports the finger (the encoder tracker assumes < half a turn between readings).
   void set_joint_angles(const Vec2<double>& theta);
-  double time() const { return time_; }  //!< drive time (s)
+
+  //! Plays segments from the fingertip's position: the first ones into the app's ring, the
+  //! rest queued and topped up as the ring frees slots. A looping path must fit the ring
+  //! (kBufferTooSmall otherwise). Nothing changes on refusal (the ring was cleared first).
+  Status follow(const TrajectorySegment<float>* segments, std::size_t n,
+                const firmware::TrajectoryGains& gains, bool loop);
+  //! Stops and empties the ring and the feeder (the last setpoint stays).
+  Status stop_trajectory();
+  std::size_t feeder_pending() const { return feed_.size() - feed_next_; }  //!< queued segments
+  //! On (the default): every impedance tick feeds the app's watchdog, as a connected host
+  //! does; off: it trips after control.watchdog_timeout while the finger is active.
+  void set_heartbeat(bool on) { heartbeat_ = on; }
+  bool heartbeat() const { return heartbeat_; }  //!< see set_heartbeat
+
+  //! Net contact force (N, finger frame) on the finger's links, from the world after its step;
+  //! held until changed and recorded as the truth's contact_force.
+  void set_contact_force(const Vec2<double>& f) { truth_.contact_force = f; }
+  //! The truth as of the latest impedance tick: the world's joint state and fingertip, the
+  //! contact force it set, the motors' currents and temperatures.
+  const record::PlantTruth& truth() const { return truth_; }
+  record::FingerRecorder& recorder() { return recorder_; }  //!< rows per impedance tick
+  const record::FingerRecorder& recorder() const { return recorder_; }  //!< read only
+
+  double time() const { return time_; }   //!< drive time (s)
   Side side() const { return side_; }     //!< which finger
-  //! True i_q (A) of motor m.
-  double i_q(int m) const { return motors_.motor(m).i_q(); }
-  double i_d(int m) const { return motors_.motor(m).i_d(); }  //!< true i_d (A)
-  //! True winding temperatures (deg C) of both motors.
-  Vec2<double> winding_temperature() const {
-    return Vec2<double>(motors_.motor(0).temperature(), motors_.motor(1).temperature());
-  }
-  double foc_period() const { return controller_.foc_period(); }  //!< (s)
-  double impedance_period() const { return controller_.impedance_period(); }  //!< (s)
-  const Transmission<double>& transmission() const { return controller_.transmission(); }  //!< G
+  double foc_period() const { return static_cast<double>(app_.foc_period()); }  //!< now (s)
+  double impedance_period() const { return static_cast<double>(app_.impedance_period()); }  //!< (s)
+  const Transmission<double>& transmission() const { return transmission_; }  //!< G
+  const MotorModel& motor(int m) const { return motors_.motor(m); }  //!< true motor state
 
  private:
+  //! The only door the app has: the drive's clock, motors and sensors.
+  class WorldHal final : public firmware::Hal {
+   public:
+    explicit WorldHal(FingerDrive* d) : d_(d) {}
+    std::uint32_t micros() override;
+    void read_sensors(FingerSensors<float>* sensors) override;
+    void write_duties(const FingerDuties<float>& duties) override;
+    std::size_t serial_read(std::uint8_t*, std::size_t) override { return 0; }
+    std::size_t serial_write(const std::uint8_t*, std::size_t n) override { return n; }
+
+   private:
+    FingerDrive* d_;
+  };
+
+  void impedance_period_start();
+  void retime();  // motors' sub-step after a change of the FOC period
+
   HandConfig<double> config_;
   Side side_;
-  FingerController<double> controller_{};
+  std::uint64_t seed_;
+  Transmission<double> transmission_{};
+  Finger2R<double> finger_{};
+  WorldHal hal_{this};
+  firmware::FingerApp app_{};
   MotorPair motors_{};
+  std::vector<TrajectorySegment<float>> feed_;  // queued segments (host side)
+  std::size_t feed_next_ = 0;                   // next one to append
+  record::FingerRecorder recorder_{record::kMujoco};
+  record::PlantTruth truth_{};
+  Vec2<double> q_now_{0.0, 0.0};  // motor angles the sensors read now
+  Vec2<double> tau_last_{0.0, 0.0};
   int substeps_ = 2;
   double h_ = 1e-4;
+  double foc_dt_ = 2e-4;  // the FOC period the motors are prepared for
   double coulomb_speed_ = 0.01;
-  double time_ = 0.0;
+  double time_ = 0.0;    // drive time: FOC ticks run (s)
+  double target_ = 0.0;  // world time reached (s)
+  int impedance_ticks_run_ = 0;
   bool referenced_ = false;
+  bool heartbeat_ = true;
 };
 
 }  // namespace qdd::sim

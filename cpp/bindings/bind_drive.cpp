@@ -1,0 +1,277 @@
+// FingerDrive: the finger firmware application on a world simulator's mechanism (the MuJoCo
+// backend, python/qddhand/world/backend.py). Commands go to the app's command API and a refusal
+// raises CommandRefusedError; state is the schema's FingerState (backend "mujoco", with truth).
+#include <pybind11/stl.h>
+
+#include <string>
+#include <vector>
+
+#include "common.hpp"
+#include "plant/finger_plant.hpp"
+
+namespace qdd::py_bind {
+
+namespace {
+
+using sim::FingerDrive;
+
+Vec2<float> f2(const Vec2d& v) { return Vec2<float>(static_cast<float>(v[0]), static_cast<float>(v[1])); }
+
+CartesianImpedanceCommand<float> cartesian_float(const CartesianImpedanceCommand<double>& c) {
+  CartesianImpedanceCommand<float> f;
+  f.x_d = f2(c.x_d);
+  f.stiffness = f2(c.stiffness);
+  f.damping = f2(c.damping);
+  f.force_limit = f2(c.force_limit);
+  return f;
+}
+
+// An (N, 7) segment array (qddhand.paths: kind, duration, px, py, radius, angle0, angle1).
+std::vector<TrajectorySegment<float>> segments_from(const py::object& path) {
+  Array a = Array::ensure(path);
+  if (!a || a.ndim() != 2 || a.shape(1) != 7 || a.shape(0) < 1)
+    throw py::value_error("path: expected an (N, 7) segment array (qddhand.paths), N >= 1");
+  std::vector<TrajectorySegment<float>> out(static_cast<std::size_t>(a.shape(0)));
+  const double* r = a.data();
+  for (std::size_t k = 0; k < out.size(); ++k, r += 7) {
+    const double kind = r[0];
+    if (!(kind == 0.0 || kind == 1.0 || kind == 2.0))
+      throw py::value_error("path: row " + std::to_string(k) + " has kind " + std::to_string(kind) +
+                            "; expected 0 hold, 1 line, 2 circle");
+    TrajectorySegment<float>& s = out[k];
+    s.kind = static_cast<TrajectorySegmentKind>(static_cast<int>(kind));
+    s.duration = static_cast<float>(r[1]);
+    s.point = Vec2<float>(static_cast<float>(r[2]), static_cast<float>(r[3]));
+    s.radius = static_cast<float>(r[4]);
+    s.angle0 = static_cast<float>(r[5]);
+    s.angle1 = static_cast<float>(r[6]);
+  }
+  return out;
+}
+
+void check(FingerDrive& d, const char* command, Status s) {
+  check_command(command, s, d.app().faults());
+}
+
+std::uint16_t register_id(int reg) {
+  std::size_t count = 0;
+  config_fields<float>(&count);
+  if (reg < 0 || static_cast<std::size_t>(reg) >= count)
+    throw py::value_error("reg: expected a register id 0.." + std::to_string(count - 1) +
+                          " (an index into HandConfig.field_names()), got " + std::to_string(reg));
+  return static_cast<std::uint16_t>(reg);
+}
+
+// The world's arrays a drive reads and writes each physics step (MjData views; kept alive).
+struct Coupling {
+  py::array qpos, qvel, qfrc;
+  const double* pos = nullptr;
+  const double* vel = nullptr;
+  double* frc = nullptr;
+};
+
+double* buffer_of(py::array& a, const char* name, py::ssize_t need) {
+  if (!py::isinstance<py::array_t<double>>(a) || !(a.flags() & py::array::c_style) || a.ndim() != 1 ||
+      a.shape(0) < need)
+    throw py::value_error(std::string(name) + ": expected a C-contiguous float64 vector of at least " +
+                          std::to_string(need) + " entries (an MjData array)");
+  return static_cast<double*>(a.mutable_data());
+}
+
+// The bound object: the drive and, once coupled, the world arrays it steps against.
+struct Bound {
+  FingerDrive drive;
+  Coupling world;
+  int qadr = -1, dadr = -1;
+  Bound(const HandConfig<double>& c, Side s, std::uint64_t seed) : drive(c, s, seed) {}
+};
+
+}  // namespace
+
+void bind_finger_drive(py::module_& m) {
+  m.def("link_inertials", [](const HandConfig<double>& cfg) {
+          check_config(cfg);
+          const sim::LinkDynamics links = sim::LinkDynamics::from_config(cfg);
+          py::list out;
+          for (int i = 0; i < 2; ++i) {
+            const sim::LinkInertial l = links.link(i);
+            py::dict d;
+            d["mass"] = l.mass;
+            d["com"] = l.com;
+            d["inertia"] = l.inertia;
+            out.append(d);
+          }
+          return py::tuple(out);
+        }, py::arg("config"),
+        "Both links' mass properties as the internal plant models them, the one source of the "
+        "world's MJCF: ({'mass' kg, 'com' m from the link's joint along it, 'inertia' kg m^2 "
+        "about the COM normal to the plane}, ...) for link 1 and link 2 (the tip lumped in).");
+  m.def("link_gravity_torque", [](const HandConfig<double>& cfg, const py::object& theta,
+                                  const py::object& gravity) {
+          check_config(cfg);
+          return from_vec2(sim::LinkDynamics::from_config(cfg).gravity(to_vec2(theta, "theta"),
+                                                                       to_vec2(gravity, "gravity")));
+        }, py::arg("config"), py::arg("theta"), py::arg("gravity") = py::make_tuple(0.0, -9.81),
+        "The internal plant's gravity torques g(theta) (N m; the torque the joints must supply "
+        "to hold the links still) for gravity (m/s^2) in the finger frame.");
+  py::class_<Bound>(m, "FingerDrive",
+      "The finger firmware application (FingerApp, float: the code the ESP32 runs) with its "
+      "motors, drivers and sensors, on a mechanism a world simulator integrates: advance(theta, "
+      "theta_dot, dt) runs the FOC ticks within dt and returns the mean joint torques (N m) the "
+      "motors deliver. Commands go to the app and raise CommandRefusedError when it refuses. "
+      "Rotor inertia is not included: add Transmission.reflected_inertia as joint armature.")
+      .def(py::init([](const HandConfig<double>& cfg, const std::string& side, std::uint64_t seed) {
+             check_config(cfg);
+             return new Bound(cfg, side_from(side), seed);
+           }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0)
+      .def("set_idle", [](Bound& b) { check(b.drive, "set_idle", b.drive.app().set_idle()); },
+           "Zero current (limp); also ends the safe state.")
+      .def("set_joint_impedance", [](Bound& b, const py::object& theta_d, const py::object& k,
+                                     const py::object& d) {
+             const JointImpedanceCommand<double> c = joint_command(theta_d, k, d);
+             JointImpedanceCommand<float> f;
+             f.theta_d = f2(c.theta_d);
+             f.stiffness = f2(c.stiffness);
+             f.damping = f2(c.damping);
+             check(b.drive, "joint_impedance", b.drive.app().set_joint_impedance(f));
+           }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
+           "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
+      .def("set_cartesian_impedance", [](Bound& b, const py::object& x_d, const py::object& k,
+                                         const py::object& d, const py::object& fl) {
+             check(b.drive, "cartesian_impedance",
+                   b.drive.app().set_cartesian_impedance(cartesian_float(cartesian_command(x_d, k, d, fl))));
+           }, py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
+           py::arg("force_limit") = py::none(),
+           "Cartesian impedance in the finger frame: x_d (m), stiffness (N/m), damping (N s/m), "
+           "force_limit (N; None or inf for none).")
+      .def("arm_trigger", [](Bound& b, double displacement, const py::object& x_d,
+                             const py::object& k, const py::object& d, const py::object& fl) {
+             throw_if_error(check_positive(displacement), "displacement");
+             StiffnessTrigger<float> t;
+             t.displacement = static_cast<float>(displacement);
+             t.then = cartesian_float(cartesian_command(x_d, k, d, fl));
+             check(b.drive, "arm_trigger", b.drive.app().arm_trigger(t));
+           }, py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
+           py::arg("force_limit") = py::none(),
+           "Smack-and-snatch, run by the app: once the tip moved more than displacement (m), "
+           "switch to this Cartesian command.")
+      .def("disarm_trigger", [](Bound& b) {
+             check(b.drive, "disarm_trigger", b.drive.app().disarm_trigger()); })
+      .def("clear_faults", [](Bound& b) {
+             check(b.drive, "clear_faults", b.drive.app().clear_faults()); },
+           "Clears latched controller and firmware faults (the mode stays).")
+      .def("follow", [](Bound& b, const py::object& path, const py::object& k, const py::object& d,
+                        const py::object& fl, bool loop) {
+             const std::vector<TrajectorySegment<float>> seg = segments_from(path);
+             const CartesianImpedanceCommand<float> c =
+                 cartesian_float(cartesian_command(py::make_tuple(0.0, 0.0), k, d, fl));
+             firmware::TrajectoryGains g;
+             g.stiffness = c.stiffness;
+             g.damping = c.damping;
+             g.force_limit = c.force_limit;
+             check(b.drive, "follow", b.drive.follow(seg.data(), seg.size(), g, loop));
+           }, py::arg("path"), py::arg("stiffness"), py::arg("damping"),
+           py::arg("force_limit") = py::none(), py::arg("loop") = false,
+           "Plays (N, 7) segments on the app's ring from the fingertip's position; a host-side "
+           "feeder tops the ring up each impedance period (a looping path must fit its 8 slots).")
+      .def("stop_trajectory", [](Bound& b) {
+             check(b.drive, "stop_trajectory", b.drive.stop_trajectory()); },
+           "Stops and empties the ring and the feeder; the last setpoint stays.")
+      .def_property_readonly("feeder_pending", [](const Bound& b) { return b.drive.feeder_pending(); },
+                             "Segments queued on the host side, not yet in the ring.")
+      .def("get_param", [](Bound& b, int reg) {
+             float v = 0.0f;
+             check(b.drive, "get_param", b.drive.app().get_param(register_id(reg), &v));
+             return static_cast<double>(v);
+           }, py::arg("reg"), "Reads register reg (index into HandConfig.field_names()).")
+      .def("set_param", [](Bound& b, int reg, double value) {
+             float v = static_cast<float>(value);
+             check(b.drive, "set_param", b.drive.app().set_param(register_id(reg), &v));
+             return static_cast<double>(v);
+           }, py::arg("reg"), py::arg("value"),
+           "Writes register reg (idle only); returns the value the app holds.")
+      .def_property("heartbeat", [](const Bound& b) { return b.drive.heartbeat(); },
+                    [](Bound& b, bool on) { b.drive.set_heartbeat(on); },
+                    "True (default): each impedance tick feeds the app's watchdog, like a host.")
+      .def("place", [](Bound& b, const py::object& theta) {
+             const Vec2d th = to_vec2(theta, "theta");
+             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
+             b.drive.set_joint_angles(th);
+           }, py::arg("theta"),
+           "Re-homes the encoders at theta (rad), currents to zero (after a world teleport).")
+      .def("advance", [](Bound& b, const py::object& theta, const py::object& theta_dot, double dt) {
+             const Vec2d th = to_vec2(theta, "theta"), thd = to_vec2(theta_dot, "theta_dot");
+             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
+             if (!is_finite(thd)) throw_if_error(Status::kNotFinite, "theta_dot");
+             if (!(dt > 0.0) || !std::isfinite(dt)) throw py::value_error("dt: must be finite and > 0 (s)");
+             return from_vec2(b.drive.advance(th, thd, dt));
+           }, py::arg("theta"), py::arg("theta_dot"), py::arg("dt"),
+           "Runs the FOC ticks within the next dt (s) at this joint state; returns the mean "
+           "joint torques (2,) in N m.")
+      .def("couple", [](Bound& b, py::array qpos, py::array qvel, py::array qfrc, int qadr, int dadr) {
+             if (qadr < 0 || dadr < 0) throw py::value_error("qadr, dadr: must be >= 0");
+             Coupling& c = b.world;
+             c.pos = buffer_of(qpos, "qpos", qadr + 2);
+             c.vel = buffer_of(qvel, "qvel", dadr + 2);
+             c.frc = buffer_of(qfrc, "qfrc_applied", dadr + 2);
+             c.qpos = qpos;
+             c.qvel = qvel;
+             c.qfrc = qfrc;
+             b.qadr = qadr;
+             b.dadr = dadr;
+           }, py::arg("qpos"), py::arg("qvel"), py::arg("qfrc_applied"), py::arg("qadr"),
+           py::arg("dadr"),
+           "Binds the world's MjData.qpos/qvel/qfrc_applied (kept alive) and this finger's two "
+           "consecutive joint addresses, for step_pair.")
+      .def_static("step_pair", [](Bound& left, Bound& right, double dt) {
+             if (!(dt > 0.0) || !std::isfinite(dt)) throw py::value_error("dt: must be finite and > 0 (s)");
+             int ticks = 0;
+             for (Bound* b : {&left, &right}) {
+               const Coupling& c = b->world;
+               if (c.frc == nullptr) throw py::value_error("step_pair: couple() the drive first");
+               const Vec2d th(c.pos[b->qadr], c.pos[b->qadr + 1]);
+               const Vec2d thd(c.vel[b->dadr], c.vel[b->dadr + 1]);
+               const Vec2d tau = b->drive.advance(th, thd, dt);
+               c.frc[b->dadr] = tau[0];
+               c.frc[b->dadr + 1] = tau[1];
+               ticks = b->drive.impedance_ticks_run();
+             }
+             return ticks;
+           }, py::arg("left"), py::arg("right"), py::arg("dt"),
+           "Both coupled drives advance dt (s) at the world's joint state and write their joint "
+           "torques into qfrc_applied: the per-physics-step coupling in one call. Returns the "
+           "impedance ticks run (0 or 1).")
+      .def("set_contact_force", [](Bound& b, double fx, double fy) {
+             b.drive.set_contact_force(Vec2d(fx, fy)); }, py::arg("fx"), py::arg("fy"),
+           "Net contact force (N, finger frame) on the finger's links, recorded as truth.")
+      .def("state", [](const Bound& b, double t) {
+             StateView v;
+             v.t = t;
+             v.report = b.drive.app().report();
+             v.truth = b.drive.truth();
+             v.backend = record::kMujoco;
+             return v;
+           }, py::arg("t"), "The FingerState after the latest impedance tick (hand time t, s).")
+      .def("start_recording", [](Bound& b, std::size_t capacity) {
+             if (capacity > (std::size_t(1) << 26)) throw py::value_error("capacity: too large");
+             b.drive.recorder().start(capacity);
+           }, py::arg("capacity") = 4096, "Starts recording (one row per impedance tick).")
+      .def("stop_recording", [](Bound& b) { b.drive.recorder().stop(); })
+      .def_property_readonly("rows", [](const Bound& b) { return b.drive.recorder().rows(); },
+                             "Rows recorded.")
+      .def_static("recording", [](const Bound& left, const Bound& right) {
+             return recording_dict(left.drive.recorder(), right.drive.recorder());
+           }, py::arg("left"), py::arg("right"),
+           "The two recorders' rows as {'t', '<side>.<column>'} (the schema's mujoco columns).")
+      .def_property_readonly("faults", [](const Bound& b) { return static_cast<int>(b.drive.app().faults()); },
+                             "Latched fault bits.")
+      .def_property_readonly("period", [](const Bound& b) { return b.drive.impedance_period(); },
+                             "Impedance period now (s): follows control.impedance_rate.")
+      .def_property_readonly("foc_period", [](const Bound& b) { return b.drive.foc_period(); },
+                             "FOC period now (s).")
+      .def_property_readonly("impedance_period", [](const Bound& b) { return b.drive.impedance_period(); },
+                             "Impedance period now (s).")
+      .def_property_readonly("time", [](const Bound& b) { return b.drive.time(); }, "Drive time (s).");
+}
+
+}  // namespace qdd::py_bind
