@@ -247,7 +247,7 @@ void bind_finger_drive(py::module_& m) {
       .def("state", [](const Bound& b, double t) {
              StateView v;
              v.t = t;
-             v.report = b.drive.app().report();
+             v.report = b.drive.report();
              v.truth = b.drive.truth();
              v.backend = record::kMujoco;
              return v;

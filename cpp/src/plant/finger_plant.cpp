@@ -352,6 +352,17 @@ void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
   q_now_ = q;
   tau_last_.setZero();
   referenced_ = true;
+  truth_.theta = theta;
+  truth_.theta_dot.setZero();
+  truth_.x = finger_.forward(theta);
+  if (app_.controller().state().ticks == 0) {
+    // What the first tick would read here, from a scratch copy (the app itself keeps its tick
+    // cadence: its first tick stays an impedance tick at the start of a world step).
+    firmware::FingerApp scratch = app_;
+    scratch.foc_tick();
+    boot_report_ = scratch.report();
+    motors_.apply(FingerDuties<double>{});  // the copy's duties do not stay
+  }
 }
 
 Status FingerDrive::follow(const TrajectorySegment<float>* segments, std::size_t n,
@@ -431,9 +442,11 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
         truth_.i_d[m] = motors_.motor(m).i_d();
         truth_.temperature[m] = motors_.motor(m).temperature();
       }
-      if (recorder_.recording()) recorder_.add(time_, app_.report(), &truth_);
     }
   }
+  // A row per impedance tick, stamped with the end of the world step it fell in: the world
+  // samples its own columns (objects) there.
+  if (impedance_ticks_run_ > 0 && recorder_.recording()) recorder_.add(target_, app_.report(), &truth_);
   if (n == 0) return tau_last_;
   const double span = time_ - t_start;
   Vec2<double> mean = sum / static_cast<double>(n);

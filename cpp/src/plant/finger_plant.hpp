@@ -267,7 +267,12 @@ class FingerDrive {
   int impedance_ticks_run() const { return impedance_ticks_run_; }
   //! Re-homes the encoders at joint angles theta (rad) and zeroes the currents: for a world
   //! that teleports the finger (the encoder tracker assumes < half a turn between readings).
+  //! Until the app's first tick, report() is what a tick would publish there (a boot reading).
   void set_joint_angles(const Vec2<double>& theta);
+  //! The app's report after its latest impedance tick (the boot reading before the first).
+  const FingerReport& report() const {
+    return app_.controller().state().ticks > 0 ? app_.report() : boot_report_;
+  }
 
   //! Plays segments from the fingertip's position: the first ones into the app's ring, the
   //! rest queued and topped up as the ring frees slots. A looping path must fit the ring
@@ -328,6 +333,7 @@ class FingerDrive {
   std::size_t feed_next_ = 0;                   // next one to append
   record::FingerRecorder recorder_{record::kMujoco};
   record::PlantTruth truth_{};
+  FingerReport boot_report_{};
   Vec2<double> q_now_{0.0, 0.0};  // motor angles the sensors read now
   Vec2<double> tau_last_{0.0, 0.0};
   int substeps_ = 2;

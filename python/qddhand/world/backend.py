@@ -1,21 +1,34 @@
-"""MujocoBackend: the hand's own motors and controllers coupled to a MuJoCo world with objects.
+"""MujocoBackend: the finger firmware application on a MuJoCo world with objects.
 
 MuJoCo integrates the mechanism (links with the reflected rotor inertia as armature, joint
-friction, contacts with the palm, table and objects); :class:`qddhand.core.FingerDrive` -- the
-C++ motors, driver, sensors and the firmware's ``FingerController`` -- turns the measured joint
-angles and velocities into joint torques, sub-stepping its own FOC and impedance loops. Each
-physics step of ``dt`` (a whole number of FOC periods, by default one impedance period) the
-backend hands the drive the joint state, applies the mean torque it returns over the step, and
-reads the contact forces: per-object peaks and break events of fragile objects.
+friction, contacts with the palm, table and objects); each finger is a C++
+``_core.FingerDrive`` -- the firmware application (``FingerApp``, float: the code the ESP32 runs)
+over a world HAL with the finger's two motors, driver and sensors. Each physics step of ``dt``
+(a whole number of FOC periods, by default one impedance period) ``FingerDrive.step_pair`` hands
+both drives the joint state straight from ``MjData`` and writes the mean joint torques they
+return into ``qfrc_applied`` in one call; the backend then reads the contacts: the net contact
+force on each finger's links (its truth ``contact_force``, finger frame, mapped by the C++
+``HandFrame``), per-object forces, peaks and break events of fragile objects.
 
-Everything is deterministic for a given seed (the drive's sensor noise is seeded; MuJoCo is
+Everything the Backend protocol (:class:`qddhand.hand.Backend`) asks is the application's: modes,
+the trajectory ring (with a host-side feeder in C++ topping it up), the trigger, limits, faults,
+the watchdog (fed each impedance period while the heartbeat is on), parameters by register.
+
+Recordings (one row per impedance period): ``t`` and ``<side>.<column>`` for the schema's
+``mujoco`` columns (docs/state.md; recorded in C++ by each drive's FingerRecorder), plus the
+world's own columns, sampled at the end of the same step: ``hand_pose`` (N, 3) (world x, z (m),
+phi (rad)), ``<object>.pose`` (N, 3) (hand-frame X, Y (m) and angle (rad)) and
+``<object>.force`` (N, 4) (normal contact force on the object from the left finger, the right
+finger, the palm and the table, N).
+
+Everything is deterministic for a given seed (the drives' sensor noise is seeded; MuJoCo is
 deterministic).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import mujoco
 import numpy as np
@@ -28,16 +41,6 @@ from .objects import WorldObject
 __all__ = ["MujocoBackend"]
 
 _SIDES = ("left", "right")
-DriveFactory = Callable[[HandConfig, str, int], Any]
-
-
-def _default_drive(config: HandConfig, side: str, seed: int) -> Any:
-    try:
-        cls = _core.FingerDrive
-    except AttributeError:  # pragma: no cover - only before the plant is built in
-        raise RuntimeError("qddhand._core.FingerDrive is not built into this install; "
-                           "rebuild qddhand (pip install -e .) with the plant") from None
-    return cls(config, side, seed)
 
 
 class MujocoBackend:
@@ -47,17 +50,22 @@ class MujocoBackend:
     down, 0.2 m up), ``table`` (a :class:`~qddhand.world.model.Table`, a top height in m, or
     None), ``theta0`` initial joint angles (rad; (2,) for both fingers or (2, 2) per finger),
     ``foc_periods_per_step`` physics step in FOC periods (default: one impedance period),
-    ``drive_factory(config, side, seed)`` to replace the C++ drive (tests only).
+    ``gravity`` (m/s^2, world -z).
 
-    Extras beyond the Backend protocol: :meth:`object_pose`, :meth:`object_pose_hand`,
-    :meth:`contact_force`, :attr:`peak_force`, :attr:`events`, :meth:`broken`,
-    :meth:`move_hand`, :meth:`apply_wrench`, :attr:`model`, :attr:`data`.
+    Extras beyond the Backend protocol ('world' capability): :meth:`object_pose`,
+    :meth:`object_pose_hand`, :meth:`object_turn`, :meth:`contact_force`, :attr:`peak_force`,
+    :attr:`peak_finger_force`, :attr:`events`, :meth:`broken`, :meth:`reset_peaks`,
+    :meth:`move_hand`, :meth:`moving`, :meth:`apply_wrench`, :attr:`hand_pose`,
+    :meth:`to_world`, :meth:`to_hand`, :attr:`model`, :attr:`data`, :attr:`dt`.
     """
+
+    kind = "mujoco"
+    capabilities = frozenset({"place", "truth", "world"})
 
     def __init__(self, config: HandConfig, objects: Sequence[WorldObject] = (), seed: int = 0, *,
                  hand_pose: HandPose = (0.0, 0.2, math.pi), table: Any = None,
                  theta0: Any = None, foc_periods_per_step: Optional[int] = None,
-                 drive_factory: Optional[DriveFactory] = None, gravity: float = 9.81):
+                 gravity: float = 9.81):
         if not isinstance(config, HandConfig):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         objects = list(objects)
@@ -71,19 +79,22 @@ class MujocoBackend:
         pose = tuple(float(v) for v in hand_pose)
         if len(pose) != 3 or not all(math.isfinite(v) for v in pose):
             raise ValueError(f"hand_pose: expected finite (x, z, phi), got {hand_pose!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
         self.config = config
         self.objects = {o.name: o for o in objects}
         self.table = table
-        self.period = 1.0 / config.control.impedance_rate
-        foc_period = self.period / config.control.foc_ratio
+        period = 1.0 / config.control.impedance_rate
+        foc_period = period / config.control.foc_ratio
         ratio = int(config.control.foc_ratio)
         k = ratio if foc_periods_per_step is None else int(foc_periods_per_step)
         if k < 1 or ratio % k:
             raise ValueError(f"foc_periods_per_step: must divide control.foc_ratio={ratio}, got {foc_periods_per_step!r}")
-        self.dt = k * foc_period
-        self._steps_per_period = ratio // k
-        factory = drive_factory or _default_drive
-        self._drives = [factory(config, side, int(seed)) for side in _SIDES]
+        self.dt = k * foc_period  #: physics step (s), fixed when the model is built
+        self._drives = [_core.FingerDrive(config, side, int(seed)) for side in _SIDES]
+        self._frame = _core.HandFrame.from_config(config)
+        # The C++ HandFrame's sign of finger X in hand X: the finger <-> hand map of directions.
+        self._mirror = [float(self._frame.mirror(sd)) for sd in _SIDES]
 
         self.model = mujoco.MjModel.from_xml_string(build_mjcf(
             config, objects, hand_pose=pose, table=table, timestep=self.dt, gravity=gravity))
@@ -91,11 +102,10 @@ class MujocoBackend:
         m = self.model
         self._qadr = [np.array([m.jnt_qposadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
         self._dadr = [np.array([m.jnt_dofadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
-        # Each finger's two joints are consecutive: slices give views, not copies, per step.
-        for s in range(2):
+        for s in range(2):  # each finger's two joints are consecutive (the drives read a pair)
             assert self._qadr[s][1] == self._qadr[s][0] + 1 and self._dadr[s][1] == self._dadr[s][0] + 1
-        self._qslice = [slice(int(q[0]), int(q[0]) + 2) for q in self._qadr]
-        self._dslice = [slice(int(v[0]), int(v[0]) + 2) for v in self._dadr]
+            self._drives[s].couple(self.data.qpos, self.data.qvel, self.data.qfrc_applied,
+                                   int(self._qadr[s][0]), int(self._dadr[s][0]))
         self._hand_q = [m.jnt_qposadr[m.joint(n).id] for n in ("hand_x", "hand_z")]
         self._pose0 = np.array(pose)
         self._pose = np.array(pose)  # measured
@@ -117,7 +127,6 @@ class MujocoBackend:
                 owner[g] = 3
             elif body in self.objects:
                 owner[g] = 4 + names.index(body)
-        self._owner = owner
         self._owner_list = owner.tolist()
         self._names = names
         self._obj_body = [m.body(n).id for n in names]
@@ -125,13 +134,14 @@ class MujocoBackend:
                            if self._has_joint(f"{n}_turn")}
         self._force = np.zeros((len(names), 5))  # current normal force on object k from owner j
         self._tip_force = np.zeros((2, 2))  # net contact force on each finger, hand frame (N)
+        self._touching = False  # a finger had a contact in the latest step
         self.peak_force: Dict[str, float] = {n: 0.0 for n in names}  #: peak normal force (N)
         self.peak_finger_force: Dict[str, float] = {n: 0.0 for n in names}  #: from a finger (N)
         self.events: List[Dict[str, Any]] = []  #: break events {t, object, kind, force, by}
         self._broken = {n: False for n in names}
         self._break = [self.objects[n].break_force for n in names]
         self._wrenches: List[Tuple[int, float, float, np.ndarray]] = []
-        self._rows: Optional[List[Dict[str, Any]]] = None
+        self._rows: Optional[List[Tuple[Any, ...]]] = None
 
         self._finger = _core.Finger2R.from_config(config)
         th0 = np.asarray(theta0 if theta0 is not None else self._default_theta0(), dtype=float)
@@ -139,8 +149,7 @@ class MujocoBackend:
         if th0.shape != (2, 2) or not np.isfinite(th0).all():
             raise ValueError(f"theta0: expected (2,) or (2, 2) finite joint angles (rad), got {theta0!r}")
         for s in range(2):
-            self.data.qpos[self._qadr[s]] = th0[s]
-        mujoco.mj_forward(self.model, self.data)
+            self.place(s, th0[s])
         self._t = 0.0
 
     # ---------------------------------------------------------------- construction helpers
@@ -157,78 +166,104 @@ class MujocoBackend:
         return np.asarray(self._finger.inverse([0.0, y]), dtype=float)
 
     # ---------------------------------------------------------------- Backend protocol
+    @property
+    def period(self) -> float:
+        """The impedance period now (s): follows ``control.impedance_rate``."""
+        return self._drives[0].period
+
+    def set_idle(self, side: int) -> None:
+        self._drives[side].set_idle()
+
     def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
                             damping: np.ndarray) -> None:
-        self._drives[side].joint_impedance(theta_d, stiffness, damping)
+        self._drives[side].set_joint_impedance(theta_d, stiffness, damping)
 
     def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
                                 damping: np.ndarray, force_limit: np.ndarray) -> None:
-        fl = None if np.isinf(force_limit).all() else force_limit
-        self._drives[side].cartesian_impedance(x_d, stiffness, damping, fl)
-
-    def set_idle(self, side: int) -> None:
-        self._drives[side].idle()
+        self._drives[side].set_cartesian_impedance(x_d, stiffness, damping, force_limit)
 
     def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
                     damping: np.ndarray, force_limit: np.ndarray) -> None:
-        fl = None if np.isinf(force_limit).all() else force_limit
-        self._drives[side].arm_trigger(displacement, x_d, stiffness, damping, fl)
+        self._drives[side].arm_trigger(displacement, x_d, stiffness, damping, force_limit)
+
+    def disarm_trigger(self, side: int) -> None:
+        self._drives[side].disarm_trigger()
+
+    def clear_faults(self, side: int) -> None:
+        self._drives[side].clear_faults()
+
+    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+               force_limit: np.ndarray, loop: bool) -> None:
+        self._drives[side].follow(path, stiffness, damping, force_limit, loop)
+
+    def stop_trajectory(self, side: int) -> None:
+        self._drives[side].stop_trajectory()
+
+    def get_param(self, side: int, name: str) -> float:
+        return self._drives[side].get_param(HandConfig.field_names().index(name))
+
+    def set_param(self, side: int, name: str, value: float) -> float:
+        return self._drives[side].set_param(HandConfig.field_names().index(name), value)
+
+    def set_heartbeat(self, on: bool) -> None:
+        for d in self._drives:
+            d.heartbeat = bool(on)
+
+    def place(self, side: int, theta: np.ndarray) -> None:
+        """Puts finger ``side`` at rest at joint angles theta (rad) in the world and re-homes
+        its encoders there."""
+        th = np.asarray(theta, dtype=float)
+        self.data.qpos[self._qadr[side]] = th
+        self.data.qvel[self._dadr[side]] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        self._drives[side].place(th)
 
     def step(self, periods: int) -> None:
         n = int(periods)
         if n < 0:
             raise ValueError(f"periods: must be >= 0, got {periods!r}")
         m, d, dt = self.model, self.data, self.dt
-        drives, qs, ds = self._drives, self._qslice, self._dslice
+        left, right = self._drives
+        step_pair, mj_step = _core.FingerDrive.step_pair, mujoco.mj_step
         contacts = bool(self._names) or self.table is not None
-        for _ in range(n):
-            for _ in range(self._steps_per_period):
-                if self._motion is not None:
-                    self._move_base()
-                if self._wrenches:
-                    self._apply_wrenches()
-                for s in (0, 1):
-                    d.qfrc_applied[ds[s]] = drives[s].advance(d.qpos[qs[s]], d.qvel[ds[s]], dt)
-                mujoco.mj_step(m, d)
-                self._t += dt
-                self._pose[0] = self._pose0[0] + d.qpos[self._hand_q[0]]
-                self._pose[1] = self._pose0[1] + d.qpos[self._hand_q[1]]
-                if contacts:
-                    self._read_contacts()
-            if self._rows is not None:
+        qx, qz = self._hand_q
+        x0, z0 = self._pose0[0], self._pose0[1]
+        pose = self._pose
+        steps = n * max(1, int(round(self.period / dt)))  # the period follows impedance_rate
+        for _ in range(steps):
+            if self._motion is not None:
+                self._move_base()
+            if self._wrenches:
+                self._apply_wrenches()
+            ticks = step_pair(left, right, dt)
+            mj_step(m, d)
+            self._t += dt
+            pose[0] = x0 + d.qpos[qx]
+            pose[1] = z0 + d.qpos[qz]
+            if contacts:
+                self._read_contacts()
+            if ticks and self._rows is not None:
                 self._rows.append(self._row())
 
-    def state(self, side: int) -> Dict[str, Any]:
-        d = self.data
-        theta = d.qpos[self._qadr[side]].copy()
-        theta_dot = d.qvel[self._dadr[side]].copy()
-        out: Dict[str, Any] = {"theta": theta, "theta_dot": theta_dot}
-        out.update(dict(self._drives[side].state))
-        if not out.get("ticks", 1):  # before the first FOC tick the sensors have read nothing:
-            out["theta"], out["theta_dot"] = theta, theta_dot  # report the mechanism's state
-            out["x"] = np.asarray(self._finger.forward(theta), dtype=float)
-            out["x_dot"] = np.asarray(self._finger.jacobian(theta), dtype=float) @ theta_dot
-        out["t"] = self._t
-        out["theta_true"] = theta
-        out["theta_dot_true"] = theta_dot
-        out["tip_force"] = self._finger_vector(side, self._tip_force[side])
-        return out
+    def state(self, side: int) -> "_core.FingerState":
+        return self._drives[side].state(self._t)
 
     def start_recording(self) -> None:
+        for d in self._drives:
+            d.start_recording(4096)
         self._rows = []
 
     def stop_recording(self) -> Dict[str, np.ndarray]:
+        for d in self._drives:
+            d.stop_recording()
         rows, self._rows = self._rows or [], None
-        if not rows:
-            return {}
-        out: Dict[str, np.ndarray] = {}
-        for k, v in rows[0].items():
-            if isinstance(v, dict):  # a drive's state: its numeric entries, "<side>.<name>"
-                for name, x in v.items():
-                    if isinstance(x, (bool, int, float, np.ndarray, np.generic)):
-                        out[f"{k}.{name}"] = np.array([r[k][name] for r in rows], dtype=float)
-            else:
-                out[k] = np.array([r[k] for r in rows], dtype=float)
+        out: Dict[str, np.ndarray] = dict(_core.FingerDrive.recording(*self._drives))
+        n = len(out["t"])
+        rows = rows[:n]
+        out["hand_pose"] = np.array([r[0] for r in rows], dtype=float).reshape(n, 3)
+        for k, name in enumerate(self._names):
+            out[f"{name}.pose"] = np.array([r[1 + 2 * k] for r in rows], dtype=float).reshape(n, 3)
+            out[f"{name}.force"] = np.array([r[2 + 2 * k] for r in rows], dtype=float).reshape(n, 4)
         return out
 
     def time(self) -> float:
@@ -330,9 +365,6 @@ class MujocoBackend:
         return np.array([v[0] * math.cos(phi) + v[1] * math.sin(phi),
                          -v[0] * math.sin(phi) + v[1] * math.cos(phi)])
 
-    def _finger_vector(self, side: int, v_hand: np.ndarray) -> np.ndarray:
-        return np.array([v_hand[0] if side == 0 else -v_hand[0], v_hand[1]])
-
     def _move_base(self) -> None:
         t0, dur, a, b, smooth = self._motion  # type: ignore[misc]
         u = min(1.0, (self._t + self.dt - t0) / dur)
@@ -360,9 +392,14 @@ class MujocoBackend:
         force, tip = self._force, self._tip_force
         n = d.ncon
         force.fill(0.0)
-        tip.fill(0.0)
         if n == 0:
+            if self._touching:
+                self._touching = False
+                tip.fill(0.0)
+                for drive in self._drives:
+                    drive.set_contact_force(0.0, 0.0)
             return
+        tip.fill(0.0)
         con = d.contact
         owner = self._owner_list
         geoms = con.geom[:n].tolist()
@@ -395,6 +432,11 @@ class MujocoBackend:
                 if b <= 1:
                     tip[b, 0] += hx
                     tip[b, 1] += hy
+        # The truth's contact_force: each finger's net contact force in its own frame.
+        mirror = self._mirror
+        for k in (0, 1):
+            self._drives[k].set_contact_force(mirror[k] * tip[k, 0], tip[k, 1])
+        self._touching = True
         if not self._names:
             return
         for k, name in enumerate(self._names):
@@ -415,15 +457,10 @@ class MujocoBackend:
                     if e["object"] == name and e["kind"] == "break" and self._t - e["t"] < 0.05:
                         e["force"] = max(e["force"], fmax)
 
-    def _row(self) -> Dict[str, Any]:
-        # Kept raw here (one per period, on the hot path); flattened in stop_recording.
-        d = self.data
-        row: Dict[str, Any] = {"t": self._t, "hand_pose": self._pose.copy()}
-        for s, sd in enumerate(_SIDES):
-            row[sd] = self._drives[s].state
-            row[f"{sd}.theta_true"] = d.qpos[self._qadr[s]].copy()
-            row[f"{sd}.tip_force"] = self._finger_vector(s, self._tip_force[s])
+    def _row(self) -> Tuple[Any, ...]:
+        # Kept raw here (one per period, on the hot path); stacked in stop_recording.
+        row: List[Any] = [self._pose.copy()]
         for k, name in enumerate(self._names):
-            row[f"{name}.pose"] = self.object_pose_hand(name)
-            row[f"{name}.force"] = self._force[k, :4].copy()
-        return row
+            row.append(self.object_pose_hand(name))
+            row.append(self._force[k, :4].copy())
+        return tuple(row)
