@@ -106,6 +106,11 @@ void bind_finger_drive(py::module_& m) {
         "Both links' mass properties as the internal plant models them, the one source of the "
         "world's MJCF: ({'mass' kg, 'com' m from the link's joint along it, 'inertia' kg m^2 "
         "about the COM normal to the plane}, ...) for link 1 and link 2 (the tip lumped in).");
+  m.def("link_mass_matrix", [](const HandConfig<double>& cfg, const py::object& theta) {
+          check_config(cfg);
+          return from_mat2(sim::LinkDynamics::from_config(cfg).mass_matrix(to_vec2(theta, "theta")));
+        }, py::arg("config"), py::arg("theta"),
+        "The internal plant's link inertia matrix M(theta) (kg m^2), without the rotors.");
   m.def("link_gravity_torque", [](const HandConfig<double>& cfg, const py::object& theta,
                                   const py::object& gravity) {
           check_config(cfg);

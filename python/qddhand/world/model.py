@@ -1,7 +1,10 @@
 """The MJCF model of the hand and its world, generated from a :class:`~qddhand.HandConfig`.
 
 Nothing here is a hand-edited copy that could drift from the hand description: link lengths,
-masses, joint limits, joint friction, the base spacing and height come from the config, and the
+joint limits, joint friction, the base spacing and height come from the config; each link's
+mass, centre of mass and inertia come from the internal plant's own computation
+(``_core.link_inertials``: uniform rods, the tip lumped into link 2), so gravity and inertia
+torques are the same in both simulators; and the
 rotor inertia reflected through the transmission (``Transmission.reflected_inertia``, diagonal
 for this differential) becomes each joint's armature -- :class:`qddhand.core.FingerDrive` leaves
 it out so that MuJoCo integrates it with the links.
@@ -92,6 +95,15 @@ def _v(*xs: float) -> str:
     return " ".join(f"{x:.9g}" for x in xs)
 
 
+def _inertial(link: dict) -> str:
+    """A link's <inertial>: the COM on the link's axis (local x); the inertia about the plane
+    normal (local y, the joint axis) and about z equal (a rod), a token one about the rod's own
+    axis (it never turns about it) so MuJoCo's inertia checks hold."""
+    i = link["inertia"]
+    return (f'<inertial pos="{_v(link["com"])} 0 0" mass="{link["mass"]:.9g}" '
+            f'diaginertia="{_v(1e-3 * i, i, i)}"/>')
+
+
 def _finger(cfg: HandConfig, side: str, armature: np.ndarray) -> str:
     f = cfg.finger
     frame = _core.HandFrame.from_config(cfg)
@@ -99,7 +111,9 @@ def _finger(cfg: HandConfig, side: str, armature: np.ndarray) -> str:
     base = (bx, 0.0, bz)
     quat = "1 0 0 0" if frame.mirror(side) > 0 else "0 0 0 1"  # finger X = -hand X: half turn
     r1, r2 = LINK_RADII
-    tip_mass = 0.4 * f.link2_mass
+    # Masses, centres of mass and inertias: the internal plant's own (_core.link_inertials), as
+    # explicit <inertial> elements; the geoms (mass 0) only give the links their contact shapes.
+    inertials = [_inertial(li) for li in _core.link_inertials(cfg)]
     joint = 'type="hinge" axis="0 -1 0" damping="{d:.9g}" armature="{a:.9g}" range="{lo:.9g} {hi:.9g}"'
     j1 = joint.format(d=f.joint_friction, a=armature[0], lo=f.theta1_min, hi=f.theta1_max)
     j2 = joint.format(d=f.joint_friction, a=armature[1], lo=f.theta2_min, hi=f.theta2_max)
@@ -109,14 +123,16 @@ def _finger(cfg: HandConfig, side: str, armature: np.ndarray) -> str:
             contype="0" conaffinity="0" rgba="0.2 0.2 0.2 1" mass="0.001"/>
       <body name="{side}_link1">
         <joint name="{side}_j1" {j1}/>
+        {inertials[0]}
         <geom name="{side}_link1" class="finger" type="capsule" size="{r1}"
-              fromto="0 0 0 {_v(f.l1)} 0 0" mass="{f.link1_mass:.9g}"/>
+              fromto="0 0 0 {_v(f.l1)} 0 0" mass="0"/>
         <body name="{side}_link2" pos="{_v(f.l1)} 0 0">
           <joint name="{side}_j2" {j2}/>
+          {inertials[1]}
           <geom name="{side}_link2" class="finger" type="capsule" size="{r2}"
-                fromto="0 0 0 {_v(f.l2 - TIP_RADIUS)} 0 0" mass="{f.link2_mass - tip_mass:.9g}"/>
+                fromto="0 0 0 {_v(f.l2 - TIP_RADIUS)} 0 0" mass="0"/>
           <geom name="{side}_tip" class="finger" type="sphere" size="{TIP_RADIUS}"
-                pos="{_v(f.l2)} 0 0" mass="{tip_mass:.9g}" rgba="0.15 0.15 0.15 1"/>
+                pos="{_v(f.l2)} 0 0" mass="0" rgba="0.15 0.15 0.15 1"/>
           <site name="{side}_tip" pos="{_v(f.l2)} 0 0" size="0.002"/>
         </body>
       </body>
