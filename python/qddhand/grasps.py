@@ -41,7 +41,9 @@ class GraspResult:
     name: str  #: the grasp
     held: Optional[bool]  #: object still held at the end (world), else from proprioception
     peak_force: Optional[float]  #: peak contact force of a finger on the object (world)
-    command_peak_force: float  #: peak |F_x| the controllers commanded (every backend)
+    #: peak |F_x| of the commanded force ``state.force_command`` (the Cartesian law's output
+    #: after the force limit; every backend) -- not a measured contact force
+    command_peak_force: float
     object_shift: Optional[np.ndarray]  #: object (X, Y, angle) change in the hand frame
     broken: Optional[bool]  #: a fragile object broke (world)
     tips_blocked: bool  #: the fingertips stopped short of their set points (something between)
@@ -86,7 +88,7 @@ def _check_center(center: Any, half_width: float) -> Tuple[np.ndarray, float]:
 def _world(hand: Hand, obj: Optional[str]) -> Any:
     """The backend if it can measure object ``obj``, else None."""
     b = hand.backend
-    if obj is None or not hasattr(b, "object_pose_hand"):
+    if obj is None or "world" not in hand.capabilities:
         return None
     try:
         b.object_pose_hand(obj)
@@ -96,7 +98,8 @@ def _world(hand: Hand, obj: Optional[str]) -> Any:
 
 
 class _Tracker:
-    """Follows the commanded-force peak while a grasp runs (proprioception, any backend)."""
+    """Follows the peak |F_x| of the commanded force (``state.force_command``: the Cartesian
+    law's output after the force limit) while a grasp runs (any backend)."""
 
     def __init__(self, hand: Hand):
         self.hand = hand
@@ -104,9 +107,7 @@ class _Tracker:
 
     def sample(self) -> None:
         for f in self.hand.fingers:
-            force = f.state.extra.get("force")
-            if force is not None:
-                self.peak = max(self.peak, abs(float(np.asarray(force)[0])))
+            self.peak = max(self.peak, abs(float(f.state.force_command[0])))
 
 
 def _stream(hand: Hand, path: Callable[[float], Tuple[np.ndarray, np.ndarray]], duration: float,
@@ -141,7 +142,7 @@ def _lerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 def _lift(hand: Hand, height: float, seconds: float, tracker: _Tracker) -> bool:
     """Lifts the hand (world backends with a movable base); False where the base cannot move."""
     b = hand.backend
-    if height <= 0 or not hasattr(b, "move_hand"):
+    if height <= 0 or "world" not in hand.capabilities:
         return False
     b.move_hand(0.0, height, seconds)
     _hold(hand, seconds + 0.2, tracker)
@@ -208,7 +209,7 @@ def force_closure_grasp(hand: Hand, center: Any, half_width: float, *, obj: Opti
         _stream(hand, lambda s: (_lerp(start[0], pre_l, s), _lerp(start[1], pre_r, s)),
                 approach_time, stiffness, damping, None, tracker)
         _hold(hand, settle_time, tracker)
-        if world is not None and hasattr(world, "reset_peaks"):
+        if world is not None:
             world.reset_peaks()
         tracker.peak = 0.0
         if close_speed is None:
@@ -260,7 +261,7 @@ def form_closure_grasp(hand: Hand, theta_d: Any, *, obj: Optional[str] = None,
     start = np.array([np.asarray(f.state.theta, dtype=float) for f in hand.fingers])
     n = max(1, int(round(close_time / _CMD_DT)))
     with hand.record() as rec:
-        if world is not None and hasattr(world, "reset_peaks"):
+        if world is not None:
             world.reset_peaks()
         for i in range(1, n + 1):
             s = i / n
@@ -311,7 +312,7 @@ def smack_and_snatch(hand: Hand, *, spread: float = 0.034, reach: float = 0.12, 
             f.cartesian_impedance(x_now, 0.0, free_damping)
             target = _to_finger(hand, k, rest[k] + np.array([(close + spread) * (1 if k == 0 else -1), -rise]))
             f.arm_trigger(displacement, target, stiffness, damping, fl)
-        if world is not None and hasattr(world, "reset_peaks"):
+        if world is not None:
             world.reset_peaks()
         t_smack = hand.t
         fired: List[Optional[float]] = [None, None]
@@ -321,12 +322,13 @@ def smack_and_snatch(hand: Hand, *, spread: float = 0.034, reach: float = 0.12, 
         def watch() -> None:
             for k in (0, 1):
                 st = hand.fingers[k].state
-                if fired[k] is None and st.extra.get("trigger_fired"):
+                if fired[k] is None and st.trigger_fired:
                     fired[k] = hand.t
-                if contact[0] is None and np.linalg.norm(st.extra.get("tip_force", np.zeros(2))) > 0:
+                if contact[0] is None and truth and np.linalg.norm(st.contact_force) > 0:
                     contact[0] = hand.t
 
-        moved = hasattr(hand.backend, "move_hand")
+        truth = "truth" in hand.capabilities  # a simulator sees the first touch
+        moved = "world" in hand.capabilities
         if moved:
             hand.backend.move_hand(0.0, -stroke, down, smooth=smooth)
         for _ in range(int(round(down / _CMD_DT))):
@@ -416,7 +418,7 @@ def turn_cylinder(hand: Hand, center: Any, radius: float, *, cycles: int = 3, st
     world = _world(hand, obj)
     tracker = _Tracker(hand)
     t0 = hand.t
-    turn0 = world.object_turn(obj) if world is not None and hasattr(world, "object_turn") else None
+    turn0 = world.object_turn(obj) if world is not None else None
     start = _tips_hand(hand)
     out_l, out_r = _pinch_points(c, w, -gap, TIP_RADIUS)
     in_l, in_r = _pinch_points(c, w, depth, TIP_RADIUS)
@@ -514,7 +516,7 @@ def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: flo
         palm_peak[0] = max(palm_peak[0], float(world.contact_force(obj)["palm"]))
 
     each = watch if world is not None else None
-    if world is not None and hasattr(world, "reset_peaks"):
+    if world is not None:
         world.reset_peaks()
     rel0 = lift_held = None
     with hand.record() as rec:
@@ -571,7 +573,7 @@ def push_against_palm(hand: Hand, center: Any, half_width: float, *, travel: flo
                   tol=1.0, tip_move=tip_move, phases=phases)
     if world is not None:
         move = float(pose1[1] - pose0[1])
-        peak_all = float(world.peak_force[obj]) if hasattr(world, "peak_force") else None
+        peak_all = float(world.peak_force[obj]) if world is not None else None
         res.metrics.update(object_move=move, slide=move - tip_move, palm_force=palm_end,
                            palm_force_peak=palm_peak[0], lift_held=lift_held, held_after_push=held_push,
                            peak_contact_force=peak_all,
@@ -622,7 +624,7 @@ def pick_coin(hand: Hand, *, press: float = 0.004, slide: float = 0.04, stiffnes
         _stream(hand, lambda s: (_lerp(catch_pt, pinch_l, s), end_r), 0.6, stiffness, damping, None, tracker)
         _hold(hand, 0.3, tracker)
         b = hand.backend
-        if retreat > 0 and hasattr(b, "move_hand"):  # take it away from the table (toward the palm)
+        if retreat > 0 and "world" in hand.capabilities:  # take it away from the table (toward the palm)
             phi = float(b.hand_pose[2])
             b.move_hand(-retreat * math.sin(phi), -retreat * math.cos(phi), 0.5)
             _hold(hand, 0.7, tracker)

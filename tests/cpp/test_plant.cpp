@@ -292,21 +292,23 @@ TEST(HandSim, StaticStiffnessUnderTheFirmwareController) {
 TEST(FingerDrive, DeliversTheImpedanceTorqueWithinTheMotorLosses) {
   const HandConfig<double> c = thesis();
   FingerDrive d(c, Side::kLeft, 0);
-  JointImpedanceCommand<double> cmd;
-  cmd.theta_d = Vec2<double>(1.5, 0.9);
-  cmd.stiffness = Vec2<double>(0.4, 0.4);
-  ASSERT_EQ(d.controller().set_joint_impedance(cmd), Status::kOk);
+  JointImpedanceCommand<float> cmd;
+  cmd.theta_d = Vec2<float>(1.5f, 0.9f);
+  cmd.stiffness = Vec2<float>(0.4f, 0.4f);
+  ASSERT_EQ(d.app().set_joint_impedance(cmd), Status::kOk);
   const Vec2<double> theta(1.4, 1.0), zero(0, 0);
   Vec2<double> tau;
   for (int k = 0; k < 50; ++k) tau = d.advance(theta, zero, 1e-3);
-  const Vec2<double> want = cmd.stiffness.cwiseProduct(cmd.theta_d - theta);
+  const Vec2<double> want =
+      cmd.stiffness.cast<double>().cwiseProduct(cmd.theta_d.cast<double>() - theta);
   const double loss = c.motor.cogging_amplitude;  // at rest: cogging only (Coulomb is 0 at w=0)
   const Vec2<double> bound = d.transmission().joint_torques(Vec2<double>(loss, loss)).cwiseAbs() +
                              d.transmission().joint_torques(Vec2<double>(loss, -loss)).cwiseAbs();
   // Plus the current-sense offset's torque (kt * offset through the same map).
   const double off = torque_constant(c) * 2 * c.driver.current_offset;
   for (int i = 0; i < 2; ++i) EXPECT_NEAR(tau[i], want[i], bound[i] + 2 * c.transmission.n1 * off);
-  EXPECT_NEAR(d.time(), 50e-3, 1e-12);
+  EXPECT_NEAR(d.time(), 50e-3, 1e-6);  // float FOC period: 0.2 ms to float precision
+  EXPECT_EQ(d.report().tick, 50u);         // one impedance tick per 1 ms world step
 }
 
 }  // namespace

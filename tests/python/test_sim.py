@@ -156,28 +156,6 @@ def test_locked_rotors_hold_still_under_current() -> None:
                                atol=be.config.motor.cogging_amplitude + 1e-9)
 
 
-def test_finger_drive_contract_for_world_simulators() -> None:
-    cfg = qh.HandConfig.thesis()
-    d = _core.FingerDrive(cfg, "right", 5)
-    assert d.foc_period == pytest.approx(2e-4)
-    assert d.impedance_period == pytest.approx(1e-3)
-    d.joint_impedance([1.5, 0.8], 0.5, 0.0)
-    for _ in range(30):
-        tau = d.advance([1.4, 0.9], [0.0, 0.0], 1e-3)
-    assert tau.shape == (2,)
-    want = 0.5 * np.array([0.1, -0.1])
-    n1 = cfg.transmission.n1
-    bound = 2 * n1 * (cfg.motor.cogging_amplitude + cfg.motor.coulomb_friction)
-    np.testing.assert_allclose(tau, want, atol=bound)
-    assert d.time == pytest.approx(0.03)
-    st = d.state
-    assert {"theta", "i_q", "iq_ref", "i_q_true"} <= set(st)
-    with pytest.raises(ValueError, match="side"):
-        _core.FingerDrive(cfg, "middle", 0)
-    with pytest.raises(ValueError, match="dt"):
-        d.advance([1.4, 0.9], [0.0, 0.0], 0.0)
-
-
 def test_sub_step_is_converged() -> None:
     # The default steps (currents every 100 us against L/R = 0.4 ms with the exact exponential,
     # mechanics every 200 us) against four times finer ones for both (mechanics every 25 us):
@@ -244,16 +222,6 @@ def test_thermal_protection_latches_and_cuts_the_current() -> None:
     assert s["temperature_true"].max() > be.config.motor.max_temperature - 5.0  # really hot
     be.step(50)
     np.testing.assert_allclose(be.state(0)["i_q_true"], 0.0, atol=0.1)  # offsets only
-
-
-def test_finger_drive_rehomes_after_a_teleport() -> None:
-    cfg = qh.HandConfig.thesis()
-    d = _core.FingerDrive(cfg, "left", 0)
-    d.joint_impedance([1.0, 0.5], 0.0, 0.0)
-    d.advance([1.0, 0.5], [0.0, 0.0], 1e-3)
-    d.set_joint_angles([2.5, -1.0])  # several motor turns away in one jump
-    d.advance([2.5, -1.0], [0.0, 0.0], 1e-3)
-    np.testing.assert_allclose(d.state["theta"], [2.5, -1.0], atol=1e-3)
 
 
 def test_hand_sim_is_the_firmware_loop_over_the_plant() -> None:

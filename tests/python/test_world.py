@@ -12,24 +12,6 @@ from qddhand.world import MujocoBackend, Table, ball, box, build_mjcf, egg, obje
 CFG = qh.HandConfig.thesis()
 
 
-class ZeroDrive:
-    """A drive that applies no torque (the fingers are limp): isolates the world's physics."""
-
-    foc_period = 2e-4
-    impedance_period = 1e-3
-
-    def __init__(self, config, side, seed):
-        self.state = {"ticks": 0}
-
-    def advance(self, theta, theta_dot, dt):
-        return np.zeros(2)
-
-    def joint_impedance(self, *a):
-        pass
-
-    cartesian_impedance = idle = arm_trigger = joint_impedance
-
-
 def _tip_hand(backend, side):
     p = backend.data.site(f"{side}_tip").xpos
     return backend.to_hand([p[0], p[2]])
@@ -60,8 +42,7 @@ def test_fingertips_sit_where_the_kinematics_put_them(phi, elbows_out):
     th = {"left": [0.7, 0.9], "right": [1.3, 0.4]}
     cfg = CFG.copy()
     cfg.hand.elbows_out = elbows_out  # the MJCF mirrors the fingers the way the HandFrame does
-    b = MujocoBackend(cfg, [], theta0=[th["left"], th["right"]], hand_pose=(0.1, 0.3, phi),
-                      drive_factory=ZeroDrive)
+    b = MujocoBackend(cfg, [], theta0=[th["left"], th["right"]], hand_pose=(0.1, 0.3, phi))
     frame = qh.core.HandFrame.from_config(cfg)
     finger = qh.core.Finger2R(CFG.finger.l1, CFG.finger.l2, [0, -1.5], [3, 2.3])
     for side in ("left", "right"):
@@ -71,8 +52,7 @@ def test_fingertips_sit_where_the_kinematics_put_them(phi, elbows_out):
 
 def test_ball_at_rest_on_the_table_carries_its_weight():
     o = ball(0.02, 0.05).at(0.0, 0.15)
-    b = MujocoBackend(CFG, [o], table=Table(0.0, -0.05, 0.05), hand_pose=(0.0, 0.2, math.pi),
-                      drive_factory=ZeroDrive)
+    b = MujocoBackend(CFG, [o], table=Table(0.0, -0.05, 0.05), hand_pose=(0.0, 0.2, math.pi))
     b.step(600)
     pos, _ = b.object_pose("ball")
     assert pos[2] == pytest.approx(0.02, abs=1e-3)  # resting on the top (soft contact: < 1 mm)
@@ -80,7 +60,7 @@ def test_ball_at_rest_on_the_table_carries_its_weight():
 
 
 def test_applied_wrench_accelerates_a_free_object_by_newton():
-    b = MujocoBackend(CFG, [box(mass=0.04).at(0.0, 0.3)], gravity=0.0, drive_factory=ZeroDrive)
+    b = MujocoBackend(CFG, [box(mass=0.04).at(0.0, 0.3)], gravity=0.0)
     v0 = b.object_pose_hand("box")[:2]
     b.apply_wrench("box", [1.0, 0.5], 0.0, 0.1)
     b.step(100)
@@ -90,7 +70,7 @@ def test_applied_wrench_accelerates_a_free_object_by_newton():
 
 
 def test_hand_base_follows_move_hand():
-    b = MujocoBackend(CFG, [], drive_factory=ZeroDrive)
+    b = MujocoBackend(CFG, [])
     p0 = b.hand_pose
     b.move_hand(0.01, 0.03, 0.3)
     b.step(500)
@@ -130,7 +110,9 @@ def test_same_seed_same_run_and_the_hand_api_works():
     s = h1.left.state
     assert isinstance(s, qh.FingerState) and s.x == pytest.approx([0.01, 0.08], abs=0.01)
     assert h1.right.state.theta == pytest.approx([1.0, 1.0], abs=0.05)
-    assert "tip_force" in s.extra and "ball.pose" in d1
+    assert s.backend == "mujoco" and s.contact_force.shape == (2,) and "ball.pose" in d1
+    assert d1["ball.pose"].shape == (200, 3) and d1["ball.force"].shape == (200, 4)
+    assert set(qh.Recording.columns("mujoco")) <= {k.split(".", 1)[1] for k in d1 if "." in k}
 
 
 def test_bad_input_is_refused_naming_the_argument():
@@ -141,10 +123,10 @@ def test_bad_input_is_refused_naming_the_argument():
     with pytest.raises(ValueError, match="names"):
         build_mjcf(CFG, [ball(), ball()])
     with pytest.raises(ValueError, match="foc_periods_per_step"):
-        MujocoBackend(CFG, [], foc_periods_per_step=2, drive_factory=ZeroDrive)
+        MujocoBackend(CFG, [], foc_periods_per_step=2)
     with pytest.raises(TypeError, match="objects"):
         qh.Hand.simulated(world="mujoco", objects=["ball"])
-    b = MujocoBackend(CFG, [ball()], drive_factory=ZeroDrive)
+    b = MujocoBackend(CFG, [ball()])
     with pytest.raises(ValueError, match="name"):
         b.object_pose("nothing")
 
@@ -167,3 +149,49 @@ def test_one_ms_physics_step_is_converged_against_a_foc_period_step():
     coarse, fine = squeeze(5), squeeze(1)
     assert coarse == pytest.approx(300 * 0.012, rel=0.15)  # kx x depth, less friction
     assert coarse == pytest.approx(fine, rel=0.03)
+
+
+@pytest.mark.parametrize("side, push", [("left", -1.0), ("right", 1.0)])
+def test_fingertip_pushed_with_a_known_force_reports_it_in_the_finger_frame(side, push):
+    # A small box is pushed along hand X onto one fingertip with a known force (no gravity; its
+    # turn and its Y slide are heavily damped, so it acts as a slider: a flat face pushed on a
+    # sphere is otherwise unstable). The finger holds still under joint impedance. At rest the
+    # box pushes the finger with exactly the applied force: contact_force is that force in the
+    # finger frame (X mirrored by the HandFrame: with elbows_out, the default, a push on the
+    # left tip toward -hand X is +finger X), and the finger's proprioceptive force J^-T tau is
+    # the opposite (what it exerts on the box), within the motors' cogging and friction at the
+    # tip (a bent finger, far from the straight pose where J^-T magnifies them).
+    frame = qh.core.HandFrame.from_config(CFG)
+    finger = qh.core.Finger2R.from_config(CFG)
+    y, h = 0.08, 0.01  # tip height (m); box half size (m), its face touching the tip
+    sx = -1.0 if side == "left" else 1.0
+    tips = {side: [sx * 0.02, y], ("right" if side == "left" else "left"): [-sx * 0.06, 0.09]}
+    theta0 = [finger.inverse(frame.to_finger(s, tips[s])) for s in ("left", "right")]
+    centre = sx * (0.02 - 0.008 - h + 1e-4)
+    hand = qh.Hand.simulated(world="mujoco", objects=[box(h, h, h, 0.01).at(centre, y)],
+                             gravity=0.0, theta0=theta0, hand_pose=(0.0, 0.2, 0.0))
+    m = hand.backend.model
+    for j in ("box_z", "box_turn"):
+        m.dof_damping[m.jnt_dofadr[m.joint(j).id]] = 50.0
+    for f, th in zip(hand.fingers, theta0):
+        f.joint_impedance(th, 20.0, 0.3)  # stiff: the tip gives < 1 mm
+    F = 3.0  # N, onto the tip
+    f_hand = np.array([push * F, 0.0])
+    hand.backend.apply_wrench("box", f_hand, 0.0, 2.0)
+    hand.run(0.5)
+    with hand.record() as rec:
+        hand.run(0.2)
+    want = frame.vector_to_hand(side, f_hand)  # the same map both ways (a mirror)
+    assert want[0] == pytest.approx(F * push * frame.mirror(side))
+    contact = rec.data[f"{side}.contact_force"].mean(axis=0)
+    np.testing.assert_allclose(contact, want, atol=0.02 * F)
+    from qddhand.world.experiments import tip_friction_force
+
+    cfg = CFG.copy()
+    cfg.motor.coulomb_friction = CFG.motor.coulomb_friction + CFG.motor.cogging_amplitude
+    bound = tip_friction_force(cfg, getattr(hand, side).state.x)
+    force = rec.data[f"{side}.force"].mean(axis=0)  # J^-T tau, averaged over the sensor noise
+    np.testing.assert_allclose(force, -want, atol=bound)
+    assert bound < 0.3 * F  # the tolerance leaves the sign and size meaningful
+    other = hand.left if side == "right" else hand.right
+    np.testing.assert_allclose(other.state.contact_force, 0.0, atol=1e-12)

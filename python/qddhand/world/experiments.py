@@ -50,15 +50,17 @@ def _on_stand(o: ob.WorldObject, y: float, half_height: float, half_width: float
                      height=top + half_height + y, **kw)
 
 
-def tip_friction_force(config: HandConfig, x_finger: Sequence[float]) -> float:
+def tip_friction_force(config: HandConfig, x_finger: Sequence[float], *, cogging: bool = False) -> float:
     """Largest fingertip force along X (N) that the motors' Coulomb friction can hold at the
     finger-frame point ``x_finger`` (m): friction torques +-f_c on both motors, through the
-    transmission (tau_theta = G^-T tau_q) and the Jacobian (F = J^-T tau_theta)."""
+    transmission (tau_theta = G^-T tau_q) and the Jacobian (F = J^-T tau_theta). ``cogging``:
+    the cogging ripple's amplitude too (motor.cogging_amplitude; the controller does not
+    compensate it, so the force a finger delivers differs from its command by up to both)."""
     finger = _core.Finger2R.from_config(config)
     theta = np.asarray(finger.inverse(list(x_finger)), dtype=float)
     j = np.asarray(finger.jacobian(theta), dtype=float)
     g_inv = np.asarray(_core.Transmission(config.transmission.n1, config.transmission.n2).G_inv)
-    fc = config.motor.coulomb_friction
+    fc = config.motor.coulomb_friction + (config.motor.cogging_amplitude if cogging else 0.0)
     best = 0.0
     for s1 in (-1, 1):
         for s2 in (-1, 1):
@@ -168,8 +170,8 @@ _FRAGILE = {  # factory, half height on the stand, force limit (N)
 @register("R8")
 def run_r8(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
     """Fragile objects (card, chip, egg) grasped with a closing-force limit: the peak contact
-    force stays at the limit (within the motors' friction at the tip) and nothing breaks, while
-    the same grasp without the limit breaks the chip and the egg."""
+    force stays at the limit (within the motors' friction and cogging at the tip) and nothing
+    breaks, while the same grasp without the limit breaks the chip and the egg."""
     metrics: Dict[str, Any] = {}
     ok = True
     shown = None
@@ -181,7 +183,9 @@ def run_r8(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
         hand = _on_stand(o, GRASP_Y, half_h, seed=seed)
         x_tip = _core.HandFrame.from_config(cfg).to_finger(
             "left", [-(o.half_width + TIP_RADIUS), GRASP_Y])
-        tol = tip_friction_force(cfg, x_tip)
+        # The delivered force differs from the limited command by the motors' friction and
+        # cogging ripple at the tip (neither is compensated) and the finger's weight.
+        tol = tip_friction_force(cfg, x_tip, cogging=True)
         res = grasps.fragile_grasp(hand, (0.0, GRASP_Y), o.half_width, limit, obj=o.name,
                                   close_speed=_FRAGILE_CLOSE_SPEED)
         tol += finger_weight_at_tip(hand, 0)
@@ -199,8 +203,8 @@ def run_r8(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
         ok &= good and (raw.broken or not must_break)
         if name == "egg" or shown is None:
             shown = (hand, res, name, limit, tol)
-    out = Result("R8", ok, metrics, "with the limit: peak <= limit + (motor friction + finger weight) "
-                 "at the tip, not broken, held; without it the chip and the egg break")
+    out = Result("R8", ok, metrics, "with the limit: peak <= limit + (motor friction and cogging + "
+                 "finger weight) at the tip, not broken, held; without it the chip and the egg break")
     if plot and shown:
         hand, res, name, limit, tol = shown
         t, fl, fr = _obj_force(res.data, name)
