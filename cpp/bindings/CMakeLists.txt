@@ -12,3 +12,13 @@ endforeach()
 target_compile_options(_core PRIVATE -Wall -Wextra)
 target_compile_definitions(_core PRIVATE QDD_VERSION="${SKBUILD_PROJECT_VERSION}")
 install(TARGETS _core LIBRARY DESTINATION qddhand)
+# The MuJoCo world's C++ step (bind_world.cpp) needs MuJoCo's struct layouts: the headers the
+# mujoco Python package ships (no linking: its functions come from the loaded library).
+execute_process(COMMAND ${Python_EXECUTABLE} -c
+                "import mujoco, os; print(os.path.join(os.path.dirname(mujoco.__file__), 'include'))"
+                OUTPUT_VARIABLE QDD_MUJOCO_INCLUDE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(QDD_MUJOCO_INCLUDE AND EXISTS "${QDD_MUJOCO_INCLUDE}/mujoco/mujoco.h")
+  target_include_directories(_core SYSTEM PRIVATE ${QDD_MUJOCO_INCLUDE})
+  target_compile_definitions(_core PRIVATE QDD_WITH_MUJOCO)
+  message(STATUS "qddhand: MuJoCo world step in C++ (headers ${QDD_MUJOCO_INCLUDE})")
+endif()

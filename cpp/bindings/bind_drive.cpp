@@ -78,7 +78,9 @@ double* buffer_of(py::array& a, const char* name, py::ssize_t need) {
   return static_cast<double*>(a.mutable_data());
 }
 
-// The bound object: the drive and, once coupled, the world arrays it steps against.
+}  // namespace
+
+//! The bound object: the drive and, once coupled, the world arrays it steps against.
 struct Bound {
   FingerDrive drive;
   Coupling world;
@@ -86,7 +88,32 @@ struct Bound {
   Bound(const HandConfig<double>& c, Side s, std::uint64_t seed) : drive(c, s, seed) {}
 };
 
-}  // namespace
+int step_drive_pair(Bound& left, Bound& right, double dt) {
+  int ticks = 0;
+  for (Bound* b : {&left, &right}) {
+    const Coupling& c = b->world;
+    const Vec2d th(c.pos[b->qadr], c.pos[b->qadr + 1]);
+    const Vec2d thd(c.vel[b->dadr], c.vel[b->dadr + 1]);
+    const Vec2d tau = b->drive.advance(th, thd, dt);
+    c.frc[b->dadr] = tau[0];
+    c.frc[b->dadr + 1] = tau[1];
+    ticks = b->drive.impedance_ticks_run();
+  }
+  return ticks;
+}
+
+void set_drive_contact_force(Bound& b, double fx, double fy) {
+  b.drive.set_contact_force(Vec2d(fx, fy));
+}
+
+Bound* bound_from(py::handle drive) {
+  if (!py::isinstance<Bound>(drive)) throw py::type_error("left, right: expected _core.FingerDrive");
+  Bound* b = drive.cast<Bound*>();
+  if (b->world.frc == nullptr) throw py::value_error("left, right: couple() the drives first");
+  return b;
+}
+
+void bind_world_stepper(py::module_& m);  // bind_world.cpp (when built with MuJoCo's headers)
 
 void bind_finger_drive(py::module_& m) {
   m.def("link_inertials", [](const HandConfig<double>& cfg) {
@@ -230,18 +257,9 @@ void bind_finger_drive(py::module_& m) {
            "consecutive joint addresses, for step_pair.")
       .def_static("step_pair", [](Bound& left, Bound& right, double dt) {
              if (!(dt > 0.0) || !std::isfinite(dt)) throw py::value_error("dt: must be finite and > 0 (s)");
-             int ticks = 0;
-             for (Bound* b : {&left, &right}) {
-               const Coupling& c = b->world;
-               if (c.frc == nullptr) throw py::value_error("step_pair: couple() the drive first");
-               const Vec2d th(c.pos[b->qadr], c.pos[b->qadr + 1]);
-               const Vec2d thd(c.vel[b->dadr], c.vel[b->dadr + 1]);
-               const Vec2d tau = b->drive.advance(th, thd, dt);
-               c.frc[b->dadr] = tau[0];
-               c.frc[b->dadr + 1] = tau[1];
-               ticks = b->drive.impedance_ticks_run();
-             }
-             return ticks;
+             if (left.world.frc == nullptr || right.world.frc == nullptr)
+               throw py::value_error("step_pair: couple() both drives first");
+             return step_drive_pair(left, right, dt);
            }, py::arg("left"), py::arg("right"), py::arg("dt"),
            "Both coupled drives advance dt (s) at the world's joint state and write their joint "
            "torques into qfrc_applied: the per-physics-step coupling in one call. Returns the "
@@ -277,6 +295,7 @@ void bind_finger_drive(py::module_& m) {
       .def_property_readonly("impedance_period", [](const Bound& b) { return b.drive.impedance_period(); },
                              "Impedance period now (s).")
       .def_property_readonly("time", [](const Bound& b) { return b.drive.time(); }, "Drive time (s).");
+  bind_world_stepper(m);
 }
 
 }  // namespace qdd::py_bind

@@ -108,7 +108,7 @@ def _figure(plt, backend, snaps, d, facts, path, core) -> None:
     ax = fig.add_subplot(gs[0, 2])
     ax.plot(t, d["ball.force"][:, 0], label="left fingertip: contact normal force")
     ax.plot(t, d["ball.force"][:, 1], "--", label="right fingertip")
-    ax.plot(t, np.abs(d["left.force"][:, 0]), ":", label="left controller: commanded |F_x|")
+    ax.plot(t, np.abs(d["left.force_command"][:, 0]), ":", label="left controller: commanded |F_x|")
     ax.set_ylabel("force (N)")
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)

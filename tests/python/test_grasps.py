@@ -1,6 +1,7 @@
 """The grasp library on any backend: world measurements where there are some, None elsewhere."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,6 +14,9 @@ from qddhand.world import Table, ball
 class IdealFingers:
     """A Backend with no world: each fingertip sits exactly at its last Cartesian set point and
     reports the spring force it would need (like real fingers in free air, only ideal)."""
+
+    kind = "serial"
+    capabilities = frozenset()
 
     def __init__(self):
         self.config = qh.HandConfig.thesis()
@@ -34,10 +38,11 @@ class IdealFingers:
         self._t += periods * self.period
 
     def state(self, side):
+        # What Finger.state offers (a FingerState's attributes), for a backend without truth.
         z = np.zeros(2)
-        return {"theta": z, "theta_dot": z, "x": self._x[side].copy(), "x_dot": z, "q": z,
-                "q_dot": z, "i_q": z, "i_d": z, "tau_joint": z, "tau_motor": z, "t": self._t,
-                "force": self._f[side].copy()}
+        return SimpleNamespace(theta=z, theta_dot=z, x=self._x[side].copy(), x_dot=z, t=self._t,
+                               force=self._f[side].copy(), force_command=self._f[side].copy(),
+                               trigger_fired=0.0, fault_names=[])
 
     def start_recording(self):
         pass

@@ -195,3 +195,34 @@ def test_fingertip_pushed_with_a_known_force_reports_it_in_the_finger_frame(side
     assert bound < 0.3 * F  # the tolerance leaves the sign and size meaningful
     other = hand.left if side == "right" else hand.right
     np.testing.assert_allclose(other.state.contact_force, 0.0, atol=1e-12)
+
+
+def test_the_cpp_world_step_and_the_python_one_are_the_same_step():
+    # The C++ WorldStepper (drives, mj_step, pose, contact scan) against the same work in
+    # Python: a squeeze on a ball with a lift, bit for bit.
+    if getattr(qh.core, "WorldStepper", None) is None:
+        pytest.skip("qddhand built without MuJoCo's headers: the world steps in Python only")
+
+    def run(python):
+        frame = qh.core.HandFrame.from_config(CFG)
+        hand = qh.Hand.simulated(world="mujoco", objects=[ball(0.02).at(0.0, 0.09)],
+                                 table=Table(0.0, -0.012, 0.012), hand_pose=(0.0, 0.11, math.pi))
+        assert hand.backend._stepper is not None
+        if python:
+            hand.backend._stepper = None
+            hand.backend._pose = hand.backend._pose.copy()
+            hand.backend._force = hand.backend._force.copy()
+            hand.backend._peak = hand.backend._peak.copy()
+            hand.backend._peak_finger = hand.backend._peak_finger.copy()
+        for f, sx in zip(hand.fingers, (-1, 1)):
+            f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.016, 0.09]), 300, 6)
+        hand.run(0.3)
+        with hand.record() as rec:
+            hand.backend.move_hand(0.0, 0.01, 0.1)
+            hand.run(0.2)
+        return rec.data, hand.backend.peak_finger_force["ball"], hand.left.state.contact_force
+
+    (a, pa, ca), (b, pb, cb) = run(False), run(True)
+    assert pa == pb > 1.0 and np.array_equal(ca, cb) and np.abs(ca).max() > 0.1
+    for k in ("left.theta", "left.contact_force", "ball.force", "ball.pose", "hand_pose"):
+        assert np.array_equal(a[k], b[k]), k

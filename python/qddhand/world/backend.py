@@ -27,7 +27,9 @@ deterministic).
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import mujoco
@@ -135,11 +137,12 @@ class MujocoBackend:
         self._force = np.zeros((len(names), 5))  # current normal force on object k from owner j
         self._tip_force = np.zeros((2, 2))  # net contact force on each finger, hand frame (N)
         self._touching = False  # a finger had a contact in the latest step
-        self.peak_force: Dict[str, float] = {n: 0.0 for n in names}  #: peak normal force (N)
-        self.peak_finger_force: Dict[str, float] = {n: 0.0 for n in names}  #: from a finger (N)
+        self._peak = np.zeros(len(names))  # peak normal force on each object (N)
+        self._peak_finger = np.zeros(len(names))  # ... from a finger (N)
         self.events: List[Dict[str, Any]] = []  #: break events {t, object, kind, force, by}
         self._broken = {n: False for n in names}
         self._break = [self.objects[n].break_force for n in names]
+        self._broke_at = [math.inf for _ in names]
         self._wrenches: List[Tuple[int, float, float, np.ndarray]] = []
         self._rows: Optional[List[Tuple[Any, ...]]] = None
 
@@ -151,8 +154,32 @@ class MujocoBackend:
         for s in range(2):
             self.place(s, th0[s])
         self._t = 0.0
+        self._stepper = self._make_stepper(owner)
+        if self._stepper is not None:  # the C++ step owns these; live views of its buffers
+            self._pose = self._stepper.pose
+            self._force = self._stepper.force
+            self._peak = self._stepper.peak_force
+            self._peak_finger = self._stepper.peak_finger_force
 
     # ---------------------------------------------------------------- construction helpers
+    def _make_stepper(self, owner: np.ndarray) -> Any:
+        """The C++ world step (``_core.WorldStepper``), or None where it is not built in (no
+        MuJoCo headers at build time) or MuJoCo's library is not the version it was built
+        for: the same step then runs in Python."""
+        cls = getattr(_core, "WorldStepper", None)
+        if cls is None:
+            return None
+        try:
+            lib = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__),
+                                           f"libmujoco.so.{mujoco.__version__}"))
+            addr = [ctypes.cast(f, ctypes.c_void_p).value for f in (lib.mj_step, lib.mj_version)]
+            return cls(self._drives[0], self._drives[1], self.model._address, self.data._address,
+                       addr[0], addr[1], owner.tolist(), len(self._names),
+                       [int(q) for q in self._hand_q], self._pose0.tolist(), list(self._mirror),
+                       self.dt)
+        except (OSError, ValueError, AttributeError):
+            return None
+
     def _has_joint(self, name: str) -> bool:
         try:
             self.model.joint(name)
@@ -222,28 +249,38 @@ class MujocoBackend:
         n = int(periods)
         if n < 0:
             raise ValueError(f"periods: must be >= 0, got {periods!r}")
-        m, d, dt = self.model, self.data, self.dt
-        left, right = self._drives
-        step_pair, mj_step = _core.FingerDrive.step_pair, mujoco.mj_step
+        dt = self.dt
         contacts = bool(self._names) or self.table is not None
-        qx, qz = self._hand_q
-        x0, z0 = self._pose0[0], self._pose0[1]
-        pose = self._pose
         steps = n * max(1, int(round(self.period / dt)))  # the period follows impedance_rate
+        st = self._stepper
+        if (st is not None and self._motion is None and not self._wrenches and self._rows is None
+                and not self._watching_breaks()):
+            st.run(steps, contacts)  # nothing to do in Python between steps
+            for _ in range(steps):
+                self._t += dt
+            return
         for _ in range(steps):
             if self._motion is not None:
                 self._move_base()
             if self._wrenches:
                 self._apply_wrenches()
-            ticks = step_pair(left, right, dt)
-            mj_step(m, d)
+            ticks = st.run(1, contacts) if st is not None else self._python_step(contacts)
             self._t += dt
-            pose[0] = x0 + d.qpos[qx]
-            pose[1] = z0 + d.qpos[qz]
-            if contacts:
-                self._read_contacts()
+            if contacts and self._watching_breaks():
+                self._check_breaks()
             if ticks and self._rows is not None:
                 self._rows.append(self._row())
+
+    def _python_step(self, contacts: bool) -> int:
+        """One physics step without the C++ WorldStepper (the same work)."""
+        d = self.data
+        ticks = _core.FingerDrive.step_pair(self._drives[0], self._drives[1], self.dt)
+        mujoco.mj_step(self.model, d)
+        self._pose[0] = self._pose0[0] + d.qpos[self._hand_q[0]]
+        self._pose[1] = self._pose0[1] + d.qpos[self._hand_q[1]]
+        if contacts:
+            self._read_contacts()
+        return ticks
 
     def state(self, side: int) -> "_core.FingerState":
         return self._drives[side].state(self._t)
@@ -343,11 +380,20 @@ class MujocoBackend:
         f = self._force[self._index(name)]
         return {"left": f[0], "right": f[1], "palm": f[2], "table": f[3], "objects": f[4]}
 
+    @property
+    def peak_force(self) -> Dict[str, float]:
+        """Peak normal contact force on each object (N) since the start or reset_peaks()."""
+        return {n: float(self._peak[k]) for k, n in enumerate(self._names)}
+
+    @property
+    def peak_finger_force(self) -> Dict[str, float]:
+        """Peak normal contact force of a finger on each object (N)."""
+        return {n: float(self._peak_finger[k]) for k, n in enumerate(self._names)}
+
     def reset_peaks(self) -> None:
         """Restarts the peak-force bookkeeping (break events are kept)."""
-        for n in self._names:
-            self.peak_force[n] = 0.0
-            self.peak_finger_force[n] = 0.0
+        self._peak[:] = 0.0
+        self._peak_finger[:] = 0.0
 
     def broken(self, name: str) -> bool:
         """True once a contact force on object ``name`` has passed its break force."""
@@ -437,19 +483,28 @@ class MujocoBackend:
         for k in (0, 1):
             self._drives[k].set_contact_force(mirror[k] * tip[k, 0], tip[k, 1])
         self._touching = True
-        if not self._names:
-            return
-        for k, name in enumerate(self._names):
+        for k in range(len(self._names)):
             row = force[k]
-            fmax = float(row.max())
-            if fmax > self.peak_force[name]:
-                self.peak_force[name] = fmax
-            ff = float(row[0] if row[0] > row[1] else row[1])
-            if ff > self.peak_finger_force[name]:
-                self.peak_finger_force[name] = ff
+            self._peak[k] = max(self._peak[k], float(row.max()))
+            self._peak_finger[k] = max(self._peak_finger[k], float(max(row[0], row[1])))
+
+    def _watching_breaks(self) -> bool:
+        """An object can still break, or broke within the last 50 ms (its event's peak)."""
+        for k, name in enumerate(self._names):
+            if self._break[k] is not None and (not self._broken[name] or self._t - self._broke_at[k] < 0.05):
+                return True
+        return False
+
+    def _check_breaks(self) -> None:
+        for k, name in enumerate(self._names):
             bf = self._break[k]
-            if bf is not None and fmax > bf and not self._broken[name]:
+            if bf is None:
+                continue
+            row = self._force[k]
+            fmax = float(row.max())
+            if fmax > bf and not self._broken[name]:
                 self._broken[name] = True
+                self._broke_at[k] = self._t
                 by = ("left", "right", "palm", "table", "objects")[int(row.argmax())]
                 self.events.append({"t": self._t, "object": name, "kind": "break", "force": fmax, "by": by})
             if self._broken[name]:
