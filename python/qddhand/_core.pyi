@@ -354,21 +354,22 @@ class FingerController:
 # --------------------------------------------------------------------------------------------
 
 class FingerDrive:
-    """Motors, drivers, sensors and the finger's FingerController with the mechanism supplied
-    from outside: advance(theta, theta_dot, dt) runs the FOC ticks covering dt and returns the
-    mean joint torques (N m) the motors deliver (rotor inertia not included)."""
+    """The finger firmware application (FingerApp, float: the code the ESP32 runs) with its
+    motors, drivers and sensors, on a mechanism a world simulator integrates: advance(theta,
+    theta_dot, dt) runs the FOC ticks within dt and returns the mean joint torques (N m) the
+    motors deliver (rotor inertia not included: add Transmission.reflected_inertia as armature).
+    Commands go to the app and raise CommandRefusedError when it refuses them."""
 
     def __init__(self, config: HandConfigBase, side: str = "left", seed: int = 0) -> None: ...
-    def advance(self, theta: ArrayLike, theta_dot: ArrayLike, dt: float) -> _FloatArray:
-        """Runs round(dt / foc_period) FOC ticks (at least one) at joint state theta (rad),
-        theta_dot (rad/s); returns the mean joint torques (N m, (2,))."""
-    def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
+    def set_idle(self) -> None:
+        """Zero current (limp); also ends the safe state."""
+    def set_joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
         """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
-    def cartesian_impedance(
+    def set_cartesian_impedance(
         self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains] = None
     ) -> None:
         """Cartesian impedance (finger frame): x_d (m), stiffness (N/m), damping (N s/m),
-        force_limit (N, None for none)."""
+        force_limit (N; None or inf for none)."""
     def arm_trigger(
         self,
         displacement: float,
@@ -377,27 +378,114 @@ class FingerDrive:
         damping: _Gains,
         force_limit: Optional[_Gains] = None,
     ) -> None:
-        """Smack-and-snatch: once the tip moved more than displacement (m), switch to this
-        Cartesian command (m, N/m, N s/m, N)."""
-    def idle(self) -> None:
-        """Zero current (limp)."""
+        """Smack-and-snatch, run by the app: once the tip moved more than displacement (m),
+        switch to this Cartesian command (m, N/m, N s/m, N)."""
+    def disarm_trigger(self) -> None: ...
     def clear_faults(self) -> None:
-        """Clears latched faults."""
-    def set_joint_angles(self, theta: ArrayLike) -> None:
-        """Re-homes the encoders at theta (rad), currents to zero (after a world teleport)."""
+        """Clears latched controller and firmware faults (the mode stays)."""
+    def follow(
+        self, path: ArrayLike, stiffness: _Gains, damping: _Gains,
+        force_limit: Optional[_Gains] = None, loop: bool = False
+    ) -> None:
+        """Plays (N, 7) segments (qddhand.paths; m, s, rad) on the app's ring from the tip's
+        position; a host-side feeder tops the ring up each impedance period (a looping path
+        must fit its 8 slots)."""
+    def stop_trajectory(self) -> None:
+        """Stops and empties the ring and the feeder; the last setpoint stays."""
     @property
-    def state(self) -> Dict[str, Any]:
-        """The controller's state (dict of numpy arrays, SI units) plus true currents and
-        winding temperatures (temperature_true, deg C)."""
+    def feeder_pending(self) -> int:
+        """Segments queued on the host side, not yet in the ring."""
+    def get_param(self, reg: int) -> float:
+        """Reads register reg (index into HandConfig.field_names(); SI units)."""
+    def set_param(self, reg: int, value: float) -> float:
+        """Writes register reg (idle only); returns the value the app holds."""
+    heartbeat: bool
+    """True (default): each impedance tick feeds the app's watchdog, as a host would."""
+    def place(self, theta: ArrayLike) -> None:
+        """Re-homes the encoders at theta (rad), currents to zero (after a world teleport)."""
+    def advance(self, theta: ArrayLike, theta_dot: ArrayLike, dt: float) -> _FloatArray:
+        """Runs the FOC ticks within the next dt (s) at joint state theta (rad), theta_dot
+        (rad/s); returns the mean joint torques (N m, (2,))."""
+    def couple(
+        self, qpos: _FloatArray, qvel: _FloatArray, qfrc_applied: _FloatArray, qadr: int, dadr: int
+    ) -> None:
+        """Binds MjData.qpos/qvel/qfrc_applied and this finger's joint addresses (step_pair)."""
+    @staticmethod
+    def step_pair(left: "FingerDrive", right: "FingerDrive", dt: float) -> int:
+        """Both coupled drives advance dt (s) and write their joint torques (N m) into
+        qfrc_applied; returns the impedance ticks run (0 or 1)."""
+    def set_contact_force(self, fx: float, fy: float) -> None:
+        """Net contact force (N, finger frame) on the finger's links, recorded as truth."""
+    def state(self, t: float) -> Any:
+        """The FingerState (backend 'mujoco', with truth) after the latest impedance tick;
+        t is the hand time (s)."""
+    def start_recording(self, capacity: int = 4096) -> None:
+        """Starts recording (one row per impedance tick; capacity rows reserved)."""
+    def stop_recording(self) -> None: ...
+    @property
+    def rows(self) -> int:
+        """Rows recorded."""
+    @staticmethod
+    def recording(left: "FingerDrive", right: "FingerDrive") -> Dict[str, _FloatArray]:
+        """{'t' (s), '<side>.<column>'}: the schema's mujoco columns (docs/state.md)."""
+    @property
+    def faults(self) -> int:
+        """Latched fault bits."""
     @property
     def time(self) -> float:
         """Drive time (s)."""
     @property
+    def period(self) -> float:
+        """Impedance period now (s): follows control.impedance_rate."""
+    @property
     def foc_period(self) -> float:
-        """FOC period (s)."""
+        """FOC period now (s)."""
     @property
     def impedance_period(self) -> float:
-        """Impedance period (s)."""
+        """Impedance period now (s)."""
+
+class WorldStepper:
+    """The MuJoCo world's per-physics-step work in C++: both FingerDrives, mj_step (through the
+    loaded library's address), the hand pose, the contact scan (world/backend.py). Only built
+    with MuJoCo's headers; refuses a library of another version (ValueError)."""
+
+    def __init__(
+        self, left: FingerDrive, right: FingerDrive, model: int, data: int, mj_step: int,
+        mj_version: int, owner: Sequence[int], objects: int, hand_qadr: Sequence[int],
+        pose0: Sequence[float], mirror: Sequence[float], dt: float
+    ) -> None: ...
+    def run(self, steps: int, contacts: bool) -> int:
+        """Runs physics steps of dt (s); returns the impedance ticks of the last one."""
+    @property
+    def pose(self) -> _FloatArray:
+        """Hand pose (x, z, phi) (m, m, rad), a live view."""
+    @property
+    def force(self) -> _FloatArray:
+        """(objects, 5) normal forces (N) on each object from left, right, palm, table, others."""
+    @property
+    def peak_force(self) -> _FloatArray:
+        """Peak normal force (N) on each object; live, writable."""
+    @property
+    def peak_finger_force(self) -> _FloatArray:
+        """Peak normal force (N) of a finger on each object; live, writable."""
+    @property
+    def tip_force(self) -> _FloatArray:
+        """(2, 2) net contact force (N) on each finger, hand frame."""
+
+WORLD_STEPPER_MUJOCO_VERSION: int
+
+def link_inertials(config: HandConfigBase) -> Tuple[Dict[str, float], Dict[str, float]]:
+    """Both links' mass properties as the internal plant models them (uniform rods, the tip
+    lumped into link 2): {'mass' kg, 'com' m from the link's joint, 'inertia' kg m^2 about the
+    COM normal to the plane}; the MJCF's <inertial> elements come from here."""
+
+def link_mass_matrix(config: HandConfigBase, theta: ArrayLike) -> _FloatArray:
+    """The internal plant's link inertia matrix M(theta) (kg m^2, (2, 2)), without rotors."""
+
+def link_gravity_torque(
+    config: HandConfigBase, theta: ArrayLike, gravity: ArrayLike = ...
+) -> _FloatArray:
+    """The plant's gravity torques g(theta) (N m) for gravity (m/s^2, finger frame)."""
 
 class FingerPlant:
     """One simulated finger as hardware: sense() gives what the MCU reads, apply() takes PWM

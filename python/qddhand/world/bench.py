@@ -1,14 +1,20 @@
 """Benchmark of the MuJoCo world: real-time factor with one object, on one core.
 
-Two figures: the hand holding a ball (contacts active, both FingerDrives sub-stepping their FOC
-and impedance loops every 1 ms physics step) and the same world with nothing touching.
+Two figures: the hand holding a ball (contacts active, both FingerDrives -- the firmware
+application -- sub-stepping their FOC and impedance loops every 1 ms physics step) and the same
+world with nothing touching. ``world_step_cost_ratio``: the backend's time per physics step over
+a bare ``mujoco.mj_step`` on the same model from the same state (the world's own cost is the
+rest: the drives, the contact scan, Python); the goal is <= 1.5.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from typing import Any, Dict
+
+import mujoco
 
 from .. import _core
 from ..config import HandConfig
@@ -27,6 +33,24 @@ def _rtf(hand: Any, seconds: float) -> tuple:
     t0, c0 = time.perf_counter(), time.process_time()
     hand.run(seconds)
     return seconds / (time.perf_counter() - t0), seconds / (time.process_time() - c0)
+
+
+def step_cost_ratio(hand: Any, steps: int = 2000, repeats: int = 3) -> Dict[str, float]:
+    """Backend time per physics step / bare mj_step time, on the same model from the same
+    state (best of ``repeats`` runs of ``steps`` steps each, so a busy machine biases neither)."""
+    b = hand.backend
+    per_period = max(1, int(round(hand.period / b.dt)))
+    best_b = best_m = math.inf
+    for _ in range(repeats):
+        bare = copy.copy(b.data)  # the state the backend is about to step from
+        t0 = time.perf_counter()
+        b.step(steps // per_period)
+        best_b = min(best_b, (time.perf_counter() - t0) / steps)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            mujoco.mj_step(b.model, bare)
+        best_m = min(best_m, (time.perf_counter() - t0) / steps)
+    return {"ratio": best_b / best_m, "backend_us": best_b * 1e6, "mj_step_us": best_m * 1e6}
 
 
 @register_bench("world")
@@ -50,11 +74,13 @@ def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
     holding = _rtf(hand, seconds)
     contacts = int(hand.backend.data.ncon)
     force = hand.backend.contact_force("ball")
+    cost = step_cost_ratio(hand)
     free = Hand.simulated(world="mujoco", objects=[ob.ball(r).at(0.0, 0.3)])
     for f in free.fingers:
         f.cartesian_impedance([0.0, 0.085], 300.0, 4.0)
     free.run(0.2)
     idle = _rtf(free, seconds)
+    cost_free = step_cost_ratio(free)
     return {
         "rtf_holding_ball": round(holding[0], 1),
         "rtf_holding_ball_cpu": round(holding[1], 1),
@@ -65,4 +91,10 @@ def world_bench(seconds: float = 3.0) -> Dict[str, Any]:
         "tip_forces_while_holding_n": [round(float(force["left"]), 2), round(float(force["right"]), 2)],
         "cpu_us_per_simulated_ms": round(1e3 / holding[1], 1),
         "goal_rtf": 20,
+        "world_step_cost_ratio": round(cost["ratio"], 2),
+        "world_step_us": round(cost["backend_us"], 1),
+        "bare_mj_step_us": round(cost["mj_step_us"], 1),
+        "world_step_cost_ratio_no_contact": round(cost_free["ratio"], 2),
+        "world_step_in_cpp": hand.backend._stepper is not None,
+        "goal_world_step_cost_ratio": 1.5,
     }
