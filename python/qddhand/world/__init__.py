@@ -1,10 +1,11 @@
-"""The MuJoCo world: the hand, a table and objects, with the hand's own motors and controllers.
+"""The MuJoCo world: the hand, a table and objects, with the hand's own motors and firmware.
 
 ``qh.Hand.simulated(world="mujoco", objects=[qh.world.ball()])`` builds a
 :class:`MujocoBackend`: MuJoCo integrates links, palm, table and objects with friction; the C++
-:class:`qddhand.core.FingerDrive` (motors, driver, sensors and the firmware's controller) supplies
-the joint torques every physics step. The model is generated from the HandConfig
-(:func:`build_mjcf`), never edited by hand.
+``_core.FingerDrive`` (the finger firmware application over the motors, driver and sensors)
+supplies the joint torques every physics step. The model is generated from the HandConfig
+(:func:`build_mjcf`; link masses and inertias from the internal plant's own computation), never
+edited by hand.
 """
 
 from .backend import MujocoBackend

@@ -4,10 +4,10 @@ Nothing here is a hand-edited copy that could drift from the hand description: l
 joint limits, joint friction, the base spacing and height come from the config; each link's
 mass, centre of mass and inertia come from the internal plant's own computation
 (``_core.link_inertials``: uniform rods, the tip lumped into link 2), so gravity and inertia
-torques are the same in both simulators; and the
-rotor inertia reflected through the transmission (``Transmission.reflected_inertia``, diagonal
-for this differential) becomes each joint's armature -- :class:`qddhand.core.FingerDrive` leaves
-it out so that MuJoCo integrates it with the links.
+torques are the same in both simulators; and the rotor inertia reflected through the
+transmission (``Transmission.reflected_inertia``, diagonal for this differential) becomes each
+joint's armature -- ``_core.FingerDrive`` leaves it out so that MuJoCo integrates it with the
+links.
 
 Frames (SPEC section 2). The hand body carries the hand frame in its local x-z plane: local x is
 hand X (left base to right base), local z is hand Y (away from the palm), local y is normal to
