@@ -226,3 +226,42 @@ def test_the_cpp_world_step_and_the_python_one_are_the_same_step():
     assert pa == pb > 1.0 and np.array_equal(ca, cb) and np.abs(ca).max() > 0.1
     for k in ("left.theta", "left.contact_force", "ball.force", "ball.pose", "hand_pose"):
         assert np.array_equal(a[k], b[k]), k
+
+
+def test_the_finger_api_runs_on_the_world_backend():
+    # follow (a path longer than the 8-slot ring), parameters by name with the live period,
+    # the watchdog with the heartbeat off, place: the firmware application's, in the world.
+    hand = qh.Hand.simulated(world="mujoco", gravity=0.0)
+    assert hand.kind == "mujoco" and hand.capabilities == {"place", "truth", "world"}
+    f = hand.left
+    x0 = np.asarray(f.state.x)
+    target = x0 + [0.01, -0.01]
+    pts = x0 + np.linspace(0.0, 1.0, 300)[:, None] * (target - x0)  # 0.3 s: 60 line segments
+    duration = f.follow(pts, 400.0, 6.0)
+    assert duration == pytest.approx(0.3, rel=1e-6)  # the firmware's float period
+    hand.run(0.15)
+    assert f.state.trajectory_running == 1.0
+    hand.run(0.4)
+    st = f.state
+    assert st.trajectory_running == 0.0 and st.x_desired == pytest.approx(target, abs=1e-6)
+    assert st.x_true == pytest.approx(target, abs=1.5e-3)  # k = 400 N/m against the losses
+    f.idle()
+    hand.right.idle()
+    assert f.set_param("control.impedance_rate", 500.0) == pytest.approx(500.0)
+    hand.right.set_param("control.impedance_rate", 500.0)
+    assert hand.period == pytest.approx(2e-3)
+    with hand.record() as rec:
+        hand.run(0.1)
+    assert len(rec.data["t"]) == 50 and np.diff(rec.data["t"]) == pytest.approx(2e-3)
+    f.joint_impedance(f.state.theta, 0.5, 0.01)
+    hand.set_heartbeat(False)
+    hand.run(2 * hand.config.control.watchdog_timeout + 0.01)
+    assert f.faults == ["watchdog"]
+    with pytest.raises(qh.hand.CommandRefusedError, match="clear_faults"):
+        f.joint_impedance(f.state.theta, 0.5, 0.01)
+    f.clear_faults()
+    hand.set_heartbeat(True)
+    f.idle()
+    f.place([1.2, 0.7])
+    assert f.state.theta == pytest.approx([1.2, 0.7], abs=1e-3)
+    assert f.state.theta_true == pytest.approx([1.2, 0.7])

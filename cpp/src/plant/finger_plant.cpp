@@ -355,14 +355,19 @@ void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
   truth_.theta = theta;
   truth_.theta_dot.setZero();
   truth_.x = finger_.forward(theta);
-  if (app_.controller().state().ticks == 0) {
-    // What the first tick would read here, from a scratch copy (the app itself keeps its tick
-    // cadence: its first tick stays an impedance tick at the start of a world step).
-    firmware::FingerApp scratch = app_;
+  // What the next impedance tick would publish here, from a scratch copy of the app (the app
+  // itself keeps its tick cadence); the copy's duties do not stay on the motors.
+  firmware::FingerApp scratch = app_;
+  for (std::uint32_t k = 0; k <= scratch.foc_ratio(); ++k) {
+    const bool impedance = scratch.controller().state().ticks % scratch.foc_ratio() == 0;
     scratch.foc_tick();
-    boot_report_ = scratch.report();
-    motors_.apply(FingerDuties<double>{});  // the copy's duties do not stay
+    if (impedance) break;
   }
+  placed_report_ = scratch.report();
+  show_placed_ = true;
+  for (int m = 0; m < 2; ++m) motors_.motor(m).reset();
+  motors_.apply(FingerDuties<double>{});
+  motors_.step(q, Vec2<double>::Zero());
 }
 
 Status FingerDrive::follow(const TrajectorySegment<float>* segments, std::size_t n,
@@ -434,6 +439,7 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
     }
     if (impedance) {
       ++impedance_ticks_run_;
+      show_placed_ = false;
       truth_.theta = theta + t_local * theta_dot;
       truth_.theta_dot = theta_dot;
       truth_.x = finger_.forward(truth_.theta);

@@ -267,12 +267,11 @@ class FingerDrive {
   int impedance_ticks_run() const { return impedance_ticks_run_; }
   //! Re-homes the encoders at joint angles theta (rad) and zeroes the currents: for a world
   //! that teleports the finger (the encoder tracker assumes < half a turn between readings).
-  //! Until the app's first tick, report() is what a tick would publish there (a boot reading).
+  //! Until the app's next impedance tick, report() is what that tick would publish there.
   void set_joint_angles(const Vec2<double>& theta);
-  //! The app's report after its latest impedance tick (the boot reading before the first).
-  const FingerReport& report() const {
-    return app_.controller().state().ticks > 0 ? app_.report() : boot_report_;
-  }
+  //! The app's report after its latest impedance tick (after a set_joint_angles: the reading
+  //! at the new pose, until the next tick).
+  const FingerReport& report() const { return show_placed_ ? placed_report_ : app_.report(); }
 
   //! Plays segments from the fingertip's position: the first ones into the app's ring, the
   //! rest queued and topped up as the ring frees slots. A looping path must fit the ring
@@ -333,7 +332,8 @@ class FingerDrive {
   std::size_t feed_next_ = 0;                   // next one to append
   record::FingerRecorder recorder_{record::kMujoco};
   record::PlantTruth truth_{};
-  FingerReport boot_report_{};
+  FingerReport placed_report_{};
+  bool show_placed_ = false;
   Vec2<double> q_now_{0.0, 0.0};  // motor angles the sensors read now
   Vec2<double> tau_last_{0.0, 0.0};
   int substeps_ = 2;
