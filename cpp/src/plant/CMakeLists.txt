@@ -1,5 +1,5 @@
 # The simulated plant (host only): motors, driver, sensors and finger mechanics; HandSim runs
-# the firmware application (firmware/app) on it and records with qdd_record.
+# the firmware application (firmware/app) on it, FingerDrive on a world simulator's mechanism.
 add_library(qdd_plant STATIC finger_plant.cpp hand_sim.cpp)
 add_library(qdd::plant ALIAS qdd_plant)
 target_include_directories(qdd_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
