@@ -100,6 +100,8 @@ def test_state_and_recording_keys_follow_the_schema(hand):
     want = {"t"} | {f"{s}.{c}" for s in ("left", "right") for c in Recording.columns(kind)}
     if kind == "serial":
         want |= {"left.t", "right.t"}  # each finger reports on its own clock
+    if kind == "mujoco":
+        want |= {"hand_pose"}  # world data (with objects also <object>.pose and .force)
     assert set(rec.data) == want
     assert len(rec.data["t"]) >= 15  # one row per period (20 ms at 1 kHz), a few lost at most
     for c in SCHEMA:
