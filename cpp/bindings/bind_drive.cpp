@@ -27,39 +27,8 @@ CartesianImpedanceCommand<float> cartesian_float(const CartesianImpedanceCommand
 }
 
 // An (N, 7) segment array (qddhand.paths: kind, duration, px, py, radius, angle0, angle1).
-std::vector<TrajectorySegment<float>> segments_from(const py::object& path) {
-  Array a = Array::ensure(path);
-  if (!a || a.ndim() != 2 || a.shape(1) != 7 || a.shape(0) < 1)
-    throw py::value_error("path: expected an (N, 7) segment array (qddhand.paths), N >= 1");
-  std::vector<TrajectorySegment<float>> out(static_cast<std::size_t>(a.shape(0)));
-  const double* r = a.data();
-  for (std::size_t k = 0; k < out.size(); ++k, r += 7) {
-    const double kind = r[0];
-    if (!(kind == 0.0 || kind == 1.0 || kind == 2.0))
-      throw py::value_error("path: row " + std::to_string(k) + " has kind " + std::to_string(kind) +
-                            "; expected 0 hold, 1 line, 2 circle");
-    TrajectorySegment<float>& s = out[k];
-    s.kind = static_cast<TrajectorySegmentKind>(static_cast<int>(kind));
-    s.duration = static_cast<float>(r[1]);
-    s.point = Vec2<float>(static_cast<float>(r[2]), static_cast<float>(r[3]));
-    s.radius = static_cast<float>(r[4]);
-    s.angle0 = static_cast<float>(r[5]);
-    s.angle1 = static_cast<float>(r[6]);
-  }
-  return out;
-}
-
 void check(FingerDrive& d, const char* command, Status s) {
   check_command(command, s, d.app().faults());
-}
-
-std::uint16_t register_id(int reg) {
-  std::size_t count = 0;
-  config_fields<float>(&count);
-  if (reg < 0 || static_cast<std::size_t>(reg) >= count)
-    throw py::value_error("reg: expected a register id 0.." + std::to_string(count - 1) +
-                          " (an index into HandConfig.field_names()), got " + std::to_string(reg));
-  return static_cast<std::uint16_t>(reg);
 }
 
 // The world's arrays a drive reads and writes each physics step (MjData views; kept alive).
@@ -194,7 +163,7 @@ void bind_finger_drive(py::module_& m) {
            "Clears latched controller and firmware faults (the mode stays).")
       .def("follow", [](Bound& b, const py::object& path, const py::object& k, const py::object& d,
                         const py::object& fl, bool loop) {
-             const std::vector<TrajectorySegment<float>> seg = segments_from(path);
+             const std::vector<TrajectorySegment<float>> seg = path_segments(path);
              const CartesianImpedanceCommand<float> c =
                  cartesian_float(cartesian_command(py::make_tuple(0.0, 0.0), k, d, fl));
              firmware::TrajectoryGains g;

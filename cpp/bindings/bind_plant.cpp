@@ -95,40 +95,6 @@ CartesianImpedanceCommand<float> cartesian_f(const py::handle& x_d, const py::ha
 }
 
 // A (N, 7) path (qddhand.paths) as segments; ValueError naming the bad row.
-std::vector<TrajectorySegment<float>> segments_from(const py::object& path) {
-  Array a = Array::ensure(path);
-  if (!a || a.ndim() != 2 || a.shape(1) != 7 || a.shape(0) == 0)
-    throw py::value_error("path: expected an (N, 7) segment array (qddhand.paths)");
-  std::vector<TrajectorySegment<float>> out(static_cast<std::size_t>(a.shape(0)));
-  const double* r = a.data();
-  for (std::size_t i = 0; i < out.size(); ++i, r += 7) {
-    const double kind = r[0];
-    if (kind != 0.0 && kind != 1.0 && kind != 2.0)
-      throw py::value_error("path: row " + std::to_string(i) + " has kind " + std::to_string(kind) +
-                            "; expected 0 hold, 1 line, 2 circle");
-    TrajectorySegment<float>& s = out[i];
-    s.kind = static_cast<TrajectorySegmentKind>(static_cast<int>(kind));
-    s.duration = static_cast<float>(r[1]);
-    s.point = Vec2<float>(static_cast<float>(r[2]), static_cast<float>(r[3]));
-    s.radius = static_cast<float>(r[4]);
-    s.angle0 = static_cast<float>(r[5]);
-    s.angle1 = static_cast<float>(r[6]);
-    const Status st = s.check();
-    if (st != Status::kOk)
-      throw py::value_error("path: row " + std::to_string(i) + " " + status_reason(st));
-  }
-  return out;
-}
-
-std::uint16_t register_id(int reg) {
-  std::size_t count = 0;
-  config_fields<float>(&count);
-  if (reg < 0 || static_cast<std::size_t>(reg) >= count)
-    throw py::value_error("register: expected 0.." + std::to_string(count - 1) +
-                          " (an index into HandConfig.field_names()), got " + std::to_string(reg));
-  return static_cast<std::uint16_t>(reg);
-}
-
 void check_app(const char* command, const HandSim& h, int side, Status s) {
   if (s != Status::kOk) check_command(command, s, h.app(side).faults());
 }
@@ -197,7 +163,7 @@ void bind_hand_sim(py::module_& m) {
       .def("follow", [](HandSim& h, int side, const py::object& path, const py::handle& k,
                         const py::handle& b, const py::handle& fl, bool loop) {
              const int s = finger_index(side);
-             const std::vector<TrajectorySegment<float>> seg = segments_from(path);
+             const std::vector<TrajectorySegment<float>> seg = path_segments(path);
              if (loop && seg.size() > firmware::kTrajectoryCapacity)
                throw py::value_error("path: a looping path must fit the trajectory ring (" +
                                      std::to_string(firmware::kTrajectoryCapacity) +

@@ -52,24 +52,17 @@ p::CartesianImpedanceMsg cartesian_msg(const py::object& x_d, const py::object& 
 }
 
 std::vector<p::TrajSegmentMsg> segments_from(const py::object& path) {
-  Array a = Array::ensure(path);
-  if (!a || a.ndim() != 2 || a.shape(1) != 7)
-    throw py::value_error("path: expected an (N, 7) segment array (qddhand.paths)");
-  std::vector<p::TrajSegmentMsg> out(static_cast<std::size_t>(a.shape(0)));
-  const double* d = a.data();
-  for (std::size_t i = 0; i < out.size(); ++i, d += 7) {
-    const double kind = d[0];
-    if (!(kind == 0 || kind == 1 || kind == 2))
-      throw py::value_error("path: row " + std::to_string(i) +
-                            ": kind must be 0 (hold), 1 (line) or 2 (circle)");
-    p::TrajSegmentMsg& s = out[i];
-    s.kind = static_cast<std::uint8_t>(kind);
-    s.duration = static_cast<float>(d[1]);
-    s.point[0] = static_cast<float>(d[2]);
-    s.point[1] = static_cast<float>(d[3]);
-    s.radius = static_cast<float>(d[4]);
-    s.angle0 = static_cast<float>(d[5]);
-    s.angle1 = static_cast<float>(d[6]);
+  const std::vector<TrajectorySegment<float>> segs = path_segments(path);
+  std::vector<p::TrajSegmentMsg> out(segs.size());
+  for (std::size_t i = 0; i < segs.size(); ++i) {
+    p::TrajSegmentMsg& m = out[i];
+    m.kind = static_cast<std::uint8_t>(segs[i].kind);
+    m.duration = segs[i].duration;
+    m.point[0] = segs[i].point[0];
+    m.point[1] = segs[i].point[1];
+    m.radius = segs[i].radius;
+    m.angle0 = segs[i].angle0;
+    m.angle1 = segs[i].angle1;
   }
   return out;
 }

@@ -5,9 +5,12 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "qdd/core.hpp"
+#include "qdd/trajectory.hpp"
 #include "record/recorder.hpp"
 
 namespace qdd::py_bind {
@@ -43,6 +46,13 @@ JointImpedanceCommand<double> joint_command(const py::object& theta_d, const py:
 CartesianImpedanceCommand<double> cartesian_command(const py::object& x_d, const py::object& k,
                                                     const py::object& b,
                                                     const py::object& force_limit);
+
+//! A path (qddhand.paths: an (N, 7) array, N >= 1) as validated firmware segments; ValueError
+//! naming the first bad row (each segment must pass TrajectorySegment::check()).
+std::vector<TrajectorySegment<float>> path_segments(const py::object& path);
+
+//! A register id (index into HandConfig.field_names()); ValueError outside the table.
+std::uint16_t register_id(int reg);
 
 //! Outputs as numpy arrays.
 Array from_vec2(const Vec2d& v);

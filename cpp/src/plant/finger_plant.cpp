@@ -333,7 +333,6 @@ FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint6
   make_finger(config, &finger_);
   app_.init(&hal_, convert_config<float>(config), static_cast<std::uint8_t>(side));
   retime();
-  feed_.reserve(64);
 }
 
 void FingerDrive::retime() {
@@ -372,41 +371,10 @@ void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
 
 Status FingerDrive::follow(const TrajectorySegment<float>* segments, std::size_t n,
                            const firmware::TrajectoryGains& gains, bool loop) {
-  if (n == 0) return Status::kOutOfRange;
-  if (loop && n > firmware::kTrajectoryCapacity) return Status::kBufferTooSmall;
-  for (std::size_t k = 0; k < n; ++k) {
-    const Status s = segments[k].check();
-    if (s != Status::kOk) return s;
-  }
-  stop_trajectory();
-  feed_.assign(segments, segments + n);
-  feed_next_ = 0;
-  while (feed_next_ < feed_.size() && app_.trajectory().free() > 0)
-    app_.trajectory_append(feed_[feed_next_++]);  // checked above: cannot fail
-  const Status s = app_.trajectory_start(gains, loop);
-  if (s != Status::kOk) stop_trajectory();
-  return s;
+  return host_.follow(app_, segments, n, gains, loop);
 }
 
-Status FingerDrive::stop_trajectory() {
-  feed_.clear();
-  feed_next_ = 0;
-  return app_.trajectory_clear();
-}
-
-void FingerDrive::impedance_period_start() {
-  if (heartbeat_) app_.heartbeat();
-  if (feed_next_ >= feed_.size()) return;
-  if (!app_.trajectory().running()) {  // stopped by a command, a fault or a trip: feed ends
-    feed_.clear();
-    feed_next_ = 0;
-    return;
-  }
-  while (feed_next_ < feed_.size() && app_.trajectory().free() > 0) {
-    if (app_.trajectory_append(feed_[feed_next_]) != Status::kOk) break;
-    ++feed_next_;
-  }
-}
+Status FingerDrive::stop_trajectory() { return host_.stop(app_); }
 
 Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>& theta_dot,
                                   double dt) {
@@ -426,7 +394,7 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
     q_now_ = q0 + t_local * q_dot;
     const firmware::FingerApp& app = app_;
     const bool impedance = app.controller().state().ticks % app.foc_ratio() == 0;
-    if (impedance) impedance_period_start();
+    if (impedance) host_.period_start(app_);
     app_.foc_tick();
     for (int i = 0; i < substeps_; ++i) {
       const double tl = time_ - t_start;

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "finger_app.hpp"
+#include "plant/direct_host.hpp"
 #include "plant/motor_model.hpp"
 #include "qdd/core.hpp"
 #include "record/recorder.hpp"
@@ -280,11 +281,11 @@ class FingerDrive {
                 const firmware::TrajectoryGains& gains, bool loop);
   //! Stops and empties the ring and the feeder (the last setpoint stays).
   Status stop_trajectory();
-  std::size_t feeder_pending() const { return feed_.size() - feed_next_; }  //!< queued segments
+  std::size_t feeder_pending() const { return host_.pending(); }  //!< queued segments
   //! On (the default): every impedance tick feeds the app's watchdog, as a connected host
   //! does; off: it trips after control.watchdog_timeout while the finger is active.
-  void set_heartbeat(bool on) { heartbeat_ = on; }
-  bool heartbeat() const { return heartbeat_; }  //!< see set_heartbeat
+  void set_heartbeat(bool on) { host_.set_heartbeat(on); }
+  bool heartbeat() const { return host_.heartbeat(); }  //!< see set_heartbeat
 
   //! Net contact force (N, finger frame) on the finger's links, from the world after its step;
   //! held until changed and recorded as the truth's contact_force.
@@ -317,7 +318,6 @@ class FingerDrive {
     FingerDrive* d_;
   };
 
-  void impedance_period_start();
   void retime();  // motors' sub-step after a change of the FOC period
 
   HandConfig<double> config_;
@@ -328,8 +328,7 @@ class FingerDrive {
   WorldHal hal_{this};
   firmware::FingerApp app_{};
   MotorPair motors_{};
-  std::vector<TrajectorySegment<float>> feed_;  // queued segments (host side)
-  std::size_t feed_next_ = 0;                   // next one to append
+  DirectHost host_{};  // path feeder and heartbeat (what a connected host does)
   record::FingerRecorder recorder_{record::kMujoco};
   record::PlantTruth truth_{};
   FingerReport placed_report_{};
@@ -344,7 +343,6 @@ class FingerDrive {
   double target_ = 0.0;  // world time reached (s)
   int impedance_ticks_run_ = 0;
   bool referenced_ = false;
-  bool heartbeat_ = true;
 };
 
 }  // namespace qdd::sim

@@ -50,53 +50,10 @@ void HandSim::place(int side, const Vec2<double>& theta) {
 
 Status HandSim::follow(int side, const TrajectorySegment<float>* segments, std::size_t n,
                        const firmware::TrajectoryGains& gains, bool loop) {
-  firmware::FingerApp& app = app_[side];
-  if (n == 0) return Status::kOutOfRange;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Status s = segments[i].check();
-    if (s != Status::kOk) return s;
-  }
-  if (loop && n > app.trajectory().capacity()) return Status::kBufferTooSmall;
-  // What trajectory_start would refuse, checked before the ring is touched (nothing changes
-  // on error).
-  if (app.faults() != 0) return Status::kFault;
-  CartesianImpedanceCommand<float> c;
-  c.stiffness = gains.stiffness;
-  c.damping = gains.damping;
-  c.force_limit = gains.force_limit;
-  Status s = c.check();
-  if (s != Status::kOk) return s;
-  app.trajectory_clear();
-  std::size_t k = 0;
-  for (; k < n && app.trajectory().free() > 0; ++k) {
-    s = app.trajectory_append(segments[k]);
-    if (s != Status::kOk) return s;  // checked above: cannot happen
-  }
-  s = app.trajectory_start(gains, loop);
-  path_[side].assign(segments + (s == Status::kOk ? k : n), segments + n);
-  path_next_[side] = 0;
-  return s;
+  return host_[side].follow(app_[side], segments, n, gains, loop);
 }
 
-Status HandSim::stop_trajectory(int side) {
-  path_[side].clear();
-  path_next_[side] = 0;
-  return app_[side].trajectory_clear();
-}
-
-void HandSim::feed(int side) {
-  std::vector<TrajectorySegment<float>>& path = path_[side];
-  std::size_t& next = path_next_[side];
-  if (next >= path.size()) return;
-  firmware::FingerApp& app = app_[side];
-  if (!app.trajectory().running()) {  // another command, a trip or stop(): the path is over
-    path.clear();
-    next = 0;
-    return;
-  }
-  while (next < path.size() && app.trajectory().free() > 0)
-    if (app.trajectory_append(path[next++]) != Status::kOk) break;  // validated in follow()
-}
+Status HandSim::stop_trajectory(int side) { return host_[side].stop(app_[side]); }
 
 PlantFault HandSim::run(long periods, int* side) {
   for (int s = 0; s < 2; ++s) {  // the fingers do not interact: each runs its own loop
@@ -104,8 +61,7 @@ PlantFault HandSim::run(long periods, int* side) {
     firmware::FingerApp& app = app_[s];
     record::FingerRecorder& rec = rec_[s];
     for (long p = 0; p < periods; ++p) {
-      feed(s);
-      if (heartbeat_) app.heartbeat();
+      host_[s].period_start(app);
       const std::uint32_t ratio = app.foc_ratio();
       for (std::uint32_t k = 0; k < ratio; ++k) {
         app.foc_tick();  // k == 0 is the impedance tick: it publishes the report

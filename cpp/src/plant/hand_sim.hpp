@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "finger_app.hpp"
+#include "plant/direct_host.hpp"
 #include "plant/finger_plant.hpp"
 #include "record/recorder.hpp"
 
@@ -58,11 +59,13 @@ class HandSim {
   //! Stops the ring where it is and drops the rest of the path.
   Status stop_trajectory(int side);
   //! Segments of a path not yet handed to the ring.
-  std::size_t path_pending(int side) const { return path_[side].size() - path_next_[side]; }
+  std::size_t path_pending(int side) const { return host_[side].pending(); }
 
   //! Feeds (true, the default) or starves both apps' watchdogs each impedance period.
-  void set_heartbeat(bool on) { heartbeat_ = on; }
-  bool heartbeat() const { return heartbeat_; }  //!< heartbeat on
+  void set_heartbeat(bool on) {
+    for (DirectHost& h : host_) h.set_heartbeat(on);
+  }
+  bool heartbeat() const { return host_[0].heartbeat(); }  //!< heartbeat on
 
   //! Runs `periods` impedance periods of each finger at its app's current rate. Stops early
   //! when a plant diverges; returns the fault (kNone when all ran) and its side in *side.
@@ -84,17 +87,13 @@ class HandSim {
   const HandConfig<double>& config() const { return config_; }  //!< description at start
 
  private:
-  void feed(int side);
-
   HandConfig<double> config_;
   FingerPlant plant_[2];
   PlantHal hal_[2];
   firmware::FingerApp app_[2];
   record::FingerRecorder rec_[2]{record::FingerRecorder(record::kInternal),
                                  record::FingerRecorder(record::kInternal)};
-  std::vector<TrajectorySegment<float>> path_[2];
-  std::size_t path_next_[2] = {0, 0};
-  bool heartbeat_ = true;
+  DirectHost host_[2];  // path feeder and heartbeat per finger
 };
 
 }  // namespace qdd::sim
