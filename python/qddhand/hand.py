@@ -122,18 +122,29 @@ class Backend(Protocol):
     def close(self) -> None: ...
 
 
+_NUMBER = (float, int)  # exact types: bool (an int subclass) is refused below
+
+
 def _pair(value: Any, name: str, *, non_negative: bool = False, allow_inf: bool = False) -> np.ndarray:
     """A (2,) float array from a scalar or a pair; ValueError/TypeError naming ``name``."""
     # Fast path for the common arguments (a Python number, a float64 (2,) array): checked
     # with plain floats, since numpy's per-call overhead would dominate a command's cost.
     t = type(value)
-    if t is float or t is int or (t is np.ndarray and value.shape == (2,) and value.dtype == np.float64):
-        a, b = (float(value), float(value)) if t is not np.ndarray else value.tolist()
+    pair = (t is list or t is tuple) and len(value) == 2 and type(value[0]) in _NUMBER \
+        and type(value[1]) in _NUMBER
+    if t in _NUMBER or pair or (t is np.ndarray and value.shape == (2,) and value.dtype == np.float64):
+        if t in _NUMBER:
+            a = b = float(value)
+        else:
+            a, b = (float(value[0]), float(value[1])) if pair else value.tolist()
         if a != a or b != b or (not allow_inf and not (math.isfinite(a) and math.isfinite(b))):
             raise ValueError(f"{name}: must be finite, got {[a, b]}")
         if non_negative and (a < 0 or b < 0):
             raise ValueError(f"{name}: must be >= 0, got {[a, b]}")
         return np.array((a, b))
+    if (t is bool or t is str or t is bytes or (t is np.ndarray and value.dtype.kind not in "iuf")
+            or ((t is list or t is tuple) and any(type(v) in (bool, str, bytes) for v in value))):
+        raise TypeError(f"{name}: expected a number or a pair of numbers, got {value!r}")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -114,3 +114,16 @@ def test_follow_of_per_period_samples_passes_every_kept_sample() -> None:
     np.testing.assert_allclose(xd[-1], path[-1], atol=2e-6)
     # Between knots the lines cut the 2 cm circle's chord: 5 mrad of arc, 0.06 um of sagitta.
     np.testing.assert_allclose(np.linalg.norm(xd[:400] - [0.0, 0.06], axis=1), 0.02, atol=1e-6)
+
+
+@pytest.mark.parametrize("bad", [True, "200", [True, 1.0], ["1", 2.0], b"\x01\x02"])
+def test_gains_and_setpoints_refuse_bools_and_strings(bad):
+    """A bool or a string is no gain or position (numpy would read '1' as 1.0): TypeError
+    naming the argument, and nothing reaches the finger."""
+    with qh.Hand.simulated() as hand:
+        with pytest.raises(TypeError, match="stiffness"):
+            hand.left.cartesian_impedance([0.0, 0.07], bad, 1.0)
+        with pytest.raises(TypeError, match="theta_d"):
+            hand.left.joint_impedance(bad, 0.1, 0.01)
+        hand.step()
+        assert hand.left.state.mode == 0
