@@ -140,6 +140,14 @@ void bind_record(py::module_& m) {
     faults[f.name] = d;
   }
   m.attr("FAULTS") = faults;
+  py::dict flags;  // telemetry's flag bits (qdd/report.hpp), named as the schema's columns
+  for (const FlagName& f : kReportFlagNames) {
+    py::dict d;
+    d["bit"] = static_cast<int>(f.bit);
+    d["what"] = f.what;
+    flags[f.name] = d;
+  }
+  m.attr("REPORT_FLAGS") = flags;
   m.attr("JOINT_LIMIT_MARGIN") = static_cast<double>(kJointLimitMargin);
   m.def("fault_names", [](int bits) {
     if (bits < 0 || bits > 255) throw py::value_error("faults: expected a fault byte 0-255, got " + std::to_string(bits));

@@ -234,31 +234,6 @@ void bind_serial(py::module_& m) {
   }
 
   m.attr("PROTOCOL_VERSION") = p::kProtocolVersion;
-  {
-    // Telemetry's flag bits (qdd/report.hpp ReportFlagBits), named as the schema's columns.
-    struct Flag {
-      std::uint8_t bit;
-      const char* name;
-      const char* what;
-    };
-    static const Flag kFlags[] = {
-        {kReportSpecialCase, "special_case_active", "tau* engaged on this tick"},
-        {kReportForceLimited, "force_limited", "the Cartesian force limit clamped"},
-        {kReportCurrentLimited, "current_limited", "a motor current reference hit motor.max_current"},
-        {kReportTriggerArmed, "trigger_armed", "a stiffness trigger waits"},
-        {kReportTriggerFired, "trigger_fired", "it has fired since it was armed"},
-        {kReportTrajectory, "trajectory_running", "the trajectory ring is running"},
-        {kReportSafeState, "safe_state", "damping-only safe state after a trip"},
-    };
-    py::dict flags;
-    for (const Flag& f : kFlags) {
-      py::dict d;
-      d["bit"] = static_cast<int>(f.bit);
-      d["what"] = f.what;
-      flags[f.name] = d;
-    }
-    m.attr("REPORT_FLAGS") = flags;
-  }
   m.def("protocol_encode", [](int type, int seq, const py::bytes& payload) {
     const std::string s = payload;
     if (type < 0 || type > 255) throw py::value_error("type: expected 0..255");

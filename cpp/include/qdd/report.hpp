@@ -50,6 +50,22 @@ enum ReportFlagBits : std::uint8_t {
   kReportSafeState = 1u << 6,       //!< damping-only safe state after a trip
 };
 
+//! Every flag bit with its name (the schema's column name) and meaning.
+struct FlagName {
+  std::uint8_t bit;  //!< the bit's mask
+  const char* name;  //!< column name, e.g. "force_limited"
+  const char* what;  //!< what it means
+};
+constexpr FlagName kReportFlagNames[] = {
+    {kReportSpecialCase, "special_case_active", "tau* engaged on this tick"},
+    {kReportForceLimited, "force_limited", "the Cartesian force limit clamped"},
+    {kReportCurrentLimited, "current_limited", "a motor current reference hit motor.max_current"},
+    {kReportTriggerArmed, "trigger_armed", "a stiffness trigger waits"},
+    {kReportTriggerFired, "trigger_fired", "it has fired since it was armed"},
+    {kReportTrajectory, "trajectory_running", "the trajectory ring is running"},
+    {kReportSafeState, "safe_state", "damping-only safe state after a trip"},
+};
+
 //! The finger after one impedance tick (SI units, finger frame; see docs/state.md).
 struct FingerReport {
   std::uint32_t time_us = 0;        //!< device clock at the tick (us, wraps at 2^32)

@@ -354,19 +354,6 @@ void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
   truth_.theta = theta;
   truth_.theta_dot.setZero();
   truth_.x = finger_.forward(theta);
-  // What the next impedance tick would publish here, from a scratch copy of the app (the app
-  // itself keeps its tick cadence); the copy's duties do not stay on the motors.
-  firmware::FingerApp scratch = app_;
-  for (std::uint32_t k = 0; k <= scratch.foc_ratio(); ++k) {
-    const bool impedance = scratch.controller().state().ticks % scratch.foc_ratio() == 0;
-    scratch.foc_tick();
-    if (impedance) break;
-  }
-  placed_report_ = scratch.report();
-  show_placed_ = true;
-  for (int m = 0; m < 2; ++m) motors_.motor(m).reset();
-  motors_.apply(FingerDuties<double>{});
-  motors_.step(q, Vec2<double>::Zero());
 }
 
 Status FingerDrive::follow(const TrajectorySegment<float>* segments, std::size_t n,
@@ -407,7 +394,6 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
     }
     if (impedance) {
       ++impedance_ticks_run_;
-      show_placed_ = false;
       truth_.theta = theta + t_local * theta_dot;
       truth_.theta_dot = theta_dot;
       truth_.x = finger_.forward(truth_.theta);

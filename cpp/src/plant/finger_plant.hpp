@@ -268,11 +268,11 @@ class FingerDrive {
   int impedance_ticks_run() const { return impedance_ticks_run_; }
   //! Re-homes the encoders at joint angles theta (rad) and zeroes the currents: for a world
   //! that teleports the finger (the encoder tracker assumes < half a turn between readings).
-  //! Until the app's next impedance tick, report() is what that tick would publish there.
+  //! The app reports the homed pose at once (at rest).
   void set_joint_angles(const Vec2<double>& theta);
-  //! The app's report after its latest impedance tick (after a set_joint_angles: the reading
-  //! at the new pose, until the next tick).
-  const FingerReport& report() const { return show_placed_ ? placed_report_ : app_.report(); }
+  //! The app's report after its latest impedance tick (after a set_joint_angles: the homed
+  //! pose, at rest).
+  const FingerReport& report() const { return app_.report(); }
 
   //! Plays segments from the fingertip's position: the first ones into the app's ring, the
   //! rest queued and topped up as the ring frees slots. A looping path must fit the ring
@@ -331,8 +331,6 @@ class FingerDrive {
   DirectHost host_{};  // path feeder and heartbeat (what a connected host does)
   record::FingerRecorder recorder_{record::kMujoco};
   record::PlantTruth truth_{};
-  FingerReport placed_report_{};
-  bool show_placed_ = false;
   Vec2<double> q_now_{0.0, 0.0};  // motor angles the sensors read now
   Vec2<double> tau_last_{0.0, 0.0};
   int substeps_ = 2;
