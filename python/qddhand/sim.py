@@ -27,8 +27,9 @@ from .config import HandConfig
 
 __all__ = ["SimBackend", "SimulationDiverged", "DEFAULT_POSE"]
 
-#: Joint angles (rad) each finger starts at unless ``theta0`` says otherwise.
-DEFAULT_POSE = np.array([np.pi / 2, np.pi / 4])
+#: Joint angles (rad) each finger starts at unless ``theta0`` says otherwise: the homing pose
+#: of the default hand description (``hand.home_theta1/2``; a config's own pose is used).
+DEFAULT_POSE = np.array([HandConfig.thesis().hand.home_theta1, HandConfig.thesis().hand.home_theta2])
 
 _RESERVE_ROWS = 20000  # rows reserved when a recording starts (it grows beyond that)
 
@@ -117,7 +118,8 @@ class SimBackend:
         self._fields = HandConfig.field_names()
         for s, name in enumerate(("left", "right")):
             pose = theta0.get(name) if isinstance(theta0, dict) else theta0
-            self._sim.place(s, _vec2(DEFAULT_POSE if pose is None else pose, "theta0"))
+            home = (cfg.hand.home_theta1, cfg.hand.home_theta2)
+            self._sim.place(s, _vec2(home if pose is None else pose, "theta0"))
             surf = surface.get(name) if isinstance(surface, dict) else surface
             if surf is not None:
                 if len(surf) != 2:

@@ -96,14 +96,16 @@ def test_state_and_recording_keys_follow_the_schema(hand):
     assert st.backend == kind
     assert set(st.to_dict()) == _columns(kind) | {"t"}
     with hand.record() as rec:
-        hand.run(0.02)
+        hand.run(0.05)
     want = {"t"} | {f"{s}.{c}" for s in ("left", "right") for c in Recording.columns(kind)}
     if kind == "serial":
         want |= {"left.t", "right.t"}  # each finger reports on its own clock
     if kind == "mujoco":
         want |= {"hand_pose"}  # world data (with objects also <object>.pose and .force)
     assert set(rec.data) == want
-    assert len(rec.data["t"]) >= 15  # one row per period (20 ms at 1 kHz), a few lost at most
+    # One row per period (50 at 1 kHz); over serial the last frames may still be in flight when
+    # run() returns on a loaded host, so there at least half.
+    assert len(rec.data["t"]) >= (25 if kind == "serial" else 50)
     for c in SCHEMA:
         if kind not in c["backends"]:
             with pytest.raises(AttributeError, match=c["name"]):

@@ -34,6 +34,10 @@ struct HandConfig {
     //! bends the elbows outward and the fingertips close near the palm (the default; README,
     //! "departures"); 0: X toward the other finger, the thesis's wording, elbows inward.
     T elbows_out = T(1);
+    //! Homing pose (rad): where each finger rests against its homing block at power-up, and
+    //! where every simulated finger starts; the encoders are referenced there.
+    T home_theta1 = T(1.5707963267948966);
+    T home_theta2 = T(0.78539816339744831);  //!< see home_theta1
   } hand;
   struct Transmission {
     T n1 = T(2.57);  //!< belt reduction (thesis)
@@ -163,6 +167,8 @@ inline const ConfigField<T>* config_fields(std::size_t* count) {
       QDD_CONFIG_FIELD(contact, damping, "N s/m", kNonNegative),
       QDD_CONFIG_FIELD(contact, friction, "", kNonNegative),
       QDD_CONFIG_FIELD(hand, elbows_out, "", kSwitch),
+      QDD_CONFIG_FIELD(hand, home_theta1, "rad", kFinite),
+      QDD_CONFIG_FIELD(hand, home_theta2, "rad", kFinite),
   };
   *count = sizeof(kFields) / sizeof(kFields[0]);
   return kFields;
@@ -215,6 +221,13 @@ inline Status validate(const HandConfig<T>& config, const char** bad_field) {
   };
   if (!(config.finger.theta1_min < config.finger.theta1_max)) return fail("finger.theta1_max");
   if (!(config.finger.theta2_min < config.finger.theta2_max)) return fail("finger.theta2_max");
+  // The homing pose lies within the joint limits (the stops hold the finger there).
+  if (config.hand.home_theta1 < config.finger.theta1_min ||
+      config.hand.home_theta1 > config.finger.theta1_max)
+    return fail("hand.home_theta1");
+  if (config.hand.home_theta2 < config.finger.theta2_min ||
+      config.hand.home_theta2 > config.finger.theta2_max)
+    return fail("hand.home_theta2");
   if (!(config.motor.ambient_temperature < config.motor.max_temperature))
     return fail("motor.max_temperature");
   if (config.motor.pole_pairs > T(64)) return fail("motor.pole_pairs");

@@ -115,7 +115,7 @@ FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint6
   set_surface(options_.surface);  // normalises its normal
   const double share = options_.finger_attached ? 0.0 : options_.mechanism_friction_share;
   motors_.configure(config, seed, h_, options_.sensor_noise, 1.0 - share);
-  set_joint_angles(Vec2<double>(0.5 * kPi<double>, 0.25 * kPi<double>));
+  set_joint_angles(Vec2<double>(config.hand.home_theta1, config.hand.home_theta2));
 }
 
 void FingerPlant::set_joint_angles(const Vec2<double>& theta) {

@@ -20,19 +20,17 @@ Esp32Hal hal;
 qdd::firmware::FingerApp app;
 qdd::HandConfig<float> config;  // the documented defaults; the PC overwrites registers
 std::uint32_t next_tick_us = 0;
-std::uint32_t foc_period_us = 200;
 
-// Homing pose (rad): the finger is placed against its homing block at power-up. Chosen as the
-// plant's and the virtual hand's start pose so that all three start alike.
-constexpr float kHomeTheta1 = 1.5707963f, kHomeTheta2 = 0.7853982f;
-
-// Raw-count difference b - a wrapped to [-8192, 8192) (AS5048A, 14 bit).
-long count_delta(std::uint32_t a, std::uint32_t b) {
+// Raw-count difference b - a wrapped to half a turn either way (encoder.counts_per_rev).
+long count_delta(std::uint32_t a, std::uint32_t b, long cpr) {
   long d = static_cast<long>(b) - static_cast<long>(a);
-  if (d >= 8192) d -= 16384;
-  if (d < -8192) d += 16384;
+  if (d >= cpr / 2) d -= cpr;
+  if (d < -cpr / 2) d += cpr;
   return d;
 }
+
+// The FOC period now (us): it follows control.impedance_rate, which the PC may change.
+std::uint32_t foc_period_us() { return static_cast<std::uint32_t>(app.foc_period() * 1e6f + 0.5f); }
 
 }  // namespace
 
@@ -47,16 +45,19 @@ void setup() {
     hal.disable();
     while (true) delay(1000);
   }
-  // Reference the encoders at the homing pose: q = G^-1 theta (transmission.hpp). The core's
-  // trackers take counts whose zero is q = 0, so first zero the HAL's counts: at home the
-  // reading must equal q0 mod 2 pi.
+  // Reference the encoders at the homing pose of the hand description (hand.home_theta1/2):
+  // q = G^-1 theta (transmission.hpp). The core's trackers take counts whose zero is q = 0, so
+  // first zero the HAL's counts: at home the reading must equal q0 mod 2 pi.
   const qdd::Transmission<float>& tr = app.controller().transmission();
-  const qdd::Vec2<float> q0 = tr.motor_angles(qdd::Vec2<float>(kHomeTheta1, kHomeTheta2));
+  const qdd::Vec2<float> q0 =
+      tr.motor_angles(qdd::Vec2<float>(config.hand.home_theta1, config.hand.home_theta2));
+  const auto cpr = static_cast<std::uint32_t>(config.encoder.counts_per_rev);
   for (int m = 0; m < 2; ++m) {
     const float turn = 6.28318530718f;
     const float single = q0[m] - turn * std::floor(q0[m] / turn);
-    const std::uint32_t want = static_cast<std::uint32_t>(single * (16384.0f / turn) + 0.5f) & 0x3FFFu;
-    hal.set_count_offset(m, (hal.sensor_counts(m) + 16384u - want) & 0x3FFFu);
+    const std::uint32_t want =
+        static_cast<std::uint32_t>(single * (static_cast<float>(cpr) / turn) + 0.5f) % cpr;
+    hal.set_count_offset(m, (hal.sensor_counts(m) + cpr - want) % cpr);
   }
   qdd::FingerSensors<float> s0;
   hal.read_sensors(&s0);
@@ -70,23 +71,23 @@ void setup() {
     hal.read_sensors(&s);
     hal.apply_voltage(m, 0.0f, 0.0f);
     const float q_there =
-        q0[m] + static_cast<float>(count_delta(s0.encoder_raw[m], s.encoder_raw[m])) *
-                    (6.28318530718f / 16384.0f);
+        q0[m] + static_cast<float>(count_delta(s0.encoder_raw[m], s.encoder_raw[m],
+                                               static_cast<long>(cpr))) *
+                    (6.28318530718f / static_cast<float>(cpr));
     app.set_electrical_offset(m, std::fmod(config.motor.pole_pairs * q_there, 6.28318530718f),
                               1.0f);
   }
-  foc_period_us = static_cast<std::uint32_t>(
-      1e6f / (config.control.impedance_rate * config.control.foc_ratio) + 0.5f);
   next_tick_us = micros();
 }
 
 void loop() {
   const std::uint32_t now = micros();
   if (static_cast<std::int32_t>(now - next_tick_us) >= 0) {
-    next_tick_us += foc_period_us;
+    const std::uint32_t period = foc_period_us();  // re-read: a SetParam may change it
+    next_tick_us += period;
     // A long stall (flash write, debugger) must not trigger a burst of catch-up ticks.
-    if (static_cast<std::int32_t>(now - next_tick_us) > static_cast<std::int32_t>(10 * foc_period_us))
-      next_tick_us = now + foc_period_us;
+    if (static_cast<std::int32_t>(now - next_tick_us) > static_cast<std::int32_t>(10 * period))
+      next_tick_us = now + period;
     app.foc_tick();
   }
   app.poll();
