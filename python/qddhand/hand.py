@@ -30,6 +30,7 @@ __all__ = ["Hand", "Finger", "FingerState", "Recording", "Backend", "SIDES", "CA
            "CommandRefusedError", "NotSupportedError", "SCHEMA", "fault_names"]
 
 SIDES: Tuple[str, str] = ("left", "right")
+_RUN_CHUNK = 0.05  # s of hand time per backend call in Hand.run (how soon Ctrl-C lands)
 
 #: One finger's state after the latest impedance tick, the same type on every backend: its
 #: attributes are the schema's columns (``SCHEMA``, docs/state.md) plus ``t``, ``backend`` and
@@ -413,13 +414,31 @@ class Hand:
 
     def run(self, seconds: float) -> None:
         """Advance ``seconds`` (rounded to whole periods). Simulation: as fast as it computes;
-        hardware: waits in real time."""
+        hardware: waits in real time. Ctrl-C (KeyboardInterrupt) stops it within 50 ms of hand
+        time and leaves both fingers idle (limp) before the exception propagates."""
         s = float(seconds)
         if not np.isfinite(s) or s < 0:
             raise ValueError(f"seconds: must be finite and >= 0, got {seconds!r}")
         n = int(round(s / self.period))
-        if n:
-            self._backend.step(n)
+        # Bounded backend calls: Python sees a pending Ctrl-C between them. A chunk costs a
+        # simulator well under a millisecond, so the split is free; over serial it waits 50 ms.
+        chunk = max(1, int(round(_RUN_CHUNK / self.period)))
+        try:
+            while n > 0:
+                k = min(n, chunk)
+                self._backend.step(k)
+                n -= k
+        except KeyboardInterrupt:
+            self._go_limp()
+            raise
+
+    def _go_limp(self) -> None:
+        """Best effort after an interrupt: both fingers idle (zero current)."""
+        for f in self.fingers:
+            try:
+                f.idle()
+            except Exception:  # noqa: BLE001 - a vanished link must not mask the interrupt
+                pass
 
     def set_heartbeat(self, on: bool) -> None:
         """Feeds (True, the default) or starves both fingers' watchdogs: with it off, an active
