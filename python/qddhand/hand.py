@@ -176,17 +176,15 @@ class Finger:
     report. The same methods, with the same meaning, on every backend."""
 
     def __init__(self, hand: "Hand", side: int):
-        self._hand = hand
+        # The backend, not the hand: no Hand <-> Finger reference cycle, so a dropped Hand
+        # closes its ports at once instead of at the next garbage collection.
+        self._backend = hand._backend
         self._side = side
 
     @property
     def side(self) -> str:
         """'left' or 'right'."""
         return SIDES[self._side]
-
-    @property
-    def _backend(self) -> Backend:
-        return self._hand._backend
 
     def joint_impedance(self, theta_d: Any, stiffness: Any, damping: Any) -> None:
         """Joint-space impedance: tau = K (theta_d - theta) - B theta_dot.
@@ -230,7 +228,7 @@ class Finger:
         """
         arr = np.asarray(path, dtype=float)
         if arr.ndim == 2 and arr.shape[1] == 2:
-            arr = paths.from_samples(arr, self._hand.period)
+            arr = paths.from_samples(arr, self._backend.period)
         elif not (arr.ndim == 2 and arr.shape[1] == 7):
             raise ValueError(f"path: expected (N, 7) segments (qddhand.paths) or (N, 2) "
                              f"positions (m), got shape {arr.shape}")

@@ -413,3 +413,25 @@ def test_refusals_name_the_command_and_are_command_refused_errors(vh):
         hand.left.clear_faults()
         hand.run(0.01)
         assert hand.left.faults == [] and hand.left.state.safe_state == 1.0  # mode unchanged
+
+
+def test_a_port_has_one_client_and_a_dropped_hand_frees_it(vh):
+    """A second Hand on the same ports (a notebook cell run twice) is refused with a clear
+    error and the first keeps working; a Hand that is dropped frees its ports at once (no
+    reference cycle keeps them open until a garbage collection)."""
+    import gc
+
+    gc.disable()  # the ports must close by reference counting alone
+    try:
+        hand = vh.connect()
+        with pytest.raises(LinkError, match="in use"):
+            vh.connect()
+        hand.step()
+        assert hand.left.state.t > 0  # the first client's session is intact
+        for _ in range(5):
+            left = hand.left
+            del hand, left
+            hand = vh.connect()  # the previous Hand's ports are free again
+        hand.close()
+    finally:
+        gc.enable()

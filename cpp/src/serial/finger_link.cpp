@@ -3,6 +3,7 @@
 #include "serial/finger_link.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <poll.h>
 #include <termios.h>
 #include <unistd.h>
@@ -88,6 +89,16 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
   fd_ = ::open(port.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd_ < 0) {
     *error = "cannot open serial port " + port + ": " + std::strerror(errno);
+    return LinkStatus::kOpenFailed;
+  }
+  // One client per port: a second Hand (a notebook cell run twice) gets a clear error instead
+  // of stealing the session. flock is advisory, so it holds for root too (TIOCEXCL does not).
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    *error = "serial port " + port + " is in use by another client (a Hand or a program that " +
+             "holds it open); close that first" +
+             (errno == EWOULDBLOCK ? std::string() : std::string(": ") + std::strerror(errno));
+    ::close(fd_);
+    fd_ = -1;
     return LinkStatus::kOpenFailed;
   }
   termios tio{};
@@ -720,7 +731,10 @@ void FingerLink::reader_loop() {
           }
         }
         for (const p::Frame& a : out) write_locked(a);
-      } else if (n == 0 || (errno != EAGAIN && errno != EINTR)) {
+      } else if (n < 0 ? (errno != EAGAIN && errno != EINTR)
+                       : (fds[0].revents & (POLLHUP | POLLERR)) != 0) {
+        // A raw tty with VMIN = 0 may read 0 bytes with nothing wrong: only an error or a
+        // hang-up reported by poll() means the device is gone.
         mark_disconnected();
         break;
       }
