@@ -15,18 +15,6 @@ namespace {
 
 using sim::FingerDrive;
 
-Vec2<float> f2(const Vec2d& v) { return Vec2<float>(static_cast<float>(v[0]), static_cast<float>(v[1])); }
-
-CartesianImpedanceCommand<float> cartesian_float(const CartesianImpedanceCommand<double>& c) {
-  CartesianImpedanceCommand<float> f;
-  f.x_d = f2(c.x_d);
-  f.stiffness = f2(c.stiffness);
-  f.damping = f2(c.damping);
-  f.force_limit = f2(c.force_limit);
-  return f;
-}
-
-// An (N, 7) segment array (qddhand.paths: kind, duration, px, py, radius, angle0, angle1).
 void check(FingerDrive& d, const char* command, Status s) {
   check_command(command, s, d.app().faults());
 }
@@ -129,18 +117,14 @@ void bind_finger_drive(py::module_& m) {
            "Zero current (limp); also ends the safe state.")
       .def("set_joint_impedance", [](Bound& b, const py::object& theta_d, const py::object& k,
                                      const py::object& d) {
-             const JointImpedanceCommand<double> c = joint_command(theta_d, k, d);
-             JointImpedanceCommand<float> f;
-             f.theta_d = f2(c.theta_d);
-             f.stiffness = f2(c.stiffness);
-             f.damping = f2(c.damping);
-             check(b.drive, "joint_impedance", b.drive.app().set_joint_impedance(f));
+             check(b.drive, "joint_impedance",
+                   b.drive.app().set_joint_impedance(joint_command_f(theta_d, k, d)));
            }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
            "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
       .def("set_cartesian_impedance", [](Bound& b, const py::object& x_d, const py::object& k,
                                          const py::object& d, const py::object& fl) {
              check(b.drive, "cartesian_impedance",
-                   b.drive.app().set_cartesian_impedance(cartesian_float(cartesian_command(x_d, k, d, fl))));
+                   b.drive.app().set_cartesian_impedance(cartesian_command_f(x_d, k, d, fl)));
            }, py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
            py::arg("force_limit") = py::none(),
            "Cartesian impedance in the finger frame: x_d (m), stiffness (N/m), damping (N s/m), "
@@ -150,7 +134,7 @@ void bind_finger_drive(py::module_& m) {
              throw_if_error(check_positive(displacement), "displacement");
              StiffnessTrigger<float> t;
              t.displacement = static_cast<float>(displacement);
-             t.then = cartesian_float(cartesian_command(x_d, k, d, fl));
+             t.then = cartesian_command_f(x_d, k, d, fl);
              check(b.drive, "arm_trigger", b.drive.app().arm_trigger(t));
            }, py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
            py::arg("force_limit") = py::none(),
@@ -164,13 +148,8 @@ void bind_finger_drive(py::module_& m) {
       .def("follow", [](Bound& b, const py::object& path, const py::object& k, const py::object& d,
                         const py::object& fl, bool loop) {
              const std::vector<TrajectorySegment<float>> seg = path_segments(path);
-             const CartesianImpedanceCommand<float> c =
-                 cartesian_float(cartesian_command(py::make_tuple(0.0, 0.0), k, d, fl));
-             firmware::TrajectoryGains g;
-             g.stiffness = c.stiffness;
-             g.damping = c.damping;
-             g.force_limit = c.force_limit;
-             check(b.drive, "follow", b.drive.follow(seg.data(), seg.size(), g, loop));
+             check(b.drive, "follow",
+                   b.drive.follow(seg.data(), seg.size(), trajectory_gains_f(k, d, fl), loop));
            }, py::arg("path"), py::arg("stiffness"), py::arg("damping"),
            py::arg("force_limit") = py::none(), py::arg("loop") = false,
            "Plays (N, 7) segments on the app's ring from the fingertip's position; a host-side "

@@ -68,33 +68,6 @@ int finger_index(int side) {
   return side;
 }
 
-Vec2<float> vec2f(const py::handle& h, const char* name, bool pair = false) {
-  if (Array::check_(h)) {
-    const auto a = py::reinterpret_borrow<Array>(h);
-    if (a.ndim() == 1 && a.shape(0) == 2)
-      return Vec2<float>(static_cast<float>(a.data()[0]), static_cast<float>(a.data()[1]));
-  }
-  const py::object o = py::reinterpret_borrow<py::object>(h);
-  const Vec2d v = pair ? pair_from(o, name) : to_vec2(o, name);
-  return Vec2<float>(static_cast<float>(v[0]), static_cast<float>(v[1]));
-}
-
-Vec2<float> limit_f(const py::handle& h) {
-  const float inf = std::numeric_limits<float>::infinity();
-  return h.is_none() ? Vec2<float>(inf, inf) : vec2f(h, "force_limit", true);
-}
-
-CartesianImpedanceCommand<float> cartesian_f(const py::handle& x_d, const py::handle& k,
-                                             const py::handle& b, const py::handle& fl) {
-  CartesianImpedanceCommand<float> c;
-  c.x_d = vec2f(x_d, "x_d");
-  c.stiffness = vec2f(k, "stiffness", true);
-  c.damping = vec2f(b, "damping", true);
-  c.force_limit = limit_f(fl);
-  return c;
-}
-
-// A (N, 7) path (qddhand.paths) as segments; ValueError naming the bad row.
 void check_app(const char* command, const HandSim& h, int side, Status s) {
   if (s != Status::kOk) check_command(command, s, h.app(side).faults());
 }
@@ -124,11 +97,8 @@ void bind_hand_sim(py::module_& m) {
       .def("set_joint_impedance", [](HandSim& h, int side, const py::handle& theta_d,
                                      const py::handle& k, const py::handle& b) {
              const int s = finger_index(side);
-             JointImpedanceCommand<float> c;
-             c.theta_d = vec2f(theta_d, "theta_d");
-             c.stiffness = vec2f(k, "stiffness", true);
-             c.damping = vec2f(b, "damping", true);
-             check_app("joint_impedance", h, s, h.app(s).set_joint_impedance(c));
+             check_app("joint_impedance", h, s,
+                       h.app(s).set_joint_impedance(joint_command_f(theta_d, k, b)));
            }, py::arg("side"), py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
            "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
       .def("set_cartesian_impedance", [](HandSim& h, int side, const py::handle& x_d,
@@ -136,7 +106,7 @@ void bind_hand_sim(py::module_& m) {
                                          const py::handle& fl) {
              const int s = finger_index(side);
              check_app("cartesian_impedance", h, s,
-                       h.app(s).set_cartesian_impedance(cartesian_f(x_d, k, b, fl)));
+                       h.app(s).set_cartesian_impedance(cartesian_command_f(x_d, k, b, fl)));
            }, py::arg("side"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
            py::arg("force_limit") = py::none(),
            "Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m), "
@@ -146,7 +116,7 @@ void bind_hand_sim(py::module_& m) {
              const int s = finger_index(side);
              StiffnessTrigger<float> t;
              t.displacement = static_cast<float>(displacement);
-             t.then = cartesian_f(x_d, k, b, fl);
+             t.then = cartesian_command_f(x_d, k, b, fl);
              check_app("arm_trigger", h, s, h.app(s).arm_trigger(t));
            }, py::arg("side"), py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"),
            py::arg("damping"), py::arg("force_limit") = py::none(),
@@ -164,15 +134,8 @@ void bind_hand_sim(py::module_& m) {
                         const py::handle& b, const py::handle& fl, bool loop) {
              const int s = finger_index(side);
              const std::vector<TrajectorySegment<float>> seg = path_segments(path);
-             if (loop && seg.size() > firmware::kTrajectoryCapacity)
-               throw py::value_error("path: a looping path must fit the trajectory ring (" +
-                                     std::to_string(firmware::kTrajectoryCapacity) +
-                                     " segments), got " + std::to_string(seg.size()));
-             firmware::TrajectoryGains g;
-             g.stiffness = vec2f(k, "stiffness", true);
-             g.damping = vec2f(b, "damping", true);
-             g.force_limit = limit_f(fl);
-             check_app("follow", h, s, h.follow(s, seg.data(), seg.size(), g, loop));
+             check_app("follow", h, s,
+                       h.follow(s, seg.data(), seg.size(), trajectory_gains_f(k, b, fl), loop));
            }, py::arg("side"), py::arg("path"), py::arg("stiffness"), py::arg("damping"),
            py::arg("force_limit") = py::none(), py::arg("loop") = false,
            "Plays an (N, 7) path (qddhand.paths) on the app's ring from the fingertip, topping "

@@ -83,7 +83,10 @@ std::string refusal_message(const std::string& command, Status s, std::uint8_t f
             "trajectory runs (call idle() first); a looping trajectory takes no segments";
       break;
     case Status::kUnreachable: why = "the target lies beyond the finger's reach l1 + l2"; break;
-    case Status::kBufferTooSmall: why = "the trajectory ring is full"; break;
+    case Status::kBufferTooSmall:
+      why = "the trajectory ring is full: a looping path must fit its " +
+            std::to_string(firmware::kTrajectoryCapacity) + " segments";
+      break;
     case Status::kUnknownField: why = "no such parameter register"; break;
     default: why = "an argument " + status_reason(s); break;
   }

@@ -1,5 +1,7 @@
 #include "common.hpp"
 
+#include <limits>
+
 namespace qdd::py_bind {
 
 std::string status_reason(Status s) {
@@ -29,6 +31,52 @@ Vec2d to_vec2(const py::object& obj, const char* name) {
                           std::to_string(a.size()) + " values in " + std::to_string(a.ndim()) +
                           " dimension(s)");
   return Vec2d(a.data()[0], a.data()[1]);
+}
+
+Vec2<float> vec2f(const py::handle& h, const char* name, bool pair) {
+  if (Array::check_(h)) {
+    const auto a = py::reinterpret_borrow<Array>(h);
+    if (a.ndim() == 1 && a.shape(0) == 2)
+      return Vec2<float>(static_cast<float>(a.data()[0]), static_cast<float>(a.data()[1]));
+  }
+  const py::object o = py::reinterpret_borrow<py::object>(h);
+  const Vec2d v = pair ? pair_from(o, name) : to_vec2(o, name);
+  return Vec2<float>(static_cast<float>(v[0]), static_cast<float>(v[1]));
+}
+
+namespace {
+Vec2<float> limit_f(const py::handle& h) {
+  const float inf = std::numeric_limits<float>::infinity();
+  return h.is_none() ? Vec2<float>(inf, inf) : vec2f(h, "force_limit", true);
+}
+}  // namespace
+
+JointImpedanceCommand<float> joint_command_f(const py::handle& theta_d, const py::handle& k,
+                                             const py::handle& b) {
+  JointImpedanceCommand<float> c;
+  c.theta_d = vec2f(theta_d, "theta_d");
+  c.stiffness = vec2f(k, "stiffness", true);
+  c.damping = vec2f(b, "damping", true);
+  return c;
+}
+
+CartesianImpedanceCommand<float> cartesian_command_f(const py::handle& x_d, const py::handle& k,
+                                                     const py::handle& b, const py::handle& fl) {
+  CartesianImpedanceCommand<float> c;
+  c.x_d = vec2f(x_d, "x_d");
+  c.stiffness = vec2f(k, "stiffness", true);
+  c.damping = vec2f(b, "damping", true);
+  c.force_limit = limit_f(fl);
+  return c;
+}
+
+firmware::TrajectoryGains trajectory_gains_f(const py::handle& k, const py::handle& b,
+                                             const py::handle& fl) {
+  firmware::TrajectoryGains g;
+  g.stiffness = vec2f(k, "stiffness", true);
+  g.damping = vec2f(b, "damping", true);
+  g.force_limit = limit_f(fl);
+  return g;
 }
 
 std::vector<TrajectorySegment<float>> path_segments(const py::object& path) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "finger_app.hpp"
 #include "qdd/core.hpp"
 #include "qdd/trajectory.hpp"
 #include "record/recorder.hpp"
@@ -46,6 +47,19 @@ JointImpedanceCommand<double> joint_command(const py::object& theta_d, const py:
 CartesianImpedanceCommand<double> cartesian_command(const py::object& x_d, const py::object& k,
                                                     const py::object& b,
                                                     const py::object& force_limit);
+
+//! Commands for the firmware application (float) from Python arguments, for the backends that
+//! call it in-process. Kept cheap (a Python control loop's hot path): a float64 (2,) array is
+//! read in place, anything else goes through to_vec2 / pair_from, whose errors name the
+//! argument. Validation is the app's (its status says what is wrong).
+Vec2<float> vec2f(const py::handle& h, const char* name, bool pair = false);
+JointImpedanceCommand<float> joint_command_f(const py::handle& theta_d, const py::handle& k,
+                                             const py::handle& b);
+//! force_limit None means no limit.
+CartesianImpedanceCommand<float> cartesian_command_f(const py::handle& x_d, const py::handle& k,
+                                                     const py::handle& b, const py::handle& fl);
+firmware::TrajectoryGains trajectory_gains_f(const py::handle& k, const py::handle& b,
+                                             const py::handle& fl);
 
 //! A path (qddhand.paths: an (N, 7) array, N >= 1) as validated firmware segments; ValueError
 //! naming the first bad row (each segment must pass TrajectorySegment::check()).
