@@ -234,6 +234,10 @@ void bind_serial(py::module_& m) {
   }
 
   m.attr("PROTOCOL_VERSION") = p::kProtocolVersion;
+  m.def("telemetry_rate_for", &serial::telemetry_rate_for, py::arg("impedance_rate"),
+        py::arg("baud") = 921600.0,
+        "The telemetry rate (Hz) the client asks for by default: every impedance tick when the "
+        "line carries it, else every n-th tick for the smallest n that fits in 80 % of it.");
   m.def("protocol_encode", [](int type, int seq, const py::bytes& payload) {
     const std::string s = payload;
     if (type < 0 || type > 255) throw py::value_error("type: expected 0..255");

@@ -812,6 +812,10 @@ class FingerState:
 
 #: Protocol version spoken by this build (checked in the handshake).
 PROTOCOL_VERSION: int
+
+def telemetry_rate_for(impedance_rate: float, baud: float = 921600.0) -> float:
+    """The telemetry rate (Hz) the client asks for by default: every impedance tick when the
+    line carries it, else every n-th tick for the smallest n that fits in 80 % of it."""
 #: Bytes on the wire per message type, e.g. {"telemetry": 69, ...}.
 PROTOCOL_WIRE_SIZES: Dict[str, int]
 

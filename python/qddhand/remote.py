@@ -54,8 +54,10 @@ class SerialBackend:
     * ``timeout`` (0.5 s): bound on every reply.
     * ``heartbeat`` (0.05 s): ping period that feeds the MCU watchdog; 0 disables it (the
       watchdog then trips after ``control.watchdog_timeout`` without commands).
-    * ``telemetry_rate`` (None): telemetry per finger (Hz); None = every impedance tick,
-      following ``control.impedance_rate``.
+    * ``telemetry_rate`` (None): telemetry per finger (Hz); None = every impedance tick when
+      the line carries it, else every n-th tick for the smallest n that fits
+      (``_core.telemetry_rate_for``: every second tick at 2 kHz or at 460800 baud), following
+      ``control.impedance_rate``.
     * ``retries`` (1): re-sends of an idempotent command whose answer timed out (the policy:
       cpp/src/serial/finger_link.hpp); trajectory segments and triggers are never re-sent.
     * ``upload_config`` (True): write every register of ``config`` that differs on the device

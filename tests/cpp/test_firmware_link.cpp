@@ -246,3 +246,13 @@ TEST(FirmwareLink, OnlyIdempotentCommandsAreResent) {
   for (p::MsgType t : {p::MsgType::kArmTrigger, p::MsgType::kTrajAppend, p::MsgType::kTrajStart})
     EXPECT_FALSE(idempotent(t)) << static_cast<int>(t);
 }
+
+TEST(FingerLink, DefaultTelemetryRateIsWhatTheLineCarries) {
+  // 69-byte frames at 10 bits per byte in 80 % of 921600 baud: 1068 per second.
+  EXPECT_DOUBLE_EQ(qdd::serial::telemetry_rate_for(1000.0, 921600.0), 1000.0);
+  EXPECT_DOUBLE_EQ(qdd::serial::telemetry_rate_for(500.0, 921600.0), 500.0);
+  EXPECT_DOUBLE_EQ(qdd::serial::telemetry_rate_for(2000.0, 921600.0), 1000.0);
+  EXPECT_DOUBLE_EQ(qdd::serial::telemetry_rate_for(5000.0, 921600.0), 5000.0 / 5.0);
+  EXPECT_DOUBLE_EQ(qdd::serial::telemetry_rate_for(1000.0, 460800.0), 500.0);
+  EXPECT_DOUBLE_EQ(qdd::serial::telemetry_rate_for(1000.0, 1500000.0), 1000.0);
+}

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstring>
 #include <utility>
@@ -77,6 +78,17 @@ bool idempotent(p::MsgType type) {
   }
 }
 
+
+double telemetry_rate_for(double impedance_rate, double baud) {
+  // A frame on the wire: COBS(header | payload | CRC), its code byte and the delimiter, at 10
+  // bits per byte (8N1).
+  constexpr double wire_bytes = static_cast<double>(p::kHeaderSize + p::kTelemetrySize +
+                                                    p::kCrcSize + 2);
+  const double carried = 0.8 * baud / 10.0 / wire_bytes;  // frames per second
+  if (!(impedance_rate > 0) || !(carried > 0)) return 0.0;
+  const double n = std::ceil(impedance_rate / carried - 1e-9);
+  return impedance_rate / (n < 1.0 ? 1.0 : n);
+}
 
 LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
                             const HandConfig<float>& config, std::string* error) {
@@ -193,8 +205,9 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
     return LinkStatus::kBadReply;
   }
   p::SetTelemetryMsg tel;
-  tel.rate_hz = static_cast<float>(options.telemetry_rate < 0 ? device_.impedance_rate
-                                                             : options.telemetry_rate);
+  tel.rate_hz = static_cast<float>(options.telemetry_rate < 0
+                                       ? telemetry_rate_for(device_.impedance_rate, options.baud)
+                                       : options.telemetry_rate);
   s = LinkStatus::kTimeout;
   for (int attempt = 0; attempt < 3 && s == LinkStatus::kTimeout; ++attempt)
     s = request_msg(p::MsgType::kSetTelemetry, tel, nullptr, &device_status, error);
@@ -473,7 +486,7 @@ LinkStatus FingerLink::param(bool set, std::uint16_t reg, float* value, Status* 
   if (std::strcmp(fields[reg].name, "control.impedance_rate") == 0 && options_.telemetry_rate < 0) {
     // "Every tick" follows the new impedance rate (the device keeps a rate in Hz).
     p::SetTelemetryMsg tel;
-    tel.rate_hz = back.value;
+    tel.rate_hz = static_cast<float>(telemetry_rate_for(back.value, options_.baud));
     Status st = Status::kOk;
     const LinkStatus t = request_msg(p::MsgType::kSetTelemetry, tel, nullptr, &st, error);
     if (t != LinkStatus::kOk) {

@@ -51,12 +51,19 @@ const char* link_status_name(LinkStatus s);
 //! Telemetry rate meaning "every impedance tick" (follows control.impedance_rate).
 constexpr double kTelemetryEveryTick = -1.0;
 
+//! The telemetry rate (Hz) "every tick" asks for at an impedance rate (Hz) over a line of baud
+//! bits/s: the impedance rate divided by the smallest whole n for which the telemetry frames
+//! take at most 80 % of the line (the rest is for replies). 921600 baud carries 1068 Hz of
+//! 69-byte frames: every tick at 1 kHz, every second tick at 2 kHz or at 460800 baud.
+double telemetry_rate_for(double impedance_rate, double baud);
+
 //! Link settings.
 struct LinkOptions {
   double baud = 921600;            //!< bits/s (the pty ignores it; a USB-UART bridge does not)
   double timeout = 0.5;            //!< reply timeout (s)
   double heartbeat = 0.05;         //!< ping period (s); <= 0 disables (the watchdog will trip)
-  //! Telemetry (Hz); kTelemetryEveryTick: the device's impedance rate, re-requested after an
+  //! Telemetry (Hz); kTelemetryEveryTick: every impedance tick when the line carries it, else
+  //! every n-th tick for the smallest n that fits (telemetry_rate_for), re-requested after an
   //! applied SetParam of control.impedance_rate; 0: off.
   double telemetry_rate = kTelemetryEveryTick;
   int retries = 1;                 //!< re-sends of an idempotent command on a timeout (0..10)
