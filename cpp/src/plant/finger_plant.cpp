@@ -381,6 +381,7 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
     q_now_ = q0 + t_local * q_dot;
     const firmware::FingerApp& app = app_;
     const bool impedance = app.controller().state().ticks % app.foc_ratio() == 0;
+    const double tick_start = time_;
     if (impedance) host_.period_start(app_);
     app_.foc_tick();
     for (int i = 0; i < substeps_; ++i) {
@@ -402,11 +403,13 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
         truth_.i_d[m] = motors_.motor(m).i_d();
         truth_.temperature[m] = motors_.motor(m).temperature();
       }
+      // A row per impedance tick, stamped with the end of its period: with one tick per world
+      // step (the default) that is the end of the step, where the world samples its own
+      // columns (objects); with several, each gets that step's world sample.
+      if (recorder_.recording())
+        recorder_.add(tick_start + impedance_period(), app_.report(), &truth_);
     }
   }
-  // A row per impedance tick, stamped with the end of the world step it fell in: the world
-  // samples its own columns (objects) there.
-  if (impedance_ticks_run_ > 0 && recorder_.recording()) recorder_.add(target_, app_.report(), &truth_);
   if (n == 0) return tau_last_;
   const double span = time_ - t_start;
   Vec2<double> mean = sum / static_cast<double>(n);

@@ -154,6 +154,7 @@ class MujocoBackend:
         for s in range(2):
             self.place(s, th0[s])
         self._t = 0.0
+        self._t_goal = 0.0  # hand time the periods asked for so far (s)
         self._stepper = self._make_stepper(owner)
         if self._stepper is not None:  # the C++ step owns these; live views of its buffers
             self._pose = self._stepper.pose
@@ -251,7 +252,10 @@ class MujocoBackend:
             raise ValueError(f"periods: must be >= 0, got {periods!r}")
         dt = self.dt
         contacts = bool(self._names) or self.table is not None
-        steps = n * max(1, int(round(self.period / dt)))  # the period follows impedance_rate
+        # Whole physics steps up to the time asked for: the period follows impedance_rate and
+        # may be shorter than the physics step (then a step() may run none, the next one two).
+        self._t_goal += n * self.period
+        steps = max(0, int(math.floor((self._t_goal - self._t) / dt + 0.5)))
         st = self._stepper
         if (st is not None and self._motion is None and not self._wrenches and self._rows is None
                 and not self._watching_breaks()):
@@ -269,7 +273,8 @@ class MujocoBackend:
             if contacts and self._watching_breaks():
                 self._check_breaks()
             if ticks and self._rows is not None:
-                self._rows.append(self._row())
+                row = self._row()
+                self._rows.extend([row] * int(ticks))  # one per impedance tick in the step
 
     def _python_step(self, contacts: bool) -> int:
         """One physics step without the C++ WorldStepper (the same work)."""
