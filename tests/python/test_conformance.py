@@ -238,18 +238,23 @@ def test_parameters_by_name_and_refusal_while_active(hand):
 
 # ---- the loop rate ------------------------------------------------------------------------
 
-def test_impedance_rate_change_changes_the_loop_and_the_velocity_estimate(hand):
+@pytest.mark.parametrize("rate", [500.0, 2000.0])
+def test_impedance_rate_change_changes_the_loop_and_the_velocity_estimate(hand, rate):
+    """Rows come every impedance period (over serial: every telemetry frame, which the client
+    asks for at the fastest whole divisor of the rate that the line carries: every second
+    tick at 2 kHz and 921600 baud), and the velocity estimate integrates to the motion."""
     for f in hand.fingers:
         f.idle()
-        f.set_param("control.impedance_rate", 500.0)
-    assert hand.period == pytest.approx(0.002)
+        f.set_param("control.impedance_rate", rate)
+    assert hand.period == pytest.approx(1.0 / rate)
+    row = 1.0 / (qh.core.telemetry_rate_for(rate) if hand.kind == "serial" else rate)
     # A joint velocity the recording can check against its own angles.
     hand.left.joint_impedance(START + [0.3, 0.0], stiffness=0.15, damping=0.0)
     with hand.record() as rec:
         hand.run(0.12)
     d = rec.data
     t = d["left.t"] if "left.t" in d else d["t"]
-    assert np.median(np.diff(t)) == pytest.approx(0.002, rel=0.02)
+    assert np.median(np.diff(t)) == pytest.approx(row, rel=0.02)
     q, q_dot = d["left.q"], d["left.q_dot"]
     moved = q[-1] - q[0]
     assert np.max(np.abs(moved)) > 0.05  # rad: the motors really turned
@@ -260,21 +265,23 @@ def test_impedance_rate_change_changes_the_loop_and_the_velocity_estimate(hand):
 
 # ---- path following -------------------------------------------------------------------------
 
-def test_circle_path_is_followed_by_the_firmware_ring(hand):
-    """One circle segment of 1 cm radius in 1 s at 800 N/m: x_desired is the ring's exact
-    circle on every backend, and the tip tracks it within the friction band / k (plus the lag
-    of a 63 mm/s target at this stiffness: under 1.5 mm)."""
-    k, r = 800.0, 0.01
+@pytest.mark.parametrize("k", [400.0, 800.0, 1500.0])
+def test_circle_path_is_followed_by_the_firmware_ring(hand, k):
+    """One circle segment of 1 cm radius in 1 s: x_desired is the ring's exact circle on every
+    backend, and the tip tracks it within what the spring cannot pull through -- the holding
+    band of friction and cogging over k, plus the damper's lag b v / k of a 63 mm/s target --
+    and 0.3 mm for noise and resolution."""
+    b, r, period = 3.0, 0.01, 1.0
     x0 = np.asarray(hand.left.state.x)
     inward = -x0 / np.linalg.norm(x0)  # the circle runs through x0 and inside the reach
     center = x0 + r * inward
     a0 = math.atan2(-inward[1], -inward[0])
-    hand.left.cartesian_impedance(x0, stiffness=k, damping=3.0)
+    hand.left.cartesian_impedance(x0, stiffness=k, damping=b)
     hand.run(0.1)
-    circle = paths.circle(center, r, a0, a0 + 2 * math.pi, 1.0)
-    assert hand.left.follow(circle, stiffness=k, damping=3.0) == pytest.approx(1.0)
+    circle = paths.circle(center, r, a0, a0 + 2 * math.pi, period)
+    assert hand.left.follow(circle, stiffness=k, damping=b) == pytest.approx(period)
     with hand.record() as rec:
-        hand.run(1.0)
+        hand.run(period)
     hand.run(0.05)
     d = rec.data
     running = d["left.trajectory_running"] > 0.5
@@ -282,7 +289,9 @@ def test_circle_path_is_followed_by_the_firmware_ring(hand):
     xd = d["left.x_desired"][running]
     np.testing.assert_allclose(np.linalg.norm(xd - center, axis=1), r, atol=2e-5)
     err = np.linalg.norm(d["left.x"][running] - xd, axis=1)
-    assert np.mean(err) < 1.5e-3, np.mean(err)
+    speed = 2 * math.pi * r / period
+    band = np.linalg.norm(_friction_band(hand, np.asarray(hand.left.state.theta))) / k
+    assert np.mean(err) < band + b * speed / k + 3e-4, (np.mean(err), band)
     assert hand.left.state.trajectory_running == 0
 
 
