@@ -1,0 +1,175 @@
+"""Excitation runs for system identification (docs/identification.md), on any backend through
+the public :class:`qddhand.Hand` API, each returning a :class:`qddhand.hand.Recording`.
+
+The runs are meant for a motor bench: the finger detached (``Hand.simulated(finger_attached=
+False)``, or the belts off on a real hand), so that each rotor obeys ``J q_dd = kt i_q -
+friction - cogging`` alone. The firmware's joint limits still apply to the joint angles the
+motors stand for (``theta = G q``), so every run keeps the motors within
+:data:`MOTOR_TRAVEL` of where they start and stays inside the joint range from the homing pose.
+
+Each recording's ``metadata["ident"]`` says which run it is and whether the finger was
+attached; :func:`qddhand.identify` reads it (docs/identification.md, "Runs").
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from .. import _core
+from ..hand import Hand, Recording
+
+__all__ = ["MOTOR_TRAVEL", "motor_stiffness", "chirp", "sweep", "breakaway", "current_steps",
+           "bench_runs"]
+
+#: Largest excursion (rad) of a motor from its start angle in any run: 3 rad of both motors
+#: moves each joint by at most 3 / n1 = 1.17 rad, inside the joint range from the homing pose
+#: (docs/hand.md section 3: theta1 in (0, 3), theta2 in (-pi/2, 3 pi/4); home (pi/2, pi/4)).
+MOTOR_TRAVEL = 3.0
+
+_SETPOINT_EVERY = 2  # impedance periods per setpoint update (500 Hz at the default 1 kHz)
+
+
+def motor_stiffness(hand: Hand, k_motor: float, b_motor: float) -> tuple:
+    """Joint gains (N m/rad, N m s/rad) that act as ``k_motor``, ``b_motor`` on each motor
+    separately: G^T diag(k1, k2) G is diagonal when k2 = n2^2 k1 (docs/hand.md section 3), and
+    then equals k1 / (2 n1^2) on each motor."""
+    n1, n2 = hand.config.transmission.n1, hand.config.transmission.n2
+    k1, b1 = 2.0 * n1 ** 2 * k_motor, 2.0 * n1 ** 2 * b_motor
+    return np.array([k1, n2 ** 2 * k1]), np.array([b1, n2 ** 2 * b1])
+
+
+def _check_side(side: Any) -> int:
+    if side in (0, "left"):
+        return 0
+    if side in (1, "right"):
+        return 1
+    raise ValueError(f"side: expected 'left' or 'right', got {side!r}")
+
+
+def _positive(value: Any, name: str, upper: float = np.inf) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name}: expected a number, got {value!r}")
+    v = float(value)
+    if not (np.isfinite(v) and 0.0 < v <= upper):
+        raise ValueError(f"{name}: expected 0 < {name} <= {upper}, got {value!r}")
+    return v
+
+
+def _track(hand: Hand, side: int, q_d: np.ndarray, k_motor: float, b_motor: float,
+           run: Dict[str, Any]) -> Recording:
+    """Plays motor-angle targets ``q_d`` ((N, 2), rad, one per impedance period) under joint
+    impedance that acts motor by motor, recording every period; returns to idle after."""
+    finger = hand.fingers[side]
+    tr = _core.Transmission(hand.config.transmission.n1, hand.config.transmission.n2)
+    k, b = motor_stiffness(hand, k_motor, b_motor)
+    theta_d = tr.joint_angles(q_d)
+    with hand.record() as rec:
+        for i in range(0, len(q_d), _SETPOINT_EVERY):
+            finger.joint_impedance(theta_d[i], k, b)
+            for _ in range(min(_SETPOINT_EVERY, len(q_d) - i)):
+                hand.step()
+    finger.idle()
+    rec.metadata["ident"] = dict(run, side=finger.side, k_motor=k_motor, b_motor=b_motor)
+    return rec
+
+
+def _start(hand: Hand, side: int) -> np.ndarray:
+    hand.step()
+    return np.asarray(hand.fingers[side].state.q, dtype=float)
+
+
+def chirp(hand: Hand, side: Any = "left", *, seconds: float = 8.0, f0: float = 0.5,
+          f1: float = 12.0, amplitude: float = MOTOR_TRAVEL, max_acceleration: float = 2000.0,
+          k_motor: float = 1.0, b_motor: float = 0.006) -> Recording:
+    """A logarithmic chirp of both motors' angle targets from ``f0`` to ``f1`` Hz (motor 2 a
+    quarter period behind motor 1, so the two are not the same signal), amplitude ``amplitude``
+    rad but at most ``max_acceleration / (2 pi f)^2`` so that the current stays moderate.
+
+    It excites the inertia (fast part), viscous friction and back-EMF (speed), R (current).
+    """
+    s = _check_side(side)
+    seconds = _positive(seconds, "seconds", 600.0)
+    f0, f1 = _positive(f0, "f0", 100.0), _positive(f1, "f1", 100.0)
+    amplitude = _positive(amplitude, "amplitude", MOTOR_TRAVEL)
+    q0 = _start(hand, s)
+    t = np.arange(int(round(seconds / hand.period))) * hand.period
+    rate = np.log(f1 / f0) / seconds
+    f = f0 * np.exp(rate * t)
+    phase = 2 * np.pi * f0 * (np.exp(rate * t) - 1.0) / rate
+    amp = np.minimum(amplitude, max_acceleration / (2 * np.pi * f) ** 2)
+    ramp = np.clip(t / 0.5, 0.0, 1.0)  # starts from rest without a jump
+    q_d = q0 + (ramp * amp)[:, None] * np.c_[np.sin(phase), -np.cos(phase)]
+    return _track(hand, s, q_d, k_motor, b_motor, {"run": "chirp", "finger_attached": None})
+
+
+def sweep(hand: Hand, side: Any = "left", *, speeds: tuple = (0.5, 1.5, 4.0, 10.0, 25.0),
+          travel: float = 2.5, k_motor: float = 1.0, b_motor: float = 0.006) -> Recording:
+    """Slow and faster constant-speed sweeps: each motor's target goes back and forth over
+    ``travel`` rad at each of ``speeds`` (rad/s), motor 2 in the opposite direction to motor 1.
+
+    The slow ones resolve cogging (its ripple, cogging_periods x speed / 2 pi, stays well
+    below the 500 Hz Nyquist limit of a 1 kHz recording) and Coulomb friction; the faster ones
+    viscous friction and back-EMF.
+    """
+    s = _check_side(side)
+    travel = _positive(travel, "travel", MOTOR_TRAVEL)
+    for v in speeds:
+        _positive(v, "speeds", 200.0)
+    q0 = _start(hand, s)
+    legs: List[np.ndarray] = []
+    pos = 0.0
+    for v in speeds:
+        n = int(round(travel / v / hand.period))
+        for target in (travel / 2, -travel / 2, 0.0):
+            n_leg = max(2, int(round(abs(target - pos) / v / hand.period)))
+            legs.append(np.linspace(pos, target, n_leg))
+            pos = target
+        legs.append(np.full(max(1, n // 10), pos))
+    x = np.concatenate(legs)
+    q_d = q0 + np.c_[x, -x]
+    return _track(hand, s, q_d, k_motor, b_motor, {"run": "sweep", "finger_attached": None})
+
+
+def breakaway(hand: Hand, side: Any = "left", *, trials: int = 8, torque_rate: float = 0.02,
+              max_torque: float = 0.02, k_motor: float = 0.01) -> Recording:
+    """Breakaway trials: from rest, each motor's torque rises at ``torque_rate`` N m/s (a soft
+    spring, ``k_motor`` N m/rad, pulled at a constant rate) until the rotor slips, then the
+    target stops; trials alternate direction and start angles. The fit reads the torque at
+    the first encoder movement (docs/identification.md, "Breakaway")."""
+    s = _check_side(side)
+    trials = int(trials)
+    if trials < 1:
+        raise ValueError(f"trials: expected >= 1, got {trials!r}")
+    _positive(torque_rate, "torque_rate", 1.0)
+    _positive(max_torque, "max_torque", 0.2)
+    q0 = _start(hand, s)
+    dt = hand.period
+    n = int(round(max_torque / torque_rate / dt))
+    x = np.arange(n) * dt * torque_rate / k_motor  # spring stretch (rad)
+    legs = []
+    for j in range(trials):
+        sign = 1.0 if j % 2 == 0 else -1.0
+        hold = np.full(200, 0.0)
+        legs.append(np.c_[hold, hold])
+        legs.append(np.c_[sign * x, -sign * x])
+        legs.append(np.c_[np.zeros(300), np.zeros(300)])  # back to rest at the start angle
+    q_d = q0 + np.concatenate(legs)
+    return _track(hand, s, q_d, k_motor, 0.0, {"run": "breakaway", "finger_attached": None,
+                                                 "torque_rate": torque_rate})
+
+
+def current_steps(hand: Hand, side: Any = "left", **kw: Any) -> Recording:
+    """Current steps in the motor current mode (``Finger.motor_currents``); needs the current
+    mode on main (docs/identification.md)."""
+    raise NotImplementedError("current_steps needs Finger.motor_currents (current mode)")
+
+
+def bench_runs(hand: Hand, side: Any = "left", *, quick: bool = False) -> List[Recording]:
+    """The standard set of motor-bench runs (finger detached): a chirp, the sweeps and the
+    breakaway trials; ``quick`` shortens them (tests)."""
+    out = [chirp(hand, side, seconds=4.0 if quick else 8.0),
+           sweep(hand, side, speeds=(0.5, 2.0, 8.0, 25.0) if quick else (0.5, 1.5, 4.0, 10.0, 25.0)),
+           breakaway(hand, side, trials=6 if quick else 10)]
+    return out
