@@ -45,7 +45,8 @@ void bind_controller(py::module_& m) {
   py::enum_<ControlMode>(m, "ControlMode")
       .value("IDLE", ControlMode::kIdle)
       .value("JOINT", ControlMode::kJoint)
-      .value("CARTESIAN", ControlMode::kCartesian);
+      .value("CARTESIAN", ControlMode::kCartesian)
+      .value("CURRENT", ControlMode::kCurrent);
   m.attr("FAULT_OVER_TEMPERATURE") = static_cast<std::uint32_t>(kFaultOverTemperature);
   m.attr("FAULT_SENSOR") = static_cast<std::uint32_t>(kFaultSensor);
 

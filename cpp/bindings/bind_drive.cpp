@@ -121,6 +121,10 @@ void bind_finger_drive(py::module_& m) {
                    b.drive.app().set_joint_impedance(joint_command_f(theta_d, k, d)));
            }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
            "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
+      .def("set_motor_currents", [](Bound& b, const py::object& iq) {
+             check(b.drive, "motor_currents", b.drive.app().set_motor_currents(vec2f(iq, "i_q")));
+           }, py::arg("i_q"),
+           "Motor current mode: i_q references (A) of both motors, each within motor.max_current.")
       .def("set_cartesian_impedance", [](Bound& b, const py::object& x_d, const py::object& k,
                                          const py::object& d, const py::object& fl) {
              check(b.drive, "cartesian_impedance",

@@ -101,6 +101,11 @@ void bind_hand_sim(py::module_& m) {
                        h.app(s).set_joint_impedance(joint_command_f(theta_d, k, b)));
            }, py::arg("side"), py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
            "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
+      .def("set_motor_currents", [](HandSim& h, int side, const py::handle& iq) {
+             const int s = finger_index(side);
+             check_app("motor_currents", h, s, h.app(s).set_motor_currents(vec2f(iq, "i_q")));
+           }, py::arg("side"), py::arg("i_q"),
+           "Motor current mode: i_q references (A) of both motors, each within motor.max_current.")
       .def("set_cartesian_impedance", [](HandSim& h, int side, const py::handle& x_d,
                                          const py::handle& k, const py::handle& b,
                                          const py::handle& fl) {

@@ -92,6 +92,11 @@ std::string refusal_message(const std::string& command, Status s, std::uint8_t f
             std::to_string(firmware::kTrajectoryCapacity) + " segments";
       break;
     case Status::kUnknownField: why = "no such parameter register"; break;
+    case Status::kOutOfRange:
+      why = command == "motor_currents"
+                ? "i_q: each motor's current must lie within +-motor.max_current (A)"
+                : "an argument " + status_reason(s);
+      break;
     default: why = "an argument " + status_reason(s); break;
   }
   return command + ": refused: " + status_name(s) + " (" + why + ")";

@@ -325,6 +325,7 @@ void bind_serial(py::module_& m) {
   sizes["set_param"] = wire(p::kParamSize);
   sizes["joint_impedance"] = wire(p::kJointSize);
   sizes["cartesian_impedance"] = wire(p::kCartesianSize);
+  sizes["motor_currents"] = wire(p::kMotorCurrentsSize);
   sizes["ack"] = wire(p::kAckSize);
   sizes["ping"] = wire(0);
   sizes["trajectory_segment"] = wire(p::kSegmentSize);
@@ -371,6 +372,12 @@ void bind_serial(py::module_& m) {
         return f.command(p::MsgType::kJointImpedance, m, "joint_impedance");
       }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
          "Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq.")
+      .def("motor_currents", [](SerialFinger& f, const py::object& iq) {
+        p::MotorCurrentsMsg m;
+        put2(to_vec2(iq, "i_q"), m.i_q, "i_q");
+        return f.command(p::MsgType::kMotorCurrents, m, "motor_currents");
+      }, py::arg("i_q"),
+         "Motor current mode: i_q references (A), each within motor.max_current; returns the seq.")
       .def("cartesian_impedance", [](SerialFinger& f, const py::object& x_d, const py::object& k,
                                      const py::object& b, const py::object& fl) {
         return f.command(p::MsgType::kCartesianImpedance, cartesian_msg(x_d, k, b, fl),

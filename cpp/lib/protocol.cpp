@@ -279,6 +279,12 @@ bool JointImpedanceMsg::decode(Reader& r) {
   return r.ok();
 }
 
+void MotorCurrentsMsg::encode(Writer& w) const { put2(w, i_q); }
+bool MotorCurrentsMsg::decode(Reader& r) {
+  get2(r, i_q);
+  return r.ok();
+}
+
 void CartesianImpedanceMsg::encode(Writer& w) const {
   put2(w, x_d);
   put2(w, stiffness);
@@ -425,7 +431,7 @@ bool Telemetry::decode(Reader& r) {
   get2s(r, force_command, kForceScale);
   rx_ok = r.u16();
   rx_bad = r.u16();
-  return r.ok() && mode <= static_cast<std::uint8_t>(ControlMode::kCartesian);
+  return r.ok() && mode <= static_cast<std::uint8_t>(ControlMode::kCurrent);
 }
 
 namespace {

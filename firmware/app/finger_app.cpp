@@ -124,6 +124,15 @@ Status FingerApp::set_cartesian_impedance(const CartesianImpedanceCommand<float>
   return accepted();
 }
 
+Status FingerApp::set_motor_currents(const Vec2<float>& iq) {
+  if (motion_blocked()) return Status::kFault;
+  const Status s = controller_.set_motor_currents(iq);
+  if (s != Status::kOk) return s;
+  trajectory_.stop();
+  safe_state_ = false;
+  return accepted();
+}
+
 Status FingerApp::arm_trigger(const StiffnessTrigger<float>& trigger) {
   if (motion_blocked()) return Status::kFault;
   const Finger2R<float>& f = controller_.kinematics();
@@ -394,6 +403,8 @@ void FingerApp::handle_frame(const p::Frame& frame) {
       {T::kJointImpedance, static_cast<int>(p::kJointSize), true, &FingerApp::on_joint},
       {T::kCartesianImpedance, static_cast<int>(p::kCartesianSize), true,
        &FingerApp::on_cartesian},
+      {T::kMotorCurrents, static_cast<int>(p::kMotorCurrentsSize), true,
+       &FingerApp::on_motor_currents},
       {T::kArmTrigger, static_cast<int>(p::kArmTriggerSize), true, &FingerApp::on_arm_trigger},
       {T::kDisarmTrigger, 0, true, &FingerApp::on_disarm_trigger},
       {T::kClearFaults, 0, true, &FingerApp::on_clear_faults},
@@ -554,6 +565,12 @@ void FingerApp::on_joint(const p::Frame& frame) {
   c.stiffness = vec(m.stiffness);
   c.damping = vec(m.damping);
   ack(frame, set_joint_impedance(c));
+}
+
+void FingerApp::on_motor_currents(const p::Frame& frame) {
+  p::MotorCurrentsMsg m;
+  if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  ack(frame, set_motor_currents(vec(m.i_q)));
 }
 
 void FingerApp::on_cartesian(const p::Frame& frame) {

@@ -84,6 +84,10 @@ class FingerApp {
   //! Cartesian mode; kUnreachable when |x_d| > l1 + l2 (no pose puts the tip there: the
   //! spring would only stretch the finger straight into its singular pose).
   Status set_cartesian_impedance(const CartesianImpedanceCommand<float>& cmd);
+  //! Motor current mode: both motors' i_q references (A), each within motor.max_current
+  //! (kOutOfRange otherwise, never clamped). For bring-up checks, identification and a
+  //! host-side control loop; the watchdog, joint-limit trip and faults act as in every mode.
+  Status set_motor_currents(const Vec2<float>& iq);
   Status arm_trigger(const StiffnessTrigger<float>& trigger);  //!< smack-and-snatch trigger
   Status disarm_trigger();  //!< disarms a waiting trigger
   Status clear_faults();    //!< clears controller and firmware faults (mode stays)
@@ -169,6 +173,7 @@ class FingerApp {
   void on_ping(const protocol::Frame& f);
   void on_set_idle(const protocol::Frame& f);
   void on_joint(const protocol::Frame& f);
+  void on_motor_currents(const protocol::Frame& f);
   void on_cartesian(const protocol::Frame& f);
   void on_arm_trigger(const protocol::Frame& f);
   void on_disarm_trigger(const protocol::Frame& f);

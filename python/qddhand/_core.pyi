@@ -293,6 +293,7 @@ class ControlMode:
     IDLE: ClassVar["ControlMode"]
     JOINT: ClassVar["ControlMode"]
     CARTESIAN: ClassVar["ControlMode"]
+    CURRENT: ClassVar["ControlMode"]
     __members__: ClassVar[Dict[str, "ControlMode"]]
     def __init__(self, value: int) -> None: ...
     def __int__(self) -> int: ...
@@ -365,6 +366,8 @@ class FingerDrive:
         """Zero current (limp); also ends the safe state."""
     def set_joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
         """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
+    def set_motor_currents(self, i_q: ArrayLike) -> None:
+        """Motor current mode: i_q references (A) of both motors, each within motor.max_current."""
     def set_cartesian_impedance(
         self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains] = None
     ) -> None:
@@ -578,6 +581,8 @@ class HandSim:
         self, side: int, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains
     ) -> None:
         """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
+    def set_motor_currents(self, side: int, i_q: ArrayLike) -> None:
+        """Motor current mode: i_q references (A) of both motors, each within motor.max_current."""
     def set_cartesian_impedance(
         self,
         side: int,
@@ -711,7 +716,7 @@ class FingerState:
         """the report's sequence number: impedance ticks since the app was configured (simulators), telemetry frames over serial; +1 per row; backends: internal, mujoco, serial."""
     @property
     def mode(self) -> float:
-        """control mode: 0 idle, 1 joint, 2 Cartesian; backends: internal, mujoco, serial."""
+        """control mode: 0 idle, 1 joint, 2 Cartesian, 3 motor currents; backends: internal, mujoco, serial."""
     @property
     def faults(self) -> float:
         """latched fault bits (names: qddhand.fault_names); 0 when none; backends: internal, mujoco, serial."""
@@ -901,6 +906,8 @@ class SerialFinger:
         """Round trip of a ping (s)."""
     def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> int:
         """Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq."""
+    def motor_currents(self, i_q: ArrayLike) -> int:
+        """Motor current mode: i_q references (A), each within motor.max_current; returns the seq."""
     def cartesian_impedance(
         self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains,
         force_limit: Optional[_Gains] = None,

@@ -102,6 +102,8 @@ class Backend(Protocol):
     def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
                                 damping: np.ndarray, force_limit: np.ndarray) -> None: ...
 
+    def set_motor_currents(self, side: int, i_q: np.ndarray) -> None: ...
+
     def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
                     damping: np.ndarray, force_limit: np.ndarray) -> None: ...
 
@@ -262,6 +264,21 @@ class Finger:
         self._backend.set_cartesian_impedance(self._side, x, k, b, lim)
         if self._recs:
             self._log("cartesian_impedance", x_d=x, stiffness=k, damping=b, force_limit=lim)
+
+    def motor_currents(self, i_q: Any) -> None:
+        """Motor current mode: both motors' quadrature current references, held as given.
+
+        i_q (A, motor frame, (2,) or a scalar for both): each within +-motor.max_current, else
+        CommandRefusedError 'out_of_range' (never clamped). The firmware's FOC loops track
+        them; no impedance law runs, so nothing holds the finger but the watchdog, the
+        joint-limit trip and the fault checks, which act as in every mode. For bring-up checks
+        (torque sign), identification runs and control loops of your own (docs/state.md:
+        ``tau_motor`` = kt i_q). Stops a running trajectory.
+        """
+        iq = _pair(i_q, "i_q")
+        self._backend.set_motor_currents(self._side, iq)
+        if self._recs:
+            self._log("motor_currents", i_q=iq)
 
     def idle(self) -> None:
         """Zero current: the finger goes limp (also ends the safe state after a trip)."""

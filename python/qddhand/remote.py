@@ -202,6 +202,9 @@ class SerialBackend:
                                 damping: np.ndarray, force_limit: np.ndarray) -> None:
         self._finger(side).cartesian_impedance(x_d, stiffness, damping, force_limit)
 
+    def set_motor_currents(self, side: int, i_q: np.ndarray) -> None:
+        self._finger(side).motor_currents(i_q)
+
     def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
                     damping: np.ndarray, force_limit: np.ndarray) -> None:
         self._finger(side).arm_trigger(float(displacement), x_d, stiffness, damping, force_limit)

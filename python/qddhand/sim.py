@@ -131,6 +131,7 @@ class SimBackend:
         self.faults = self._sim.faults
         self.set_cartesian_impedance = self._sim.set_cartesian_impedance
         self.set_joint_impedance = self._sim.set_joint_impedance
+        self.set_motor_currents = self._sim.set_motor_currents
 
     # -- the Backend protocol (hand.py); every command is the firmware app's --------------
     @property

@@ -194,6 +194,44 @@ TEST_F(FirmwareTest, InvalidValuesAreRefusedNotApplied) {
   EXPECT_EQ(app.counters().rx_rejected, 2u);
 }
 
+TEST_F(FirmwareTest, MotorCurrentsAreHeldAsGivenAndRefusedBeyondTheLimit) {
+  handshake();
+  p::MotorCurrentsMsg m;
+  m.i_q[0] = 1.5f;
+  m.i_q[1] = -0.5f;
+  send(wire(p::MsgType::kMotorCurrents, 6, m));
+  EXPECT_EQ(last_ack().status, 0);
+  run(0.002);
+  const auto& st = app.controller().state();
+  EXPECT_EQ(st.mode, qdd::ControlMode::kCurrent);
+  const float kt = app.controller().torque_constant();
+  // The references are the requested currents (float rounding of kt * i / kt only).
+  EXPECT_NEAR(st.iq_ref[0], 1.5f, 1e-6f);
+  EXPECT_NEAR(st.iq_ref[1], -0.5f, 1e-6f);
+  EXPECT_NEAR(st.tau_motor[0], 1.5f * kt, 1e-7f);
+  EXPECT_FALSE(st.current_limited);
+  EXPECT_TRUE(std::isnan(app.report().theta_desired[0]));
+  EXPECT_TRUE(std::isnan(app.report().x_desired[0]));
+  p::Telemetry t;
+  app.fill_telemetry(&t);
+  EXPECT_EQ(t.mode, 3);
+  // Exactly the limit is allowed; beyond it (or NaN) is refused and the old references stay.
+  m.i_q[0] = 8.0f;
+  send(wire(p::MsgType::kMotorCurrents, 7, m));
+  EXPECT_EQ(last_ack().status, 0);
+  m.i_q[0] = 8.01f;
+  send(wire(p::MsgType::kMotorCurrents, 8, m));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kOutOfRange));
+  m.i_q[0] = NAN;
+  send(wire(p::MsgType::kMotorCurrents, 9, m));
+  EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kNotFinite));
+  EXPECT_FLOAT_EQ(app.controller().current_command()[0], 8.0f);
+  // The watchdog guards this mode as every other: no command for 0.2 s -> safe state.
+  run(0.25);
+  EXPECT_TRUE(app.in_safe_state());
+  EXPECT_EQ(app.controller().state().mode, qdd::ControlMode::kJoint);
+}
+
 TEST_F(FirmwareTest, CorruptedTruncatedAndRandomFramesAreCountedNeverApplied) {
   handshake();
   const auto good = wire(p::MsgType::kJointImpedance, 5, joint_cmd());

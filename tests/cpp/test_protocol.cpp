@@ -52,6 +52,8 @@ TEST(Protocol, PayloadSizesMatchTheDocumentedLayouts) {
   EXPECT_EQ(f.length, p::kJointSize);
   EXPECT_TRUE(p::pack(p::MsgType::kCartesianImpedance, 0, p::CartesianImpedanceMsg{}, &f));
   EXPECT_EQ(f.length, p::kCartesianSize);
+  EXPECT_TRUE(p::pack(p::MsgType::kMotorCurrents, 0, p::MotorCurrentsMsg{}, &f));
+  EXPECT_EQ(f.length, p::kMotorCurrentsSize);
   EXPECT_TRUE(p::pack(p::MsgType::kArmTrigger, 0, p::ArmTriggerMsg{}, &f));
   EXPECT_EQ(f.length, p::kArmTriggerSize);
   EXPECT_TRUE(p::pack(p::MsgType::kTrajAppend, 0, p::TrajSegmentMsg{}, &f));

@@ -59,6 +59,12 @@ def test_values_beyond_float32_are_refused_by_name_on_every_backend(hand):
         f.set_param("control.safe_damping", 1e39)
     with pytest.raises(TypeError, match="^displacement: expected a number"):
         f.arm_trigger("0.01", [0.0, 0.07], 100.0, 1.0)
+    with pytest.raises(ValueError, match="^i_q: .*float32"):
+        f.motor_currents([1e39, 0.0])
+    with pytest.raises(ValueError, match="^i_q: .*finite"):
+        f.motor_currents([math.nan, 0.0])
+    with pytest.raises(TypeError, match="^i_q: "):
+        f.motor_currents("1 A")
     hand.step()
     assert f.state.mode == 0  # nothing was applied
 

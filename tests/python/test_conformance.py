@@ -196,6 +196,38 @@ def test_joint_step_settles_within_the_friction_band(hand):
     assert np.all(np.abs(np.asarray(st.theta) - target) <= band), (st.theta, target, band)
 
 
+def test_motor_currents_are_tracked_and_turn_the_joint_they_stand_for(hand):
+    """Current mode: the references are the requested currents (tau_motor = kt i_q exactly),
+    the FOC loops track them (mean of 50 periods within 0.03 A: the sense noise, 0.05 A per
+    sample, averages to 0.007 A, plus the 0.02 A sense offset), and motor torques standing for
+    a pure joint-1 torque of 0.02 N m (G^T of it is 3.9 mN m per motor, above the 2.4 mN m
+    breakaway) turn joint 1 forward (the torque-sign check of bring-up)."""
+    cfg = hand.config
+    kt = cfg.torque_constant
+    tr = qh.core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
+    i_q = np.asarray(tr.motor_torques(np.array([0.02, 0.0]))) / kt
+    theta0 = np.asarray(hand.left.state.theta)
+    hand.left.motor_currents(i_q)
+    with hand.record() as rec:
+        hand.run(0.05)
+    st = hand.left.state
+    assert st.mode == 3
+    # Telemetry carries torques in 0.1 mN m steps (docs/protocol.md): half a step over serial.
+    tol = 0.5e-4 if hand.kind == "serial" else 1e-9
+    np.testing.assert_allclose(st.tau_motor, kt * i_q, atol=tol)
+    np.testing.assert_allclose(rec.data["left.i_q"].mean(axis=0), i_q, atol=0.03)
+    # Forward by more than 10 joint-angle quanta (one motor count is 2 pi / 16384 rad, a
+    # joint's G of that 1.5e-4 rad), and more than joint 2, which only the coupling moves.
+    moved = np.asarray(st.theta) - theta0
+    assert moved[0] > 2e-3 and abs(moved[1]) < moved[0], (theta0, st.theta)
+    # Refused beyond motor.max_current, never clamped; the old references stay.
+    with pytest.raises(CommandRefusedError, match=r"motor_currents: refused: out_of_range .*i_q.*max_current"):
+        hand.left.motor_currents([cfg.motor.max_current + 0.5, 0.0])
+    hand.step()
+    np.testing.assert_allclose(hand.left.state.tau_motor, kt * i_q, atol=tol)
+    hand.left.idle()
+
+
 # ---- faults -------------------------------------------------------------------------------
 
 def test_watchdog_trips_without_a_heartbeat_and_clears(hand):

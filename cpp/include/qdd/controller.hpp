@@ -22,6 +22,7 @@ enum class ControlMode : std::uint8_t {
   kIdle = 0,       //!< zero current: the finger is limp (motors coast)
   kJoint = 1,      //!< joint-space impedance
   kCartesian = 2,  //!< Cartesian impedance (with force limit and special case)
+  kCurrent = 3,    //!< motor current references held as given (bring-up, identification)
 };
 
 //! Latched fault bits (cleared only by clear_faults()). While any is set the current references
@@ -133,6 +134,7 @@ class FingerController {
                                  config.motor.ambient_temperature);
     joint_cmd_ = JointImpedanceCommand<T>{};
     cart_cmd_ = CartesianImpedanceCommand<T>{};
+    current_cmd_ = Vec2<T>(T(0), T(0));
     return Status::kOk;
   }
 
@@ -177,6 +179,17 @@ class FingerController {
     if (s != Status::kOk) return s;
     cart_cmd_ = cmd;
     state_.mode = ControlMode::kCartesian;
+    return Status::kOk;
+  }
+  //! Motor current mode: both motors' i_q references (A), held until the next command. Each
+  //! must be finite (kNotFinite) and within motor.max_current (kOutOfRange: refused, never
+  //! clamped, so the motor gets exactly what was asked for or nothing new).
+  Status set_motor_currents(const Vec2<T>& iq) {
+    if (!is_finite(iq)) return Status::kNotFinite;
+    const T limit = config_.motor.max_current;
+    if (std::abs(iq[0]) > limit || std::abs(iq[1]) > limit) return Status::kOutOfRange;
+    current_cmd_ = iq;
+    state_.mode = ControlMode::kCurrent;
     return Status::kOk;
   }
   //! Zero current references.
@@ -247,6 +260,7 @@ class FingerController {
   const Finger2R<T>& kinematics() const { return finger_; }     //!< link geometry
   const JointImpedanceCommand<T>& joint_command() const { return joint_cmd_; }  //!< active
   const CartesianImpedanceCommand<T>& cartesian_command() const { return cart_cmd_; }  //!< active
+  const Vec2<T>& current_command() const { return current_cmd_; }  //!< i_q (A), current mode
   const SpecialCase<T>& special_case() const { return special_; }  //!< tau* settings
   T torque_constant() const { return kt_; }     //!< kt (N m/A)
   T foc_period() const { return foc_dt_; }       //!< FOC tick (s)
@@ -290,6 +304,10 @@ class FingerController {
         st.force_limited = out.force_limited;
         break;
       }
+      case ControlMode::kCurrent:  // the joint torques the requested motor torques stand for
+        tau = transmission_.joint_torques(current_cmd_ * kt_);
+        st.force_command = Vec2<T>(T(0), T(0));
+        break;
     }
     st.tau_joint_desired = tau;
     // Motor current limit (documented clamp): each motor's torque is capped at kt * max_current.
@@ -301,7 +319,9 @@ class FingerController {
     for (int j = 0; j < 2; ++j)
       if (!is_finite(tau[j]))
         tau[j] = std::isnan(tau[j]) ? T(0) : (tau[j] > T(0) ? T(1e6) : T(-1e6)) * tau_max;
-    Vec2<T> tau_m = transmission_.motor_torques(tau);
+    // Current mode asks for motor torques directly (not through the differential and back).
+    Vec2<T> tau_m = st.mode == ControlMode::kCurrent ? Vec2<T>(current_cmd_ * kt_)
+                                                     : transmission_.motor_torques(tau);
     st.current_limited = false;
     for (int m = 0; m < 2; ++m) {
       const T c = std::isnan(tau_m[m]) ? T(0) : clamp_symmetric(tau_m[m], tau_max);
@@ -338,6 +358,7 @@ class FingerController {
   VelocityEstimator<T> velocity_[2]{};
   JointImpedanceCommand<T> joint_cmd_{};
   CartesianImpedanceCommand<T> cart_cmd_{};
+  Vec2<T> current_cmd_{T(0), T(0)};
   StiffnessTrigger<T> trigger_{};
   Vec2<T> trigger_origin_{T(0), T(0)};
   bool trigger_origin_pending_ = false;

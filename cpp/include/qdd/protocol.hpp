@@ -43,6 +43,7 @@ enum class MsgType : std::uint8_t {
   kDisarmTrigger = 0x14,       //!< disarm a waiting trigger
   kClearFaults = 0x15,         //!< clear latched faults (controller and firmware)
   kSetTelemetry = 0x16,        //!< telemetry rate (Hz, 0 = off)
+  kMotorCurrents = 0x17,       //!< mode current: both motors' i_q references
   kGetParam = 0x20,            //!< read one parameter register
   kSetParam = 0x21,            //!< write one parameter register (idle mode only)
   kGetStats = 0x22,            //!< achieved loop rates and link counters, answered by kStats
@@ -194,6 +195,13 @@ struct CartesianImpedanceMsg {
   bool decode(Reader& r);                                           //!< parse; false if malformed
 };
 
+//! kMotorCurrents (8 B): i_q references (A) of motors 0 and 1, each within motor.max_current.
+struct MotorCurrentsMsg {
+  float i_q[2]{};                //!< per motor
+  void encode(Writer& w) const;  //!< serialise
+  bool decode(Reader& r);        //!< parse; false if malformed
+};
+
 //! kArmTrigger (36 B): displacement (m) then the Cartesian command to switch to.
 struct ArmTriggerMsg {
   float displacement = 0;      //!< threshold (m), > 0
@@ -312,7 +320,8 @@ void report_from_telemetry(const Telemetry& t, const Transmission<float>& transm
 constexpr std::size_t kHelloSize = 6, kHelloReplySize = 21, kJointSize = 24, kCartesianSize = 32,
                       kArmTriggerSize = 36, kSetTelemetrySize = 4, kGetParamSize = 2,
                       kParamSize = 6, kSegmentSize = 25, kTrajStartSize = 25, kAckSize = 3,
-                      kTelemetrySize = 62, kStatsSize = 40;
+                      kTelemetrySize = 62, kStatsSize = 40,
+                      kMotorCurrentsSize = 8;
 
 //! Builds a frame from a message: frame->length set, ok false if the payload overflowed.
 template <class Msg>

@@ -17,7 +17,7 @@ constexpr ColumnInfo kColumns[] = {
      "the report's sequence number: impedance ticks since the app was configured "
      "(simulators; a parameter write restarts it), telemetry frames over serial; +1 per row, "
      "so a gap is a lost sample"},
-    {C::kMode, "mode", 1, "", "", S::kReport, kAll, "control mode: 0 idle, 1 joint, 2 Cartesian"},
+    {C::kMode, "mode", 1, "", "", S::kReport, kAll, "control mode: 0 idle, 1 joint, 2 Cartesian, 3 motor currents"},
     {C::kFaults, "faults", 1, "", "", S::kReport, kAll,
      "latched fault bits (names: qddhand.fault_names); 0 when none"},
     {C::kSpecialCase, "special_case_active", 1, "", "", S::kReport, kAll,

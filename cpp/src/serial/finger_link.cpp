@@ -65,7 +65,8 @@ bool reached(std::uint16_t now, std::uint16_t s) {
 // Commands after which a running trajectory is over on the device (the feeder stops too).
 bool ends_trajectory(p::MsgType t) {
   return t == p::MsgType::kSetIdle || t == p::MsgType::kJointImpedance ||
-         t == p::MsgType::kCartesianImpedance || t == p::MsgType::kTrajClear;
+         t == p::MsgType::kCartesianImpedance || t == p::MsgType::kMotorCurrents ||
+         t == p::MsgType::kTrajClear;
 }
 
 constexpr int kHandshakeSends = 8;                // Hello and SetTelemetry at connect

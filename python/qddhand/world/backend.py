@@ -210,6 +210,9 @@ class MujocoBackend:
                                 damping: np.ndarray, force_limit: np.ndarray) -> None:
         self._drives[side].set_cartesian_impedance(x_d, stiffness, damping, force_limit)
 
+    def set_motor_currents(self, side: int, i_q: np.ndarray) -> None:
+        self._drives[side].set_motor_currents(i_q)
+
     def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
                     damping: np.ndarray, force_limit: np.ndarray) -> None:
         self._drives[side].arm_trigger(displacement, x_d, stiffness, damping, force_limit)
