@@ -42,11 +42,13 @@ class Identification:
     motors: Dict[tuple, Dict[str, Param]]
     config: HandConfig
     spread: Dict[str, float]
+    notes: List[str] = dataclasses.field(default_factory=list)  #: what was assumed or changed
 
     def to_json(self) -> Dict[str, Any]:
         return {"motors": {f"{s}.motor{k + 1}": {n: p.to_json() for n, p in ps.items()}
                            for (s, k), ps in self.motors.items()},
-                "spread": self.spread}
+                "spread": self.spread, "notes": self.notes,
+                "description": self.config.to_dict()["motor"]}
 
     def summary(self) -> str:
         lines = []
@@ -59,6 +61,7 @@ class Identification:
                     lines.append(f"  {name:7s} {p.value:.6g} +- {p.std:.2g} {p.unit}")
         for name, v in self.spread.items():
             lines.append(f"spread between motors, {name}: {v * 100:.1f} %")
+        lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
 
@@ -84,11 +87,13 @@ def _series(rec: Any, side: str, k: int, finger_attached: Optional[bool]) -> Opt
     return MotorSeries(dt=dt, q=get("q"), i_q=get("i_q"), i_d=get("i_d"), u_q=get("u_q"),
                        u_d=get("u_d"), temperature=get("temperature"),
                        active=(mode != 0) & (faults == 0) & (safe == 0), iq_ref=get("iq_ref"),
-                       run=str(info.get("run", "")), free=not attached)
+                       run=str(info.get("run", "")), free=not attached,
+                       ramps=info.get("ramps"))
 
 
 def identify(*recordings: Any, config: Optional[HandConfig] = None,
-             finger_attached: Optional[bool] = None, cutoff: float = 40.0) -> Identification:
+             finger_attached: Optional[bool] = None, cutoff: float = 40.0,
+             mechanism_friction_share: float = 0.5) -> Identification:
     """Fits every motor that moves in ``recordings`` (:class:`qddhand.hand.Recording`, as
     recorded or loaded by ``qh.load_recording``); docs/identification.md.
 
@@ -97,7 +102,16 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
     the FOC period are taken from it as known. ``finger_attached`` says whether the finger was
     on for recordings that do not say (their ``metadata["ident"]``); attached runs feed only
     the voltage equation.
+
+    ``mechanism_friction_share``: the share of the description's ``motor.coulomb_friction``
+    and ``static_friction`` ("bearing + belt") that belongs to the belt and differential and
+    so is absent on a detached bench; the bench values are divided by ``1 - share`` for the
+    description (0.5 is the simulated plant's assumption, cpp/src/plant/finger_plant.hpp
+    ``PlantOptions::mechanism_friction_share``; measure yours, docs/identification.md).
     """
+    share = mechanism_friction_share
+    if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share < 1.0:
+        raise ValueError(f"mechanism_friction_share: expected 0 <= share < 1, got {share!r}")
     if not recordings:
         raise ValueError("recordings: expected at least one recording")
     for r in recordings:
@@ -130,7 +144,14 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
                     ps["static"] = fit_breakaway(series, kt=el["kt"].value,
                                                  cogging=(mech["A"].value, mech["phi"].value),
                                                  cogging_periods=base.motor.cogging_periods,
-                                                 counts_per_rev=base.encoder.counts_per_rev)
+                                                 counts_per_rev=base.encoder.counts_per_rev, motor=k)
+            for name in ("c", "static"):
+                p_b = ps.get(name)
+                if p_b is not None and p_b.value is not None:
+                    ps[name + "_bench"] = p_b
+                    ps[name] = Param(p_b.value / (1 - share), p_b.std / (1 - share), p_b.unit,
+                                     f"bench {p_b.value:.4g} N m / (1 - {share:g}): with the "
+                                     f"belt and differential; {p_b.note}")
             motors[(side, k)] = ps
     cfg = base.copy()
     spread: Dict[str, float] = {}
@@ -142,7 +163,17 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
         if len(vals) > 1:
             spread[name] = float(np.ptp(vals) / abs(mean))
         cfg.set(field, 60.0 / (2 * np.pi * mean) if name == "kt" else mean)
+    notes = [f"kt from the back-EMF, (3/2) x the q-axis EMF per rad/s (amplitude-invariant d-q, "
+             f"docs/hand.md section 5); kv = 60 / (2 pi kt)",
+             f"friction: detached-bench values / (1 - mechanism_friction_share = {share:g})"]
     if cfg.motor.static_friction < cfg.motor.coulomb_friction:
-        cfg.motor.static_friction = cfg.motor.coulomb_friction  # the description's rule
+        notes.append(f"fitted breakaway {cfg.motor.static_friction:.4g} N m is below the Coulomb "
+                     f"friction {cfg.motor.coulomb_friction:.4g} N m; the description requires "
+                     f"static >= Coulomb, so static_friction is written equal to it")
+        cfg.motor.static_friction = cfg.motor.coulomb_friction
+    for name in FIELDS:
+        if name not in spread and not any(name in ps and ps[name].value is not None
+                                          for ps in motors.values()):
+            notes.append(f"{FIELDS[name]} not identified: kept at {cfg.get(FIELDS[name]):.6g}")
     cfg.validate()
-    return Identification(motors, HandConfig.from_dict(cfg.to_dict()), spread)
+    return Identification(motors, HandConfig.from_dict(cfg.to_dict()), spread, notes)

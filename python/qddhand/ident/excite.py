@@ -132,44 +132,124 @@ def sweep(hand: Hand, side: Any = "left", *, speeds: tuple = (0.5, 1.5, 4.0, 10.
     return _track(hand, s, q_d, k_motor, b_motor, {"run": "sweep", "finger_attached": None})
 
 
-def breakaway(hand: Hand, side: Any = "left", *, trials: int = 8, torque_rate: float = 0.02,
-              max_torque: float = 0.02, k_motor: float = 0.01) -> Recording:
-    """Breakaway trials: from rest, each motor's torque rises at ``torque_rate`` N m/s (a soft
-    spring, ``k_motor`` N m/rad, pulled at a constant rate) until the rotor slips, then the
-    target stops; trials alternate direction and start angles. The fit reads the torque at
-    the first encoder movement (docs/identification.md, "Breakaway")."""
+def breakaway(hand: Hand, side: Any = "left", *, trials: int = 8, current_rate: float = 2.0,
+              max_current: float = 0.5) -> Recording:
+    """Breakaway trials in the motor current mode, both motors at once: each trial holds the
+    rotors stiffly at a new start angle (spread over one cogging period, so that the cogging
+    torque at rest differs from trial to trial), releases them (zero current) to settle in a
+    detent, then ramps each motor's i_q at ``current_rate`` A/s, alternating direction, until
+    the encoder sees that rotor slip (eight counts; its current then drops to zero) or
+    ``max_current`` A. The ramps' rows are listed in ``metadata["ident"]["ramps"]`` ([first
+    row, slip row of motor 1, of motor 2], -1 for none) for the fit
+    (docs/identification.md, "Breakaway")."""
     s = _check_side(side)
-    trials = int(trials)
-    if trials < 1:
-        raise ValueError(f"trials: expected >= 1, got {trials!r}")
-    _positive(torque_rate, "torque_rate", 1.0)
-    _positive(max_torque, "max_torque", 0.2)
-    q0 = _start(hand, s)
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
+    current_rate = _positive(current_rate, "current_rate", 100.0)
+    max_current = _positive(max_current, "max_current", hand.config.motor.max_current)
+    finger = hand.fingers[s]
+    tr = _core.Transmission(hand.config.transmission.n1, hand.config.transmission.n2)
+    count = 2 * np.pi / hand.config.encoder.counts_per_rev
+    cog_period = 2 * np.pi / hand.config.motor.cogging_periods
+    k_hold, b_hold = motor_stiffness(hand, 1.0, 0.006)
     dt = hand.period
-    n = int(round(max_torque / torque_rate / dt))
-    x = np.arange(n) * dt * torque_rate / k_motor  # spring stretch (rad)
-    legs = []
-    for j in range(trials):
-        sign = 1.0 if j % 2 == 0 else -1.0
-        hold = np.full(200, 0.0)
-        legs.append(np.c_[hold, hold])
-        legs.append(np.c_[sign * x, -sign * x])
-        legs.append(np.c_[np.zeros(300), np.zeros(300)])  # back to rest at the start angle
-    q_d = q0 + np.concatenate(legs)
-    return _track(hand, s, q_d, k_motor, 0.0, {"run": "breakaway", "finger_attached": None,
-                                                 "torque_rate": torque_rate})
+    q0 = _start(hand, s)
+    ramps: List[list] = []
+    row = 0
+
+    def steps(periods: int) -> None:
+        nonlocal row
+        for _ in range(periods):
+            hand.step()
+        row += periods
+
+    with hand.record() as rec:
+        for j in range(trials):
+            start = q0 + cog_period * (j + 0.5) / trials * np.array([1.0, -1.0])
+            finger.joint_impedance(tr.joint_angles(start), k_hold, b_hold)
+            steps(150)
+            finger.motor_currents([0.0, 0.0])
+            steps(100)  # released: the rotors settle where cogging lets them
+            rest = np.asarray(finger.state.q, dtype=float)
+            sign = (1.0 if j % 2 == 0 else -1.0) * np.array([1.0, -1.0])
+            first, slip = row, [-1, -1]
+            for n in range(int(round(max_current / current_rate / dt))):
+                i_q = np.where(np.array(slip) < 0, sign * (n + 1) * dt * current_rate, 0.0)
+                finger.motor_currents(i_q)
+                steps(1)
+                q_now = np.asarray(finger.state.q, dtype=float)
+                for m in range(2):
+                    if slip[m] < 0 and abs(q_now[m] - rest[m]) > 8 * count:
+                        slip[m] = row - 1
+                if min(slip) >= 0:
+                    break
+            ramps.append([first, slip[0], slip[1]])
+            finger.motor_currents([0.0, 0.0])
+            steps(50)
+    finger.idle()
+    rec.metadata["ident"] = {"run": "breakaway", "finger_attached": None, "side": finger.side,
+                             "ramps": ramps, "current_rate": current_rate}
+    return rec
 
 
-def current_steps(hand: Hand, side: Any = "left", **kw: Any) -> Recording:
-    """Current steps in the motor current mode (``Finger.motor_currents``); needs the current
-    mode on main (docs/identification.md)."""
-    raise NotImplementedError("current_steps needs Finger.motor_currents (current mode)")
+def current_steps(hand: Hand, side: Any = "left", *, levels: tuple = (0.5, 1.0, 2.0),
+                  cycles: int = 3, travel: float = 2.0) -> Recording:
+    """Current steps in the motor current mode: each motor's i_q switches between +level and
+    -level (each of ``levels`` A in turn, ``cycles`` back-and-forth swings each) so that the
+    rotor swings between -travel and +travel rad about its start: the step to the braking
+    sign comes when the rotor, decelerating at the nominal kt level / J of the description,
+    would stop at the end of its travel. Fast and large: J (acceleration), back-EMF and
+    viscous friction (speed), R (current). A rotor beyond :data:`MOTOR_TRAVEL` ends the run
+    at zero current."""
+    s = _check_side(side)
+    travel = _positive(travel, "travel", MOTOR_TRAVEL - 0.5)
+    for lv in levels:
+        _positive(lv, "levels", hand.config.motor.max_current)
+    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or cycles < 1:
+        raise ValueError(f"cycles: expected an integer >= 1, got {cycles!r}")
+    finger = hand.fingers[s]
+    cfg = hand.config
+    tr = _core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
+    k_hold, b_hold = motor_stiffness(hand, 1.0, 0.006)
+    q0 = _start(hand, s)
+    with hand.record() as rec:
+        for level in levels:
+            decel = cfg.torque_constant * level / cfg.motor.rotor_inertia  # nominal (rad/s^2)
+            drive = np.array([level, -level])  # motor 2 swings the other way
+            swings = np.zeros(2)
+            i_q = drive.copy()
+            while swings.min() < 2 * cycles:
+                finger.motor_currents(i_q)
+                hand.step()
+                st = finger.state
+                x = np.asarray(st.q, dtype=float) - q0
+                v = np.asarray(st.q_dot, dtype=float)
+                if np.abs(x).max() > MOTOR_TRAVEL:
+                    finger.motor_currents([0.0, 0.0])
+                    hand.run(0.2)
+                    raise RuntimeError(f"current_steps: a motor of the {finger.side} finger "
+                                       f"went {np.abs(x).max():.2f} rad from its start "
+                                       f"(limit {MOTOR_TRAVEL} rad); currents zeroed")
+                stop = x + v * np.abs(v) / (2 * decel)  # where braking would stop the rotor
+                for m in range(2):
+                    if i_q[m] > 0 and stop[m] >= travel or i_q[m] < 0 and stop[m] <= -travel:
+                        i_q[m] = -i_q[m]
+                        swings[m] += 1
+            # brake to rest at the start before the next level: a coasting rotor would run on
+            # for metres of travel against its small friction
+            finger.joint_impedance(tr.joint_angles(q0), k_hold, b_hold)
+            hand.run(0.3)
+    finger.idle()
+    rec.metadata["ident"] = {"run": "current_steps", "finger_attached": None,
+                             "side": finger.side, "levels": list(levels)}
+    return rec
 
 
 def bench_runs(hand: Hand, side: Any = "left", *, quick: bool = False) -> List[Recording]:
     """The standard set of motor-bench runs (finger detached): a chirp, the sweeps and the
     breakaway trials; ``quick`` shortens them (tests)."""
-    out = [chirp(hand, side, seconds=4.0 if quick else 8.0),
-           sweep(hand, side, speeds=(0.5, 2.0, 8.0, 25.0) if quick else (0.5, 1.5, 4.0, 10.0, 25.0)),
-           breakaway(hand, side, trials=6 if quick else 10)]
+    out = [chirp(hand, side, seconds=4.0 if quick else 10.0),
+           sweep(hand, side, speeds=(0.5, 2.0, 8.0, 25.0) if quick else (0.5, 1.5, 4.0, 10.0, 25.0, 40.0)),
+           current_steps(hand, side, cycles=2 if quick else 4),
+           breakaway(hand, side, trials=8 if quick else 24)]
     return out

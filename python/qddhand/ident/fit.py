@@ -90,6 +90,7 @@ class MotorSeries:
     iq_ref: Optional[np.ndarray]
     run: str
     free: bool  # finger detached and rotors free: the torque balance holds
+    ramps: Optional[list] = None  # breakaway ramps (metadata["ident"]["ramps"])
 
 
 def _velocity(q: np.ndarray, dt: float) -> np.ndarray:
@@ -205,41 +206,35 @@ def fit_mechanical(series: Sequence[MotorSeries], *, kt: float, kt_std: float,
 
 
 def fit_breakaway(series: Sequence[MotorSeries], *, kt: float, cogging: Tuple[float, float],
-                  cogging_periods: float, counts_per_rev: float) -> Param:
-    """Static friction from breakaway trials: the torque at the first encoder movement of a
-    rotor that was at rest, less the cogging torque at its rest angle."""
+                  cogging_periods: float, counts_per_rev: float, motor: int) -> Param:
+    """Static friction from the breakaway trials (:func:`qddhand.ident.excite.breakaway`):
+    the current reference at the slip's onset times kt, less the cogging torque at the rest
+    angle (a rotor at rest holds |tau - cogging| < breakaway)."""
     count = 2 * np.pi / counts_per_rev
     amp, phi = cogging
     found: List[float] = []
     for s in series:
-        if s.run != "breakaway" or not s.free:
+        if s.run != "breakaway" or not s.free or not s.ramps:
             continue
-        ref = s.iq_ref if s.iq_ref is not None else s.i_q
-        q = s.q
-        n = len(q)
-        i = 0
-        while i < n - 100:
-            # a rest: 100 periods within one count, in an active mode
-            window = q[i:i + 100]
-            if not s.active[i:i + 100].all() or np.ptp(window) > count * 1.01:
-                i += 10
+        ref = s.iq_ref if s.iq_ref is not None else lowpass(s.i_q, 50.0, s.dt)
+        for ramp in s.ramps:
+            first, slip = int(ramp[0]), int(ramp[1 + motor])
+            if slip < 0 or first < 20:
                 continue
-            q_rest = float(np.median(window))
-            j = i + 100
-            while j < n and abs(q[j] - q_rest) <= 2.5 * count and s.active[j]:
-                j += 1
-            if j >= n or not s.active[j]:
-                break
-            # the torque just before the slip (the reference: the current loop follows a slow
-            # ramp within its noise) less the cogging torque at the rest angle
-            tau = kt * float(np.mean(ref[max(j - 3, 0):j]))
-            cog = amp * np.sin(cogging_periods * q_rest + phi)
-            if abs(tau) > 1e-4:
-                found.append(abs(tau - cog))
-            # skip past this slip to the next rest
-            i = j + 50
+            q_rest = float(np.median(s.q[first - 20:first]))
+            # After breakaway the rotor accelerates from rest, x = a (t - t0)^2 / 2: it needs
+            # twice as long to 8 counts as to 2, so t0 = 2 t2 - t8 (the encoder's first
+            # counts alone would read the slip late, when the torque has risen further).
+            dev = np.abs(s.q[first:slip + 1] - q_rest)
+            t2, t8 = np.nonzero(dev >= 2 * count)[0], np.nonzero(dev >= 8 * count)[0]
+            if len(t2) == 0 or len(t8) == 0:
+                continue
+            j = first + max(int(round(2 * t2[0] - t8[0])), 0)
+            tau = kt * float(ref[j])
+            found.append(abs(tau - amp * np.sin(cogging_periods * q_rest + phi)))
     if len(found) < 2:
-        return Param(None, None, "N m", "fewer than two breakaway trials found in the recordings")
+        return Param(None, None, "N m", "fewer than two breakaway trials in the recordings "
+                     "(qddhand.ident.excite.breakaway)")
     v = np.array(found)
-    return Param(float(np.median(v)), float(np.std(v) / np.sqrt(len(v))), "N m",
+    return Param(float(np.median(v)), float(1.25 * np.std(v) / np.sqrt(len(v))), "N m",
                  f"{len(v)} trials, spread {np.std(v) * 1e3:.2f} mN m")
