@@ -57,6 +57,7 @@ _PROVIDERS = (
     "qddhand.bench",              # simulation and core benchmarks
     "qddhand.link_bench",         # serial link / virtual hand benchmarks
     "qddhand.world.bench",        # MuJoCo world benchmark
+    "qddhand.ident.report",       # I1: system identification on a hidden-truth hand
 )
 
 

@@ -1,0 +1,199 @@
+"""Result I1: identification on a simulated hand whose truth differs from the defaults, and
+the identified description reproducing held-out runs (docs/identification.md, "Measured").
+
+    qddhand reproduce I1 --json --plot i1.png
+
+A truth hand runs the motor-bench excitation (finger detached) and two held-out runs with the
+finger attached (the thesis circle, R4's base gains, and a Cartesian step); the fit sees only
+the bench recordings. The held-out runs are then simulated with the identified description
+and with the default one; the criterion is the mean tracking error |x - x_d| of each
+simulation against the held-out recording's.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional
+
+import numpy as np
+
+from .. import _core, plots
+from ..config import HandConfig
+from ..hand import Hand
+from ..results import Result, register
+from . import excite, identify
+
+__all__ = ["TRUTHS", "truth_config", "truth_values", "held_out", "i1_identification", "BOUNDS"]
+
+#: Hidden truths (factors on the defaults of docs/hand.md section 5): kt, R, L, rotor inertia,
+#: viscous, Coulomb and static friction, cogging amplitude.
+TRUTHS: Dict[str, Dict[str, float]] = {
+    "T1": {"kt": 1.15, "R": 1.30, "L": 1.35, "J": 1.33, "b": 2.0, "c": 1.5, "static": 1.6, "A": 1.5},
+    "T2": {"kt": 0.85, "R": 0.80, "L": 0.75, "J": 0.80, "b": 0.6, "c": 0.7, "static": 0.75, "A": 0.6},
+}
+
+#: Relative accuracy (fraction) each parameter is held to, with where it comes from
+#: (docs/identification.md, "What is identifiable"): 5 % where the data resolves it.
+BOUNDS: Dict[str, tuple] = {
+    "kt": (0.05, "back-EMF over speeds to 80 rad/s"),
+    "R": (0.05, "voltage equation, currents to 2 A"),
+    "L": (0.15, "the w_e L i coupling is the smallest voltage term (< 0.15 V) and the recorded "
+                "voltage is one FOC tick of five, after the period's reference change"),
+    "J": (0.05, "torque balance, accelerations to 2000 rad/s^2"),
+    "b": (0.25, "viscous drag at the 80 rad/s a +-3 rad travel allows is at most 1.6 mN m, "
+                "close to the 1-2 mN m Coulomb friction and the 45 mA fit residual"),
+    "c": (0.05, "torque balance while slipping"),
+    "static": (0.30, "breakaway of a detached rotor (about 1.2 mN m) against the true-current "
+                     "jitter the 0.05 A sense noise leaves through the current loop "
+                     "(0.4-0.9 mN m per trial)"),
+    "A": (0.05, "slow sweeps: ripple below 200 Hz"),
+}
+
+
+def truth_config(factors: Dict[str, float]) -> HandConfig:
+    """The default description with the motor parameters scaled by ``factors``."""
+    cfg = HandConfig.thesis()
+    m = cfg.motor
+    m.kv = m.kv / factors.get("kt", 1.0)
+    m.phase_resistance *= factors.get("R", 1.0)
+    m.phase_inductance *= factors.get("L", 1.0)
+    m.rotor_inertia *= factors.get("J", 1.0)
+    m.viscous_friction *= factors.get("b", 1.0)
+    m.coulomb_friction *= factors.get("c", 1.0)
+    m.static_friction *= factors.get("static", 1.0)
+    m.cogging_amplitude *= factors.get("A", 1.0)
+    cfg.validate()
+    return cfg
+
+
+def truth_values(cfg: HandConfig) -> Dict[str, float]:
+    """A description's motor parameters under the names :func:`qddhand.identify` uses."""
+    m = cfg.motor
+    return {"kt": cfg.torque_constant, "R": m.phase_resistance, "L": m.phase_inductance,
+            "J": m.rotor_inertia, "b": m.viscous_friction, "c": m.coulomb_friction,
+            "static": m.static_friction, "A": m.cogging_amplitude}
+
+
+def held_out(config: HandConfig, seed: int, *, quick: bool = False) -> Dict[str, Any]:
+    """The held-out runs on a simulated hand with ``config`` (finger attached, gravity on):
+    the thesis circle (2 cm around (0, 6) cm at 1 rad/s, 200 N/m, 1.5 N s/m; R4's base run)
+    and a step of the Cartesian setpoint by (1.5, 1.0) cm. Returns paths and errors."""
+    from ..experiments import circle_path, circle_segments
+
+    seconds = 2 * np.pi * (0.5 if quick else 1.0)
+    path = circle_path(seconds)
+    out: Dict[str, Any] = {}
+    with Hand.simulated(config, seed=seed) as hand:
+        f = hand.left
+        f.place(_core.Finger2R.from_config(config).inverse(path[0]))
+        hand.step()
+        f.cartesian_impedance(path[0], 200.0, 1.5)
+        hand.run(0.5)  # settle at the start, gravity on
+        with hand.record() as rec:
+            f.follow(circle_segments(seconds), 200.0, 1.5)
+            hand.run(seconds)
+        d = rec.data
+        out["circle_x"] = d["left.x"]
+        out["circle_error"] = np.linalg.norm(d["left.x"] - d["left.x_desired"], axis=1)
+        start = np.asarray(f.state.x, dtype=float)
+        target = start + np.array([0.015, 0.010])
+        with hand.record() as rec:
+            f.cartesian_impedance(target, 200.0, 1.5)
+            hand.run(0.6)
+        d = rec.data
+        out["step_t"] = d["t"] - d["t"][0]
+        out["step_x"] = d["left.x"]
+        out["step_error"] = np.linalg.norm(d["left.x"] - d["left.x_desired"], axis=1)
+    out["desired"] = path
+    return out
+
+
+def _rel(a: float, b: float) -> float:
+    return abs(a - b) / abs(b)
+
+
+@register("I1")
+def i1_identification(plot: Optional[str] = None, quick: bool = False, seed: int = 0,
+                      truth: str = "T1") -> Result:
+    """I1: identify a truth hand's motors from bench recordings; each parameter within its
+    bound (:data:`BOUNDS`); the identified description reproduces the held-out circle's and
+    step's mean tracking error within 10 %, where the default description misses by more."""
+    if truth not in TRUTHS:
+        raise ValueError(f"truth: expected one of {sorted(TRUTHS)}, got {truth!r}")
+    true_cfg = truth_config(TRUTHS[truth])
+    with Hand.simulated(true_cfg, seed=seed + 1, finger_attached=False, gravity=False) as bench:
+        runs = excite.bench_runs(bench, "left", quick=quick)
+    fit = identify(*runs, config=HandConfig.thesis())
+    tv = truth_values(true_cfg)
+    errors: Dict[str, Any] = {}
+    within = True
+    for name, t in tv.items():
+        per_motor = [ps[name].value for ps in fit.motors.values()]
+        rel = [float(v / t - 1.0) for v in per_motor]
+        errors[name] = {"truth": t, "fitted": per_motor, "rel_error": rel,
+                        "bound": BOUNDS[name][0]}
+        within &= max(abs(r) for r in rel) <= BOUNDS[name][0]
+    recorded = held_out(true_cfg, seed + 2, quick=quick)
+    sims = {"identified": held_out(fit.config, seed + 3, quick=quick),
+            "default": held_out(HandConfig.thesis(), seed + 3, quick=quick)}
+    metrics: Dict[str, Any] = {"truth": truth, "factors": TRUTHS[truth], "parameters": errors}
+    repro = {}
+    for run in ("circle", "step"):
+        e_rec = float(recorded[f"{run}_error"].mean())
+        row = {"recorded_mean_error_m": e_rec}
+        for name, sim in sims.items():
+            e = float(sim[f"{run}_error"].mean())
+            n = min(len(sim[f"{run}_x"]), len(recorded[f"{run}_x"]))
+            row[f"{name}_mean_error_m"] = e
+            row[f"{name}_difference"] = _rel(e, e_rec)
+            row[f"{name}_path_rms_m"] = float(np.sqrt(np.mean(np.sum(
+                (sim[f"{run}_x"][:n] - recorded[f"{run}_x"][:n]) ** 2, axis=1))))
+        repro[run] = row
+    metrics["held_out"] = repro
+    reproduces = all(r["identified_difference"] < 0.10 for r in repro.values())
+    default_worse = all(r["default_difference"] > 2 * r["identified_difference"]
+                        for r in repro.values())
+    passed = bool(within and reproduces and default_worse)
+    if plot:
+        _figure(plot, fit, tv, recorded, sims, repro, truth)
+    return Result("I1", passed, metrics,
+                  criteria="each parameter within its bound (5 % where resolved); held-out "
+                           "circle and step mean tracking error within 10 % with the identified "
+                           "description, the default description at least twice as far",
+                  plot=plot)
+
+
+def _figure(path: str, fit: Any, tv: Dict[str, float], recorded: Dict[str, Any],
+            sims: Dict[str, Any], repro: Dict[str, Any], truth: str) -> None:
+    fig, ax = plots.figure(ncols=2, nrows=2, size=(5.0, 4.0))
+    names = list(tv)
+    for k, (key, ps) in enumerate(fit.motors.items()):
+        vals = [100 * (ps[n].value / tv[n] - 1) for n in names]
+        errs = [100 * (ps[n].std or 0) / tv[n] for n in names]
+        ax[0, 0].errorbar(np.arange(len(names)) + 0.15 * (k - 0.5), vals, yerr=errs, fmt="o",
+                          capsize=2, label=f"{key[0]} motor {key[1] + 1}")
+    bounds = [100 * BOUNDS[n][0] for n in names]
+    ax[0, 0].bar(np.arange(len(names)), bounds, color="0.9", width=0.6, label="bound")
+    ax[0, 0].bar(np.arange(len(names)), [-b for b in bounds], color="0.9", width=0.6)
+    ax[0, 0].set_xticks(np.arange(len(names)), names)
+    ax[0, 0].set_ylabel("fit / truth - 1 (%)")
+    ax[0, 0].set_title(f"I1 ({truth}): identified vs hidden truth")
+    ax[0, 0].legend(fontsize=7)
+    ax[0, 0].grid(True, alpha=0.3)
+    plots.path_plot(ax[0, 1], recorded["desired"],
+                    [("recorded (truth)", recorded["circle_x"])] +
+                    [(f"sim, {k} description", s["circle_x"]) for k, s in sims.items()],
+                    "held-out circle")
+    t = recorded["step_t"]
+    series = [("recorded (truth)", 1000 * recorded["step_error"])]
+    series += [(f"sim, {k}", 1000 * s["step_error"][:len(t)]) for k, s in sims.items()]
+    plots.line_plot(ax[1, 0], t, series, "t (s)", "|x - x_d| (mm)", "held-out step")
+    labels = ["circle", "step"]
+    for j, name in enumerate(("identified", "default")):
+        ax[1, 1].bar(np.arange(2) + 0.35 * j, [100 * repro[r][f"{name}_difference"] for r in labels],
+                     width=0.35, color=f"C{j + 1}", label=f"{name} description")  # as the lines
+    ax[1, 1].axhline(10, color="k", ls="--", lw=1, label="10 %")
+    ax[1, 1].set_xticks(np.arange(2) + 0.175, labels)
+    ax[1, 1].set_ylabel("mean tracking error vs recorded (%)")
+    ax[1, 1].set_title("reproducing the held-out runs")
+    ax[1, 1].legend(fontsize=7)
+    plots.save(fig, path)
