@@ -1,5 +1,5 @@
 """The ``qddhand`` command line: ``demo``, ``reproduce``, ``bench``, ``virtual``, ``status``,
-``monitor`` and ``record``.
+``monitor``, ``record``, ``excite`` and ``identify``.
 
 ``qddhand --version`` prints the installed version; ``qddhand COMMAND --help`` explains every
 option of a command. The thesis results are listed in docs/hand.md.
@@ -181,6 +181,69 @@ def _cmd_record(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_excite(args: argparse.Namespace) -> int:
+    import contextlib
+    import os
+
+    from .config import HandConfig
+    from .hand import Hand
+    from .ident import excite
+    from .remote import LinkError
+
+    if args.simulated == (args.left is not None) or (args.left is not None and args.right is None):
+        print("excite: give the two ports LEFT RIGHT (finger detached), or --simulated",
+              file=sys.stderr)
+        return 2
+    try:
+        cfg = HandConfig.from_toml(args.config) if args.config else HandConfig.thesis()
+    except (OSError, ValueError) as exc:
+        print(f"excite: --config: {exc}", file=sys.stderr)
+        return 2
+    os.makedirs(args.output, exist_ok=True)
+    with contextlib.ExitStack() as stack:
+        try:
+            if args.simulated:
+                hand = stack.enter_context(Hand.simulated(cfg, seed=args.seed,
+                                                          finger_attached=False, gravity=False))
+            else:
+                hand = stack.enter_context(Hand.connect(args.left, args.right, config=cfg))
+            runs = excite.bench_runs(hand, args.side, quick=args.quick)
+        except (LinkError, ValueError, TypeError) as exc:
+            print(f"excite: {exc}", file=sys.stderr)
+            return 2
+    for rec in runs:
+        name = rec.metadata["ident"]["run"]
+        path = rec.save(os.path.join(args.output, f"{args.side}_{name}.parquet"))
+        print(f"{path}: {len(rec.data['t'])} rows")
+    return 0
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from .config import HandConfig
+    from .hand import load_recording
+    from .ident import identify
+
+    try:
+        recs = [load_recording(path) for path in args.recordings]
+        cfg = HandConfig.from_toml(args.config) if args.config else None
+        result = identify(*recs, config=cfg, mechanism_friction_share=args.friction_share,
+                          finger_attached=True if args.finger_attached else None)
+    except (OSError, ValueError, TypeError, ImportError) as exc:
+        print(f"identify: {exc}", file=sys.stderr)
+        return 2
+    if not result.motors:
+        print("identify: no motor moved in these recordings", file=sys.stderr)
+        return 1
+    with open(args.output, "w", encoding="utf-8") as fh:
+        fh.write(result.config.to_toml())
+    if args.json:
+        print(json.dumps(result.to_json()))
+    else:
+        print(result.summary())
+        print(f"wrote {args.output}")
+    return 0
+
+
 def _version() -> str:
     from . import __version__
 
@@ -279,6 +342,43 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--virtual", action="store_true",
                    help="record the virtual hand (started here) instead of two ports")
     c.set_defaults(fn=_cmd_record)
+
+    e = sub.add_parser("excite", help="run the identification excitation on a motor bench",
+                       description="Runs the motor-bench excitation (a chirp, sweeps, current "
+                       "steps and breakaway ramps; docs/identification.md) on one finger with "
+                       "the finger detached, and writes one recording per run to DIR for "
+                       "'qddhand identify'. Exit code 0 when written, 2 on bad arguments.")
+    e.add_argument("left", nargs="?", metavar="LEFT", help="the left finger's serial port")
+    e.add_argument("right", nargs="?", metavar="RIGHT", help="the right finger's serial port")
+    e.add_argument("--simulated", action="store_true",
+                   help="run on the internal simulated hand with the finger detached")
+    e.add_argument("--config", metavar="FILE", help="hand description (TOML) of the hand")
+    e.add_argument("--side", choices=("left", "right"), default="left",
+                   help="the finger to excite (default left)")
+    e.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="directory for the recordings (<side>_<run>.parquet)")
+    e.add_argument("--quick", action="store_true", help="shorter runs (about 10 s of hand time)")
+    e.add_argument("--seed", type=int, default=0, metavar="N", help="simulation noise seed")
+    e.set_defaults(fn=_cmd_excite)
+
+    i = sub.add_parser("identify", help="fit a hand description to recordings",
+                       description="Fits each motor's kt, R, L, friction, cogging and rotor "
+                       "inertia to recordings of excitation runs (qddhand excite; "
+                       "docs/identification.md), prints every value with its uncertainty and "
+                       "writes the hand description. Exit code 0 when written, 1 when no motor "
+                       "moved, 2 on bad arguments.")
+    i.add_argument("recordings", nargs="+", metavar="RECORDING", help="recording files (.parquet)")
+    i.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="the hand description to write, e.g. my_hand.toml")
+    i.add_argument("--config", metavar="FILE",
+                   help="the description the fitted values go into (default: the recordings')")
+    i.add_argument("--friction-share", type=float, default=0.5, metavar="X",
+                   help="share of the motor friction in the belt and differential, absent on "
+                        "a detached bench (default 0.5, the simulated plant's)")
+    i.add_argument("--finger-attached", action="store_true",
+                   help="recordings that do not say were taken with the finger on")
+    i.add_argument("--json", action="store_true", help="print the result as JSON")
+    i.set_defaults(fn=_cmd_identify)
     return p
 
 

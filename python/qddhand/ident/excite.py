@@ -192,12 +192,12 @@ def breakaway(hand: Hand, side: Any = "left", *, trials: int = 8, current_rate: 
     return rec
 
 
-def current_steps(hand: Hand, side: Any = "left", *, levels: tuple = (0.5, 1.0, 2.0),
-                  cycles: int = 3, travel: float = 2.0) -> Recording:
+def current_steps(hand: Hand, side: Any = "left", *, levels: tuple = (0.5, 1.0, 2.0, 3.0),
+                  cycles: int = 3, travel: float = 2.5) -> Recording:
     """Current steps in the motor current mode: each motor's i_q switches between +level and
     -level (each of ``levels`` A in turn, ``cycles`` back-and-forth swings each) so that the
     rotor swings between -travel and +travel rad about its start: the step to the braking
-    sign comes when the rotor, decelerating at the nominal kt level / J of the description,
+    sign comes when the rotor, decelerating at 60 % of the description's kt level / J,
     would stop at the end of its travel. Fast and large: J (acceleration), back-EMF and
     viscous friction (speed), R (current). A rotor beyond :data:`MOTOR_TRAVEL` ends the run
     at zero current."""
@@ -214,7 +214,9 @@ def current_steps(hand: Hand, side: Any = "left", *, levels: tuple = (0.5, 1.0, 
     q0 = _start(hand, s)
     with hand.record() as rec:
         for level in levels:
-            decel = cfg.torque_constant * level / cfg.motor.rotor_inertia  # nominal (rad/s^2)
+            # braking assumed at 60 % of the description's kt level / J, so that a rotor whose
+            # true kt / J is up to 40 % below the description's still stops inside its travel
+            decel = 0.6 * cfg.torque_constant * level / cfg.motor.rotor_inertia  # rad/s^2
             drive = np.array([level, -level])  # motor 2 swings the other way
             swings = np.zeros(2)
             i_q = drive.copy()

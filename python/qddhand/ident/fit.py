@@ -131,14 +131,16 @@ def fit_electrical(series: Sequence[MotorSeries], *, pole_pairs: float, foc_peri
         wf, iq, id_, uqf, udf = f(w), f(s.i_q), f(s.i_d), f(uq), f(ud)
         iqr, idr = f(s.i_q * rscale), f(s.i_d * rscale)
         diq, did = np.gradient(iq, dt), np.gradient(id_, dt)
-        we = pole_pairs * wf
+        # The speed couplings are products: filtered as products of the raw signals (the
+        # product of filtered signals differs wherever a current steps at speed).
+        we_id, we_iq = f(pole_pairs * w * s.i_d), f(pole_pairs * w * s.i_q)
         zero = np.zeros_like(wf)
         # di/dt gets its own coefficient: the recorded voltage is the first FOC tick's of
         # each impedance period, right after the i_q reference stepped, so it carries the
         # current PI's proportional kick (kp x the reference step) besides L di/dt; L is
         # taken from the speed couplings w_e L i alone.
-        a_q = np.c_[iqr, we * id_, 2.0 / 3.0 * wf, diq]
-        a_d = np.c_[idr, -we * iq, zero, did]
+        a_q = np.c_[iqr, we_id, 2.0 / 3.0 * wf, diq]
+        a_d = np.c_[idr, -we_iq, zero, did]
         rows_a += [a_q[ok], a_d[ok]]
         rows_y += [uqf[ok], udf[ok]]
         decimate = max(decimate, int(round(1.0 / (2.0 * cutoff * dt))))

@@ -74,37 +74,43 @@ def truth_values(cfg: HandConfig) -> Dict[str, float]:
 
 
 def held_out(config: HandConfig, seed: int, *, quick: bool = False) -> Dict[str, Any]:
-    """The held-out runs on a simulated hand with ``config`` (finger attached, gravity on):
-    the thesis circle (2 cm around (0, 6) cm at 1 rad/s, 200 N/m, 1.5 N s/m; R4's base run)
-    and a step of the Cartesian setpoint by (1.5, 1.0) cm. Returns paths and errors."""
+    """The held-out runs on a simulated hand with ``config`` (finger attached, gravity on),
+    each from rest: the thesis circle (2 cm around (0, 6) cm at 1 rad/s, 200 N/m, 1.5 N s/m;
+    R4's base run; one lap, two without ``quick``) and a step of the Cartesian setpoint from
+    (0, 6) cm by :data:`STEP`. Returns paths and errors."""
     from ..experiments import circle_path, circle_segments
 
-    seconds = 2 * np.pi * (0.5 if quick else 1.0)
+    seconds = 2 * np.pi * (1.0 if quick else 2.0)
     path = circle_path(seconds)
     out: Dict[str, Any] = {}
-    with Hand.simulated(config, seed=seed) as hand:
-        f = hand.left
-        f.place(_core.Finger2R.from_config(config).inverse(path[0]))
-        hand.step()
-        f.cartesian_impedance(path[0], 200.0, 1.5)
-        hand.run(0.5)  # settle at the start, gravity on
-        with hand.record() as rec:
-            f.follow(circle_segments(seconds), 200.0, 1.5)
-            hand.run(seconds)
+    fk = _core.Finger2R.from_config(config)
+    for run, start in (("circle", path[0]), ("step", np.array([0.0, 0.06]))):
+        with Hand.simulated(config, seed=seed) as hand:
+            f = hand.left
+            f.place(fk.inverse(start))
+            hand.step()
+            f.cartesian_impedance(start, 200.0, 1.5)
+            hand.run(0.5)  # settle at the start, gravity on
+            with hand.record() as rec:
+                if run == "circle":
+                    f.follow(circle_segments(seconds), 200.0, 1.5)
+                    hand.run(seconds)
+                else:
+                    f.cartesian_impedance(np.asarray(f.state.x) + np.asarray(STEP[0]), STEP[1], STEP[2])
+                    hand.run(STEP[3])
         d = rec.data
-        out["circle_x"] = d["left.x"]
-        out["circle_error"] = np.linalg.norm(d["left.x"] - d["left.x_desired"], axis=1)
-        start = np.asarray(f.state.x, dtype=float)
-        target = start + np.array([0.015, 0.010])
-        with hand.record() as rec:
-            f.cartesian_impedance(target, 200.0, 1.5)
-            hand.run(0.6)
-        d = rec.data
-        out["step_t"] = d["t"] - d["t"][0]
-        out["step_x"] = d["left.x"]
-        out["step_error"] = np.linalg.norm(d["left.x"] - d["left.x_desired"], axis=1)
+        out[f"{run}_t"] = d["t"] - d["t"][0]
+        out[f"{run}_x"] = d["left.x"]
+        out[f"{run}_error"] = np.linalg.norm(d["left.x"] - d["left.x_desired"], axis=1)
     out["desired"] = path
     return out
+
+
+#: The held-out step: setpoint offset (m), stiffness (N/m), damping (N s/m) and the window (s)
+#: recorded: its transient, where the inertia and friction shape the response; after it the
+#: tip rests wherever stick-slip friction and the cogging detents hold it, a position that
+#: noise alone moves by millimetres.
+STEP = ((0.015, 0.010), 200.0, 1.5, 0.25)
 
 
 def _rel(a: float, b: float) -> float:
@@ -133,8 +139,10 @@ def i1_identification(plot: Optional[str] = None, quick: bool = False, seed: int
                         "bound": BOUNDS[name][0]}
         within &= max(abs(r) for r in rel) <= BOUNDS[name][0]
     recorded = held_out(true_cfg, seed + 2, quick=quick)
+    # "truth" is the floor: the truth's own description, simulated with other sensor noise
     sims = {"identified": held_out(fit.config, seed + 3, quick=quick),
-            "default": held_out(HandConfig.thesis(), seed + 3, quick=quick)}
+            "default": held_out(HandConfig.thesis(), seed + 3, quick=quick),
+            "truth": held_out(true_cfg, seed + 3, quick=quick)}
     metrics: Dict[str, Any] = {"truth": truth, "factors": TRUTHS[truth], "parameters": errors}
     repro = {}
     for run in ("circle", "step"):
@@ -181,18 +189,21 @@ def _figure(path: str, fit: Any, tv: Dict[str, float], recorded: Dict[str, Any],
     ax[0, 0].grid(True, alpha=0.3)
     plots.path_plot(ax[0, 1], recorded["desired"],
                     [("recorded (truth)", recorded["circle_x"])] +
-                    [(f"sim, {k} description", s["circle_x"]) for k, s in sims.items()],
+                    [(f"sim, {k} description", s["circle_x"]) for k, s in sims.items()
+                     if k != "truth"],
                     "held-out circle")
     t = recorded["step_t"]
     series = [("recorded (truth)", 1000 * recorded["step_error"])]
-    series += [(f"sim, {k}", 1000 * s["step_error"][:len(t)]) for k, s in sims.items()]
+    series += [(f"sim, {k}", 1000 * s["step_error"][:len(t)]) for k, s in sims.items()
+               if k != "truth"]
     plots.line_plot(ax[1, 0], t, series, "t (s)", "|x - x_d| (mm)", "held-out step")
     labels = ["circle", "step"]
-    for j, name in enumerate(("identified", "default")):
-        ax[1, 1].bar(np.arange(2) + 0.35 * j, [100 * repro[r][f"{name}_difference"] for r in labels],
-                     width=0.35, color=f"C{j + 1}", label=f"{name} description")  # as the lines
+    for j, name in enumerate(("identified", "default", "truth")):
+        ax[1, 1].bar(np.arange(2) + 0.27 * j, [100 * repro[r][f"{name}_difference"] for r in labels],
+                     width=0.27, color=f"C{j + 1}" if j < 2 else "0.6",  # as the lines
+                     label=f"{name} description" + (" (noise floor)" if j == 2 else ""))
     ax[1, 1].axhline(10, color="k", ls="--", lw=1, label="10 %")
-    ax[1, 1].set_xticks(np.arange(2) + 0.175, labels)
+    ax[1, 1].set_xticks(np.arange(2) + 0.27, labels)
     ax[1, 1].set_ylabel("mean tracking error vs recorded (%)")
     ax[1, 1].set_title("reproducing the held-out runs")
     ax[1, 1].legend(fontsize=7)
