@@ -155,55 +155,79 @@ def fit_electrical(series: Sequence[MotorSeries], *, pole_pairs: float, foc_peri
             "kt": Param(float(x[2]), float(se[2]), "N m/A", note)}
 
 
+def _torque_rows(s: MotorSeries, cutoff: float, cogging_periods: float,
+                 stick_speed: float) -> Tuple[np.ndarray, np.ndarray]:
+    """The torque balance's filtered columns [q_dd, w, sign(w), sin(N q), cos(N q), q_ddd]
+    and filtered i_q, over the rows where the rotor slips."""
+    dt = s.dt
+    nyq_cog = 200.0  # Hz: cogging ripple above this is too fast to move the rotor or be sampled
+    w_raw = _velocity(s.q, dt)
+    f = lambda x: lowpass(x, cutoff, dt)
+    wf = f(w_raw)
+    acc = np.gradient(wf, dt)
+    w_fast = lowpass(w_raw, 4 * cutoff, dt)
+    slow = cogging_periods * np.abs(wf) / (2 * np.pi) < nyq_cog
+    cs = np.where(slow, np.sin(cogging_periods * s.q), 0.0)
+    cc = np.where(slow, np.cos(cogging_periods * s.q), 0.0)
+    ok = _valid(s.active & (np.abs(w_fast) > stick_speed), cutoff, dt)
+    # A timing offset d between the encoder and the current samples turns J q_dd + b w
+    # into J q_dd(t + d) + b w(t + d) ~ ... + J d q_ddd + b d q_dd: the jerk column takes
+    # J d (a nuisance) so that it does not load b.
+    jerk = np.gradient(acc, dt)
+    a = np.c_[acc, wf, f(np.sign(w_fast)), f(cs), f(cc), jerk]
+    return a[ok], f(s.i_q)[ok]
+
+
 def fit_mechanical(series: Sequence[MotorSeries], *, kt: float, kt_std: float,
                    cogging_periods: float, cutoff: float = 40.0,
                    stick_speed: float = 0.3) -> Dict[str, Any]:
     """J, b, c and the cogging A, phi from the free-rotor recordings; kt from the voltage fit
-    turns the per-amp fit into torques (its relative error adds in quadrature)."""
-    rows_a, rows_y = [], []
-    decimate = 1
-    nyq_cog = 200.0  # Hz: cogging ripple above this is too fast to move the rotor or be sampled
-    for s in series:
-        if not s.free or s.run == "breakaway" or len(s.q) < 50:
-            continue
-        dt = s.dt
-        w_raw = _velocity(s.q, dt)
-        f = lambda x: lowpass(x, cutoff, dt)
-        wf = f(w_raw)
-        acc = np.gradient(wf, dt)
-        sgn = np.sign(lowpass(w_raw, 4 * cutoff, dt))
-        slow = cogging_periods * np.abs(wf) / (2 * np.pi) < nyq_cog
-        cs = np.where(slow, np.sin(cogging_periods * s.q), 0.0)
-        cc = np.where(slow, np.cos(cogging_periods * s.q), 0.0)
-        moving = np.abs(lowpass(w_raw, 4 * cutoff, dt)) > stick_speed
-        ok = _valid(s.active & moving, cutoff, dt)
-        # A timing offset d between the encoder and the current samples turns J q_dd + b w
-        # into J q_dd(t + d) + b w(t + d) ~ ... + J d q_ddd + b d q_dd: the jerk column takes
-        # J d (a nuisance) so that it does not load b.
-        jerk = np.gradient(acc, dt)
-        a = np.c_[acc, wf, f(sgn), f(cs), f(cc), jerk]
-        rows_a.append(a[ok])
-        rows_y.append(f(s.i_q)[ok])
-        decimate = max(decimate, int(round(1.0 / (2.0 * cutoff * dt))))
-    names = ("J", "b", "c", "cog_s", "cog_c")
-    if not rows_a:
+    turns the per-amp fit into torques (its relative error adds in quadrature).
+
+    Two stages: the dynamics (J, b, c, with the cogging terms) from the fast runs (chirp,
+    current steps, anything not marked "sweep"); then the cogging from the slow sweeps with J
+    and b held, Coulomb friction refitted with it. At the sweeps' slow speeds the rotor
+    crawls from detent to detent, which leaves the viscous and inertia terms unresolved there
+    (their fit would trade b against the stick-slip's jerks), while the ripple itself stands
+    out."""
+    decimate = max(int(round(1.0 / (2.0 * cutoff * s.dt))) for s in series) if series else 1
+    fast = [_torque_rows(s, cutoff, cogging_periods, stick_speed) for s in series
+            if s.free and s.run not in ("breakaway", "sweep") and len(s.q) >= 50]
+    slow = [_torque_rows(s, cutoff, cogging_periods, stick_speed) for s in series
+            if s.free and s.run == "sweep" and len(s.q) >= 50]
+    if not fast and not slow:
         why = "no free-rotor recording (finger detached) to fit the torque balance"
         return {"J": Param(None, None, "kg m^2", why), "b": Param(None, None, "N m s/rad", why),
                 "c": Param(None, None, "N m", why), "A": Param(None, None, "N m", why),
                 "phi": Param(None, None, "rad", why)}
-    a, y = np.concatenate(rows_a), np.concatenate(rows_y)
+    first = fast or slow
+    a, y = np.concatenate([r[0] for r in first]), np.concatenate([r[1] for r in first])
     x, se, rms = _lstsq(a, y, decimate)
     rel_kt = kt_std / kt
     out: Dict[str, Any] = {}
     note = f"{len(y)} rows, RMS residual {rms * 1e3:.1f} mA"
-    for k, (name, unit) in enumerate(zip(names[:3], ("kg m^2", "N m s/rad", "N m"))):
+    for k, (name, unit) in enumerate(zip(("J", "b", "c"), ("kg m^2", "N m s/rad", "N m"))):
         v = kt * x[k]
         out[name] = Param(float(v), float(abs(v) * np.hypot(se[k] / max(abs(x[k]), 1e-30), rel_kt)), unit, note)
-    amp = kt * np.hypot(x[3], x[4])
-    amp_se = kt * np.hypot(se[3], se[4]) / np.sqrt(2)
+    cog, cog_se = x[3:5], se[3:5]
+    if fast and slow:
+        a2, y2 = np.concatenate([r[0] for r in slow]), np.concatenate([r[1] for r in slow])
+        y2 = y2 - a2[:, [0, 1, 5]] @ x[[0, 1, 5]]  # the dynamics held from the first stage
+        x2, se2, rms2 = _lstsq(a2[:, 2:5], y2, decimate)
+        cog, cog_se = x2[1:3], se2[1:3]
+        # Coulomb friction from both stages, weighted by their variances (independent rows):
+        # the fast runs see it at speed, the sweeps while crawling.
+        w1, w2 = 1.0 / se[2] ** 2, 1.0 / se2[0] ** 2
+        c = (w1 * x[2] + w2 * x2[0]) / (w1 + w2)
+        c_se = 1.0 / np.sqrt(w1 + w2)
+        out["c"] = Param(float(kt * c), float(kt * c * np.hypot(c_se / c, rel_kt)), "N m",
+                         f"fast runs {kt * x[2]:.4g}, sweeps {kt * x2[0]:.4g} N m; {out['c'].note}")
+        note = f"sweeps: {len(y2)} rows, RMS residual {rms2 * 1e3:.1f} mA"
+    amp = kt * np.hypot(cog[0], cog[1])
+    amp_se = kt * np.hypot(cog_se[0], cog_se[1]) / np.sqrt(2)
     out["A"] = Param(float(amp), float(np.hypot(amp_se, amp * rel_kt)), "N m", note)
     # A sin(Nq + phi) = A cos(phi) sin(Nq) + A sin(phi) cos(Nq)
-    out["phi"] = Param(float(np.arctan2(x[4], x[3])), float(amp_se / max(amp, 1e-30)), "rad", note)
+    out["phi"] = Param(float(np.arctan2(cog[1], cog[0])), float(amp_se / max(amp, 1e-30)), "rad", note)
     return out
 
 

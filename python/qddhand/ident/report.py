@@ -36,8 +36,7 @@ TRUTHS: Dict[str, Dict[str, float]] = {
 BOUNDS: Dict[str, tuple] = {
     "kt": (0.05, "back-EMF over speeds to 80 rad/s"),
     "R": (0.05, "voltage equation, currents to 2 A"),
-    "L": (0.15, "the w_e L i coupling is the smallest voltage term (< 0.15 V) and the recorded "
-                "voltage is one FOC tick of five, after the period's reference change"),
+    "L": (0.05, "the w_e L i speed couplings, at electrical speeds to 800 rad/s"),
     "J": (0.05, "torque balance, accelerations to 2000 rad/s^2"),
     "b": (0.25, "viscous drag at the 80 rad/s a +-3 rad travel allows is at most 1.6 mN m, "
                 "close to the 1-2 mN m Coulomb friction and the 45 mA fit residual"),
