@@ -85,10 +85,10 @@ void bind_hand_sim(py::module_& m) {
              return new HandSim(cfg, seed, plant_options(substeps, finger_attached, gravity,
                                                          gravity_vector, hold, sensor_noise,
                                                          mechanical_ratio));
-           }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 2,
+           }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 1,
            py::arg("finger_attached") = true, py::arg("gravity") = true,
            py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
-           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 1)
       // -- commands (the app's command API) --
       .def("set_idle", [](HandSim& h, int side) {
              const int s = finger_index(side);
@@ -263,9 +263,9 @@ void bind_plant(py::module_& m) {
                                                   gravity_vector, hold, sensor_noise,
                                                   mechanical_ratio));
            }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0,
-           py::arg("substeps") = 2, py::arg("finger_attached") = true, py::arg("gravity") = true,
+           py::arg("substeps") = 1, py::arg("finger_attached") = true, py::arg("gravity") = true,
            py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
-           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 1)
       .def("set_joint_angles", [](FingerPlant& p, const py::object& theta) {
              const Vec2d th = to_vec2(theta, "theta");
              if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");

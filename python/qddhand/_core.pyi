@@ -502,13 +502,13 @@ class FingerPlant:
         config: HandConfigBase,
         side: str = "left",
         seed: int = 0,
-        substeps: int = 2,
+        substeps: int = 1,
         finger_attached: bool = True,
         gravity: bool = True,
         gravity_vector: ArrayLike = (0.0, -9.81),
         hold: str = "free",
         sensor_noise: bool = True,
-        mechanical_ratio: int = 2,
+        mechanical_ratio: int = 1,
     ) -> None: ...
     def set_joint_angles(self, theta: ArrayLike) -> None:
         """Puts the finger at rest at theta (rad)."""
@@ -565,13 +565,13 @@ class HandSim:
         self,
         config: HandConfigBase,
         seed: int = 0,
-        substeps: int = 2,
+        substeps: int = 1,
         finger_attached: bool = True,
         gravity: bool = True,
         gravity_vector: ArrayLike = (0.0, -9.81),
         hold: str = "free",
         sensor_noise: bool = True,
-        mechanical_ratio: int = 2,
+        mechanical_ratio: int = 1,
     ) -> None:
         """gravity_vector in m/s^2 (finger frame); substeps: electrical steps per FOC tick;
         mechanical_ratio: electrical steps per mechanical step (at most substeps)."""

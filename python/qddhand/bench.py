@@ -4,7 +4,9 @@ Figures (numbers, not pass/fail):
 
 * ``realtime_factor``: simulated seconds per wall-clock second of the whole two-finger hand
   (4 motors with the full electrical model, sensors, both finger dynamics, both controllers at
-  5 kHz / 1 kHz), advanced by one Python call (goal >= 200 on one core).
+  5 kHz / 1 kHz), advanced by one Python call (goal >= 200 on one core);
+  ``realtime_factor_two_substeps`` the same hand with two electrical sub-steps per FOC period
+  (the default until one was shown exact), measured in the same run: before and after.
 * ``step_overhead_us``: what ``hand.step()`` costs beyond the C++ work of one period (goal
   <= 5 us): the time of one ``hand.step()`` minus the time per period inside a long run
   (not clamped, so timing noise can make it slightly negative).
@@ -31,10 +33,10 @@ from .results import register_bench
 __all__ = ["bench_sim", "bench_record"]
 
 
-def _busy_hand() -> Hand:
+def _busy_hand(**options: Any) -> Hand:
     """Both fingers following circles on the firmware's trajectory ring under Cartesian
     impedance (every part of the plant and of the application works)."""
-    hand = Hand.simulated(HandConfig.thesis())
+    hand = Hand.simulated(HandConfig.thesis(), **options)
     for f in hand.fingers:
         f.follow(paths.circle((0.0, 0.06), 0.02, 0.0, 20.0, 20.0), stiffness=300.0, damping=2.0)
     return hand
@@ -55,6 +57,16 @@ def _per_call_us(fn, n: int, repeats: int) -> float:
 def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
     """Real-time factor of the simulated hand, the Python overhead of ``hand.step()``, and the
     cost of reading a finger's state and sending it a Cartesian command."""
+    # Before and after in one run: the plant split each FOC period into two electrical
+    # sub-steps until its integrator was shown exact for one (tests/python/test_physics.py).
+    best_two = np.inf
+    for _ in range(repeats):
+        two = _busy_hand(substeps=2, mechanical_ratio=2)
+        periods = int(round(seconds / two.period))
+        t0 = time.perf_counter()
+        two.backend.step(periods)
+        best_two = min(best_two, time.perf_counter() - t0)
+        two.close()
     hand = _busy_hand()
     periods = int(round(seconds / hand.period))
     best = np.inf
@@ -73,6 +85,7 @@ def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
     raw_cmd_us = _per_call_us(lambda: backend.set_cartesian_impedance(0, x_d, k, b, inf), 20000, repeats)
     out: Dict[str, Any] = {
         "realtime_factor": seconds / best,
+        "realtime_factor_two_substeps": seconds / best_two,
         "period_cpp_us": per_period_us,
         "hand_step_us": step_us,
         "step_overhead_us": step_us - per_period_us,  # raw: may read slightly < 0 (noise)

@@ -73,10 +73,11 @@ class SimBackend:
     * ``theta0``: the starting joint angles (rad), a pair or a dict per side.
     * ``id_control``: override ``config.control.id_control`` (False: U_d = 0, thesis's R2).
     * ``special_case``: override ``config.control.special_case`` (the tau* rule).
-    * ``substeps`` (2): electrical sub-steps per FOC period (2 -> 100 us at the default 5 kHz,
-      a quarter of L/R; exact exponential integration of the currents).
-    * ``mechanical_ratio`` (2): electrical sub-steps per step of the finger's mechanics (at
-      most ``substeps``; 2 -> the mechanism moves once per FOC period, 200 us).
+    * ``substeps`` (1): electrical sub-steps per FOC period (200 us at the default 5 kHz). The
+      currents' integrator is exact for the period's held voltage at the mechanics' constant
+      speed, so more sub-steps give the same result to rounding and cost more.
+    * ``mechanical_ratio`` (1): electrical sub-steps per step of the finger's mechanics (at
+      most ``substeps``; with 1 sub-step the mechanism moves once per FOC period, 200 us).
     * ``sensor_noise`` (True): False makes current sensing ideal.
     * ``hold`` ("free"): "locked" holds the rotors on a dynamometer (torque tests).
     """
@@ -87,8 +88,8 @@ class SimBackend:
     def __init__(self, config: HandConfig, seed: int = 0, *, finger_attached: bool = True,
                  gravity: bool = True, gravity_vector: Sequence[float] = (0.0, -9.81),
                  surface: Any = None, theta0: Any = None, id_control: Optional[bool] = None,
-                 special_case: Optional[bool] = None, substeps: int = 2,
-                 mechanical_ratio: int = 2, sensor_noise: bool = True, hold: str = "free"):
+                 special_case: Optional[bool] = None, substeps: int = 1,
+                 mechanical_ratio: int = 1, sensor_noise: bool = True, hold: str = "free"):
         if not isinstance(config, _core.HandConfigBase):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:

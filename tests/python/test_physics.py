@@ -164,3 +164,26 @@ def test_plant_and_world_swing_alike() -> None:
     # Two integrators of one link model at one step (200 us) agree within 1 % of the swing;
     # the step's phase error (omega^3 h^2 t / 24 at 32 rad/s, 5e-5 rad) is far below that.
     np.testing.assert_array_less(_swing_gap(foc_periods_per_step=1), 0.01)
+
+
+def test_one_electrical_step_per_foc_period_is_exact() -> None:
+    """The currents' integrator is the closed form for the FOC period's held PWM voltage at the
+    mechanics' constant speed (cpp/src/plant/motor_model.hpp), so splitting a period into 4
+    sub-steps at that speed changes nothing but rounding: a step, a circle segment and a press
+    on a stiff surface (stick-slip at the tip) agree between substeps = 1 (the default) and 4 to
+    1e-9 of their motion. (A bound on a gap of rounding: the runs agree to about 1e-15 m.)"""
+    def run(substeps: int):
+        hand = qh.Hand.simulated(substeps=substeps, mechanical_ratio=substeps,
+                                 surface=((0.0, 0.062), (0.0, 1.0)))
+        hand.left.cartesian_impedance([0.01, 0.06], stiffness=500.0, damping=3.0)
+        hand.right.follow(paths.circle([0.0, 0.08], 0.01, 0.0, 2 * math.pi, 0.3),
+                          stiffness=800.0, damping=3.0)
+        with hand.record() as rec:
+            hand.run(0.4)
+        return rec.data
+
+    one, four = run(1), run(4)
+    for col in ("left.x_true", "right.x_true", "left.i_q_true", "right.i_q_true",
+                "left.contact_force"):
+        scale = np.ptp(one[col], axis=0).max()
+        np.testing.assert_allclose(four[col], one[col], rtol=0, atol=1e-9 * scale, err_msg=col)

@@ -24,9 +24,11 @@
 //! the normal force) against the motion, and the anchor is dragged along; when the motion stops
 //! or turns back, the anchor stays and it sticks again. The joints have viscous friction only
 //! (finger.joint_friction): their Coulomb share is the motors' (bearings and belt). The currents use the exact
-//! exponential integrator of motor_model.hpp on a finer fixed sub-step (default 100 us, a
-//! quarter of L/R); the mechanics steps every PlantOptions::mechanical_ratio sub-steps (default
-//! 200 us, one FOC period) with the mean motor torque of those sub-steps, the motor angle
+//! exponential integrator of motor_model.hpp, by default one step per FOC period (200 us): it
+//! is exact for the period's held PWM voltage and the speed the mechanics holds over its step,
+//! so finer sub-steps (PlantOptions::substeps) give the same currents to rounding (a test
+//! compares 1 and 4). The mechanics steps every PlantOptions::mechanical_ratio sub-steps
+//! (default one FOC period) with the mean motor torque of those sub-steps, the motor angle
 //! extrapolated in between.
 //!
 //! Where the numbers come from (all from the hand description, HandConfig, unless noted):
@@ -68,11 +70,14 @@ enum class MotorHold : std::uint8_t {
 
 //! Simulation options that are not hand parameters.
 struct PlantOptions {
-  int substeps = 2;              //!< electrical sub-steps per FOC period (2 -> 100 us at 5 kHz)
+  //! Electrical sub-steps per FOC period. 1 (200 us at 5 kHz) is exact: the integrator is the
+  //! closed form for the period's held voltage at the mechanical step's constant speed, so more
+  //! sub-steps at the same speed only split it (they change results by rounding, about 1e-15).
+  int substeps = 1;
   //! Electrical sub-steps per mechanical step, at most `substeps` (the mechanism's time
   //! constants are milliseconds; its step uses the mean motor torque of those sub-steps).
-  //! 2: the finger moves once per FOC period (200 us), the currents twice.
-  int mechanical_ratio = 2;
+  //! With substeps = 1: the finger moves once per FOC period (200 us).
+  int mechanical_ratio = 1;
   bool finger_attached = true;   //!< false: motors run free (thesis's "finger not attached")
   bool gravity = true;           //!< gravity on the links
   Vec2<double> gravity_vector{0.0, -9.81};  //!< finger frame (m/s^2): hand upright, fingers up
