@@ -16,9 +16,18 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
+from . import _core
+
 __all__ = ["render", "main", "add_arguments"]
 
-_MODES = {0: "idle", 1: "joint", 2: "cartesian"}
+
+
+def _mode_name(mode: Any) -> str:
+    """The control mode's name from the C++ enum (qdd::ControlMode), lower case."""
+    try:
+        return _core.ControlMode(int(mode)).name.lower()
+    except ValueError:
+        return str(mode)
 
 
 def _vec(v: Any, scale: float = 1.0, fmt: str = "{:+8.3f}") -> str:
@@ -49,7 +58,7 @@ def render(hand: Any, previous: Optional[List[Dict[str, int]]], dt: float) -> st
             link_text = "telemetry: measuring"
         faults = ", ".join(st.fault_names) or "none"
         lines += [
-            f"{finger.side:5s} t {st.t:9.3f} s  mode {_MODES.get(int(st.mode), st.mode):9s} "
+            f"{finger.side:5s} t {st.t:9.3f} s  mode {_mode_name(st.mode):9s} "
             f"faults: {faults}",
             f"      theta (rad) {_vec(st.theta)}   x (mm) {_vec(st.x, 1e3, '{:+7.1f}')}   "
             f"force (N) {_vec(st.force, 1.0, '{:+6.2f}')}",
