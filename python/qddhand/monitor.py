@@ -24,10 +24,8 @@ __all__ = ["render", "main", "add_arguments"]
 
 def _mode_name(mode: Any) -> str:
     """The control mode's name from the C++ enum (qdd::ControlMode), lower case."""
-    try:
-        return _core.ControlMode(int(mode)).name.lower()
-    except ValueError:
-        return str(mode)
+    names = {int(v): k.lower() for k, v in _core.ControlMode.__members__.items()}
+    return names.get(int(mode), str(mode))
 
 
 def _vec(v: Any, scale: float = 1.0, fmt: str = "{:+8.3f}") -> str:
