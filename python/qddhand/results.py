@@ -90,9 +90,10 @@ def get(result_id: str) -> Callable[..., Result]:
 
 
 def all_ids() -> list[str]:
-    """Registered ids in numeric order (R1, R2, ..., R16)."""
+    """Registered ids: the thesis results in numeric order (R1, R2, ..., R16), then the
+    others (I1: identification, docs/identification.md)."""
     _load()
-    return sorted(_RESULTS, key=lambda k: (len(k), k))
+    return sorted(_RESULTS, key=lambda k: (not k.startswith("R"), len(k), k))
 
 
 def register_bench(name: str) -> Callable[[Callable[[], Dict[str, Any]]], Callable[[], Dict[str, Any]]]:

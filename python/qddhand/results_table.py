@@ -159,6 +159,18 @@ def _r16(m: M) -> str:
             f"one finger's)")
 
 
+def _i1(m: M) -> str:
+    worst = {k: max(abs(e) for e in v["rel_error"]) for k, v in m["parameters"].items()}
+    fit = ", ".join(f"{k} {100 * e:.1f}" for k, e in worst.items())
+    h = m["held_out"]
+    return (f"truth {m['truth']} (kt, R, L, J, friction, cogging changed), largest error per "
+            f"parameter (%): {fit}; held-out mean tracking error off by "
+            f"{100 * h['circle']['identified_difference']:.1f} % (circle) and "
+            f"{100 * h['step']['identified_difference']:.1f} % (step), with the default "
+            f"description {100 * h['circle']['default_difference']:.1f} % and "
+            f"{100 * h['step']['default_difference']:.1f} %")
+
+
 #: id -> (experiment, measured-figure writer, criterion), README's columns.
 ROWS: Dict[str, tuple] = {
     "R1": ("torque vs current", _r1, "within 2 %"),
@@ -179,6 +191,8 @@ ROWS: Dict[str, tuple] = {
     "R14": ("push against the palm, kx halved", _r14, "slides; pencil and card"),
     "R15": ("coin off a table edge", _r15, "between the tips"),
     "R16": ("workspaces", _r16, "overlap"),
+    "I1": ("identification on a hidden-truth hand (docs/identification.md)", _i1,
+           "5 % (L, kt, R, J, c, A), 25 % (b), 30 % (breakaway); held-out < 10 %, default >= 2x"),
 }
 
 

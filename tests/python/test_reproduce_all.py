@@ -18,7 +18,8 @@ def test_reproduce_all_full_runs_pass() -> None:
                          capture_output=True, text=True, timeout=600)
     got = json.loads(out.stdout)
     assert [r["id"] for r in got] == results.all_ids()
-    assert [f"R{i}" for i in range(1, 17)] == sorted(results.all_ids(), key=lambda s: int(s[1:]))
+    thesis = [i for i in results.all_ids() if i.startswith("R")]
+    assert [f"R{i}" for i in range(1, 17)] == sorted(thesis, key=lambda s: int(s[1:]))
     failed = {r["id"]: r["metrics"] for r in got if not r["passed"]}
     assert not failed, failed
     assert out.returncode == 0, out.stderr

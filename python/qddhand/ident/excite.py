@@ -104,14 +104,13 @@ def chirp(hand: Hand, side: Any = "left", *, seconds: float = 8.0, f0: float = 0
     return _track(hand, s, q_d, k_motor, b_motor, {"run": "chirp", "finger_attached": None})
 
 
-def sweep(hand: Hand, side: Any = "left", *, speeds: tuple = (0.5, 1.5, 4.0, 10.0, 25.0),
+def sweep(hand: Hand, side: Any = "left", *, speeds: tuple = (0.5, 1.0, 2.0, 4.0, 10.0),
           travel: float = 2.5, k_motor: float = 1.0, b_motor: float = 0.006) -> Recording:
     """Slow and faster constant-speed sweeps: each motor's target goes back and forth over
     ``travel`` rad at each of ``speeds`` (rad/s), motor 2 in the opposite direction to motor 1.
 
-    The slow ones resolve cogging (its ripple, cogging_periods x speed / 2 pi, stays well
-    below the 500 Hz Nyquist limit of a 1 kHz recording) and Coulomb friction; the faster ones
-    viscous friction and back-EMF.
+    They resolve cogging (its ripple, cogging_periods x speed / 2 pi, stays well below the
+    500 Hz Nyquist limit of a 1 kHz recording) and Coulomb friction.
     """
     s = _check_side(side)
     travel = _positive(travel, "travel", MOTOR_TRAVEL)
@@ -237,10 +236,16 @@ def current_steps(hand: Hand, side: Any = "left", *, levels: tuple = (0.5, 1.0, 
                     if i_q[m] > 0 and stop[m] >= travel or i_q[m] < 0 and stop[m] <= -travel:
                         i_q[m] = -i_q[m]
                         swings[m] += 1
-            # brake to rest at the start before the next level: a coasting rotor would run on
-            # for metres of travel against its small friction
-            finger.joint_impedance(tr.joint_angles(q0), k_hold, b_hold)
-            hand.run(0.3)
+            # Brake at the same level to rest (a coasting rotor would run on for metres of
+            # travel against its small friction), then hold where it stopped.
+            for _ in range(int(1.0 / hand.period)):
+                v = np.asarray(finger.state.q_dot, dtype=float)
+                if np.abs(v).max() < 2.0:
+                    break
+                finger.motor_currents(np.where(np.abs(v) < 2.0, 0.0, -np.sign(v) * level))
+                hand.step()
+            finger.joint_impedance(finger.state.theta, k_hold, b_hold)
+            hand.run(0.2)
     finger.idle()
     rec.metadata["ident"] = {"run": "current_steps", "finger_attached": None,
                              "side": finger.side, "levels": list(levels)}
@@ -251,7 +256,7 @@ def bench_runs(hand: Hand, side: Any = "left", *, quick: bool = False) -> List[R
     """The standard set of motor-bench runs (finger detached): a chirp, the sweeps and the
     breakaway trials; ``quick`` shortens them (tests)."""
     out = [chirp(hand, side, seconds=4.0 if quick else 10.0),
-           sweep(hand, side, speeds=(0.5, 2.0, 8.0, 25.0) if quick else (0.5, 1.5, 4.0, 10.0, 25.0, 40.0)),
-           current_steps(hand, side, cycles=2 if quick else 4),
-           breakaway(hand, side, trials=8 if quick else 24)]
+           sweep(hand, side, speeds=(0.5, 2.0, 8.0) if quick else (0.5, 1.0, 2.0, 4.0, 10.0)),
+           current_steps(hand, side, cycles=2 if quick else 8),
+           breakaway(hand, side, trials=8 if quick else 40)]
     return out
