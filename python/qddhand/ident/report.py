@@ -34,16 +34,16 @@ TRUTHS: Dict[str, Dict[str, float]] = {
 #: Relative accuracy (fraction) each parameter is held to, with where it comes from
 #: (docs/identification.md, "What is identifiable"): 5 % where the data resolves it.
 BOUNDS: Dict[str, tuple] = {
-    "kt": (0.05, "back-EMF over speeds to 80 rad/s"),
-    "R": (0.05, "voltage equation, currents to 2 A"),
-    "L": (0.05, "the w_e L i speed couplings, at electrical speeds to 800 rad/s"),
-    "J": (0.05, "torque balance, accelerations to 2000 rad/s^2"),
-    "b": (0.25, "viscous drag at the 80 rad/s a +-3 rad travel allows is at most 1.6 mN m, "
-                "close to the 1-2 mN m Coulomb friction and the 45 mA fit residual"),
-    "c": (0.05, "torque balance while slipping"),
-    "static": (0.30, "breakaway of a detached rotor (about 1.2 mN m) against the true-current "
-                     "jitter the 0.05 A sense noise leaves through the current loop "
-                     "(0.4-0.9 mN m per trial)"),
+    "kt": (0.05, "back-EMF at speeds to 90 rad/s"),
+    "R": (0.05, "voltage equation, currents to 3 A"),
+    "L": (0.05, "the w_e L i speed couplings, at electrical speeds to 630 rad/s"),
+    "J": (0.05, "torque balance, accelerations to about 2500 rad/s^2"),
+    "b": (0.25, "viscous drag at the 90 rad/s a +-3 rad travel allows is at most 1.8 mN m, of "
+                "the order of the Coulomb friction and of the fit's 45 mA (1.2 mN m) residual"),
+    "c": (0.05, "torque balance while slipping, fast runs and sweeps"),
+    "static": (0.30, "breakaway of a detached rotor (1-2 mN m) against the true-current jitter "
+                     "the 0.05 A sense noise leaves through the current loop (0.4-0.9 mN m per "
+                     "trial; the median of 40 trials)"),
     "A": (0.05, "slow sweeps: ripple below 200 Hz"),
 }
 
