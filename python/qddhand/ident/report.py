@@ -126,7 +126,9 @@ def i1_identification(plot: Optional[str] = None, quick: bool = False, seed: int
         raise ValueError(f"truth: expected one of {sorted(TRUTHS)}, got {truth!r}")
     true_cfg = truth_config(TRUTHS[truth])
     with Hand.simulated(true_cfg, seed=seed + 1, finger_attached=False, gravity=False) as bench:
-        runs = excite.bench_runs(bench, "left", quick=quick)
+        # the bench runs stay full-length under ``quick`` (a few seconds here): shorter ones
+        # would not hold the statistical bounds (breakaway trials, current-step swings)
+        runs = excite.bench_runs(bench, "left")
     fit = identify(*runs, config=HandConfig.thesis())
     tv = truth_values(true_cfg)
     errors: Dict[str, Any] = {}
