@@ -235,7 +235,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         print("identify: no motor moved in these recordings", file=sys.stderr)
         return 1
     with open(args.output, "w", encoding="utf-8") as fh:
-        fh.write(result.config.to_toml())
+        fh.write(result.to_toml())
     if args.json:
         print(json.dumps(result.to_json()))
     else:

@@ -84,6 +84,9 @@ def test_recordings_on_disk_give_the_same_fit_and_the_cli_writes_the_description
     assert cli.main(["identify", *paths, "-o", str(out)]) == 0
     cfg = qh.HandConfig.from_toml(out)
     assert cfg.motor.kv == pytest.approx(mem.config.motor.kv, rel=1e-9)
+    # what one [motor] section cannot hold is written as comments: each motor, its phase
+    text = out.read_text()
+    assert "# left motor 1: " in text and "# left motor 2: " in text and "phi = " in text
     assert cli.main(["identify", str(tmp_path / "missing.parquet"), "-o", str(out)]) == 2
 
 

@@ -50,6 +50,20 @@ class Identification:
                 "spread": self.spread, "notes": self.notes,
                 "description": self.config.to_dict()["motor"]}
 
+    def to_toml(self) -> str:
+        """The identified description as TOML (:meth:`HandConfig.to_toml`), followed by comment
+        lines with what its one [motor] section cannot hold: each motor's own values, the
+        cogging phases, the notes."""
+        lines = [self.config.to_toml().rstrip("\n"), "",
+                 "# Identified per motor (qddhand identify; docs/identification.md). The [motor]",
+                 "# section above holds the mean over these motors."]
+        for (side, k), ps in self.motors.items():
+            vals = ", ".join(f"{n} = {p.value:.6g} +- {p.std:.2g} {p.unit}"
+                             for n, p in ps.items() if p.value is not None)
+            lines.append(f"# {side} motor {k + 1}: {vals}")
+        lines += [f"# note: {n}" for n in self.notes]
+        return "\n".join(lines) + "\n"
+
     def summary(self) -> str:
         lines = []
         for (side, k), ps in self.motors.items():
