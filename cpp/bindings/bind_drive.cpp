@@ -42,7 +42,8 @@ struct Bound {
   FingerDrive drive;
   Coupling world;
   int qadr = -1, dadr = -1;
-  Bound(const HandConfig<double>& c, Side s, std::uint64_t seed) : drive(c, s, seed) {}
+  Bound(const HandConfig<double>& c, Side s, std::uint64_t seed, bool world_friction)
+      : drive(c, s, seed, world_friction) {}
 };
 
 int step_drive_pair(Bound& left, Bound& right, double dt) {
@@ -109,10 +110,15 @@ void bind_finger_drive(py::module_& m) {
       "theta_dot, dt) runs the FOC ticks within dt and returns the mean joint torques (N m) the "
       "motors deliver. Commands go to the app and raise CommandRefusedError when it refuses. "
       "Rotor inertia is not included: add Transmission.reflected_inertia as joint armature.")
-      .def(py::init([](const HandConfig<double>& cfg, const std::string& side, std::uint64_t seed) {
+      .def(py::init([](const HandConfig<double>& cfg, const std::string& side, std::uint64_t seed,
+                       bool world_friction) {
              check_config(cfg);
-             return new Bound(cfg, side_from(side), seed);
-           }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0)
+             return new Bound(cfg, side_from(side), seed, world_friction);
+           }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0,
+           py::arg("world_friction") = false,
+           "world_friction: the world applies the motors' Coulomb friction (the MuJoCo world: "
+           "dry friction on one tendon per motor); else the drive applies it, regularised.")
+      .def_property_readonly("world_friction", [](const Bound& b) { return b.drive.world_friction(); })
       .def("set_idle", [](Bound& b) { check(b.drive, "set_idle", b.drive.app().set_idle()); },
            "Zero current (limp); also ends the safe state.")
       .def("set_joint_impedance", [](Bound& b, const py::object& theta_d, const py::object& k,

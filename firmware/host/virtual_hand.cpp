@@ -232,6 +232,7 @@ class VirtualFinger final : public firmware::Hal {
       pump_from_host();
       app_.foc_tick();
       plant_.apply(duties_);
+      plant_.set_foc_period(foc_dt);
       plant_.advance(foc_dt);
       time_ += foc_dt;
       // Pace each FOC period against the wall clock (never trying to catch up a long stall)

@@ -361,7 +361,13 @@ class FingerDrive:
     motors deliver (rotor inertia not included: add Transmission.reflected_inertia as armature).
     Commands go to the app and raise CommandRefusedError when it refuses them."""
 
-    def __init__(self, config: HandConfigBase, side: str = "left", seed: int = 0) -> None: ...
+    def __init__(
+        self, config: HandConfigBase, side: str = "left", seed: int = 0, world_friction: bool = False
+    ) -> None:
+        """world_friction: the world applies the motors' Coulomb friction (the MuJoCo world: dry
+        friction on one tendon per motor); else the drive applies it, regularised."""
+    @property
+    def world_friction(self) -> bool: ...
     def set_idle(self) -> None:
         """Zero current (limp); also ends the safe state."""
     def set_joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:

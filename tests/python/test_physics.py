@@ -40,6 +40,10 @@ def _lossless() -> qh.HandConfig:
 
 
 def _open(world: str, cfg: qh.HandConfig, theta0: np.ndarray = START, **world_options) -> qh.Hand:
+    """The internal plant without sensor error, or the MuJoCo world ("mujoco-stick": with the
+    motors' dry friction in the world, MujocoBackend's motor_friction="stick"); gravity off."""
+    if world == "mujoco-stick":
+        world, world_options = "mujoco", dict(world_options, motor_friction="stick")
     if world == "mujoco":
         pytest.importorskip("mujoco")
         return qh.Hand.simulated(cfg, world="mujoco", gravity=0.0, theta0=theta0, **world_options)
@@ -187,3 +191,38 @@ def test_one_electrical_step_per_foc_period_is_exact() -> None:
                 "left.contact_force"):
         scale = np.ptp(one[col], axis=0).max()
         np.testing.assert_allclose(four[col], one[col], rtol=0, atol=1e-9 * scale, err_msg=col)
+
+
+@pytest.mark.parametrize("world", ["internal", "mujoco-stick"])
+def test_a_motor_below_its_breakaway_stays_at_rest(world: str) -> None:
+    """Stick-slip at the rotors: motor torques of 0.8 x the friction level that holds (the
+    plant: motor.static_friction; the world with motor_friction="stick": MuJoCo's dry friction
+    at motor.coulomb_friction, its only level) leave the rotors where they are -- within 3
+    encoder counts in a second (MuJoCo's soft constraint creeps, about 1e-4 of the load's
+    acceleration, model.MOTOR_FRICTION_TIMECONST) -- and 1.5 x the sliding friction turns them
+    (over 1 rad). The world's default regularised law creeps instead (0.02 rad/s at 90 %).""" 
+    cfg = qh.HandConfig.thesis()
+    cfg.motor.cogging_amplitude = 0.0  # the cogging ripple would add its own holding torque
+    kt = cfg.torque_constant
+    hold = cfg.motor.static_friction if world == "internal" else cfg.motor.coulomb_friction
+    count = 2 * math.pi / cfg.encoder.counts_per_rev
+    for frac, base in ((0.8, hold), (1.5, cfg.motor.coulomb_friction)):
+        hand = _open(world, cfg)
+        hand.left.motor_currents(np.full(2, frac * base / kt))
+        hand.run(0.2)
+        q0 = np.asarray(hand.left.state.q)
+        hand.run(1.0)
+        moved = np.abs(np.asarray(hand.left.state.q) - q0)
+        hand.close()
+        if frac < 1:
+            assert np.all(moved <= 3 * count), (world, moved / count)
+            if world == "mujoco-stick":  # the same load with the default law: it creeps away
+                loose = _open("mujoco", cfg)
+                loose.left.motor_currents(np.full(2, frac * base / kt))
+                loose.run(0.2)
+                q1 = np.asarray(loose.left.state.q)
+                loose.run(1.0)
+                assert np.all(np.abs(np.asarray(loose.left.state.q) - q1) > 10 * count)
+                loose.close()
+        else:
+            assert np.all(moved > 1.0), (world, moved)

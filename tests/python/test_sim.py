@@ -360,3 +360,21 @@ def test_a_joint_past_its_limit_trips_the_active_finger_into_the_safe_state() ->
         hand.left.idle()
         hand.step()  # the report shows it from the next tick on (idle: no trip again)
         assert hand.left.faults == []
+
+
+@pytest.mark.parametrize("rate", [700.0, 1500.0, 3000.0])
+def test_the_plant_runs_whole_sub_steps_at_any_impedance_rate(rate):
+    """Rates whose FOC period is no multiple of the start's sub-step (1500 Hz: 133 us against
+    200 us) re-time the plant's sub-steps: simulated time, the rows and the motion all follow
+    the firmware's period (until this held, time ran at the sub-step the plant started with)."""
+    hand = qh.Hand.simulated()
+    hand.left.set_param("control.impedance_rate", rate)
+    hand.left.joint_impedance([1.7, 0.7], stiffness=0.2, damping=0.01)
+    t0 = hand.t
+    with hand.record() as rec:
+        hand.run(0.2)
+    d = rec.data
+    assert hand.t - t0 == pytest.approx(0.2, abs=1.0 / rate)
+    assert np.median(np.diff(d["t"])) == pytest.approx(1.0 / rate, rel=1e-6)
+    # The truth agrees with the encoders over the run (one motor count, through G: 2e-4 rad).
+    np.testing.assert_allclose(d["left.theta"][-1], d["left.theta_true"][-1], atol=5e-4)

@@ -168,6 +168,13 @@ Vec2<double> FingerPlant::motor_torque() const {
                       motors_.motor(1).electromagnetic_torque());
 }
 
+void FingerPlant::set_foc_period(double dt) {
+  if (!(dt > 0.0) || !std::isfinite(dt) || dt == foc_dt_) return;
+  foc_dt_ = dt;
+  h_ = dt / options_.substeps;
+  motors_.set_substep(h_);
+}
+
 void FingerPlant::advance(double dt) {
   if (fault_ != PlantFault::kNone) return;
   long n = std::lround(dt / h_);
@@ -387,8 +394,9 @@ void FingerDrive::WorldHal::write_duties(const FingerDuties<float>& f) {
   d_->motors_.apply(d);
 }
 
-FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed)
-    : config_(config), side_(side), seed_(seed) {
+FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed,
+                         bool world_friction)
+    : config_(config), side_(side), seed_(seed), world_friction_(world_friction) {
   // Precondition: config passed validate() (the bindings check it), so init cannot fail.
   Transmission<double>::create(config.transmission.n1, config.transmission.n2, &transmission_);
   make_finger(config, &finger_);
@@ -479,7 +487,8 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
   // can slow a rotor to rest but never flip its velocity back and forth (chatter).
   const double j_r = config_.motor.rotor_inertia;
   for (int m = 0; m < 2; ++m) {
-    double f = motors_.motor(m).friction_torque(q_dot[m], coulomb_speed_);
+    double f = world_friction_ ? config_.motor.viscous_friction * q_dot[m]
+                               : motors_.motor(m).friction_torque(q_dot[m], coulomb_speed_);
     const double cap = j_r * std::fabs(q_dot[m]) / span;
     if (std::fabs(f) > cap) f = f > 0.0 ? cap : -cap;
     mean[m] -= f;

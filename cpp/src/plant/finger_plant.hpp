@@ -156,6 +156,10 @@ class MotorPair {
   void apply(const FingerDuties<double>& duties);
   //! One electrical sub-step at motor angles q and speeds q_dot.
   void step(const Vec2<double>& q, const Vec2<double>& q_dot);
+  //! A new electrical sub-step h (s); currents, temperatures and noise state carry on.
+  void set_substep(double h) {
+    for (auto& m : motor_) m.set_substep(h);
+  }
   //! Motor m's model.
   const MotorModel& motor(int m) const { return motor_[m]; }
   MotorModel& motor(int m) { return motor_[m]; }  //!< mutable (tests)
@@ -187,6 +191,10 @@ class FingerPlant {
   //! Integrates dt seconds with fixed sub-steps of foc_period / substeps (dt is rounded to
   //! whole sub-steps, at least one). Does nothing once faulted.
   void advance(double dt);
+  //! The FOC period the firmware now runs (s, > 0): the sub-step becomes dt / substeps, so each
+  //! FOC tick is whole sub-steps at any control.impedance_rate (a driver calls it when the
+  //! app's period changes; the state carries on).
+  void set_foc_period(double dt);
 
   Vec2<double> theta() const { return theta_; }          //!< true joint angles (rad)
   Vec2<double> theta_dot() const { return theta_dot_; }  //!< true joint velocities (rad/s)
@@ -283,13 +291,19 @@ class FingerPlant {
 //! host keeps: a trajectory feeder (segments beyond the ring's eight topped up each impedance
 //! period), the heartbeat that feeds the app's watchdog, and a FingerRecorder of the MuJoCo
 //! columns (record/schema.hpp) with the world's truth. Rotor inertia is not included: the world
-//! adds Transmission::reflected_inertia as joint armature. Its rotors' friction is regularised
-//! Coulomb (no stiction: an explicitly coupled world step of 1 ms cannot hold FingerPlant's
-//! stiff stick spring), so a load below motor.coulomb_friction creeps (0.02 rad/s at 90 % of it).
+//! adds Transmission::reflected_inertia as joint armature. The rotors' Coulomb friction is the
+//! world's when it models it (world_friction true: the MuJoCo world puts it on one fixed tendon
+//! per motor, q_m = (G^-1 theta)_m, as MuJoCo's dry-friction constraint, which sticks: an
+//! explicitly coupled 1 ms world step cannot hold FingerPlant's stiff stick spring). Otherwise
+//! the drive applies it as regularised Coulomb, so a load below motor.coulomb_friction creeps
+//! (0.02 rad/s at 90 % of it). The viscous part is always the drive's.
 class FingerDrive {
  public:
   //! A drive for a validated description; the motors' sensor noise is seeded with seed.
-  FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed);
+  //! world_friction: the world applies the motors' Coulomb friction (see above).
+  FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed,
+              bool world_friction = false);
+  bool world_friction() const { return world_friction_; }  //!< see the constructor
 
   //! The firmware application (its command API; re-read foc_period() as it changes).
   firmware::FingerApp& app() { return app_; }
@@ -375,6 +389,7 @@ class FingerDrive {
   Vec2<double> q_now_{0.0, 0.0};  // motor angles the sensors read now
   Vec2<double> tau_last_{0.0, 0.0};
   int substeps_ = 2;
+  bool world_friction_ = false;  // the world applies the rotors' Coulomb friction
   double h_ = 1e-4;
   double foc_dt_ = 2e-4;  // the FOC period the motors are prepared for
   double coulomb_speed_ = 0.01;

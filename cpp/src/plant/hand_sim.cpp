@@ -63,6 +63,11 @@ PlantFault HandSim::run(long periods, int* side) {
     for (long p = 0; p < periods; ++p) {
       host_[s].period_start(app);
       const std::uint32_t ratio = app.foc_ratio();
+      // The FOC period of the app's rate in double (the plant's own clock), re-read each period:
+      // a SetParam of control.impedance_rate or foc_ratio re-times the plant's sub-steps too.
+      const HandConfig<float>::Control& c = app.config().control;
+      plant.set_foc_period(1.0 / (static_cast<double>(c.impedance_rate) *
+                                  static_cast<double>(c.foc_ratio)));
       for (std::uint32_t k = 0; k < ratio; ++k) {
         app.foc_tick();  // k == 0 is the impedance tick: it publishes the report
         if (k == 0 && rec.recording()) {
@@ -70,7 +75,7 @@ PlantFault HandSim::run(long periods, int* side) {
           const record::PlantTruth t = truth(s);
           rec.add(plant.time(), app.report(), &t);
         }
-        plant.advance(static_cast<double>(app.foc_period()));  // re-read: it follows the config
+        plant.advance(plant.foc_period());
         if (plant.fault() != PlantFault::kNone) {
           if (side) *side = s;
           return plant.fault();

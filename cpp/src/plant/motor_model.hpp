@@ -212,6 +212,11 @@ class MotorModel {
     const double r = p_.resistance * (1.0 + p_.resistance_tempco * (temperature_ - p_.ambient));
     if (std::fabs(r - r_) > 1e-3 * p_.resistance) set_resistance(r);
   }
+  //! A new sub-step h (s) for the integrator; the state carries on.
+  void set_substep(double h) {
+    h_ = h;
+    set_resistance(r_);
+  }
   //! True winding temperature (deg C).
   double temperature() const { return temperature_; }
   //! Phase resistance now (ohm), at the winding temperature.

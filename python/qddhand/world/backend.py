@@ -52,7 +52,10 @@ class MujocoBackend:
     down, 0.2 m up), ``table`` (a :class:`~qddhand.world.model.Table`, a top height in m, or
     None), ``theta0`` initial joint angles (rad; (2,) for both fingers or (2, 2) per finger),
     ``foc_periods_per_step`` physics step in FOC periods (default: one impedance period),
-    ``gravity`` (m/s^2, world -z).
+    ``gravity`` (m/s^2, world -z), ``motor_friction``: ``"regularised"`` (default: the drive
+    applies the motors' Coulomb friction as a smooth law, so a rotor loaded below it creeps,
+    0.02 rad/s at 90 %) or ``"stick"`` (MuJoCo's dry friction on one tendon per motor: a rotor
+    loaded below motor.coulomb_friction stays put; docs/hand.md section 5).
 
     Extras beyond the Backend protocol ('world' capability): :meth:`object_pose`,
     :meth:`object_pose_hand`, :meth:`object_turn`, :meth:`contact_force`, :attr:`peak_force`,
@@ -67,7 +70,7 @@ class MujocoBackend:
     def __init__(self, config: HandConfig, objects: Sequence[WorldObject] = (), seed: int = 0, *,
                  hand_pose: HandPose = (0.0, 0.2, math.pi), table: Any = None,
                  theta0: Any = None, foc_periods_per_step: Optional[int] = None,
-                 gravity: float = 9.81):
+                 gravity: float = 9.81, motor_friction: str = "regularised"):
         if not isinstance(config, HandConfig):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         objects = list(objects)
@@ -93,13 +96,18 @@ class MujocoBackend:
         if k < 1 or ratio % k:
             raise ValueError(f"foc_periods_per_step: must divide control.foc_ratio={ratio}, got {foc_periods_per_step!r}")
         self.dt = k * foc_period  #: physics step (s), fixed when the model is built
-        self._drives = [_core.FingerDrive(config, side, int(seed)) for side in _SIDES]
+        if motor_friction not in ("regularised", "stick"):
+            raise ValueError(f"motor_friction: expected 'regularised' or 'stick', got {motor_friction!r}")
+        stick = motor_friction == "stick"  # then the world's dry friction (model._motor_tendons)
+        self._drives = [_core.FingerDrive(config, side, int(seed), world_friction=stick)
+                        for side in _SIDES]
         self._frame = _core.HandFrame.from_config(config)
         # The C++ HandFrame's sign of finger X in hand X: the finger <-> hand map of directions.
         self._mirror = [float(self._frame.mirror(sd)) for sd in _SIDES]
 
         self.model = mujoco.MjModel.from_xml_string(build_mjcf(
-            config, objects, hand_pose=pose, table=table, timestep=self.dt, gravity=gravity))
+            config, objects, hand_pose=pose, table=table, timestep=self.dt, gravity=gravity,
+            motor_friction=stick))
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._qadr = [np.array([m.jnt_qposadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]

@@ -196,11 +196,38 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
 
 
+#: Time constant (s) of the motors' dry-friction constraints: MuJoCo's soft constraint lets a
+#: rotor held below its friction creep at about (1 - d) / d x (load acceleration) x this time
+#: constant (solimp's d = 0.99 here); two 1 ms world steps, the shortest MuJoCo integrates stably.
+MOTOR_FRICTION_TIMECONST = 0.002
+
+
+def _motor_tendons(cfg: HandConfig) -> str:
+    """One fixed tendon per motor, its length the motor angle q_m = (G^-1 theta)_m, carrying
+    the motor's Coulomb friction (motor.coulomb_friction, N m) as MuJoCo's dry friction: a
+    constraint that holds the rotor still against any load below it and slides at it, so the
+    world's motors stick as the internal plant's do (``_core.FingerDrive(world_friction=True)``
+    then applies only their viscous part). MuJoCo has one friction level, so the world's
+    breakaway is the kinetic value (the plant's motor.static_friction is 1.2x it)."""
+    tr = _core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
+    g_inv = np.asarray(tr.G_inv)
+    out = ["\n  <tendon>"]
+    for sd in _SIDES:
+        for m in range(2):
+            coefs = "".join(f'<joint joint="{sd}_j{j + 1}" coef="{g_inv[m, j]:.12g}"/>' for j in range(2))
+            out.append(f'\n    <fixed name="{sd}_motor{m}" frictionloss="{cfg.motor.coulomb_friction:.9g}" '
+                       f'solreffriction="{MOTOR_FRICTION_TIMECONST:.9g} 1" '
+                       f'solimpfriction="0.99 0.99 0.001">{coefs}</fixed>')
+    return "".join(out) + "\n  </tendon>"
+
+
+
 def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
                hand_pose: HandPose = (0.0, 0.2, math.pi), table: Optional[Table] = None,
-               timestep: float = 1e-3, gravity: float = 9.81) -> str:
+               timestep: float = 1e-3, gravity: float = 9.81, motor_friction: bool = False) -> str:
     """The MJCF text of the world: the hand (a servoed base with palm and two 2R fingers), an
-    optional table (a mocap body, so it can move) and the objects, placed in the hand frame."""
+    optional table (a mocap body, so it can move) and the objects, placed in the hand frame.
+    motor_friction: the motors' Coulomb friction as MuJoCo dry friction (_motor_tendons)."""
     objects = list(objects)
     names = [o.name for o in objects]
     if len(set(names)) != len(names):
@@ -247,6 +274,7 @@ def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
   <contact>
     {exclude}
   </contact>
+{_motor_tendons(config) if motor_friction else ""}
   <actuator>
     <position name="hand_x" joint="hand_x" kp="{HAND_KP:.9g}" kv="{HAND_KV:.9g}"/>
     <position name="hand_z" joint="hand_z" kp="{HAND_KP:.9g}" kv="{HAND_KV:.9g}"/>
