@@ -14,7 +14,7 @@ inertia, and writes them into a hand description (docs/identification.md).
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional
 
 import numpy as np
 
@@ -177,8 +177,8 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
         if len(vals) > 1:
             spread[name] = float(np.ptp(vals) / abs(mean))
         cfg.set(field, 60.0 / (2 * np.pi * mean) if name == "kt" else mean)
-    notes = [f"kt from the back-EMF, (3/2) x the q-axis EMF per rad/s (amplitude-invariant d-q, "
-             f"docs/hand.md section 5); kv = 60 / (2 pi kt)",
+    notes = ["kt from the back-EMF, (3/2) x the q-axis EMF per rad/s (amplitude-invariant d-q, "
+             "docs/hand.md section 5); kv = 60 / (2 pi kt)",
              f"friction: detached-bench values / (1 - mechanism_friction_share = {share:g})"]
     if cfg.motor.static_friction < cfg.motor.coulomb_friction:
         notes.append(f"fitted breakaway {cfg.motor.static_friction:.4g} N m is below the Coulomb "

@@ -13,7 +13,7 @@ attached; :func:`qddhand.identify` reads it (docs/identification.md, "Runs").
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List
 
 import numpy as np
 
@@ -208,7 +208,6 @@ def current_steps(hand: Hand, side: Any = "left", *, levels: tuple = (0.5, 1.0, 
         raise ValueError(f"cycles: expected an integer >= 1, got {cycles!r}")
     finger = hand.fingers[s]
     cfg = hand.config
-    tr = _core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
     k_hold, b_hold = motor_stiffness(hand, 1.0, 0.006)
     q0 = _start(hand, s)
     with hand.record() as rec:
