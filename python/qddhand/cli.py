@@ -227,7 +227,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         recs = [load_recording(path) for path in args.recordings]
         cfg = HandConfig.from_toml(args.config) if args.config else None
         result = identify(*recs, config=cfg, mechanism_friction_share=args.friction_share,
-                          finger_attached=True if args.finger_attached else None)
+                          finger_attached=None if args.finger is None else args.finger == "attached")
     except (OSError, ValueError, TypeError, ImportError) as exc:
         print(f"identify: {exc}", file=sys.stderr)
         return 2
@@ -375,8 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--friction-share", type=float, default=0.5, metavar="X",
                    help="share of the motor friction in the belt and differential, absent on "
                         "a detached bench (default 0.5, the simulated plant's)")
-    i.add_argument("--finger-attached", action="store_true",
-                   help="recordings that do not say were taken with the finger on")
+    i.add_argument("--finger", choices=("attached", "detached"),
+                   help="how recordings that do not say were taken (default: excitation runs "
+                        "detached, any other recording attached)")
     i.add_argument("--json", action="store_true", help="print the result as JSON")
     i.set_defaults(fn=_cmd_identify)
     return p

@@ -113,10 +113,16 @@ def test_attached_finger_feeds_only_the_voltage_equation(default_runs):
             self.data = rec.data
             self.metadata = {k: v for k, v in rec.metadata.items() if k != "ident"}
 
-    res = qh.identify(*[Unmarked(r) for r in default_runs], finger_attached=True)
-    for ps in res.motors.values():
+    # a recording that does not say how it was made is taken as made with the finger on
+    unmarked = [Unmarked(r) for r in default_runs]
+    for ps in qh.identify(*unmarked).motors.values():
         assert ps["kt"].value is not None  # the voltage equation holds whatever is attached
         assert ps["J"].value is None and "detached" in ps["J"].note
+    # said otherwise, the torque balance is fitted (J within its 5 % bound, report.BOUNDS)
+    for ps in qh.identify(*unmarked, finger_attached=False).motors.values():
+        assert ps["J"].value == pytest.approx(qh.HandConfig.thesis().motor.rotor_inertia, rel=0.05)
+    # the simulated bench says the finger was off in each run's metadata
+    assert all(r.metadata["ident"]["finger_attached"] is False for r in default_runs)
 
 
 def test_bad_input_is_refused_before_anything_moves():

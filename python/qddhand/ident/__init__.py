@@ -91,7 +91,9 @@ def _series(rec: Any, side: str, k: int, finger_attached: Optional[bool]) -> Opt
     if attached is None:
         attached = finger_attached
     if attached is None:
-        attached = not bool(meta.get("finger_detached", True))
+        # an excitation run is a bench run (docs/identification.md); any other recording is
+        # taken as made with the finger on, which feeds the voltage equation only
+        attached = not info
     dt = float(meta.get("impedance_period_s") or np.median(np.diff(d["t"])))
     get = lambda name: (np.asarray(d[f"{side}.{name}"], dtype=float)[:, k]
                         if f"{side}.{name}" in d else None)
@@ -114,8 +116,9 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
     ``config``: the description the fitted values go into (default: the recordings' own
     ``hand`` metadata, else the defaults); pole pairs, cogging periods, encoder resolution and
     the FOC period are taken from it as known. ``finger_attached`` says whether the finger was
-    on for recordings that do not say (their ``metadata["ident"]``); attached runs feed only
-    the voltage equation.
+    on for recordings that do not say (``metadata["ident"]["finger_attached"]``); unsaid, an
+    excitation run (:mod:`qddhand.ident.excite`) counts as detached and any other recording as
+    attached. Attached runs feed only the voltage equation.
 
     ``mechanism_friction_share``: the share of the description's ``motor.coulomb_friction``
     and ``static_friction`` ("bearing + belt") that belongs to the belt and differential and

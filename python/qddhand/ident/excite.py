@@ -7,8 +7,9 @@ friction - cogging`` alone. The firmware's joint limits still apply to the joint
 motors stand for (``theta = G q``), so every run keeps the motors within
 :data:`MOTOR_TRAVEL` of where they start and stays inside the joint range from the homing pose.
 
-Each recording's ``metadata["ident"]`` says which run it is and whether the finger was
-attached; :func:`qddhand.identify` reads it (docs/identification.md, "Runs").
+Each recording's ``metadata["ident"]`` says which run it is, the side, and whether the finger
+was attached where the backend knows; :func:`qddhand.identify` reads it
+(docs/identification.md, "Runs").
 """
 
 from __future__ import annotations
@@ -71,8 +72,18 @@ def _track(hand: Hand, side: int, q_d: np.ndarray, k_motor: float, b_motor: floa
             for _ in range(min(_SETPOINT_EVERY, len(q_d) - i)):
                 hand.step()
     finger.idle()
-    rec.metadata["ident"] = dict(run, side=finger.side, k_motor=k_motor, b_motor=b_motor)
+    rec.metadata["ident"] = dict(run, side=finger.side, k_motor=k_motor, b_motor=b_motor,
+                                 finger_attached=_attached(hand))
     return rec
+
+
+def _attached(hand: Hand) -> Any:
+    """Whether the finger is on, where the backend knows (the simulated hand's option); None
+    elsewhere: :func:`qddhand.identify` then takes an excitation run as a bench run."""
+    options = getattr(hand.backend, "options", None)
+    if isinstance(options, dict) and "finger_attached" in options:
+        return bool(options["finger_attached"])
+    return None
 
 
 def _start(hand: Hand, side: int) -> np.ndarray:
@@ -101,7 +112,7 @@ def chirp(hand: Hand, side: Any = "left", *, seconds: float = 8.0, f0: float = 0
     amp = np.minimum(amplitude, max_acceleration / (2 * np.pi * f) ** 2)
     ramp = np.clip(t / 0.5, 0.0, 1.0)  # starts from rest without a jump
     q_d = q0 + (ramp * amp)[:, None] * np.c_[np.sin(phase), -np.cos(phase)]
-    return _track(hand, s, q_d, k_motor, b_motor, {"run": "chirp", "finger_attached": None})
+    return _track(hand, s, q_d, k_motor, b_motor, {"run": "chirp"})
 
 
 def sweep(hand: Hand, side: Any = "left", *, speeds: tuple = (0.5, 1.0, 2.0, 4.0, 10.0),
@@ -128,7 +139,7 @@ def sweep(hand: Hand, side: Any = "left", *, speeds: tuple = (0.5, 1.0, 2.0, 4.0
         legs.append(np.full(max(1, n // 10), pos))
     x = np.concatenate(legs)
     q_d = q0 + np.c_[x, -x]
-    return _track(hand, s, q_d, k_motor, b_motor, {"run": "sweep", "finger_attached": None})
+    return _track(hand, s, q_d, k_motor, b_motor, {"run": "sweep"})
 
 
 def breakaway(hand: Hand, side: Any = "left", *, trials: int = 8, current_rate: float = 2.0,
@@ -186,7 +197,8 @@ def breakaway(hand: Hand, side: Any = "left", *, trials: int = 8, current_rate: 
             finger.motor_currents([0.0, 0.0])
             steps(50)
     finger.idle()
-    rec.metadata["ident"] = {"run": "breakaway", "finger_attached": None, "side": finger.side,
+    rec.metadata["ident"] = {"run": "breakaway", "finger_attached": _attached(hand),
+                             "side": finger.side,
                              "ramps": ramps, "current_rate": current_rate}
     return rec
 
@@ -246,7 +258,7 @@ def current_steps(hand: Hand, side: Any = "left", *, levels: tuple = (0.5, 1.0, 
             finger.joint_impedance(finger.state.theta, k_hold, b_hold)
             hand.run(0.2)
     finger.idle()
-    rec.metadata["ident"] = {"run": "current_steps", "finger_attached": None,
+    rec.metadata["ident"] = {"run": "current_steps", "finger_attached": _attached(hand),
                              "side": finger.side, "levels": list(levels)}
     return rec
 
