@@ -4,8 +4,8 @@ Two linear models per motor, fitted separately for each motor of each finger:
 
 * the d-q voltage equation (docs/hand.md section 5; cpp/src/plant/motor_model.hpp, flux
   lambda = kt / (3/2 p), so the q-axis back-EMF is p lambda w = (2/3) kt w):
-      u_q = R i_q + L (di_q/dt + w_e i_d) + (2/3) kt w
-      u_d = R i_d + L (di_d/dt - w_e i_q)
+      u_q = R i_q + L (di_q/dt + w_e i_d) + (2/3) kt w cos(delta)
+      u_d = R i_d + L (di_d/dt - w_e i_q) + (2/3) kt w sin(delta)
   with the commanded voltage turned by the rotor's advance over the FOC period it is held for
   (the firmware's Park angle is the one sampled at the period's start), and R scaled by
   copper's temperature coefficient at the recorded winding-temperature estimate;
@@ -139,20 +139,26 @@ def fit_electrical(series: Sequence[MotorSeries], *, pole_pairs: float, foc_peri
         # each impedance period, right after the i_q reference stepped, so it carries the
         # current PI's proportional kick (kp x the reference step) besides L di/dt; L is
         # taken from the speed couplings w_e L i alone.
-        a_q = np.c_[iqr, we_id, 2.0 / 3.0 * wf, diq]
-        a_d = np.c_[idr, -we_iq, zero, did]
+        # An electrical-offset error delta (the firmware's d-q frame turned from the rotor's)
+        # shows as a d-axis back-EMF, (2/3) kt w sin(delta): its own column.
+        a_q = np.c_[iqr, we_id, 2.0 / 3.0 * wf, diq, zero]
+        a_d = np.c_[idr, -we_iq, zero, did, 2.0 / 3.0 * wf]
         rows_a += [a_q[ok], a_d[ok]]
         rows_y += [uqf[ok], udf[ok]]
         decimate = max(decimate, int(round(1.0 / (2.0 * cutoff * dt))))
     if not rows_a:
         why = "no recording with u_q and u_d (serial telemetry does not carry them)"
-        return {k: Param(None, None, u, why) for k, u in (("kt", "N m/A"), ("R", "ohm"), ("L", "H"))}
+        return {k: Param(None, None, u, why) for k, u in (("kt", "N m/A"), ("R", "ohm"), ("L", "H"),
+                                                           ("offset_error", "rad"))}
     a, y = np.concatenate(rows_a), np.concatenate(rows_y)
     x, se, rms = _lstsq(a, y, decimate)
     note = f"{len(y) // 2} rows, RMS residual {rms * 1e3:.2f} mV"
     return {"R": Param(float(x[0]), float(se[0]), "ohm", note),
             "L": Param(float(x[1]), float(se[1]), "H", note),
-            "kt": Param(float(x[2]), float(se[2]), "N m/A", note)}
+            "kt": Param(float(np.hypot(x[2], x[4])), float(se[2]), "N m/A", note),
+            "offset_error": Param(float(np.arctan2(x[4], x[2])), float(se[4] / x[2]), "rad",
+                                  "the firmware's electrical angle minus the rotor's, from the "
+                                  "d-axis back-EMF; " + note)}
 
 
 def _torque_rows(s: MotorSeries, cutoff: float, cogging_periods: float,
