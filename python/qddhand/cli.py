@@ -266,12 +266,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the figure to this PNG file (default qddhand_demo.png)")
     d.set_defaults(fn=_cmd_demo)
 
-    r = sub.add_parser("reproduce", help="run thesis results R1-R16 in simulation",
-                       description="Runs thesis results (R1-R16, listed in docs/hand.md) in "
-                       "simulation and judges each against its criterion. Exit code 0 when all "
-                       "pass, 1 when one fails, 2 on bad arguments.")
+    r = sub.add_parser("reproduce", help="run thesis results R1-R16 (and I1) in simulation",
+                       description="Runs thesis results (R1-R16, listed in docs/hand.md) and "
+                       "I1 (identification, docs/identification.md) in simulation and judges "
+                       "each against its criterion. Exit code 0 when all pass, 1 when one "
+                       "fails, 2 on bad arguments.")
     r.add_argument("ids", nargs="*", metavar="ID",
-                   help="result ids R1 ... R16 (docs/hand.md), e.g. R1 R3")
+                   help="result ids R1 ... R16 (docs/hand.md) or I1, e.g. R1 R3")
     r.add_argument("--all", action="store_true", help="run every result (about 11 s)")
     r.add_argument("--json", action="store_true",
                    help='print JSON: {"id", "passed", "metrics", ...} for one result, a list '
