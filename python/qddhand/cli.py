@@ -199,7 +199,6 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     except (OSError, ValueError) as exc:
         print(f"excite: --config: {exc}", file=sys.stderr)
         return 2
-    os.makedirs(args.output, exist_ok=True)
     with contextlib.ExitStack() as stack:
         try:
             if args.simulated:
@@ -208,9 +207,10 @@ def _cmd_excite(args: argparse.Namespace) -> int:
             else:
                 hand = stack.enter_context(Hand.connect(args.left, args.right, config=cfg))
             runs = excite.bench_runs(hand, args.side, quick=args.quick)
-        except (LinkError, ValueError, TypeError) as exc:
+        except (LinkError, ValueError, TypeError, OSError) as exc:
             print(f"excite: {exc}", file=sys.stderr)
             return 2
+    os.makedirs(args.output, exist_ok=True)
     for rec in runs:
         name = rec.metadata["ident"]["run"]
         path = rec.save(os.path.join(args.output, f"{args.side}_{name}.parquet"))

@@ -117,6 +117,20 @@ FLAG_RUNS = {
     ("record", "-o"): "test_record_ports_and_virtual",
     ("record", "--duration"): "test_record_ports_and_virtual",
     ("record", "--virtual"): "test_record_ports_and_virtual",
+    ("excite", "left"): "test_excite_and_identify",
+    ("excite", "right"): "test_excite_and_identify",
+    ("excite", "--simulated"): "test_excite_and_identify",
+    ("excite", "--config"): "test_excite_and_identify",
+    ("excite", "--side"): "test_excite_and_identify",
+    ("excite", "-o"): "test_excite_and_identify",
+    ("excite", "--quick"): "test_excite_and_identify",
+    ("excite", "--seed"): "test_excite_and_identify",
+    ("identify", "recordings"): "test_excite_and_identify",
+    ("identify", "-o"): "test_excite_and_identify",
+    ("identify", "--config"): "test_excite_and_identify",
+    ("identify", "--friction-share"): "test_excite_and_identify",
+    ("identify", "--finger"): "test_excite_and_identify",
+    ("identify", "--json"): "test_excite_and_identify",
 }
 
 
@@ -314,3 +328,35 @@ def test_record_ports_and_virtual(tmp_path):
                      (["-o", "no/such/x.parquet", "--duration", "1", "--virtual"], "path: folder")):
         proc = _run("record", *bad, cwd=tmp_path)
         assert proc.returncode == 2 and why in proc.stderr, (bad, proc.stderr)
+
+
+def test_excite_and_identify(tmp_path):
+    """qddhand excite writes one recording per bench run; qddhand identify fits them and writes
+    a description (docs/identification.md)."""
+    import qddhand as qh
+
+    proc = _run("excite", "--simulated", "--quick", "--config", str(MY_HAND), "--side", "right",
+                "--seed", "2", "-o", "runs", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    files = sorted((tmp_path / "runs").glob("right_*.parquet"))
+    assert [f.name for f in files] == ["right_breakaway.parquet", "right_chirp.parquet",
+                                       "right_current_steps.parquet", "right_sweep.parquet"]
+    proc = _run("identify", *map(str, files), "-o", "hand.toml", "--config", str(MY_HAND),
+                "--friction-share", "0.4", "--finger", "detached", "--json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    m1 = out["motors"]["right.motor1"]
+    # the share reached the fit: the description's friction is the bench's / (1 - 0.4)
+    assert m1["c"]["value"] == pytest.approx(m1["c_bench"]["value"] / 0.6, rel=1e-12)
+    cfg = qh.HandConfig.from_toml(tmp_path / "hand.toml")
+    assert cfg.finger.l1 == qh.HandConfig.from_toml(MY_HAND).finger.l1  # --config's geometry
+    # kt from the back-EMF: the quick runs hold it within 5 % (docs/identification.md)
+    assert cfg.torque_constant == pytest.approx(qh.HandConfig.from_toml(MY_HAND).torque_constant,
+                                                rel=0.05)
+    for bad, why in ((["excite", "-o", "d"], "LEFT RIGHT"),
+                     (["excite", "/dev/no-such-port-l", "/dev/no-such-port-r", "-o", "d"],
+                      "no-such-port-l"),
+                     (["identify", "missing.parquet", "-o", "h.toml"], "missing.parquet")):
+        proc = _run(*bad, cwd=tmp_path)
+        assert proc.returncode == 2 and why in proc.stderr, (bad, proc.stderr)
+    assert not (tmp_path / "d").exists()  # nothing written when the run could not start
