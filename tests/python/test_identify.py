@@ -144,3 +144,22 @@ def test_bad_input_is_refused_before_anything_moves():
         # nothing reached a motor: the finger is idle where it started
         assert hand.left.state.mode == 0
         assert hand.t == 0.0
+
+
+@pytest.mark.skipif(not hasattr(qh, "HandTruth"), reason="needs the hidden-truth plant")
+def test_hidden_truth_plant_each_motor_on_its_own():
+    # The firmware is told the defaults; the plant's two motors differ from them, and from
+    # each other (report.HIDDEN: kt +15 % / -13 %, ...), with electrical offsets that the
+    # calibration finds first. Each motor is fitted on its own.
+    out = report.hidden_truth_run()
+    for name, row in out["parameters"].items():
+        if "rel_error" not in row:
+            continue
+        for motor, rel in enumerate(row["rel_error"]):
+            assert abs(rel) <= report.BOUNDS[name][0], (name, motor, row)
+    # the calibration's residual electrical offset (within 2 electrical degrees, its own
+    # criterion) shows in the d-axis back-EMF
+    assert all(abs(d) < np.radians(2.0) for d in out["parameters"]["offset_error"]["fitted"])
+    for run, row in out["held_out"].items():
+        assert row["identified_difference"] < 0.10, (run, row)
+        assert row["default_difference"] > 2 * row["identified_difference"], (run, row)

@@ -64,6 +64,31 @@ class Identification:
         lines += [f"# note: {n}" for n in self.notes]
         return "\n".join(lines) + "\n"
 
+    def to_truth(self) -> Any:
+        """The identified hand as a hidden truth for the simulated plant (``qh.HandTruth``, the
+        calibration module's; ``Hand.simulated(config=told, truth=result.to_truth())`` runs it
+        under a firmware told ``told``): the plant is :attr:`config` (the mean over the
+        motors) and each identified motor deviates from it by its own kt, R, L, friction,
+        cogging (with its phase) and inertia, which one [motor] section cannot hold."""
+        from .. import HandTruth  # the hidden-truth plant (docs/calibration.md)
+
+        truth = HandTruth(self.config)
+        m = self.config.motor
+        mean = {"kt": self.config.torque_constant, "R": m.phase_resistance,
+                "L": m.phase_inductance, "J": m.rotor_inertia, "b": m.viscous_friction,
+                "c": m.coulomb_friction, "A": m.cogging_amplitude}
+        scales = {"kt": "kt_scale", "R": "resistance_scale", "L": "inductance_scale",
+                  "J": "inertia_scale", "b": "viscous_scale", "c": "coulomb_scale",
+                  "A": "cogging_scale"}
+        for (side, k), ps in self.motors.items():
+            for name, field in scales.items():
+                p = ps.get(name)
+                if p is not None and p.value is not None and mean[name] > 0:
+                    truth.set(side, k, field, p.value / mean[name])
+            if ps.get("phi") is not None and ps["phi"].value is not None:
+                truth.set(side, k, "cogging_phase", ps["phi"].value)
+        return truth
+
     def summary(self) -> str:
         lines = []
         for (side, k), ps in self.motors.items():

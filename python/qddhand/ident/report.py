@@ -22,7 +22,8 @@ from ..hand import Hand
 from ..results import Result, register
 from . import excite, identify
 
-__all__ = ["TRUTHS", "truth_config", "truth_values", "held_out", "i1_identification", "BOUNDS"]
+__all__ = ["TRUTHS", "truth_config", "truth_values", "held_out", "i1_identification", "BOUNDS",
+           "HIDDEN", "hidden_truth", "hidden_truth_run"]
 
 #: Hidden truths (factors on the defaults of docs/hand.md section 5): kt, R, L, rotor inertia,
 #: viscous, Coulomb and static friction, cogging amplitude.
@@ -46,6 +47,75 @@ BOUNDS: Dict[str, tuple] = {
                      "trial; the median of 40 trials)"),
     "A": (0.05, "slow sweeps: ripple below 200 Hz"),
 }
+
+
+#: A hidden truth per motor (the plant's deviations the firmware is not told, docs/calibration.md):
+#: factors on the defaults, the cogging phase (rad) and the electrical offset (rad) that the
+#: calibration finds before the bench runs.
+HIDDEN: Dict[int, Dict[str, float]] = {
+    0: {"kt_scale": 1.15, "resistance_scale": 1.25, "inductance_scale": 1.3,
+        "coulomb_scale": 1.4, "viscous_scale": 1.6, "cogging_scale": 1.3, "cogging_phase": 0.8,
+        "inertia_scale": 1.2, "electrical_offset": 0.6},
+    1: {"kt_scale": 0.87, "resistance_scale": 0.85, "inductance_scale": 0.8,
+        "coulomb_scale": 0.7, "viscous_scale": 0.7, "cogging_scale": 0.6, "cogging_phase": -1.1,
+        "inertia_scale": 0.85, "electrical_offset": -1.0},
+}
+
+
+def hidden_truth(side: str = "left") -> Any:
+    """:data:`HIDDEN` on one finger's motors, as a ``qh.HandTruth`` over the defaults."""
+    from .. import HandTruth
+
+    truth = HandTruth(HandConfig.thesis())
+    for k, fields in HIDDEN.items():
+        for name, value in fields.items():
+            truth.set(side, k, name, value)
+    return truth
+
+
+def hidden_truth_run(seed: int = 0, quick: bool = False) -> Dict[str, Any]:
+    """The bench on the hidden-truth plant (firmware told the defaults; calibrated first: sense
+    offsets and electrical alignment), identified per motor and compared with :data:`HIDDEN`;
+    then the held-out runs recorded on the calibrated truth hand, simulated with the identified
+    hand as a truth under the same told defaults (:meth:`Identification.to_truth`), and with
+    the defaults alone."""
+    told = HandConfig.thesis()
+    with Hand.simulated(told, seed=seed + 1, truth=hidden_truth(), finger_attached=False,
+                        gravity=False) as bench:
+        bench.calibrate(steps=("sense_offset", "align"))
+        runs = excite.bench_runs(bench, "left")
+    fit = identify(*runs, config=told)
+    base = truth_values(told)
+    scale = {"kt": "kt_scale", "R": "resistance_scale", "L": "inductance_scale",
+             "J": "inertia_scale", "b": "viscous_scale", "c": "coulomb_scale",
+             "static": "coulomb_scale", "A": "cogging_scale"}
+    params: Dict[str, Any] = {}
+    for name, field in scale.items():
+        truths = [base[name] * HIDDEN[k][field] for k in (0, 1)]
+        fitted = [fit.motors[("left", k)][name].value for k in (0, 1)]
+        params[name] = {"truth": truths, "fitted": fitted,
+                        "rel_error": [f / t - 1.0 for f, t in zip(fitted, truths)],
+                        "bound": BOUNDS[name][0]}
+    params["phi"] = {"truth": [HIDDEN[k]["cogging_phase"] for k in (0, 1)],
+                     "fitted": [fit.motors[("left", k)]["phi"].value for k in (0, 1)]}
+    params["offset_error"] = {"fitted": [fit.motors[("left", k)]["offset_error"].value
+                                         for k in (0, 1)]}
+
+    def run(truth: Any, s: int) -> Dict[str, Any]:
+        return held_out(told, s, quick=quick, truth=truth)
+
+    recorded = run(hidden_truth(), seed + 2)
+    sims = {"identified": run(fit.to_truth(), seed + 3), "default": run(None, seed + 3),
+            "truth": run(hidden_truth(), seed + 3)}
+    repro = {}
+    for name in ("circle", "step"):
+        e_rec = float(recorded[f"{name}_error"].mean())
+        repro[name] = {"recorded_mean_error_m": e_rec}
+        for k, sim in sims.items():
+            e = float(sim[f"{name}_error"].mean())
+            repro[name][f"{k}_mean_error_m"] = e
+            repro[name][f"{k}_difference"] = _rel(e, e_rec)
+    return {"parameters": params, "held_out": repro, "fit": fit}
 
 
 def truth_config(factors: Dict[str, float]) -> HandConfig:
@@ -72,11 +142,13 @@ def truth_values(cfg: HandConfig) -> Dict[str, float]:
             "static": m.static_friction, "A": m.cogging_amplitude}
 
 
-def held_out(config: HandConfig, seed: int, *, quick: bool = False) -> Dict[str, Any]:
+def held_out(config: HandConfig, seed: int, *, quick: bool = False,
+             truth: Any = None) -> Dict[str, Any]:
     """The held-out runs on a simulated hand with ``config`` (finger attached, gravity on),
     each from rest: the thesis circle (2 cm around (0, 6) cm at 1 rad/s, 200 N/m, 1.5 N s/m;
     R4's base run; one lap, two without ``quick``) and a step of the Cartesian setpoint from
-    (0, 6) cm by :data:`STEP`. Returns paths and errors."""
+    (0, 6) cm by :data:`STEP`. ``truth``: a hidden truth for the plant (the firmware is
+    told ``config``; the finger is calibrated first). Returns paths and errors."""
     from ..experiments import circle_path, circle_segments
 
     seconds = 2 * np.pi * (1.0 if quick else 2.0)
@@ -84,7 +156,10 @@ def held_out(config: HandConfig, seed: int, *, quick: bool = False) -> Dict[str,
     out: Dict[str, Any] = {}
     fk = _core.Finger2R.from_config(config)
     for run, start in (("circle", path[0]), ("step", np.array([0.0, 0.06]))):
-        with Hand.simulated(config, seed=seed) as hand:
+        extra = {} if truth is None else {"truth": truth}
+        with Hand.simulated(config, seed=seed, **extra) as hand:
+            if truth is not None:
+                hand.calibrate()
             f = hand.left
             f.place(fk.inverse(start))
             hand.step()
