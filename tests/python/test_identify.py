@@ -149,7 +149,7 @@ def test_bad_input_is_refused_before_anything_moves():
 @pytest.mark.skipif(not hasattr(qh, "HandTruth"), reason="needs the hidden-truth plant")
 def test_hidden_truth_plant_each_motor_on_its_own():
     # The firmware is told the defaults; the plant's two motors differ from them, and from
-    # each other (report.HIDDEN: kt +15 % / -13 %, ...), with electrical offsets that the
+    # each other (report.HIDDEN: kt -13 % / -7 %, inertia +30 % / +20 %, ...), with electrical offsets that the
     # calibration finds first. Each motor is fitted on its own.
     out = report.hidden_truth_run()
     for name, row in out["parameters"].items():
@@ -157,6 +157,9 @@ def test_hidden_truth_plant_each_motor_on_its_own():
             continue
         for motor, rel in enumerate(row["rel_error"]):
             assert abs(rel) <= report.BOUNDS[name][0], (name, motor, row)
+    # the cogging phase, seen in the encoder's angle: within 0.05 rad of the ripple (about 5
+    # standard errors of the fit; 0.05 / 84 rad of rotor angle)
+    assert all(abs(e) < 0.05 for e in out["parameters"]["phi"]["error_rad"])
     # the calibration's residual electrical offset (within 2 electrical degrees, its own
     # criterion) shows in the d-axis back-EMF
     assert all(abs(d) < np.radians(2.0) for d in out["parameters"]["offset_error"]["fitted"])

@@ -53,12 +53,12 @@ BOUNDS: Dict[str, tuple] = {
 #: factors on the defaults, the cogging phase (rad) and the electrical offset (rad) that the
 #: calibration finds before the bench runs.
 HIDDEN: Dict[int, Dict[str, float]] = {
-    0: {"kt_scale": 1.15, "resistance_scale": 1.25, "inductance_scale": 1.3,
-        "coulomb_scale": 1.4, "viscous_scale": 1.6, "cogging_scale": 1.3, "cogging_phase": 0.8,
-        "inertia_scale": 1.2, "electrical_offset": 0.6},
-    1: {"kt_scale": 0.87, "resistance_scale": 0.85, "inductance_scale": 0.8,
-        "coulomb_scale": 0.7, "viscous_scale": 0.7, "cogging_scale": 0.6, "cogging_phase": -1.1,
-        "inertia_scale": 0.85, "electrical_offset": -1.0},
+    0: {"kt_scale": 0.87, "resistance_scale": 1.25, "inductance_scale": 1.3,
+        "coulomb_scale": 1.5, "viscous_scale": 1.6, "cogging_scale": 1.4, "cogging_phase": 0.8,
+        "inertia_scale": 1.3, "electrical_offset": 0.6},
+    1: {"kt_scale": 0.93, "resistance_scale": 1.1, "inductance_scale": 1.15,
+        "coulomb_scale": 1.25, "viscous_scale": 1.3, "cogging_scale": 1.2, "cogging_phase": -1.1,
+        "inertia_scale": 1.2, "electrical_offset": -1.0},
 }
 
 
@@ -96,8 +96,13 @@ def hidden_truth_run(seed: int = 0, quick: bool = False) -> Dict[str, Any]:
         params[name] = {"truth": truths, "fitted": fitted,
                         "rel_error": [f / t - 1.0 for f, t in zip(fitted, truths)],
                         "bound": BOUNDS[name][0]}
-    params["phi"] = {"truth": [HIDDEN[k]["cogging_phase"] for k in (0, 1)],
-                     "fitted": [fit.motors[("left", k)]["phi"].value for k in (0, 1)]}
+    # The fit sees the ripple in the encoder's angle, which is the rotor's plus
+    # electrical_offset / p (docs/calibration.md): phase - (N / p) offset there.
+    n_p = told.motor.cogging_periods / told.motor.pole_pairs
+    seen = [HIDDEN[k]["cogging_phase"] - n_p * HIDDEN[k]["electrical_offset"] for k in (0, 1)]
+    fitted = [fit.motors[("left", k)]["phi"].value for k in (0, 1)]
+    params["phi"] = {"truth_in_encoder_angle": seen, "fitted": fitted,
+                     "error_rad": [float(np.angle(np.exp(1j * (f - t)))) for f, t in zip(fitted, seen)]}
     params["offset_error"] = {"fitted": [fit.motors[("left", k)]["offset_error"].value
                                          for k in (0, 1)]}
 
