@@ -123,8 +123,9 @@ def _r12(m: M) -> str:
     return (f"turns +-{abs(rot['rotation_rad']):.2f} rad against the no-slip "
             f"{abs(rot['no_slip_rad']):.2f} rad (slip {100 * rot['slip']:+.0f} %; the tip centres "
             f"roll it {abs(rot['rolling_estimate_rad']):.2f} rad, the tips' own turn with the "
-            f"distal links the rest), translates {tr['translation_mm']:.1f} mm of "
-            f"{tr['commanded_mm']:g} mm")
+            f"distal links the rest); translates {tr['translation_mm']:.1f} mm against the "
+            f"no-slip {tr['no_slip_mm']:.1f} mm (slip {100 * tr['slip']:+.0f} %; set points "
+            f"{tr['commanded_mm']:g} mm)")
 
 
 def _r13(m: M) -> str:
@@ -174,7 +175,7 @@ ROWS: Dict[str, tuple] = {
     "R9": ("form closure (joint space)", _r9, "holds"),
     "R10": ("wrench on pliers", _r10, "grasp kept"),
     "R11": ("smack-and-snatch", _r11, "closes without pausing"),
-    "R12": ("in-hand ball", _r12, "rolls (slip within 10 %) and moves"),
+    "R12": ("in-hand ball", _r12, "rolls and moves, slip within 10 % each"),
     "R13": ("cylinder on a fixed axis", _r13, "turns, the way the strokes roll it, slip within 10 %"),
     "R14": ("push against the palm, kx halved", _r14, "slides; pencil and card"),
     "R15": ("coin off a table edge", _r15, "between the tips"),

@@ -57,6 +57,9 @@ def test_r12_ball_rotates_and_translates():
     # with the distal links), to within a tenth; the tip-centre estimate alone is exceeded.
     assert rot and all(abs(v["slip"]) <= 0.1 for v in rot)
     assert all(v["ratio"] > 1.0 for v in rot)
+    # And it moves with its contact points (tip centres plus their surfaces' roll), to a tenth.
+    tr = [v for k, v in m.items() if k.startswith("translate")]
+    assert tr and all(abs(v["slip"]) <= 0.1 and v["translation_mm"] > 0 for v in tr)
 
 
 def test_r13_cylinder_turns():

@@ -430,16 +430,31 @@ def run_r12(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> R
         else:
             res = grasps.translate_ball(h, c, r, distance=amount, obj="ball", depth=0.008)
             moved = res.metrics["translation"]
-            good = bool(g.held and res.held and moved / amount > 0.5 and abs(res.metrics["rotation"]) < 0.1)
+            # No slip: the ball's centre moves with the two contact points, each the tip centre's
+            # move plus its surface's roll as the tip turns with its distal link (the rotation's
+            # no-slip formula above, summed instead of differenced):
+            # dy = (dy_left + dy_right) / 2 + rho (psi_left - psi_right) / 2. Within a tenth, as
+            # the rotation; the tips lag their set points by the impedance's own error, so the
+            # commanded distance is no measure of slip.
+            frame = _core.HandFrame.from_config(h.config)
+            turn = {sd: frame.mirror(sd) * float(res.data[f"{sd}.theta_true"][-1].sum()
+                                                 - res.data[f"{sd}.theta_true"][0].sum())
+                    for sd in ("left", "right")}
+            tips = float(np.mean(res.metrics["tip_moves"])
+                         + grasps.TIP_RADIUS * (turn["left"] - turn["right"]) / 2)
+            slip = 1.0 - moved / tips if abs(tips) > 1e-6 else 1.0
+            good = bool(g.held and res.held and abs(slip) <= 0.1 and abs(res.metrics["rotation"]) < 0.1)
             metrics[f"translate_{amount * 1e3:+.0f}mm"] = {"translation_mm": moved * 1e3,
                                                           "commanded_mm": amount * 1e3,
+                                                          "no_slip_mm": tips * 1e3,
+                                                          "slip": slip,
                                                           "rotation_rad": res.metrics["rotation"],
                                                           "held": res.held}
         ok &= good
         shown = shown or (h, res)
     out = Result("R12", ok, metrics, "rotation within 10 % of the no-slip angle (the tip centres' "
-                 "rolling plus the tips' own turn) with the centre within 3 mm; translation > 0.5 x "
-                 "commanded; held throughout")
+                 "rolling plus the tips' own turn) with the centre within 3 mm; translation within 10 % "
+                 "of the tips' move (no slip); held throughout")
     if plot and shown:
         h, res = shown
         t = res.data["t"]
