@@ -145,7 +145,7 @@ void decoders(const std::uint8_t* payload, std::size_t n, const qdd::Transmissio
   if (n > p::kMaxPayload) n = p::kMaxPayload;
   p::Telemetry t;
   if (roundtrip(payload, n, &t)) {
-    CHECK(n == p::kTelemetrySize && t.mode <= 2);
+    CHECK(n == p::kTelemetrySize && t.mode <= static_cast<std::uint8_t>(qdd::ControlMode::kCurrent));
     ++g_reach.telemetry_decoded;
     qdd::FingerReport r;
     p::report_from_telemetry(t, tr, finger, &r);
@@ -159,7 +159,8 @@ void decoders(const std::uint8_t* payload, std::size_t n, const qdd::Transmissio
       CHECK(same_or_nan(again.q[i], t.q[i]) && same_or_nan(again.q_dot[i], t.q_dot[i]));
       CHECK(same_or_nan(again.i_q[i], t.i_q[i]) && same_or_nan(again.i_d[i], t.i_d[i]));
       CHECK(same_or_nan(again.temperature[i], t.temperature[i]));
-      if (t.mode != 0) CHECK(same_or_nan(again.desired[i], t.desired[i]));
+      // Idle and current mode carry no set point: it decodes to NaN there.
+      if (t.mode == 1 || t.mode == 2) CHECK(same_or_nan(again.desired[i], t.desired[i]));
     }
   }
   p::AckMsg a;

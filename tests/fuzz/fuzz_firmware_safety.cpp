@@ -508,6 +508,22 @@ class Program {
       case 22:  // re-home (a new pose within or beyond the limits)
         place(in_.range(-0.5f, 3.5f), in_.range(-2.0f, 2.8f));
         break;
+      case 23: {  // motor currents: within motor.max_current (valid) or any bits (raw)
+        const float lim = app_.config().motor.max_current;
+        const Vec2<float> iq = valid ? Vec2<float>(in_.range(-lim, lim), in_.range(-lim, lim))
+                                     : raw_pair();
+        const bool faulted = app_.faults() != 0;
+        const Snapshot before = snapshot(app_);
+        fed();
+        const Status s = app_.set_motor_currents(iq);
+        if (faulted) {
+          CHECK(s == Status::kFault && unchanged(before, snapshot(app_)));
+        } else if (valid) {
+          CHECK(s == Status::kOk);
+        }
+        if (s != Status::kOk) CHECK(unchanged(before, snapshot(app_)));
+        break;
+      }
       default: break;
     }
   }
