@@ -13,6 +13,8 @@ Figures (numbers, not pass/fail):
 * ``cartesian_command_us``: one ``finger.cartesian_impedance(x_d, k, b)`` from Python through
   the Hand API's argument checks (goal <= 3 us); ``backend_cartesian_command_us`` the backend
   call alone with checked arrays (what the Hand API adds is the difference).
+* ``live_*``: the Jupyter live plot (:mod:`qddhand.live`) beside a recording, the hand paced
+  to real time (``bench_live``).
 * ``core_*``: the core figures from ``qddhand._core.bench_core_steps`` when it is built in.
 """
 
@@ -28,7 +30,7 @@ from .config import HandConfig
 from .hand import Hand
 from .results import register_bench
 
-__all__ = ["bench_sim", "bench_record"]
+__all__ = ["bench_sim", "bench_record", "bench_live"]
 
 
 def _busy_hand() -> Hand:
@@ -154,4 +156,45 @@ def bench_record(seconds: float = 60.0, rss_minutes: float = 5.0) -> Dict[str, A
         "run_ms_per_sim_s": round(plain / seconds * 1e3, 2),
         "rss_first_min_mb": round(rss1 - rss0, 1),
         "rss_growth_mb_per_hour": round(grown * 60.0 / rss_minutes, 1),
+    }
+
+
+@register_bench("live")
+def bench_live(seconds: float = 5.0, fps: float = 30.0) -> Dict[str, Any]:
+    """The Jupyter live plot (:mod:`qddhand.live`, bqplot) while the simulated hand runs in
+    real time at 1 kHz (``hand.run`` in 1 ms steps, paced to the wall clock) with a recording
+    beside it: ``live_fps`` frames drawn per wall second (target ``fps``; goal >= 20),
+    ``live_draw_ms`` the kernel's time per frame (decimating and serialising four lines of
+    2 s), ``live_rows_missing_from_recording`` rows the recording lacks (goal 0: expected
+    rows, counted by period, minus rows recorded, plus gaps in seq) and
+    ``live_rows_not_plotted`` the rows the recording has and the plot did not receive."""
+    try:
+        import bqplot  # noqa: F401
+    except ImportError:
+        return {"skipped": "bqplot is not installed (pip install 'qddhand[notebook]')"}
+    from .live import LivePlot
+
+    with _busy_hand() as hand:
+        hand.run(0.5)
+        live = LivePlot(hand, signals=["left.x", "left.force"], window=2.0, fps=fps)
+        n = int(round(seconds / hand.period))
+        with hand.record() as rec:
+            t0 = time.monotonic()
+            for i in range(n):  # real time: never ahead of the wall clock
+                hand.run(hand.period)
+                ahead = (i + 1) * hand.period - (time.monotonic() - t0)
+                if ahead > 0:
+                    time.sleep(ahead)
+            wall = time.monotonic() - t0
+        live.close()
+    st = live.stats()
+    seq = rec.data["left.seq"]
+    gaps = int(np.sum(np.diff(seq) != 1))
+    return {
+        "live_fps": round(st["frames"] / wall, 1),
+        "live_target_fps": fps,
+        "live_draw_ms": round(st["draw_ms"], 2),
+        "live_realtime_lag_ms": round((wall - seconds) * 1e3, 1),
+        "live_rows_missing_from_recording": int(n - len(seq)) + gaps,
+        "live_rows_not_plotted": int(len(seq) - st["rows"]),
     }

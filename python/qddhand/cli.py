@@ -227,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "asserted).")
     b.add_argument("--json", action="store_true", help="print one JSON object, name -> figures")
     b.add_argument("--only", nargs="+", metavar="NAME",
-                   help="run only these benchmarks (known: sim, link, world, record)")
+                   help="run only these benchmarks (known: sim, link, world, record, live)")
     b.set_defaults(fn=_cmd_bench)
 
     v = sub.add_parser("virtual", help="run the virtual hand (firmware behind pseudo-terminals)",

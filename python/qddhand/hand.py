@@ -437,30 +437,45 @@ class Recording:
             raise RuntimeError("hand.record(): a recording is already in progress on this hand; "
                                "end it first (one recorder per finger)")
         self.metadata = _metadata(hand)
-        hand._backend.start_recording()
+        self._chunks: list = []  # rows taken early for another consumer (a live plot)
         if self._writer is not None:
             self._writer._metadata.update(self.metadata)
             self._next_flush = hand.t + self._flush_every
-            hand._streams.append(self)
+        hand._rows.attach(self)
         self.metadata["commands"] = self.commands
         hand._recordings.append(self)
         return self
 
-    def _pump(self, t: float) -> None:
-        """Called by Hand after each chunk it runs: writes the rows due."""
-        if t >= self._next_flush:
-            self._writer.write(self._hand._backend.take_recording())
-            self._next_flush = t + self._flush_every
+    # -- a consumer of the hand's rows (RowBus) ------------------------------------------
+    chunk = None  #: no wish for shorter run() chunks (a live plot has one)
+
+    def _wants(self, t: float) -> bool:
+        """Rows are due: a streamed recording's flush time has come."""
+        return self._writer is not None and t >= self._next_flush
+
+    def _feed(self, rows: Dict[str, np.ndarray]) -> None:
+        """Rows the bus took from the backend: kept, or written when a flush is due."""
+        if rows and len(rows.get("t", ())):
+            self._chunks.append(rows)
+        if self._writer is not None and self._hand.t >= self._next_flush:
+            self._write_chunks()
+            self._next_flush = self._hand.t + self._flush_every
+
+    def _write_chunks(self) -> None:
+        if self._chunks:
+            self._writer.write(_concat(self._chunks))
+        self._chunks = []
 
     def __exit__(self, *exc: Any) -> None:
-        rows = self._hand._backend.stop_recording()
-        self._hand._recordings.remove(self)
+        hand = self._hand
+        hand._recordings.remove(self)
+        hand._rows.detach(self)  # feeds this recording its last rows
         if self._writer is None:
-            self._data = rows
+            self._data = _concat(self._chunks)
+            self._chunks = []
             return
-        self._hand._streams.remove(self)
         try:
-            self._writer.write(rows)
+            self._write_chunks()
         finally:
             self._writer.close(self.commands)
         self._data = None  # read back on demand: the rows live on disk
@@ -490,6 +505,62 @@ class Recording:
         n = len(self._data["t"]) if self._data else None
         where = f" {self.path}" if self.path else ""
         return f"<Recording{where} rows={n if n is not None else 'on disk'}>"
+
+
+def _concat(chunks: Sequence[Dict[str, np.ndarray]]) -> Dict[str, np.ndarray]:
+    """Row chunks (dicts of arrays, one row per period) joined in order."""
+    chunks = [c for c in chunks if c]
+    if len(chunks) == 1:
+        return chunks[0]
+    if not chunks:
+        return {}
+    return {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+
+
+class RowBus:
+    """The hand's rows, shared: the backend has one recorder per finger, and every consumer
+    of rows (a :class:`Recording`, a live plot, :mod:`qddhand.live`) reads the same rows from
+    it, so none misses a row another took. A consumer has ``_wants(t)`` (rows are due now, at
+    hand time t), ``_feed(rows)`` and ``chunk`` (the longest run() chunk it tolerates, s, or
+    None). The backend records while any consumer is attached; when one is due, after a
+    chunk of :meth:`Hand.run`, the bus takes the rows since the last take and feeds them to
+    every consumer in attach order."""
+
+    def __init__(self, backend: "Backend"):
+        self._backend = backend
+        self.consumers: list = []
+
+    def attach(self, consumer: Any) -> None:
+        if consumer in self.consumers:
+            raise RuntimeError(f"{consumer!r} already reads this hand's rows")
+        if not self.consumers:
+            self._backend.start_recording()
+        self.consumers.append(consumer)
+
+    def detach(self, consumer: Any) -> None:
+        """Feeds every consumer the rows so far, then lets ``consumer`` go (the last one
+        stops the backend's recording)."""
+        if consumer not in self.consumers:
+            return
+        last = len(self.consumers) == 1
+        rows = self._backend.stop_recording() if last else self._backend.take_recording()
+        for c in list(self.consumers):
+            c._feed(rows)
+        self.consumers.remove(consumer)
+
+    def pump(self, t: float) -> None:
+        """After a chunk of run(): takes and shares the rows when a consumer wants them."""
+        for c in self.consumers:
+            if c._wants(t):
+                rows = self._backend.take_recording()
+                for c2 in list(self.consumers):
+                    c2._feed(rows)
+                return
+
+    def chunk(self, default: float) -> float:
+        """The run() chunk (s of hand time) every consumer tolerates."""
+        wishes = [c.chunk for c in self.consumers if c.chunk is not None]
+        return min([default] + wishes)
 
 
 def load_recording(path: Any) -> Recording:
@@ -534,7 +605,7 @@ class Hand:
         except _core.LinkError:
             self._seen = [0, 0]
         self._recordings: list = []  # Recordings in progress (they log accepted commands)
-        self._streams: list = []  # those streaming to disk: fed after each chunk run
+        self._rows = RowBus(backend)  # recordings and live plots share the backend's rows
         self.fingers: Tuple[Finger, Finger] = (Finger(self, 0), Finger(self, 1))
 
     def _faults_now(self, side: int) -> int:
@@ -632,7 +703,7 @@ class Hand:
         n = int(round(s / self.period))
         # Bounded backend calls: Python sees a pending Ctrl-C between them. A chunk costs a
         # simulator well under a millisecond, so the split is free; over serial it waits 50 ms.
-        chunk = max(1, int(round(_RUN_CHUNK / self.period)))
+        chunk = max(1, int(round(self._rows.chunk(_RUN_CHUNK) / self.period)))
         try:
             while n > 0:
                 k = min(n, chunk)
@@ -645,10 +716,8 @@ class Hand:
             raise
 
     def _pump(self) -> None:
-        if self._streams:
-            t = self.t
-            for rec in self._streams:
-                rec._pump(t)
+        if self._rows.consumers:
+            self._rows.pump(self.t)
 
     def _check_faults(self) -> None:
         for side in (0, 1):
