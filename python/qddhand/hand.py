@@ -535,7 +535,13 @@ class RowBus:
             raise RuntimeError(f"{consumer!r} already reads this hand's rows")
         if not self.consumers:
             self._backend.start_recording()
+        else:  # the rows so far belong to those already reading, not to the newcomer
+            self._share(self._backend.take_recording())
         self.consumers.append(consumer)
+
+    def _share(self, rows: Dict[str, np.ndarray]) -> None:
+        for c in list(self.consumers):
+            c._feed(rows)
 
     def detach(self, consumer: Any) -> None:
         """Feeds every consumer the rows so far, then lets ``consumer`` go (the last one
@@ -543,18 +549,14 @@ class RowBus:
         if consumer not in self.consumers:
             return
         last = len(self.consumers) == 1
-        rows = self._backend.stop_recording() if last else self._backend.take_recording()
-        for c in list(self.consumers):
-            c._feed(rows)
+        self._share(self._backend.stop_recording() if last else self._backend.take_recording())
         self.consumers.remove(consumer)
 
     def pump(self, t: float) -> None:
         """After a chunk of run(): takes and shares the rows when a consumer wants them."""
         for c in self.consumers:
             if c._wants(t):
-                rows = self._backend.take_recording()
-                for c2 in list(self.consumers):
-                    c2._feed(rows)
+                self._share(self._backend.take_recording())
                 return
 
     def chunk(self, default: float) -> float:

@@ -251,7 +251,7 @@ class _BqplotView:
             line = bq.Lines(x=np.zeros(0), y=np.zeros((n, 0)), scales={"x": xs, "y": ys},
                             colors=self._COLORS[:n], labels=labels, display_legend=n > 1)
             axes = [bq.Axis(scale=xs, label="t - newest row (s)"),
-                    bq.Axis(scale=ys, orientation="vertical", label=f"{name} ({unit})")]
+                    bq.Axis(scale=ys, side="left", label=f"{name} ({unit})")]
             figs.append(bq.Figure(marks=[line], axes=axes, animation_duration=0,
                                   fig_margin={"top": 10, "bottom": 40, "left": 60, "right": 10},
                                   layout=widgets.Layout(height="180px", width="100%")))
