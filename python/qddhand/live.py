@@ -180,7 +180,7 @@ class LivePlot:
     def draw(self) -> None:
         """One frame now (the hand's run() calls it at ``fps``)."""
         t0 = time.monotonic()
-        if self._view is not None and len(self._t):
+        if self._view is not None and len(self._t) >= 2:  # bqplot squeezes a single row away
             self._view.draw()
         now = time.monotonic()
         self._draw_s += now - t0

@@ -114,3 +114,14 @@ def test_bad_arguments_name_what_was_expected():
         with pytest.raises(ValueError, match="serial"):
             parse_signal("left.x_true", "serial")  # truth columns exist in simulators only
         assert hand._rows.consumers == []  # a refused plot attached nothing
+
+
+def test_a_single_row_draws():
+    """The first frame may hold one row (over serial one may arrive alone)."""
+    with qh.Hand.simulated() as hand:
+        live = LivePlot(hand, ["left.x", "left.mode"], fps=60)
+        hand.step()
+        live.draw()
+        hand.step()
+        live.close()
+        assert live.rows == 2 and live.seq_gaps == 0
