@@ -9,12 +9,13 @@ hand, and one environment variable shortens every run for the tests.
 from __future__ import annotations
 
 import os
+import time
 from typing import Any
 
 from .hand import Hand
 from .pytest_plugin import parse_target
 
-__all__ = ["open_hand", "quick", "QUICK_ENV"]
+__all__ = ["open_hand", "quick", "run_realtime", "QUICK_ENV"]
 
 #: Set to 1 by tests/python/test_notebooks.py: the notebooks then run short versions.
 QUICK_ENV = "QDDHAND_NOTEBOOK_QUICK"
@@ -58,3 +59,24 @@ def open_hand(target: str = "sim", **sim_options: Any) -> Hand:
         return hand
     assert ports is not None
     return Hand.connect(*ports)
+
+
+def run_realtime(hand: Hand, seconds: float, chunk: float = 0.01) -> None:
+    """``hand.run(seconds)`` paced to the wall clock, so a live plot shows a simulated hand as
+    it happens (a simulation computes faster than real time; a serial hand runs in real time
+    anyway). ``chunk`` (s) of hand time per step of the pacing."""
+    if type(seconds) not in (int, float) or not 0 <= seconds <= 3600:
+        raise ValueError(f"seconds: expected 0 to 3600 s, got {seconds!r}")
+    if type(chunk) not in (int, float) or not 0 < chunk <= 1:
+        raise ValueError(f"chunk: expected 0 < s <= 1, got {chunk!r}")
+    if hand.kind == "serial":
+        hand.run(seconds)
+        return
+    start, done = time.monotonic(), 0.0
+    while done < seconds - 1e-12:
+        step = min(chunk, seconds - done)
+        hand.run(step)
+        done += step
+        ahead = done - (time.monotonic() - start)
+        if ahead > 0:
+            time.sleep(ahead)
