@@ -27,12 +27,13 @@ except _metadata.PackageNotFoundError:  # pragma: no cover - _core built outside
 
 __all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "grasps", "world",
            "paths", "schema", "fault_names", "CommandRefusedError", "NotSupportedError",
-           "FingerFaultError", "load_recording", "__version__"]
+           "FingerFaultError", "load_recording", "live", "__version__"]
 
 
 def __getattr__(name: str):
-    # qh.world (objects, Table, MujocoBackend) is imported on first use: it loads MuJoCo.
-    if name == "world":
+    # qh.world (objects, Table, MujocoBackend) is imported on first use: it loads MuJoCo;
+    # qh.live (the Jupyter live plot) and qh.notebook on first use too.
+    if name in ("world", "live", "notebook"):
         import importlib
 
         return importlib.import_module(".world", __name__)

@@ -125,3 +125,17 @@ def test_a_single_row_draws():
         hand.step()
         live.close()
         assert live.rows == 2 and live.seq_gaps == 0
+
+
+def test_live_plot_in_the_mujoco_world():
+    """The MuJoCo backend's rows (its columns of the schema) reach the plot as the recording's."""
+    from qddhand.world import ball
+
+    with qh.Hand.simulated(world="mujoco", objects=[ball(0.02).at(0.0, 0.09)]) as hand:
+        hand.left.cartesian_impedance(hand.left.state.x, 200.0, 2.0)
+        live = qh.live.LivePlot(hand, ["left.contact_force", "left.x[1]"], window=0.1)
+        with hand.record() as rec:
+            hand.run(0.2)
+        live.close()
+        assert live.rows == len(rec.data["t"]) == int(round(0.2 / hand.period))
+        assert live.seq_gaps == 0 and _contiguous(rec.data["left.seq"])

@@ -157,3 +157,21 @@ def test_bring_up_on_the_virtual_hand(tmp_path, monkeypatch):
     telemetry paces with the wall clock, so at least 90 % of the rows of the watch."""
     _run("bring_up", _BRING_UP.format(min_rows=0.9), tmp_path, monkeypatch, after=_HIL_PASSED,
          backend="virtual")
+
+
+def test_open_hand_names_hands_as_the_pytest_plugin_does():
+    from qddhand.notebook import open_hand, run_realtime
+
+    with open_hand("sim", hold="locked", finger_attached=False) as hand:
+        assert hand.kind == "internal" and hand.backend.options["hold"] == "locked"
+        with pytest.raises(ValueError, match="seconds"):
+            run_realtime(hand, -1.0)
+        with pytest.raises(ValueError, match="chunk"):
+            run_realtime(hand, 0.1, chunk=0.0)
+        t0 = hand.t
+        run_realtime(hand, 0.05)
+        assert abs(hand.t - t0 - 0.05) < 1e-9  # hand time advanced by what was asked
+    with pytest.raises(ValueError, match="--qddhand"):
+        open_hand("/dev/ttyUSB0")  # one port: the plugin's message names both forms
+    with pytest.raises(TypeError, match="target"):
+        open_hand(None)
