@@ -27,8 +27,8 @@ import numpy as np
 from . import _core, paths, schema
 from .config import HandConfig
 
-__all__ = ["Hand", "Finger", "FingerState", "Recording", "Backend", "SIDES", "CAPABILITIES",
-           "CommandRefusedError", "NotSupportedError", "FingerFaultError", "SCHEMA",
+__all__ = ["Hand", "Finger", "FingerState", "Recording", "RowBus", "Backend", "SIDES",
+           "CAPABILITIES", "CommandRefusedError", "NotSupportedError", "FingerFaultError", "SCHEMA",
            "fault_names", "load_recording"]
 
 SIDES: Tuple[str, str] = ("left", "right")

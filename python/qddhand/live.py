@@ -147,7 +147,8 @@ class LivePlot:
             new = np.asarray(rows[name], dtype=float)
             new = new.reshape(n, -1).T  # (components, n)
             old = self._y.get(name)
-            self._y[name] = new[:, -keep:] if old is None else np.concatenate([old, new], axis=1)[:, -keep:]
+            joined = new if old is None else np.concatenate([old, new], axis=1)
+            self._y[name] = joined[:, -keep:]
         self.rows += n
 
     # -- what a user calls ---------------------------------------------------------------

@@ -37,7 +37,8 @@ def open_hand(target: str = "sim", **sim_options: Any) -> Hand:
 
     ``sim_options`` apply to the simulated hand only (a real rotor is locked by hand)."""
     if not isinstance(target, str):
-        raise TypeError(f"target: expected 'sim', 'virtual' or 'PORT_LEFT,PORT_RIGHT', got {target!r}")
+        raise TypeError(f"target: expected 'sim', 'virtual' or 'PORT_LEFT,PORT_RIGHT', "
+                        f"got {target!r}")
     kind, ports = parse_target(target)
     if kind == "sim":
         return Hand.simulated(**sim_options)

@@ -139,3 +139,17 @@ def test_live_plot_in_the_mujoco_world():
         live.close()
         assert live.rows == len(rec.data["t"]) == int(round(0.2 / hand.period))
         assert live.seq_gaps == 0 and _contiguous(rec.data["left.seq"])
+
+
+def test_plot_closed_while_the_recording_goes_on():
+    """The plot lets go mid-recording: the recording keeps every row to its end."""
+    with qh.Hand.simulated() as hand:
+        _busy(hand)
+        with hand.record() as rec:
+            live = LivePlot(hand, ["left.x"], window=0.2)
+            hand.run(0.2)
+            live.close()
+            hand.run(0.3)
+        assert len(rec.data["t"]) == int(round(0.5 / hand.period))
+        assert _contiguous(rec.data["left.seq"])
+        assert live.rows == int(round(0.2 / hand.period)) and hand._rows.consumers == []

@@ -143,7 +143,8 @@ assert len(torque_sign) == 4 and all(r["ok"] for r in torque_sign), torque_sign
 assert live.seq_gaps == 0
 assert live.rows >= {min_rows} * WATCH_S / hand.period, live.rows
 """
-_HIL_PASSED = 'assert hil.returncode == 0, hil.stdout[-2000:]\nassert "1 passed" in hil.stdout'
+_HIL_PASSED = ('assert hil.returncode == 0, hil.stdout[-2000:]\n'
+               'assert "1 passed" in hil.stdout')
 
 
 def test_bring_up(tmp_path, monkeypatch):
