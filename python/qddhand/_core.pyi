@@ -361,7 +361,13 @@ class FingerDrive:
     motors deliver (rotor inertia not included: add Transmission.reflected_inertia as armature).
     Commands go to the app and raise CommandRefusedError when it refuses them."""
 
-    def __init__(self, config: HandConfigBase, side: str = "left", seed: int = 0) -> None: ...
+    def __init__(
+        self, config: HandConfigBase, side: str = "left", seed: int = 0, world_friction: bool = False
+    ) -> None:
+        """world_friction: the world applies the motors' Coulomb friction (the MuJoCo world: dry
+        friction on one tendon per motor); else the drive applies it, regularised."""
+    @property
+    def world_friction(self) -> bool: ...
     def set_idle(self) -> None:
         """Zero current (limp); also ends the safe state."""
     def set_joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
@@ -502,13 +508,13 @@ class FingerPlant:
         config: HandConfigBase,
         side: str = "left",
         seed: int = 0,
-        substeps: int = 2,
+        substeps: int = 1,
         finger_attached: bool = True,
         gravity: bool = True,
         gravity_vector: ArrayLike = (0.0, -9.81),
         hold: str = "free",
         sensor_noise: bool = True,
-        mechanical_ratio: int = 2,
+        mechanical_ratio: int = 1,
     ) -> None: ...
     def set_joint_angles(self, theta: ArrayLike) -> None:
         """Puts the finger at rest at theta (rad)."""
@@ -565,13 +571,13 @@ class HandSim:
         self,
         config: HandConfigBase,
         seed: int = 0,
-        substeps: int = 2,
+        substeps: int = 1,
         finger_attached: bool = True,
         gravity: bool = True,
         gravity_vector: ArrayLike = (0.0, -9.81),
         hold: str = "free",
         sensor_noise: bool = True,
-        mechanical_ratio: int = 2,
+        mechanical_ratio: int = 1,
     ) -> None:
         """gravity_vector in m/s^2 (finger frame); substeps: electrical steps per FOC tick;
         mechanical_ratio: electrical steps per mechanical step (at most substeps)."""

@@ -40,6 +40,10 @@ def _lossless() -> qh.HandConfig:
 
 
 def _open(world: str, cfg: qh.HandConfig, theta0: np.ndarray = START, **world_options) -> qh.Hand:
+    """The internal plant without sensor error, or the MuJoCo world ("mujoco-stick": with the
+    motors' dry friction in the world, MujocoBackend's motor_friction="stick"); gravity off."""
+    if world == "mujoco-stick":
+        world, world_options = "mujoco", dict(world_options, motor_friction="stick")
     if world == "mujoco":
         pytest.importorskip("mujoco")
         return qh.Hand.simulated(cfg, world="mujoco", gravity=0.0, theta0=theta0, **world_options)
@@ -164,3 +168,61 @@ def test_plant_and_world_swing_alike() -> None:
     # Two integrators of one link model at one step (200 us) agree within 1 % of the swing;
     # the step's phase error (omega^3 h^2 t / 24 at 32 rad/s, 5e-5 rad) is far below that.
     np.testing.assert_array_less(_swing_gap(foc_periods_per_step=1), 0.01)
+
+
+def test_one_electrical_step_per_foc_period_is_exact() -> None:
+    """The currents' integrator is the closed form for the FOC period's held PWM voltage at the
+    mechanics' constant speed (cpp/src/plant/motor_model.hpp), so splitting a period into 4
+    sub-steps at that speed changes nothing but rounding: a step, a circle segment and a press
+    on a stiff surface (stick-slip at the tip) agree between substeps = 1 (the default) and 4 to
+    1e-9 of their motion. (A bound on a gap of rounding: the runs agree to about 1e-15 m.)"""
+    def run(substeps: int):
+        hand = qh.Hand.simulated(substeps=substeps, mechanical_ratio=substeps,
+                                 surface=((0.0, 0.062), (0.0, 1.0)))
+        hand.left.cartesian_impedance([0.01, 0.06], stiffness=500.0, damping=3.0)
+        hand.right.follow(paths.circle([0.0, 0.08], 0.01, 0.0, 2 * math.pi, 0.3),
+                          stiffness=800.0, damping=3.0)
+        with hand.record() as rec:
+            hand.run(0.4)
+        return rec.data
+
+    one, four = run(1), run(4)
+    for col in ("left.x_true", "right.x_true", "left.i_q_true", "right.i_q_true",
+                "left.contact_force"):
+        scale = np.ptp(one[col], axis=0).max()
+        np.testing.assert_allclose(four[col], one[col], rtol=0, atol=1e-9 * scale, err_msg=col)
+
+
+@pytest.mark.parametrize("world", ["internal", "mujoco-stick"])
+def test_a_motor_below_its_breakaway_stays_at_rest(world: str) -> None:
+    """Stick-slip at the rotors: motor torques of 0.8 x the friction level that holds (the
+    plant: motor.static_friction; the world with motor_friction="stick": MuJoCo's dry friction
+    at motor.coulomb_friction, its only level) leave the rotors where they are -- within 3
+    encoder counts in a second (MuJoCo's soft constraint creeps, about 1e-4 of the load's
+    acceleration, model.MOTOR_FRICTION_TIMECONST) -- and 1.5 x the sliding friction turns them
+    (over 1 rad). The world's default regularised law creeps instead (0.02 rad/s at 90 %).""" 
+    cfg = qh.HandConfig.thesis()
+    cfg.motor.cogging_amplitude = 0.0  # the cogging ripple would add its own holding torque
+    kt = cfg.torque_constant
+    hold = cfg.motor.static_friction if world == "internal" else cfg.motor.coulomb_friction
+    count = 2 * math.pi / cfg.encoder.counts_per_rev
+    for frac, base in ((0.8, hold), (1.5, cfg.motor.coulomb_friction)):
+        hand = _open(world, cfg)
+        hand.left.motor_currents(np.full(2, frac * base / kt))
+        hand.run(0.2)
+        q0 = np.asarray(hand.left.state.q)
+        hand.run(1.0)
+        moved = np.abs(np.asarray(hand.left.state.q) - q0)
+        hand.close()
+        if frac < 1:
+            assert np.all(moved <= 3 * count), (world, moved / count)
+            if world == "mujoco-stick":  # the same load with the default law: it creeps away
+                loose = _open("mujoco", cfg)
+                loose.left.motor_currents(np.full(2, frac * base / kt))
+                loose.run(0.2)
+                q1 = np.asarray(loose.left.state.q)
+                loose.run(1.0)
+                assert np.all(np.abs(np.asarray(loose.left.state.q) - q1) > 10 * count)
+                loose.close()
+        else:
+            assert np.all(moved > 1.0), (world, moved)
