@@ -14,7 +14,7 @@ import argparse
 import numpy as np
 
 import qddhand as qh
-from qddhand import paths, plots
+from qddhand import paths, plot
 
 
 def main() -> None:
@@ -41,10 +41,10 @@ def main() -> None:
     x = rec.data["left.x"]  # measured by the encoders
     err = np.linalg.norm(x - rec.data["left.x_desired"], axis=1)
     print(f"k = {args.stiffness:g} N/m: mean error {err.mean() * 1e3:.2f} mm, max {err.max() * 1e3:.2f} mm")
-    fig, ax = plots.figure()
-    plots.path_plot(ax[0, 0], path, [("measured", x)],
-                    f"circle, k = {args.stiffness:g} N/m, max error {err.max() * 1e3:.1f} mm")
-    print("wrote", plots.save(fig, args.plot))
+    fig, ax = plot.figure()
+    plot.draw_path(ax[0, 0], rec, path, [("measured", x)],  # hand frame, mm
+                   f"circle, k = {args.stiffness:g} N/m, max error {err.max() * 1e3:.1f} mm")
+    print("wrote", plot.save(fig, args.plot))
 
 
 if __name__ == "__main__":

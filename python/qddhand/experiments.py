@@ -15,7 +15,8 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from . import _core, paths, plots
+from . import _core, paths
+from . import plot as draw  # figures (docs/draw.md); `plot` is the argument naming the file
 from .config import HandConfig
 from .results import Result, register
 from .sim import SimBackend
@@ -70,7 +71,7 @@ def r1_torque_constant(plot: Optional[str] = None, quick: bool = False, seed: in
     resid = max(float(np.max(np.abs(torques[:, k] - np.polyval(np.polyfit(currents[:, k], torques[:, k], 1), currents[:, k])))) for k in range(2))
     passed = max(rel) <= 0.02
     if plot:
-        fig, ax = plots.figure()
+        fig, ax = draw.figure()
         for k in range(2):
             ax[0, 0].plot(currents[:, k], torques[:, k] * 1e3, "o", label=f"motor {k + 1}: slope {slopes[k] * 1e3:.2f} mN m/A")
         xs = np.array([levels[0], levels[-1]])
@@ -80,7 +81,7 @@ def r1_torque_constant(plot: Optional[str] = None, quick: bool = False, seed: in
         ax[0, 0].grid(True, alpha=0.3)
         ax[0, 0].legend(fontsize=8)
         ax[0, 0].set_title("R1: torque vs current (rotor locked)")
-        plots.save(fig, plot)
+        draw.save(fig, plot)
     return Result("R1", passed, {"kt": kt, "slope_motor1": slopes[0], "slope_motor2": slopes[1],
                                  "slope_error_max": max(rel), "max_residual_nm": resid,
                                  "levels": len(levels)},
@@ -120,12 +121,12 @@ def r2_id_control(plot: Optional[str] = None, quick: bool = False, seed: int = 0
     iq_peak = float(np.max(np.abs(on["left.i_q"][:, 0])))
     passed = rms_on <= 0.5 * rms_off and iq_peak > 5 * rms_on
     if plot:
-        fig, ax = plots.figure(ncols=2, size=(5.5, 4.0))
+        fig, ax = draw.figure(ncols=2, size=(5.5, 4.0))
         for j, (d, title) in enumerate(((on, "(a) with the i_d PI"), (off, "(b) U_d = 0"))):
             t = d["t"] - d["t"][0]
-            plots.line_plot(ax[0, j], t, [("i_q", d["left.i_q"][:, 0]), ("i_d", d["left.i_d"][:, 0])],
+            draw.line_plot(ax[0, j], t, [("i_q", d["left.i_q"][:, 0]), ("i_d", d["left.i_d"][:, 0])],
                             "t (s)", "current (A)", "R2 " + title)
-        plots.save(fig, plot)
+        draw.save(fig, plot)
     return Result("R2", passed, {"id_rms_with_pi": rms_on, "id_rms_without_pi": rms_off,
                                  "ratio": rms_off / max(rms_on, 1e-12), "iq_peak": iq_peak},
                   criteria="measured i_d RMS with the PI <= half of that with U_d = 0", plot=plot)
@@ -198,15 +199,15 @@ def r3_stiffness(plot: Optional[str] = None, quick: bool = False, seed: int = 0,
     errors = [runs[ky]["error"] for ky in kys]
     passed = bool(max(errors) <= 0.03 and main["force_max"] >= 8.2)
     if plot:
-        fig, ax = plots.figure(ncols=2, size=(9.0, 4.0))
+        fig, ax = draw.figure(ncols=2, size=(5.5, 4.0))
         disp, force = main["disp"], main["force"]
-        ax[0, 0].plot(disp * 100, force, "o", label="scale reading")
+        ax[0, 0].plot(disp * draw.MM, force, "o", label="scale reading")
         xs = np.linspace(0, disp.max(), 2)
-        ax[0, 0].plot(xs * 100, main["slope"] * xs + main["intercept"], "-",
-                      label=f"fit: {main['slope'] / 100:.3f} N/cm")
-        ax[0, 0].plot(xs * 100, stiffness * xs, "k--", label=f"commanded ky = {stiffness / 100:.2f} N/cm")
-        ax[0, 0].set_xlabel("displacement y - y_d (cm)")
-        ax[0, 0].set_ylabel("force (N)")
+        ax[0, 0].plot(xs * draw.MM, main["slope"] * xs + main["intercept"], "-",
+                      label=f"fit: {main['slope']:.1f} N/m")
+        ax[0, 0].plot(xs * draw.MM, stiffness * xs, "k--", label=f"commanded ky = {stiffness:.0f} N/m")
+        ax[0, 0].set_xlabel("displacement y - y_d, finger frame (mm)")
+        ax[0, 0].set_ylabel("scale force (N)")
         ax[0, 0].grid(True, alpha=0.3)
         ax[0, 0].legend(fontsize=8)
         ax[0, 0].set_title("R3: fingertip force vs displacement")
@@ -216,7 +217,7 @@ def r3_stiffness(plot: Optional[str] = None, quick: bool = False, seed: int = 0,
         ax[0, 1].set_ylabel("slope error (%)")
         ax[0, 1].grid(True, alpha=0.3)
         ax[0, 1].set_title("R3 across stiffness (criterion +-3 %)")
-        plots.save(fig, plot)
+        draw.save(fig, plot)
     return Result("R3", passed, {"stiffness_commanded": stiffness, "slope": main["slope"],
                                  "slope_error": main["error"], "intercept_n": main["intercept"],
                                  "force_max_n": main["force_max"], "tip_travel_m": main["travel"],
@@ -325,17 +326,18 @@ def r4_circle(plot: Optional[str] = None, quick: bool = False, seed: int = 0) ->
     cured_ok = osc_cured < osc[sweep[-1]] / 3
     passed = bool(base_max < 0.01 and falls and oscillates and cured_ok and mean_detached < mean_err[0])
     if plot:
-        fig, ax = plots.figure(ncols=2, nrows=2, size=(4.8, 4.4))
-        plots.path_plot(ax[0, 0], path, [(f"k = {sweep[0]:.0f} N/m", runs[sweep[0]]["left.x"])],
-                        f"R4 base: max error {base_max * 1000:.1f} mm")
-        plots.path_plot(ax[0, 1], path, [(f"k = {k:.0f}", runs[k]["left.x"]) for k in sweep[:-1]] +
-                        [(f"k = {sweep[-1]:.0f}, b = {cure_damping}", cured["left.x"])],
-                        f"stiffness sweep, b = {damping} N s/m")
-        plots.path_plot(ax[1, 0], path, [(f"k = {sweep[-1]:.0f}, b = {damping}", runs[sweep[-1]]["left.x"])],
-                        "highest stiffness: oscillation")
-        plots.path_plot(ax[1, 1], path, [("finger", runs[sweep[0]]["left.x"]),
-                                         ("motors only", detached["left.x"])], "finger vs motors only")
-        plots.save(fig, plot)
+        fig, ax = draw.figure(ncols=2, nrows=2, size=(4.8, 4.4))
+        cfg = HandConfig.thesis()
+        draw.draw_path(ax[0, 0], cfg, path, [(f"k = {sweep[0]:.0f} N/m", runs[sweep[0]]["left.x"])],
+                       f"R4 base (left finger): max error {base_max * 1000:.1f} mm")
+        draw.draw_path(ax[0, 1], cfg, path, [(f"k = {k:.0f} N/m", runs[k]["left.x"]) for k in sweep[:-1]] +
+                       [(f"k = {sweep[-1]:.0f} N/m, b = {cure_damping} N s/m", cured["left.x"])],
+                       f"stiffness sweep, b = {damping} N s/m")
+        draw.draw_path(ax[1, 0], cfg, path, [(f"k = {sweep[-1]:.0f} N/m, b = {damping} N s/m",
+                                              runs[sweep[-1]]["left.x"])], "highest stiffness: oscillation")
+        draw.draw_path(ax[1, 1], cfg, path, [("finger", runs[sweep[0]]["left.x"]),
+                                             ("motors only", detached["left.x"])], "finger vs motors only")
+        draw.save(fig, plot)
     metrics: Dict[str, Any] = {
         "stiffness": sweep, "damping": damping, "mean_error_m": mean_err,
         "max_error_m": [float(err[k].max()) for k in sweep], "base_max_error_m": base_max,
@@ -358,10 +360,10 @@ def r5_rectangle(plot: Optional[str] = None, quick: bool = False, seed: int = 0)
     e = _errors(d)[500:]
     passed = bool(e.mean() < 0.0025 and e.max() < 0.005)
     if plot:
-        fig, ax = plots.figure()
-        plots.path_plot(ax[0, 0], path, [("measured", d["left.x"])],
-                        f"R5: rectangle, mean error {e.mean() * 1000:.2f} mm")
-        plots.save(fig, plot)
+        fig, ax = draw.figure()
+        draw.draw_path(ax[0, 0], HandConfig.thesis(), path, [("measured", d["left.x"])],
+                       f"R5: rectangle (left finger), mean error {e.mean() * 1000:.2f} mm")
+        draw.save(fig, plot)
     return Result("R5", passed, {"mean_error_m": float(e.mean()), "max_error_m": float(e.max()),
                                  "stiffness": 500.0, "damping": 1.5},
                   criteria="mean error < 2.5 mm and max < 5 mm", plot=plot)
@@ -407,14 +409,20 @@ def r6_special_case(plot: Optional[str] = None, quick: bool = False, seed: int =
     engaged = float(on["left.special_case_active"].mean())
     passed = bool(th2_off < 0.0 and th2_on > 0.0 and err_on < 0.005)
     if plot:
-        fig, ax = plots.figure(ncols=2, size=(5.0, 4.0))
+        fig, ax = draw.figure(ncols=2, size=(5.0, 4.0))
         t = on["t"] - on["t"][0]
-        plots.line_plot(ax[0, 0], t, [("without tau*", off["left.theta"][:, 1]),
+        draw.line_plot(ax[0, 0], t, [("without tau*", off["left.theta"][:, 1]),
                                       ("with tau*", on["left.theta"][:, 1])],
                         "t (s)", "theta2 (rad)", "R6: special case")
-        plots.path_plot(ax[0, 1], on["left.x_desired"][-1:], [("without tau*", off["left.x"]),
-                                                             ("with tau*", on["left.x"])], "tip paths")
-        plots.save(fig, plot)
+        cfg = HandConfig.thesis()
+        a = ax[0, 1]
+        draw.draw_hand(a, cfg, {"left": off["left.theta"][-1]}, sides=("left",), alpha=0.35, labels=False)
+        draw.draw_hand(a, cfg, {"left": on["left.theta"][-1]}, sides=("left",),
+                       targets={"left": on["left.x_desired"][-1]}, labels=False)
+        draw.draw_path(a, cfg, None, [("tip, without tau* (final pose faint)", off["left.x"]),
+                                      ("tip, with tau* (final pose dark)", on["left.x"])],
+                       "tip paths, setpoint x", styles=[":", "-"])
+        draw.save(fig, plot)
     return Result("R6", passed, {"theta2_final_without": th2_off, "theta2_final_with": th2_on,
                                  "final_error_with_m": err_on, "tau_star_engaged_fraction": engaged},
                   criteria="theta2 stays < 0 without tau*; ends > 0 with it, tip within 5 mm",
@@ -429,10 +437,6 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
     cfg = HandConfig.thesis()
     fk = _core.Finger2R.from_config(cfg)
     frame = _core.HandFrame.from_config(cfg)
-    n = 40 if quick else 80
-    pts = fk.sample_workspace(n, n)
-    left = frame.to_hand("left", pts)
-    right = frame.to_hand("right", pts)
     # Overlap: points of a regular hand-frame grid that both fingers reach inside their joint
     # limits (the core's inverse kinematics decides), so the area does not depend on sampling.
     cell = 0.004 if quick else 0.002
@@ -456,32 +460,26 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
     area_shared = float((in_left & in_right).sum()) * cell * cell
     passed = bool(area_shared > 0.0 and (in_left & in_right).sum() >= 25)
     if plot:
-        fig, ax = plots.figure(size=(6.0, 5.0))
+        fig, ax = draw.figure(size=(6.0, 5.0))
         a = ax[0, 0]
-        a.plot(left[:, 0] * 100, left[:, 1] * 100, ".", ms=1.5, color="tab:blue", label="left")
-        a.plot(right[:, 0] * 100, right[:, 1] * 100, ".", ms=1.5, color="0.55", label="right")
-        pinch_y = cfg.hand.base_height + 0.6 * span  # a pinch on the centre line
-        for side, c in (("left", "tab:blue"), ("right", "0.3")):
+        # The preferred theta2 > 0 pose of each finger at a pinch on the centre line.
+        pinch_y = cfg.hand.base_height + 0.6 * span
+        pose = {side: fk.inverse(frame.to_finger(side, [np.sign(frame.base(side)[0]) * 0.009, pinch_y]))
+                for side in ("left", "right")}
+        draw.draw_hand(a, cfg, pose, workspace=True)
+        for side in ("left", "right"):
             b = frame.base(side)
-            a.plot(b[0] * 100, b[1] * 100, "s", color=c)
-            # The finger frame (X, Y arrows, 2 cm) and the preferred theta2 > 0 pose at a pinch.
+            # The finger frame: X and Y arrows, 20 mm.
             for axis, name in (([0.02, 0.0], "X"), ([0.0, 0.02], "Y")):
                 tip = frame.to_hand(side, axis)
-                a.annotate("", xy=tip * 100, xytext=b * 100,
+                a.annotate("", xy=tip * draw.MM, xytext=b * draw.MM,
                            arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.2))
-                a.text(*(tip * 100 + 0.2), f"{side[0]}{name}", color="tab:red", fontsize=7)
-            theta = fk.inverse(frame.to_finger(side, [np.sign(b[0]) * 0.009, pinch_y]))
-            chain = frame.to_hand(side, np.array([[0.0, 0.0], fk.elbow(theta), fk.forward(theta)]))
-            a.plot(chain[:, 0] * 100, chain[:, 1] * 100, "-o", color="k", lw=2.5, ms=3)
-        a.axhline(0, color="k", lw=0.8)
-        a.text(0, -0.8, "palm", ha="center", fontsize=8)
-        a.set_aspect("equal")
-        a.set_xlabel("hand x (cm)")
-        a.set_ylabel("hand y (cm)")
-        a.legend(fontsize=8)
-        a.set_title(f"R16: workspaces, shared {area_shared * 1e4:.1f} cm^2\n"
-                    f"finger frames (red) and a pinch, theta2 > 0 (black)", fontsize=9)
-        plots.save(fig, plot)
+                a.text(*(tip * draw.MM + 2.0), f"{side[0]}{name}", color="tab:red", fontsize=7)
+        for h in a.legend(fontsize=7, loc="upper right").legend_handles:
+            h.set_markersize(6)  # the workspace dots, legible
+        draw.hand_axes(a, palm=False, title=f"R16: workspaces, shared {area_shared * 1e4:.1f} cm^2\n"
+                       "finger frames (red) and a pinch, theta2 > 0 (black)")
+        draw.save(fig, plot)
     return Result("R16", passed, {"shared_area_m2": area_shared, "left_area_m2": area_left,
                                   "shared_fraction": area_shared / area_left, "grid_cell_m": cell},
                   criteria="the two workspaces overlap (shared area > 0)", plot=plot)
