@@ -32,7 +32,7 @@ def run_demo(plot: Optional[str] = "grasp.png", *, quiet: bool = False) -> dict:
     backend = hand.backend
     snaps = []
     try:
-        from .plots import new_figure
+        from .plot import new_figure
     except ImportError:  # pragma: no cover - matplotlib is a dependency
         new_figure = None
     if plot and new_figure is not None:
@@ -89,37 +89,39 @@ class _Frozen:
 
 
 def _figure(new_figure, backend, snaps, d, facts, path, core) -> None:
-    from .world.plot import draw_world
+    from .plot import MM, draw_world, hand_axes
 
-    fig = new_figure(figsize=(12, 5.2))
-    gs = fig.add_gridspec(2, 3, width_ratios=[1.1, 1.1, 1.6])
+    fig = new_figure(figsize=(12, 6.0))
+    gs = fig.add_gridspec(3, 3, width_ratios=[1.1, 1.1, 1.6])
     titles = ["before: ball on its stand", "after: grasped and lifted 30 mm"]
     for k, snap in enumerate(snaps[:2]):
         ax = fig.add_subplot(gs[:, k])
         draw_world(ax, _Frozen(backend, snap), label=False)
         ax.set_xlim(-85, 85)
-        ax.set_ylim(175, -10)
-        ax.set_title(titles[k], fontsize=10)
-        ax.text(0, -4, "palm", ha="center", va="bottom", fontsize=8)
+        ax.set_ylim(-12, 175)  # hand frame: the palm (Y = 0) at the bottom, as in every figure
+        hand_axes(ax, palm=False, title=f"{titles[k]} (hand frame)")
+        ax.text(0, 3, "palm", ha="center", va="bottom", fontsize=8)
     t = d["t"] - d["t"][0]
     ax = fig.add_subplot(gs[0, 2])
-    ax.plot(t, d["ball.force"][:, 0], label="left fingertip: contact normal force")
-    ax.plot(t, d["ball.force"][:, 1], "--", label="right fingertip")
-    ax.plot(t, np.abs(d["left.force_command"][:, 0]), ":", label="left controller: commanded |F_x|")
+    ax.plot(t, d["ball.force"][:, 0], lw=3, alpha=0.45, label="left fingertip: contact normal force")
+    ax.plot(t, d["ball.force"][:, 1], color="k", lw=0.9, label="right fingertip")
+    ax.plot(t, np.abs(d["left.force_command"][:, 0]), ":", color="C3", label="left controller: commanded |F_x|")
     ax.set_ylabel("force (N)")
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)
-    lift = (d["hand_pose"][:, 1] - d["hand_pose"][0, 1]) * 1e3
-    ax2 = ax.twinx()
-    ax2.plot(t, lift, color="0.5", lw=1)
-    ax2.set_ylabel("hand lift (mm)", color="0.4")
-    ax = fig.add_subplot(gs[1, 2])
+    ax.tick_params(labelbottom=False)
+    ax = fig.add_subplot(gs[1, 2], sharex=ax)
+    ax.plot(t, (d["hand_pose"][:, 1] - d["hand_pose"][0, 1]) * MM, color="0.3", label="hand base, world up")
+    ax.set_ylabel("hand lift (mm)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    ax.tick_params(labelbottom=False)
+    ax = fig.add_subplot(gs[2, 2], sharex=ax)
     frame = core.HandFrame.from_config(backend.config)
     for side, style in (("left", "-"), ("right", "--")):
-        x = np.array([frame.to_hand(side, p) for p in d[f"{side}.x"]]) * 1e3
+        x = np.array([frame.to_hand(side, p) for p in d[f"{side}.x"]]) * MM
         ax.plot(t, x[:, 0], style, label=f"{side} tip X")
-    ball = d["ball.pose"] * 1e3
-    ax.plot(t, ball[:, 0] - 0.0, color="C3", label="ball X")
+    ax.plot(t, d["ball.pose"][:, 0] * MM, color="C3", label="ball X")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("hand X (mm)")
     ax.legend(fontsize=7, ncol=3, loc="center right")

@@ -102,7 +102,9 @@ def _config(source: Any) -> Any:
 
 def hand_axes(ax: Any, *, palm: bool = True, title: str = "") -> None:
     """Labels ``ax`` as a hand-frame picture in mm, equal aspect, palm (Y = 0) at the bottom."""
-    ax.set_aspect("equal", adjustable="datalim")
+    # Limits someone fixed stay; otherwise the data limits stretch to keep mm square.
+    fixed = not (ax.get_autoscalex_on() and ax.get_autoscaley_on())
+    ax.set_aspect("equal", adjustable="box" if fixed else "datalim")
     ax.set_xlabel("hand X, left base to right base (mm)")
     ax.set_ylabel("hand Y, away from the palm (mm)")
     lo, hi = ax.get_ylim()
@@ -265,11 +267,11 @@ Panel = Tuple[str, Sequence[tuple]]  # (ylabel with unit, [(t, y, label[, style]
 
 def world_figure(backend: Any, title: str, panels: Sequence[Any], *,
                  xlim: Tuple[float, float] = (-85, 85), ylim: Tuple[float, float] = (-10, 180),
-                 world_title: str = "end of run", size: Tuple[float, float] = (10.5, 4.6)) -> Any:
+                 world_title: str = "end of run", size: Optional[Tuple[float, float]] = None) -> Any:
     """The world drawn in the hand frame on the left, one time-series panel per quantity on the
     right (shared time axis, each with its own unit). ``panels``: (ylabel, series[, hlines])
     with series (t, y, label[, style]) and hlines (y, label) reference lines."""
-    fig = new_figure(figsize=size)
+    fig = new_figure(figsize=size or (10.5, max(4.6, 1.8 * len(panels) + 1.2)))
     gs = fig.add_gridspec(max(1, len(panels)), 2, width_ratios=[1.0, 1.25])
     ax = fig.add_subplot(gs[:, 0])
     draw_world(ax, backend)
@@ -280,10 +282,16 @@ def world_figure(backend: Any, title: str, panels: Sequence[Any], *,
     for k, panel in enumerate(panels):
         ylabel, series = panel[0], panel[1]
         a = fig.add_subplot(gs[k, 1], sharex=axes[0] if axes else None)
-        for s in series:
-            a.plot(s[0], s[1], s[3] if len(s) > 3 else "-", lw=1.1, label=s[2])
-        for y, lab in (panel[2] if len(panel) > 2 else ()):
-            a.axhline(y, color="r", ls="--", lw=0.9, label=lab)
+        for s in series:  # a 4th item: a format string, or a dict of Line2D properties
+            style = s[3] if len(s) > 3 else "-"
+            kw = dict(lw=1.1, label=s[2])
+            if isinstance(style, dict):
+                kw.update(style)
+                a.plot(s[0], s[1], **kw)
+            else:
+                a.plot(s[0], s[1], style, **kw)
+        for k_line, (y, lab) in enumerate(panel[2] if len(panel) > 2 else ()):
+            a.axhline(y, color="r", ls=("--", ":", "-.")[k_line % 3], lw=1.0, label=lab)
         a.set_ylabel(ylabel)
         a.grid(alpha=0.3)
         a.legend(fontsize=7, loc="best")

@@ -83,29 +83,13 @@ def finger_weight_at_tip(hand: Hand, side: int) -> float:
     return abs(float(np.linalg.solve(j.T, tau)[0]))
 
 
-def _figure(hand: Hand, data: Dict[str, np.ndarray], title: str, plot: str,
-            series: Sequence[tuple], ylabel: str, limits: Sequence[float] = (),
-            xlim=(-85, 85), ylim=None) -> str:
-    from ..plots import new_figure
-    from .plot import draw_world
+def _figure(hand: Hand, title: str, plot: str, panels: Sequence[tuple],
+            xlim=(-85, 85), ylim=(-10, 180)) -> str:
+    """The world at the end of the run (hand frame, mm, palm at the bottom) beside one panel
+    per quantity, each with its own unit (qddhand.plot.world_figure)."""
+    from ..plot import save, world_figure
 
-    fig = new_figure(figsize=(10, 4.2))
-    a, b = fig.subplots(1, 2)
-    draw_world(a, hand.backend)
-    a.set_xlim(*xlim)
-    a.set_ylim(*(ylim or (180, -10)))
-    a.set_title("end of run (hand frame; palm at Y = 0)")
-    for t, y, lab in series:
-        b.plot(t, y, label=lab)
-    for lim in limits:
-        b.axhline(lim, color="r", ls="--", lw=1)
-    b.set_xlabel("time (s)")
-    b.set_ylabel(ylabel)
-    b.legend(fontsize=8)
-    b.grid(alpha=0.3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(plot, dpi=110)
+    save(world_figure(hand.backend, title, panels, xlim=xlim, ylim=ylim), plot)
     return plot
 
 
@@ -151,10 +135,11 @@ def run_r7(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
     if plot and last:
         hand, res, name = last
         t, fl, fr = _obj_force(res.data, name)
-        out.plot = _figure(hand, res.data, "R7 force-closure grasp and lift", plot,
-                           [(t, fl, f"{name}: left normal force (N)"), (t, fr, "right (N)"),
-                            (t, (res.data["hand_pose"][:, 1] - res.data["hand_pose"][0, 1]) * 1e3 / 10,
-                             "hand lift (cm)")], "force (N) / lift (cm)")
+        lift = (res.data["hand_pose"][:, 1] - res.data["hand_pose"][0, 1]) * 1e3
+        out.plot = _figure(hand, "R7 force-closure grasp and lift", plot,
+                           [("contact force (N)", [(t, fl, f"{name}: left normal force"),
+                                                   (t, fr, "right normal force", "--")]),
+                            ("hand lift (mm)", [(res.data["t"], lift, "hand base, world up")])])
     return out
 
 
@@ -211,9 +196,14 @@ def run_r8(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
     if plot and shown:
         hand, res, name, limit, tol = shown
         t, fl, fr = _obj_force(res.data, name)
-        out.plot = _figure(hand, res.data, f"R8 force-limited grasp of the {name}", plot,
-                           [(t, fl, "left normal force"), (t, fr, "right normal force")],
-                           "contact force (N)", limits=[limit, limit + tol])
+        # Left and right press alike (the object is in equilibrium): one panel each, so
+        # neither curve hides the other.
+        lines = [(limit, f"force limit {limit:.1f} N"),
+                 (limit + tol, f"limit + friction, cogging, weight ({limit + tol:.2f} N)")]
+        out.plot = _figure(hand, f"R8 force-limited grasp of the {name}", plot,
+                           [("left tip force (N)", [(t, fl, "left normal force")], lines),
+                            ("right tip force (N)", [(t, fr, "right normal force", dict(color="C1"))],
+                             lines)])
     return out
 
 
@@ -261,10 +251,10 @@ def run_r9(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
                  "moves < r/3 and returns within 1 mm: held by the links' faces and the palm")
     if plot:
         t = rec.data["t"]
-        out.plot = _figure(hand, rec.data, "R9 form closure in joint space (fingers up)", plot,
-                           [(t, rec.data["ball.pose"][:, 0] * 1e3, "ball X (mm)"),
-                            (t, rec.data["ball.pose"][:, 1] * 1e3, "ball Y (mm)")], "ball position (mm)",
-                           ylim=(-10, 130))
+        p = rec.data["ball.pose"] * 1e3
+        out.plot = _figure(hand, "R9 form closure in joint space (fingers up)", plot,
+                           [("ball X (mm)", [(t, p[:, 0], "ball centre, hand X")]),
+                            ("ball Y (mm)", [(t, p[:, 1], "ball centre, hand Y")])], ylim=(-10, 130))
     return out
 
 
@@ -305,11 +295,11 @@ def run_r10(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> R
                  "both fingertips keep contact and the pliers stay off the table through each wrench")
     if plot:
         t = rec.data["t"]
-        out.plot = _figure(hand, rec.data, "R10 external wrench on pliers", plot,
-                           [(t, rec.data["pliers.force"][:, 0], "left normal (N)"),
-                            (t, rec.data["pliers.force"][:, 1], "right normal (N)"),
-                            (t, rec.data["pliers.pose"][:, 2] * 10, "turn (0.1 rad)")], "N / 0.1 rad",
-                           ylim=(260, -10))
+        out.plot = _figure(hand, "R10 external wrench on pliers", plot,
+                           [("contact force (N)", [(t, rec.data["pliers.force"][:, 0], "left normal"),
+                                                   (t, rec.data["pliers.force"][:, 1], "right normal", "--")]),
+                            ("pliers turn (rad)", [(t, rec.data["pliers.pose"][:, 2], "in the finger plane")])],
+                           ylim=(-10, 260))
     return out
 
 
@@ -382,11 +372,15 @@ def run_r11(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> R
     if plot and shown:
         h, res = shown
         t = res.data["t"]
-        out.plot = _figure(h, res.data, "R11 smack-and-snatch of a ball", plot,
-                           [(t, (res.data["hand_pose"][:, 1] - res.data["hand_pose"][0, 1]) * 100, "hand height (cm)"),
-                            (t, res.data["left.trigger_fired"] * 1.0, "left trigger fired"),
-                            (t, res.data["ball.force"][:, 0] / 10, "left force (10 N)")], "",
-                           ylim=(200, -10))
+        d = res.data
+        out.plot = _figure(h, "R11 smack-and-snatch of a ball", plot,
+                           [("hand height (mm)", [(t, (d["hand_pose"][:, 1] - d["hand_pose"][0, 1]) * 1e3,
+                                                   "hand base, from its start")]),
+                            ("contact force (N)", [(t, d["ball.force"][:, 0], "left normal force"),
+                                                   (t, d["ball.force"][:, 1], "right normal force", "--")]),
+                            ("trigger fired (0/1)", [(t, d["left.trigger_fired"] * 1.0, "left"),
+                                                     (t, d["right.trigger_fired"] * 1.0, "right", "--")])],
+                           ylim=(-10, 200))
     return out
 
 
@@ -443,9 +437,9 @@ def run_r12(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> R
     if plot and shown:
         h, res = shown
         t = res.data["t"]
-        out.plot = _figure(h, res.data, "R12 in-hand rotation of a ball", plot,
-                           [(t, res.data["ball.pose"][:, 2], "ball angle (rad)"),
-                            (t, (res.data["ball.pose"][:, 1] - y) * 100, f"ball Y - {y * 1e3:.0f} mm (cm)")], "")
+        out.plot = _figure(h, "R12 in-hand rotation of a ball", plot,
+                           [("ball angle (rad)", [(t, res.data["ball.pose"][:, 2], "in the finger plane")]),
+                            ("ball Y (mm)", [(t, res.data["ball.pose"][:, 1] * 1e3, "ball centre, hand Y")])])
     return out
 
 
@@ -497,7 +491,8 @@ def run_r13(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> R
     if plot and shown:
         h, res, name = shown
         t = res.data["t"]
-        out.plot = _figure(h, res.data, "R13 turning a screwdriver handle", plot,
-                           [(t, res.data[f"{name}.pose"][:, 2], "turn (rad)"),
-                            (t, res.data[f"{name}.force"][:, 0] / 5, "left force (5 N)")], "")
+        out.plot = _figure(h, "R13 turning a screwdriver handle", plot,
+                           [("handle turn (rad)", [(t, res.data[f"{name}.pose"][:, 2], name)]),
+                            ("contact force (N)", [(t, res.data[f"{name}.force"][:, 0], "left normal"),
+                                                   (t, res.data[f"{name}.force"][:, 1], "right normal", "--")])])
     return out

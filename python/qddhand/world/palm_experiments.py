@@ -164,8 +164,7 @@ def _push_case(name: str, cfg: HandConfig, cycles: int, seed: int = 0) -> Tuple[
 
 
 def _r14_figure(cases: Dict[str, Dict[str, Any]], path: str) -> str:
-    from ..plots import new_figure
-    from .plot import draw_world
+    from ..plot import draw_world, hand_axes, new_figure
 
     fig = new_figure(figsize=(11, 8.5))
     axes = fig.subplots(2, 2)
@@ -173,8 +172,7 @@ def _r14_figure(cases: Dict[str, Dict[str, Any]], path: str) -> str:
         draw_world(ax, c["shot"])
         ax.set_xlim(-75, 75)
         ax.set_ylim(-12, 180)
-        ax.axhline(0, color="k", lw=0.8)
-        ax.set_title(f"{name} at the end of the push (hand frame, palm at Y = 0)", fontsize=9)
+        hand_axes(ax, palm=False, title=f"{name} at the end of the push (hand frame, palm at Y = 0)")
     slide_ax, force_ax = axes[1]
     for name, c in cases.items():
         d, m, o = c["data"], c["metrics"], c["object"]
@@ -203,8 +201,8 @@ def _r14_figure(cases: Dict[str, Dict[str, Any]], path: str) -> str:
                           label=f"{name}: Euler load of the span palm-pinch")
         for ax in (slide_ax, force_ax):
             ax.axvline(t_push, color="0.6", lw=0.8)
-    slide_ax.set_ylabel("mm")
-    force_ax.set_ylabel("N")
+    slide_ax.set_ylabel("hand Y (mm)")
+    force_ax.set_ylabel("force (N)")
     for ax in (slide_ax, force_ax):
         ax.set_xlabel("time (s): grasp, lift, push (grey line: start), reset")
         ax.grid(alpha=0.3)
@@ -290,9 +288,8 @@ def run_r15(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> R
     if plot and shown:
         h, res = shown
         t = res.data["t"]
-        out.plot = _figure(h, res.data, "R15 picking a coin off a table edge (hand turned: X up)", plot,
-                           [(t, res.data["coin.force"][:, 0], "left (lower) tip force (N)"),
-                            (t, res.data["coin.force"][:, 1], "right (upper) tip force (N)"),
-                            (t, res.data["coin.force"][:, 3], "table force (N)")], "force (N)",
-                           ylim=(180, -10))
+        out.plot = _figure(h, "R15 picking a coin off a table edge (hand turned: X up)", plot,
+                           [("contact force (N)", [(t, res.data["coin.force"][:, 0], "left (lower) tip"),
+                                                   (t, res.data["coin.force"][:, 1], "right (upper) tip", "--"),
+                                                   (t, res.data["coin.force"][:, 3], "table", ":")])])
     return out
