@@ -42,7 +42,8 @@ def site(tmp_path_factory):
                NO_MKDOCS_2_WARNING="1")
     proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f",
                            str(ROOT / "mkdocs.yml"), "-d", str(tmp / "site")],
-                          capture_output=True, text=True, env=env, timeout=300)
+                          capture_output=True, text=True, env=env, timeout=300,
+                          cwd=tmp)  # mkdocs-jupyter caches in ./.cache: keep it out of the tree
     assert proc.returncode == 0, ("mkdocs build --strict failed (pip install '.[docs]'):\n"
                                   + proc.stdout[-3000:] + proc.stderr[-5000:])
     return tmp / "site"
