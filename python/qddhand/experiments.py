@@ -16,7 +16,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 
 from . import _core, paths
-from . import plot as draw  # figures (docs/draw.md); `plot` is the argument naming the file
+from . import plot as draw  # figures (docs/plots.md); `plot` is the argument naming the file
 from .config import HandConfig
 from .results import Result, register
 from .sim import SimBackend

@@ -131,8 +131,8 @@ def draw_hand(ax: Any, hand: Any = None, theta: Optional[Mapping[str, Sequence[f
     """Draws the hand on ``ax`` in the hand frame (mm), palm at the bottom.
 
     ``hand``: a Hand (its fingers' measured joint angles and setpoints are drawn unless
-    ``theta``/``targets`` say otherwise; a MuJoCo hand's world too), a HandConfig or a
-    Recording (its hand description). ``theta``: {"left": (theta1, theta2), ...} (rad).
+    ``theta``/``targets`` say otherwise; a MuJoCo hand's world too), a Recording (its hand
+    description and its last row) or a HandConfig. ``theta``: {"left": (theta1, theta2), ...} (rad).
     ``targets``: {"left": x_d, ...} fingertip setpoints in each finger's own frame (m), drawn
     as crosses. ``workspace``: shades what each fingertip reaches inside its joint limits.
     ``world``: a MujocoBackend whose table and objects are drawn (default: the hand's own)."""
@@ -146,6 +146,12 @@ def draw_hand(ax: Any, hand: Any = None, theta: Optional[Mapping[str, Sequence[f
         theta = {f.side: f.state.theta for f in fingers}
     if targets is None and fingers is not None:
         targets = {f.side: f.state.x_desired for f in fingers}
+    rows = getattr(hand, "data", None) if fingers is None and hasattr(hand, "metadata") else None
+    if rows is not None and "t" in rows and len(rows["t"]):  # a Recording: its last row
+        theta = theta if theta is not None else {s: rows[f"{s}.theta"][-1] for s in SIDES
+                                                 if f"{s}.theta" in rows}
+        targets = targets if targets is not None else {s: rows[f"{s}.x_desired"][-1] for s in SIDES
+                                                       if f"{s}.x_desired" in rows}
     if world is None and getattr(hand, "kind", None) == "mujoco":
         world = hand.backend
     if world is not None:
