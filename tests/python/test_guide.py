@@ -103,3 +103,27 @@ def test_guide_cites_nothing_users_do_not_have(site):
     hits = [str(p) for p in sources if shared.search(p.read_text())]
     hits += [str(p) for p in site.rglob("*.html") if shared.search(p.read_text())]
     assert not hits, hits
+
+
+def _python_blocks(page: str) -> list:
+    return re.findall(r"```python\n(.*?)```", (ROOT / "docs" / page).read_text(), re.S)
+
+
+def test_guide_examples_run_on_the_simulated_hand(tmp_path):
+    """Every Python example of the guide's pages for the simulated hand runs as printed (the
+    HIL page's example is a test function: defining it is what it does here)."""
+    pages = {page: _python_blocks(page) for page in ("getting-started.md", "tuning.md",
+                                                     "plots.md", "hil.md")}
+    n = sum(len(b) for b in pages.values())
+    assert n >= 8
+    # The blocks of one page run in order in one namespace, as a reader would type them.
+    code = ("import matplotlib\nmatplotlib.use('svg')\n"  # a user's choice; the package keeps it
+            "pages = " + repr(pages) + "\nfor page, blocks in pages.items():\n    ns = {}\n"
+            "    for b in blocks:\n        exec(compile(b, page, 'exec'), ns)\n"
+            "assert matplotlib.get_backend() == 'svg'\nprint('ran', " + str(n) + ")\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert f"ran {n}" in proc.stdout
+    for written in ("hand.png", "steps.png", "run.gif", "step.png", "series.png"):
+        assert (tmp_path / written).stat().st_size > 1000, written
