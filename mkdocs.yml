@@ -33,6 +33,8 @@ plugins:
         python:
           paths: [python]
           options:
+            extensions:
+              - docs/hooks/sphinx_roles.py:SphinxRoles
             docstring_style: null   # the docstrings are prose (units, docs/ references)
             show_source: false
             show_root_heading: true

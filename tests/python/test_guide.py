@@ -81,6 +81,8 @@ def test_api_reference_lists_the_public_names(site):
                    "Recording.save", "Recording.to_pandas", "plot.draw_hand", "plot.timeseries",
                    "plot.animate", "plot.animate_world", "_core.HandFrame"):
         assert f"qddhand.{member}" in ids, member
+    # Sphinx roles in docstrings become code (docs/hooks/sphinx_roles.py), not raw text.
+    assert not re.search(r":(class|func|meth|mod):`", page)
 
 
 def test_schema_page_has_every_column_and_fault(site):
