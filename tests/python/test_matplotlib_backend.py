@@ -24,6 +24,13 @@ import matplotlib.pyplot as plt
 from qddhand import results, demo
 results.get("R16")(plot={str(tmp_path / 'r16.png')!r}, quick=True)
 results.get("R8")(plot={str(tmp_path / 'r8.png')!r}, quick=True)
+import qddhand as qh
+from qddhand import plot
+with qh.Hand.simulated() as hand:
+    with hand.record() as rec:
+        hand.run(0.2)
+plot.timeseries(rec)
+plot.animate(rec, {str(tmp_path / 'run.gif')!r})
 assert matplotlib.get_backend() == "svg", matplotlib.get_backend()
 assert plt.get_fignums() == [], plt.get_fignums()  # nothing left open in pyplot
 print("ok")
