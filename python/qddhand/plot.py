@@ -268,9 +268,6 @@ def draw_world(ax: Any, backend: Any, *, alpha: float = 1.0, label: bool = True,
     hand_axes(ax, palm=False)
 
 
-Panel = Tuple[str, Sequence[tuple]]  # (ylabel with unit, [(t, y, label[, style]), ...])
-
-
 def world_figure(backend: Any, title: str, panels: Sequence[Any], *,
                  xlim: Tuple[float, float] = (-85, 85), ylim: Tuple[float, float] = (-10, 180),
                  world_title: str = "end of run", size: Optional[Tuple[float, float]] = None) -> Any:
