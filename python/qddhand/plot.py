@@ -326,13 +326,22 @@ def _unit(key: str) -> Tuple[float, str]:
 
 
 def timeseries(rec: Any, signals: Sequence[str] = ("x", "force"), *,
-               sides: Sequence[str] = SIDES, desired: bool = True,
-               title: str = "", fig: Any = None) -> Any:
+               sides: Sequence[str] = SIDES, desired: bool = True, frame: str = "hand",
+               hand: Any = None, title: str = "", fig: Any = None) -> Any:
     """Desired vs measured time series of a recording: one row per signal (a schema column,
     docs/state.md), one column per side, each component coloured, the measured value solid and
     its desired counterpart (:data:`DESIRED`) dashed. Units from the schema on every axis;
-    positions in mm. Returns the Figure (``fig``: draw into that one)."""
+    positions in mm. Columns in the finger frame are drawn in the hand frame (``frame="hand"``,
+    the one orientation of every picture: points through ``HandFrame.to_hand``, forces and
+    velocities through ``vector_to_hand``) or as recorded (``frame="finger"``). ``hand``: the
+    hand description (default: the recording's metadata). Returns the Figure (``fig``: draw
+    into that one)."""
+    if frame not in ("hand", "finger"):
+        raise ValueError(f"frame: expected 'hand' or 'finger', got {frame!r}")
     data = _rows(rec)
+    hf = (_core.HandFrame.from_config(_config(hand if hand is not None else
+                                              (rec if getattr(rec, "metadata", None) else None)))
+          if frame == "hand" else None)
     if isinstance(signals, str):
         signals = (signals,)
     missing = [f"{s}.{c}" for c in signals for s in sides if f"{s}.{c}" not in data]
@@ -347,17 +356,26 @@ def timeseries(rec: Any, signals: Sequence[str] = ("x", "force"), *,
             ax = axes[i, j]
             key = f"{side}.{col}"
             scale, unit = _unit(key)
-            y = np.asarray(data[key], dtype=float).reshape(len(t), -1) * scale
+            turn = hf is not None and _FRAME.get(col) == "finger"
+
+            def values(name: str) -> np.ndarray:
+                v = np.asarray(data[f"{side}.{name}"], dtype=float).reshape(len(t), -1)
+                if turn:  # a point (m) moves with the base; a force or velocity only turns
+                    v = np.asarray(hf.to_hand(side, v) if _unit(f"{side}.{name}")[1] == "mm"
+                                   else hf.vector_to_hand(side, v))
+                return v * scale
+
+            y = values(col)
             want = DESIRED.get(col) if desired else None
-            yd = (np.asarray(data[f"{side}.{want}"], dtype=float).reshape(len(t), -1) * scale
-                  if want and f"{side}.{want}" in data else None)
+            yd = values(want) if want and f"{side}.{want}" in data else None
             for k in range(y.shape[1]):
-                name = f"{col}[{k}]" if y.shape[1] > 1 else col
+                name = (f"{col} {'XY'[k]}" if turn else f"{col}[{k}]") if y.shape[1] > 1 else col
                 line, = ax.plot(t, y[:, k], lw=1.1, label=name)
                 if yd is not None:
-                    ax.plot(t, yd[:, k], "--", lw=1.0, color=line.get_color(), label=f"{want}[{k}]"
-                            if yd.shape[1] > 1 else want)
-            where = f", {_FRAME[col]} frame" if _FRAME.get(col) else ""
+                    ax.plot(t, yd[:, k], "--", lw=1.0, color=line.get_color(),
+                            label=((f"{want} {'XY'[k]}" if turn else f"{want}[{k}]")
+                                   if yd.shape[1] > 1 else want))
+            where = f", {'hand' if turn else _FRAME[col]} frame" if _FRAME.get(col) else ""
             ax.set_ylabel(f"{col} ({unit or '-'}{where})")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, ncol=2, loc="best")

@@ -72,13 +72,24 @@ def test_timeseries_label_every_axis_with_the_schema_unit(run):
         assert ax.get_ylabel().startswith(f"{col} ({want}"), ax.get_ylabel()
     for ax in axes[-2:]:
         assert ax.get_xlabel() == "time (s)"
-    # Measured solid, desired dashed: x_desired is drawn beside x, in mm.
-    x_ax = axes[0]
-    dashed = [ln for ln in x_ax.lines if ln.get_linestyle() == "--"]
-    assert len(dashed) == 2
-    assert np.allclose(dashed[0].get_ydata(), rec.data["left.x_desired"][:, 0] * 1e3)
+    # Measured solid, desired dashed: x_desired beside x, in mm, in the hand frame (the core's
+    # HandFrame: a point moves with the base, a force only turns).
+    frame = qh.core.HandFrame.from_config(run[0].config)
+    dashed = [ln for ln in axes[0].lines if ln.get_linestyle() == "--"]
+    assert len(dashed) == 2 and "hand frame" in axes[0].get_ylabel()
+    want = np.asarray(frame.to_hand("left", rec.data["left.x_desired"]))[:, 0] * 1e3
+    assert np.allclose(dashed[0].get_ydata(), want)
+    assert np.allclose(want, -40.0 - 10.0)  # left base at X = -40 mm, x_d 10 mm outward
+    force_x = axes[2].lines[0].get_ydata()
+    assert np.allclose(force_x, -rec.data["left.force"][:, 0], equal_nan=True)
+    # As recorded, in the finger frame, when asked.
+    raw = plot.timeseries(rec, ["x"], frame="finger")
+    assert np.allclose(raw.axes[0].lines[1].get_ydata(), rec.data["left.x_desired"][:, 0] * 1e3)
+    assert "finger frame" in raw.axes[0].get_ylabel()
     with pytest.raises(ValueError, match="signals"):
         plot.timeseries(rec, ["no_such_column"])
+    with pytest.raises(ValueError, match="frame"):
+        plot.timeseries(rec, ["x"], frame="world")
 
 
 def test_animation_of_a_recording(run, tmp_path):
