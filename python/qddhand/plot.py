@@ -85,19 +85,22 @@ def line_plot(ax: Any, x: np.ndarray, ys: Sequence[Tuple[str, np.ndarray]], xlab
 
 # ------------------------------------------------------------------------------ the hand
 def _config(source: Any) -> Any:
-    """A HandConfig from a HandConfig, a Hand, a backend or a Recording (its metadata)."""
+    """The HandConfig of a Hand, of a Recording (its metadata), a HandConfig, or None (the
+    thesis hand)."""
     from .config import HandConfig
+    from .hand import Hand, Recording
 
-    if isinstance(source, HandConfig):
-        return source
     if source is None:
         return HandConfig.thesis()
-    if hasattr(source, "config"):  # Hand or backend
+    if isinstance(source, HandConfig):
+        return source
+    if isinstance(source, Hand):
         return source.config
-    meta = getattr(source, "metadata", None)
-    if meta and "hand" in meta:
-        return HandConfig.from_dict(meta["hand"], source="recording metadata")
-    raise TypeError(f"config: expected a HandConfig, Hand or Recording, got {type(source).__name__}")
+    if isinstance(source, Recording):
+        if "hand" not in source.metadata:
+            raise ValueError("hand: this recording carries no hand description; pass hand=")
+        return HandConfig.from_dict(source.metadata["hand"], source="recording metadata")
+    raise TypeError(f"hand: expected a Hand, a Recording or a HandConfig, got {type(source).__name__}")
 
 
 def hand_axes(ax: Any, *, palm: bool = True, title: str = "") -> None:
@@ -136,24 +139,24 @@ def draw_hand(ax: Any, hand: Any = None, theta: Optional[Mapping[str, Sequence[f
     ``targets``: {"left": x_d, ...} fingertip setpoints in each finger's own frame (m), drawn
     as crosses. ``workspace``: shades what each fingertip reaches inside its joint limits.
     ``world``: a MujocoBackend whose table and objects are drawn (default: the hand's own)."""
+    from .hand import Hand, Recording
+
     config = _config(hand)
     finger, frame = _core.Finger2R.from_config(config), _core.HandFrame.from_config(config)
     for side in sides:
         if side not in SIDES:
             raise ValueError(f"sides: expected 'left' and/or 'right', got {side!r}")
-    fingers = getattr(hand, "fingers", None)
-    if theta is None and fingers is not None:
-        theta = {f.side: f.state.theta for f in fingers}
-    if targets is None and fingers is not None:
-        targets = {f.side: f.state.x_desired for f in fingers}
-    rows = getattr(hand, "data", None) if fingers is None and hasattr(hand, "metadata") else None
-    if rows is not None and "t" in rows and len(rows["t"]):  # a Recording: its last row
+    if isinstance(hand, Hand):  # its fingers as they are now
+        theta = theta if theta is not None else {f.side: f.state.theta for f in hand.fingers}
+        targets = targets if targets is not None else {f.side: f.state.x_desired for f in hand.fingers}
+        if world is None and hand.kind == "mujoco":
+            world = hand.backend
+    elif isinstance(hand, Recording) and len(hand.data.get("t", ())):  # its last row
+        rows = hand.data
         theta = theta if theta is not None else {s: rows[f"{s}.theta"][-1] for s in SIDES
                                                  if f"{s}.theta" in rows}
         targets = targets if targets is not None else {s: rows[f"{s}.x_desired"][-1] for s in SIDES
                                                        if f"{s}.x_desired" in rows}
-    if world is None and getattr(hand, "kind", None) == "mujoco":
-        world = hand.backend
     if world is not None:
         draw_world(ax, world, label=labels, alpha=0.9 * alpha)
     if workspace:
@@ -309,12 +312,21 @@ def world_figure(backend: Any, title: str, panels: Sequence[Any], *,
 
 # ------------------------------------------------------------------------------ time series
 def _rows(rec: Any) -> Dict[str, np.ndarray]:
+    from .hand import Recording
+
+    if isinstance(rec, Recording):
+        return rec.data
     if isinstance(rec, Mapping):
         return dict(rec)
-    data = getattr(rec, "data", None)
-    if data is None:
-        raise TypeError(f"rec: expected a Recording or a dict of arrays, got {type(rec).__name__}")
-    return data
+    raise TypeError(f"rec: expected a Recording or a dict of arrays, got {type(rec).__name__}")
+
+
+def _rec_config(rec: Any, hand: Any) -> Any:
+    """The hand description for drawing ``rec``: ``hand`` if given, else a Recording's own,
+    else (a dict of arrays) the thesis hand."""
+    from .hand import Recording
+
+    return _config(hand if hand is not None else (rec if isinstance(rec, Recording) else None))
 
 
 def _unit(key: str) -> Tuple[float, str]:
@@ -339,9 +351,7 @@ def timeseries(rec: Any, signals: Sequence[str] = ("x", "force"), *,
     if frame not in ("hand", "finger"):
         raise ValueError(f"frame: expected 'hand' or 'finger', got {frame!r}")
     data = _rows(rec)
-    hf = (_core.HandFrame.from_config(_config(hand if hand is not None else
-                                              (rec if getattr(rec, "metadata", None) else None)))
-          if frame == "hand" else None)
+    hf = _core.HandFrame.from_config(_rec_config(rec, hand)) if frame == "hand" else None
     if isinstance(signals, str):
         signals = (signals,)
     missing = [f"{s}.{c}" for c in signals for s in sides if f"{s}.{c}" not in data]
@@ -424,7 +434,7 @@ def animate(rec: Any, path: str, *, fps: float = 20.0, speed: float = 1.0, hand:
         raise ValueError(f"speed: expected hand seconds per video second > 0, got {speed!r}")
     writer = _writer(path, fps)
     data = _rows(rec)
-    config = _config(hand if hand is not None else (rec if getattr(rec, "metadata", None) else None))
+    config = _rec_config(rec, hand)
     sides = [s for s in SIDES if f"{s}.theta" in data]
     if not sides or "t" not in data or len(data["t"]) < 2:
         raise ValueError("rec: expected a recording with t and <side>.theta rows")
@@ -500,8 +510,10 @@ def animate_world(hand: Any, path: str, seconds: float, *, fps: float = 20.0,
     (docs/plots.md); without one it raises RenderingUnavailableError before running."""
     import mujoco
 
+    from .hand import Hand
+
     fps = _frames_per(fps)
-    if getattr(hand, "kind", None) != "mujoco":
+    if not isinstance(hand, Hand) or hand.kind != "mujoco":
         raise ValueError("hand: expected a MuJoCo hand (Hand.simulated(world='mujoco'))")
     if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not 0 < seconds <= 600:
         raise ValueError(f"seconds: expected 0 < s <= 600, got {seconds!r}")
