@@ -67,7 +67,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from . import demo
 
-    return demo.main(plot=args.plot)
+    return demo.main(plot=args.plot, movie=args.movie)
 
 
 def _cmd_virtual(args: argparse.Namespace) -> int:
@@ -201,6 +201,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "ball was held.")
     d.add_argument("--plot", default="qddhand_demo.png", metavar="FILE",
                    help="write the figure to this PNG file (default qddhand_demo.png)")
+    d.add_argument("--movie", default=None, metavar="FILE",
+                   help="also write an animation of the recorded run: FILE.gif, or FILE.mp4 "
+                   "where ffmpeg exists (the hand frame, palm at the bottom; docs/plots.md)")
     d.set_defaults(fn=_cmd_demo)
 
     r = sub.add_parser("reproduce", help="run thesis results R1-R16 in simulation",

@@ -1,4 +1,4 @@
-"""``qddhand demo --plot grasp.png``: the main job in one run.
+"""``qddhand demo --plot grasp.png [--movie grasp.gif]``: the main job in one run.
 
 A ball of 40 mm lies on a stand under the hand. Both fingers -- the thesis's motors, drivers,
 encoders and the firmware's controllers, coupled to MuJoCo -- close on it in a force-closure
@@ -18,8 +18,10 @@ import numpy as np
 __all__ = ["main", "run_demo"]
 
 
-def run_demo(plot: Optional[str] = "grasp.png", *, quiet: bool = False) -> dict:
-    """Runs the demo grasp; writes the figure to ``plot`` (PNG) unless None; returns the facts."""
+def run_demo(plot: Optional[str] = "grasp.png", *, quiet: bool = False,
+             movie: Optional[str] = None) -> dict:
+    """Runs the demo grasp; writes the figure to ``plot`` (PNG) unless None and an animation of
+    the recorded run to ``movie`` (.gif, or .mp4 with ffmpeg) unless None; returns the facts."""
     from . import _core, grasps
     from .hand import Hand
     from .world import Table, ball
@@ -54,6 +56,10 @@ def run_demo(plot: Optional[str] = "grasp.png", *, quiet: bool = False) -> dict:
     }
     if plot and new_figure is not None:
         _figure(new_figure, backend, snaps, d, facts, plot, _core)
+    if movie:
+        from .plot import animate
+
+        animate(d, movie, hand=hand, world=backend, fps=15, ylim=(-10, 180))
     if not quiet:
         print(f"qddhand demo: force-closure grasp of a 40 mm, 30 g ball in MuJoCo, lifted "
               f"{facts['lift_mm']:.0f} mm")
@@ -64,6 +70,8 @@ def run_demo(plot: Optional[str] = "grasp.png", *, quiet: bool = False) -> dict:
         print(f"  {facts['simulated_s']:.2f} s simulated in {facts['wall_s']:.2f} s")
         if plot:
             print(f"  figure: {plot}")
+        if movie:
+            print(f"  animation: {movie}")
     return facts
 
 
@@ -133,7 +141,7 @@ def _figure(new_figure, backend, snaps, d, facts, path, core) -> None:
     fig.savefig(path, dpi=110)
 
 
-def main(plot: Optional[str] = "grasp.png") -> int:
+def main(plot: Optional[str] = "grasp.png", movie: Optional[str] = None) -> int:
     """CLI entry: 0 when the ball was held, 1 otherwise."""
-    facts = run_demo(plot)
+    facts = run_demo(plot, movie=movie)
     return 0 if facts["held"] else 1

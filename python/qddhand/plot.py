@@ -241,24 +241,31 @@ def _surface_points(mujoco: Any, gtype: int, size: np.ndarray, n: int = 24) -> n
     return np.zeros((0, 3))
 
 
-def draw_world(ax: Any, backend: Any, *, alpha: float = 1.0, label: bool = True,
-               color: Optional[str] = None) -> None:
-    """Draws a MuJoCo world (:class:`~qddhand.world.MujocoBackend`, or a snapshot with its
-    ``model``, ``data``, ``to_hand`` and ``objects``) in the hand frame (mm): every colliding
-    geom as it stands, projected onto the finger plane, so the picture is what was simulated."""
+def _geoms(backend: Any) -> Iterable[Tuple[str, int, np.ndarray]]:
+    """(body name, geom id, surface points (n, 2) in the world's x-z plane, m) of every
+    colliding geom of a MuJoCo world as it stands."""
     import mujoco
-    from matplotlib.patches import Polygon
 
     m, d = backend.model, backend.data
     for g in range(m.ngeom):
         if m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0:
             continue
         local = _surface_points(mujoco, int(m.geom_type[g]), m.geom_size[g])
-        if not len(local):
-            continue
-        world = d.geom_xpos[g] + local @ d.geom_xmat[g].reshape(3, 3).T
-        outline = _hull(np.array([backend.to_hand([p[0], p[2]]) for p in world]) * MM)
-        body = m.body(m.geom_bodyid[g]).name
+        if len(local):
+            world = d.geom_xpos[g] + local @ d.geom_xmat[g].reshape(3, 3).T
+            yield m.body(m.geom_bodyid[g]).name, g, world[:, [0, 2]]
+
+
+def draw_world(ax: Any, backend: Any, *, alpha: float = 1.0, label: bool = True,
+               color: Optional[str] = None) -> None:
+    """Draws a MuJoCo world (:class:`~qddhand.world.MujocoBackend`, or a snapshot with its
+    ``model``, ``data``, ``to_hand`` and ``objects``) in the hand frame (mm): every colliding
+    geom as it stands, projected onto the finger plane, so the picture is what was simulated."""
+    from matplotlib.patches import Polygon
+
+    m = backend.model
+    for body, g, xz in _geoms(backend):
+        outline = _hull(np.array([backend.to_hand(p) for p in xz]) * MM)
         if body == "table":  # a table is long: draw the part near the hand
             outline = np.clip(outline, [-150, -1e3], [150, 1e3])
         fc = color if color is not None else m.geom_rgba[g][:3]
@@ -421,14 +428,61 @@ def _frames_per(fps: Any, name: str = "fps") -> float:
     return float(fps)
 
 
+def _fixed(m: Any, body: int) -> bool:
+    """True when no joint lies between ``body`` and the world (it never moves)."""
+    while body != 0:
+        if m.body_dofnum[body]:
+            return False
+        body = int(m.body_parentid[body])
+    return True
+
+
+def _world_movers(ax: Any, world: Any, data: Dict[str, np.ndarray]) -> list:
+    """Patches for a recorded MuJoCo run's objects and world-fixed bodies (table, stand), each
+    with a function of the row index giving its hand-frame outline (mm): objects move with
+    their recorded pose (``<name>.pose``), the world with the recorded ``hand_pose``. Shapes are
+    the world's geoms as they stand now (rigid bodies: only their poses change)."""
+    from matplotlib.patches import Polygon
+
+    from .world.model import world_to_hand
+
+    if "hand_pose" not in data:
+        raise ValueError("world: the recording has no hand_pose rows (record a MuJoCo hand)")
+    m, movers = world.model, []
+    for body, g, xz in _geoms(world):
+        if body in world.objects and f"{body}.pose" in data:
+            now = world.object_pose_hand(body)  # (X, Y, angle): m, m, rad
+            local = _hull(np.array([world.to_hand(p) for p in xz]) - now[:2])
+            poses = data[f"{body}.pose"]
+
+            def place(i: int, local=local, a0=now[2], poses=poses) -> np.ndarray:
+                c, s = math.cos(poses[i][2] - a0), math.sin(poses[i][2] - a0)
+                return (local @ np.array([[c, s], [-s, c]]) + poses[i][:2]) * MM
+        elif _fixed(m, int(m.geom_bodyid[g])):  # the table, a stand
+            outline = _hull(xz)
+
+            def place(i: int, outline=outline) -> np.ndarray:
+                pts = np.array([world_to_hand(data["hand_pose"][i], q) for q in outline]) * MM
+                return np.clip(pts, [-150, -1e3], [150, 1e3])  # a long table: near the hand
+        else:
+            continue  # the hand's own bodies: drawn from the recorded joint angles
+        fixed = body not in world.objects
+        patch = ax.add_patch(Polygon(place(0), closed=True, facecolor=m.geom_rgba[g][:3],
+                                     edgecolor="k", lw=0.5, alpha=0.35 if fixed else 0.9))
+        movers.append((patch, place))
+    return movers
+
+
 def animate(rec: Any, path: str, *, fps: float = 20.0, speed: float = 1.0, hand: Any = None,
-            trail: float = 0.5, xlim: Tuple[float, float] = (-110, 110),
+            world: Any = None, trail: float = 0.5, xlim: Tuple[float, float] = (-110, 110),
             ylim: Tuple[float, float] = (-10, 150), dpi: int = 80) -> str:
     """Writes an animation of a recorded run to ``path`` (.gif, or .mp4 with ffmpeg): both
     fingers from their measured joint angles (``<side>.theta``), their setpoints and the last
     ``trail`` s of each tip, in the hand frame (mm), palm at the bottom. ``speed``: hand seconds
     per second of video. ``hand``: the hand description (default: the recording's metadata, else
-    the thesis hand). Returns the path."""
+    the thesis hand). ``world``: the MujocoBackend the run was recorded on (``hand.backend``):
+    its objects move with their recorded poses and the table with the recorded hand pose. No
+    OpenGL needed. Returns the path."""
     fps = _frames_per(fps)
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not speed > 0:
         raise ValueError(f"speed: expected hand seconds per video second > 0, got {speed!r}")
@@ -450,6 +504,7 @@ def animate(rec: Any, path: str, *, fps: float = 20.0, speed: float = 1.0, hand:
     for s in sides:
         b = np.asarray(frame.base(s)) * MM
         ax.plot([b[0], b[0]], [0.0, b[1]], color="0.3", lw=4, solid_capstyle="butt")
+    movers = _world_movers(ax, world, data) if world is not None else []
     ax.set_xlim(*xlim)
     ax.set_ylim(*sorted(ylim))
     hand_axes(ax)
@@ -471,6 +526,8 @@ def animate(rec: Any, path: str, *, fps: float = 20.0, speed: float = 1.0, hand:
                     goals[s].set_data([g[0]], [g[1]])
                 else:
                     goals[s].set_data([], [])
+            for patch, place in movers:
+                patch.set_xy(place(i))
             stamp.set_text(f"t = {t[i]:.2f} s")
             writer.grab_frame()
     return os.fspath(path)

@@ -87,6 +87,7 @@ def test_top_level_help_lists_the_commands():
 # option -> the test below that runs it
 FLAG_RUNS = {
     ("demo", "--plot"): "test_demo_plot",
+    ("demo", "--movie"): "test_demo_plot",
     ("reproduce", "ids"): "test_reproduce_ids_json_plot_seed_quick",
     ("reproduce", "--json"): "test_reproduce_ids_json_plot_seed_quick",
     ("reproduce", "--plot"): "test_reproduce_ids_json_plot_seed_quick",
@@ -128,10 +129,11 @@ def test_every_option_is_exercised():
 
 
 def test_demo_plot(tmp_path):
-    proc = _run("demo", "--plot", "g.png", cwd=tmp_path)
+    proc = _run("demo", "--plot", "g.png", "--movie", "g.gif", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "held: yes" in proc.stdout
+    assert "held: yes" in proc.stdout and "animation: g.gif" in proc.stdout
     assert (tmp_path / "g.png").stat().st_size > 20_000
+    assert (tmp_path / "g.gif").read_bytes()[:6] == b"GIF89a"
 
 
 def test_reproduce_ids_json_plot_seed_quick(tmp_path):

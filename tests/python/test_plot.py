@@ -182,3 +182,32 @@ def test_world_animation_without_a_gl_backend_says_what_is_missing(tmp_path):
 def test_animate_world_refuses_a_hand_without_a_world(run, tmp_path):
     with pytest.raises(ValueError, match="hand"):
         plot.animate_world(run[0], str(tmp_path / "x.gif"), 0.1)
+
+
+def test_a_recorded_world_run_moves_its_objects_and_table(tmp_path):
+    """A grasp and 30 mm lift in MuJoCo, animated from its recording: the ball is drawn at its
+    recorded pose, the stand (fixed in the world) moves away from the palm by the recorded lift
+    (the hand rose; the fingers point down)."""
+    import math
+
+    from qddhand import grasps
+    from qddhand.world import Table, ball
+
+    hand = qh.Hand.simulated(world="mujoco", objects=[ball(0.02, 0.03).at(0.0, 0.09)],
+                             table=Table(0.0, -0.012, 0.012), hand_pose=(0.0, 0.11, math.pi))
+    res = grasps.force_closure_grasp(hand, (0.0, 0.09), 0.02, obj="ball", depth=0.012, lift=0.03)
+    d = res.data
+    fig, ax = plot.figure()
+    movers = dict(zip(["table", "ball"], plot._world_movers(ax[0, 0], hand.backend, d)))
+    for i in (0, len(d["t"]) - 1):
+        centre = movers["ball"][1](i).mean(axis=0)  # a hull of a sphere: its centre, to 1 mm
+        assert np.allclose(centre, d["ball.pose"][i][:2] * 1e3, atol=1.0), (i, centre)
+    lift = (d["hand_pose"][-1, 1] - d["hand_pose"][0, 1]) * 1e3
+    assert lift == pytest.approx(30.0, abs=1.0)  # the grasp's lift
+    moved = movers["table"][1](len(d["t"]) - 1)[:, 1].min() - movers["table"][1](0)[:, 1].min()
+    assert moved == pytest.approx(lift, abs=1e-6)  # the stand's top, away from the palm
+    path = plot.animate(d, str(tmp_path / "grasp.gif"), hand=hand, world=hand.backend, fps=5)
+    assert os.path.getsize(path) > 10_000
+    with pytest.raises(ValueError, match="hand_pose"):
+        plot.animate({k: v for k, v in d.items() if k != "hand_pose"}, str(tmp_path / "x.gif"),
+                     hand=hand, world=hand.backend)
