@@ -1,9 +1,12 @@
 """mkdocs hook: the guide's "Notebooks" section is whatever examples/notebooks/*.ipynb exist.
 
 The notebooks stay where users run them (examples/notebooks/); this hook adds each one to the
-build as ``notebooks/<name>.ipynb`` (mkdocs-jupyter renders it without executing it) plus an
-index page, so the guide builds with or without them. ``QDDHAND_DOCS_NOTEBOOKS`` (a folder
-named ``notebooks``) adds that folder's notebooks too (the guide's test uses it).
+build as ``notebooks/<name>.ipynb`` (mkdocs-jupyter renders it without executing it) and lists
+them on the section's first page, ``notebooks.md``: the hand-written page of that name in
+docs/ where it exists (the list is appended to it), else a page generated under that name, so
+the guide (and every link to notebooks.md) builds with or without them.
+``QDDHAND_DOCS_NOTEBOOKS`` (a folder named ``notebooks``) adds that folder's notebooks too (the
+guide's test uses it).
 """
 
 from __future__ import annotations
@@ -16,7 +19,9 @@ from mkdocs.plugins import event_priority
 from mkdocs.structure.files import File, Files
 
 ROOT = Path(__file__).resolve().parents[2]
-INDEX = "notebooks/index.md"
+INTRO = "notebooks.md"  # written by hand if the repository has it, else generated
+ABOUT = ("Jupyter notebooks in `examples/notebooks/` of the repository, shown here as they were "
+         "last saved (the guide does not run them; the tests do).")
 
 
 def notebooks() -> List[Path]:
@@ -35,25 +40,22 @@ def _title(path: Path) -> str:
     return path.stem.replace("_", " ").capitalize()
 
 
-def on_config(config):
-    entries = [{"About the notebooks": INDEX}]
-    entries += [{_title(p): f"notebooks/{p.name}"} for p in notebooks()]
-    config["nav"].append({"Notebooks": entries})
-    return config
+def _intro(config) -> bool:
+    return (Path(config["docs_dir"]) / INTRO).is_file()
 
 
-def _index() -> str:
-    lines = ["# Notebooks", "",
-             "Jupyter notebooks in `examples/notebooks/` of the repository, shown here as they",
-             "were last saved (the guide does not run them; the tests do). Each runs top to",
-             "bottom on the simulated hand; one line switches it to the virtual hand or to real",
-             "fingers. Run them with `pip install '.[notebook]'` and `jupyter lab examples/notebooks`.",
-             ""]
+def _links(prefix: str) -> List[str]:
     nbs = notebooks()
     if not nbs:
-        lines.append("This checkout has no notebooks yet.")
-    lines += [f"- [{_title(p)}]({p.name})" for p in nbs]
-    return "\n".join(lines) + "\n"
+        return ["This checkout has no notebooks yet."]
+    return [f"- [{_title(p)}]({prefix}{p.name})" for p in nbs]
+
+
+def on_config(config):
+    first = {"About the notebooks": INTRO}
+    config["nav"].append({"Notebooks": [first] + [{_title(p): f"notebooks/{p.name}"}
+                                                  for p in notebooks()]})
+    return config
 
 
 @event_priority(100)  # before mkdocs-jupyter turns .ipynb files into pages
@@ -62,5 +64,14 @@ def on_files(files: Files, config) -> Files:
         # A plain File (mkdocs-jupyter wraps those): notebooks/<name> under the folder's parent.
         files.append(File(f"notebooks/{p.name}", src_dir=str(p.parent.parent),
                           dest_dir=config["site_dir"], use_directory_urls=config["use_directory_urls"]))
-    files.append(File.generated(config, INDEX, content=_index()))
+    if not _intro(config):
+        text = "\n".join(["# Notebooks", "", ABOUT, "", *_links("notebooks/")]) + "\n"
+        files.append(File.generated(config, INTRO, content=text))
     return files
+
+
+def on_page_markdown(markdown: str, page, config, files) -> str:
+    if page.file.src_uri != INTRO or page.file.generated_by:  # a generated one has its list
+        return markdown
+    return markdown.rstrip() + "\n\n## The notebooks in this guide\n\n" + ABOUT + "\n\n" + \
+        "\n".join(_links("notebooks/")) + "\n"
