@@ -23,7 +23,7 @@ SAVED_OUTPUT = "saved output, not recomputed: 42"
 
 
 def _tiny_notebook(folder: Path) -> Path:
-    nbformat = pytest.importorskip("nbformat")  # installed with mkdocs-jupyter (docs extra)
+    import nbformat  # installed with mkdocs-jupyter (the docs and test extras)
     nb = nbformat.v4.new_notebook()
     nb.cells = [nbformat.v4.new_markdown_cell("# Guide test notebook\n\nA cell of prose."),
                 nbformat.v4.new_code_cell("raise SystemExit('the guide must not run notebooks')",
