@@ -27,7 +27,7 @@ except _metadata.PackageNotFoundError:  # pragma: no cover - _core built outside
 
 __all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "grasps", "world",
            "paths", "schema", "fault_names", "CommandRefusedError", "NotSupportedError",
-           "FingerFaultError", "load_recording", "live", "__version__"]
+           "FingerFaultError", "load_recording", "live", "notebook", "__version__"]
 
 
 def __getattr__(name: str):
@@ -36,5 +36,5 @@ def __getattr__(name: str):
     if name in ("world", "live", "notebook"):
         import importlib
 
-        return importlib.import_module(".world", __name__)
+        return importlib.import_module("." + name, __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -153,3 +153,14 @@ def test_plot_closed_while_the_recording_goes_on():
         assert len(rec.data["t"]) == int(round(0.5 / hand.period))
         assert _contiguous(rec.data["left.seq"])
         assert live.rows == int(round(0.2 / hand.period)) and hand._rows.consumers == []
+
+
+def test_the_lazy_submodules_are_themselves() -> None:
+    """qh.live, qh.notebook and qh.world load on first use, each as itself."""
+    import subprocess
+    import sys
+
+    code = ("import qddhand as qh; print(qh.live.__name__, qh.notebook.__name__, qh.world.__name__, "
+            "hasattr(qh.live, 'LivePlot'), hasattr(qh.notebook, 'open_hand'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["qddhand.live", "qddhand.notebook", "qddhand.world", "True", "True"]
