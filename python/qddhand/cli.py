@@ -20,7 +20,8 @@ __all__ = ["main"]
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     ids = results.all_ids() if args.all else args.ids
     if not ids:
-        print("reproduce: give result ids (e.g. R3) or --all; known: " + " ".join(results.all_ids()), file=sys.stderr)
+        print("reproduce: give result ids (e.g. R3) or --all; known: "
+              + " ".join(results.all_ids() + results.report_ids()), file=sys.stderr)
         return 2
     if args.plot and len(ids) > 1 and "{id}" not in args.plot:
         print("reproduce: --plot with several results needs '{id}' in the file name", file=sys.stderr)
@@ -51,8 +52,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(f"bench: unknown benchmark {' '.join(unknown)}; known: {' '.join(known)}",
               file=sys.stderr)
         return 2
+    chosen = args.only or results.default_benches()  # optional ones (sweep) only by name
     for name, fn in known.items():
-        if args.only and name not in args.only:
+        if name not in chosen:
             continue
         figures[name] = fn()
         if not args.json:
@@ -203,13 +205,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the figure to this PNG file (default qddhand_demo.png)")
     d.set_defaults(fn=_cmd_demo)
 
-    r = sub.add_parser("reproduce", help="run thesis results R1-R16 in simulation",
-                       description="Runs thesis results (R1-R16, listed in docs/hand.md) in "
+    r = sub.add_parser("reproduce", help="run thesis results R1-R16 and reports S1-S3 in simulation",
+                       description="Runs thesis results (R1-R16, listed in docs/hand.md) or the "
+                       "reports over many trials (S1-S3, docs/sweeps.md; all cores, minutes) in "
                        "simulation and judges each against its criterion. Exit code 0 when all "
                        "pass, 1 when one fails, 2 on bad arguments.")
     r.add_argument("ids", nargs="*", metavar="ID",
-                   help="result ids R1 ... R16 (docs/hand.md), e.g. R1 R3")
-    r.add_argument("--all", action="store_true", help="run every result (about 11 s)")
+                   help="result ids R1 ... R16 (docs/hand.md) or S1 ... S3 (docs/sweeps.md), "
+                        "e.g. R1 R3")
+    r.add_argument("--all", action="store_true", help="run every thesis result R1-R16 (about 11 s)")
     r.add_argument("--json", action="store_true",
                    help='print JSON: {"id", "passed", "metrics", ...} for one result, a list '
                         "for several")
@@ -227,7 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "asserted).")
     b.add_argument("--json", action="store_true", help="print one JSON object, name -> figures")
     b.add_argument("--only", nargs="+", metavar="NAME",
-                   help="run only these benchmarks (known: sim, link, world, record)")
+                   help="run only these benchmarks (known: sim, link, world, record; and sweep, "
+                        "about two minutes, which runs only when named)")
     b.set_defaults(fn=_cmd_bench)
 
     v = sub.add_parser("virtual", help="run the virtual hand (firmware behind pseudo-terminals)",

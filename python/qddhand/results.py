@@ -1,9 +1,12 @@
-"""The registry of reproducible thesis results (docs/hand.md section 6) and of benchmarks.
+"""The registry of reproducible thesis results (docs/hand.md section 6), of the reports built on
+many trials (S1-S3, docs/sweeps.md) and of benchmarks.
 
 Each result is a function ``run(plot: str | None = None, quick: bool = False) -> Result`` that
 runs its experiment in simulation, measures its metrics from the run, judges them against the
 criteria of docs/hand.md and optionally writes its figure. ``qddhand reproduce R3`` and the tests call
-the same function, so the metrics come from one place.
+the same function, so the metrics come from one place. Thesis results have ids R1, R2, ...
+(:func:`all_ids`, what ``--all`` runs); reports S1, S2, ... (:func:`report_ids`) take minutes
+and run by name.
 """
 
 from __future__ import annotations
@@ -12,7 +15,8 @@ import dataclasses
 import importlib
 from typing import Any, Callable, Dict
 
-__all__ = ["Result", "register", "get", "all_ids", "register_bench", "benches"]
+__all__ = ["Result", "register", "get", "all_ids", "report_ids", "register_bench", "benches",
+           "default_benches"]
 
 
 @dataclasses.dataclass
@@ -48,6 +52,7 @@ def _plain(value: Any) -> Any:
 
 _RESULTS: Dict[str, Callable[..., Result]] = {}
 _BENCHES: Dict[str, Callable[[], Dict[str, Any]]] = {}
+_OPTIONAL_BENCHES: set = set()  # run only when asked for by name (slow: minutes)
 # Modules that register results or benchmarks when imported; missing ones are skipped so that a
 # partial install (no MuJoCo) still runs the rest.
 _PROVIDERS = (
@@ -57,6 +62,9 @@ _PROVIDERS = (
     "qddhand.bench",              # simulation and core benchmarks
     "qddhand.link_bench",         # serial link / virtual hand benchmarks
     "qddhand.world.bench",        # MuJoCo world benchmark
+    "qddhand.sweep_reports",      # S1-S2: reports over many trials
+    "qddhand.stability",          # S3: the stability map
+    "qddhand.sweep_bench",        # sweep throughput (optional: qddhand bench --sweep)
 )
 
 
@@ -89,16 +97,26 @@ def get(result_id: str) -> Callable[..., Result]:
 
 
 def all_ids() -> list[str]:
-    """Registered ids in numeric order (R1, R2, ..., R16)."""
+    """The thesis results' ids in numeric order (R1, R2, ..., R16)."""
     _load()
-    return sorted(_RESULTS, key=lambda k: (len(k), k))
+    return sorted((k for k in _RESULTS if k.startswith("R")), key=lambda k: (len(k), k))
 
 
-def register_bench(name: str) -> Callable[[Callable[[], Dict[str, Any]]], Callable[[], Dict[str, Any]]]:
-    """Decorator: registers a benchmark returning a dict of measured figures."""
+def report_ids() -> list[str]:
+    """The many-trial reports' ids in numeric order (S1, S2, ...; docs/sweeps.md)."""
+    _load()
+    return sorted((k for k in _RESULTS if k.startswith("S")), key=lambda k: (len(k), k))
+
+
+def register_bench(name: str, *, optional: bool = False
+                   ) -> Callable[[Callable[[], Dict[str, Any]]], Callable[[], Dict[str, Any]]]:
+    """Decorator: registers a benchmark returning a dict of measured figures; an ``optional``
+    one runs only when named (``qddhand bench --only NAME`` or its own flag)."""
 
     def wrap(fn: Callable[[], Dict[str, Any]]) -> Callable[[], Dict[str, Any]]:
         _BENCHES[name] = fn
+        if optional:
+            _OPTIONAL_BENCHES.add(name)
         return fn
 
     return wrap
@@ -108,3 +126,9 @@ def benches() -> Dict[str, Callable[[], Dict[str, Any]]]:
     """All registered benchmarks by name."""
     _load()
     return dict(_BENCHES)
+
+
+def default_benches() -> list[str]:
+    """The benchmarks ``qddhand bench`` runs when none is named (the optional ones left out)."""
+    _load()
+    return [k for k in _BENCHES if k not in _OPTIONAL_BENCHES]

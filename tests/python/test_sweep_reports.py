@@ -1,0 +1,54 @@
+"""The many-trial reports S1-S3 (docs/sweeps.md) in their short (quick) form, through the
+registry behind ``qddhand reproduce``, and the Wilson interval they report."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("pandas")
+pytest.importorskip("optuna")
+
+from qddhand import cli, results  # noqa: E402
+from qddhand.sweep_reports import wilson  # noqa: E402
+
+
+def test_wilson_interval() -> None:
+    # Wilson's score interval, 95 %: 8 of 10 -> (0.4902, 0.9433); 0 of 10 -> (0, 0.2775);
+    # computed by hand from (p + z^2/2n +- z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n).
+    assert wilson(8, 10) == pytest.approx((0.4902, 0.9433), abs=1e-4)
+    assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    lo, hi = wilson(150, 200)
+    assert lo < 0.75 < hi and hi - lo < 0.13  # ~ +-1.96 sqrt(0.75 * 0.25 / 200) = +-0.06
+
+
+def test_reports_are_registered_apart_from_the_thesis_results() -> None:
+    assert results.report_ids()[:2] == ["S1", "S2"]
+    assert not set(results.report_ids()) & set(results.all_ids())  # --all stays R1-R16
+
+
+def test_s1_smack_and_snatch_rates(tmp_path, capsys) -> None:
+    rc = cli.main(["reproduce", "S1", "--quick", "--json", "--plot", str(tmp_path / "s1.png")])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["passed"] and out["id"] == "S1"
+    m = out["metrics"]
+    for name in ("ball", "egg", "box"):
+        r = m[name]
+        assert r["trials"] == m["trials_per_object"] == 6
+        assert r["ci95"][0] <= r["rate"] <= r["ci95"][1]
+        assert sum(b["n"] for b in r["by_table_height_m"]) == 6 == sum(b["n"] for b in r["by_abs_x_m"])
+    # The egg comes down force-limited (R11: 1.5 N) and the ball at full stiffness: its
+    # successful snatches squeeze far less than the ball's (R11: 1.6-1.9 N vs 11-15 N).
+    if m["egg"]["successes"] and m["ball"]["successes"]:
+        assert m["egg"]["mean_peak_force_n"] < 0.5 * m["ball"]["mean_peak_force_n"]
+    assert (tmp_path / "s1.png").stat().st_size > 10_000
+
+
+def test_s2_tuned_circle_beats_the_thesis_gains() -> None:
+    res = results.get("S2")(quick=True)
+    m = res.metrics
+    assert res.passed, m
+    assert m["tuned"]["mean_error_m"] < m["thesis"]["mean_error_m"]
+    assert m["tuned"]["peak_current_a"] <= m["limits"]["max_current"]
+    assert m["trials"] == 10
