@@ -211,18 +211,27 @@ def _figure(df: Any, grid: Dict[str, Any], path: str) -> str:
         a.set_title(f"{'MCU loop (this design)' if loop == 'mcu' else 'host loop over the link'}, b = {b0:g}")
         fig.colorbar(im, ax=a, label="log10 oscillation (mm); x: unstable")
     a = ax[0, 2]
+    floor = 0.5 * delays_ms[0]  # drawn for "unstable even at the shortest delay"
     for b in grid["damping"]:
-        for loop, style in (("host", "o-"), ("mcu", "s--")):
-            d = df[(df["loop"] == loop) & (df["damping"] == b)]
-            best = [_largest_stable_delay(d[d["stiffness"] == k]) for k in grid["stiffness"]]
-            a.plot(grid["stiffness"], [np.nan if v is None else v * 1e3 for v in best], style,
-                   label=f"{loop}, b = {b:g}")
-    a.axhline(uart_cycle_s() * 1e3, color="k", ls=":", lw=1, label=f"{UART_BAUD:.0f} baud exchange")
+        d = df[(df["loop"] == "host") & (df["damping"] == b)]
+        best = [_largest_stable_delay(d[d["stiffness"] == k]) for k in grid["stiffness"]]
+        a.plot(grid["stiffness"], [floor if v is None else v * 1e3 for v in best], "o-",
+               label=f"host loop, b = {b:g} N s/m")
+    d = df[df["loop"] == "mcu"]
+    worst = [min((_largest_stable_delay(d[(d["stiffness"] == k) & (d["damping"] == b)]) or 0.0)
+                 for b in grid["damping"]) * 1e3 for k in grid["stiffness"]]
+    a.plot(grid["stiffness"], [v if v > 0 else floor for v in worst], "ks--", lw=2,
+           label="MCU loop, every b (stable to the\nlongest delay swept)")
+    a.axhline(uart_cycle_s() * 1e3, color="k", ls=":", lw=1, label=f"one {UART_BAUD:.0f} baud exchange")
+    a.axhline(floor, color="0.6", lw=0.8)
+    a.text(grid["stiffness"][0], floor * 1.08, f"unstable at {delays_ms[0]:g} ms", fontsize=7, color="0.4")
     a.set_xscale("log")
     a.set_yscale("log")
     a.set_xlabel("stiffness (N/m)")
     a.set_ylabel("largest stable delay (ms)")
+    a.set_xticks(grid["stiffness"], [f"{k:g}" for k in grid["stiffness"]])
+    a.minorticks_off()
     a.set_title("S3 stability boundary")
     a.grid(True, alpha=0.3)
-    a.legend(fontsize=6, ncol=2)
+    a.legend(fontsize=7)
     return plots.save(fig, path)

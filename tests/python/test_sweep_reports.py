@@ -52,3 +52,36 @@ def test_s2_tuned_circle_beats_the_thesis_gains() -> None:
     assert m["tuned"]["mean_error_m"] < m["thesis"]["mean_error_m"]
     assert m["tuned"]["peak_current_a"] <= m["limits"]["max_current"]
     assert m["trials"] == 10
+
+
+def test_uart_exchange_time() -> None:
+    from qddhand import stability
+
+    # 26 bytes (18 up in SimpleFOC's monitor format, 8 down as a Commander line), 10 bits each
+    # at 115200 baud: 2.26 ms.
+    assert stability.uart_cycle_s() == pytest.approx(26 * 10 / 115200.0)
+
+
+def test_host_loop_goes_unstable_where_the_mcu_loop_does_not() -> None:
+    from qddhand import stability
+
+    short = {"stiffness": 200.0, "damping": 1.5, "seconds": 1.5}  # the thesis circle's gains
+    mcu = stability.trial({**short, "loop": "mcu", "delay": 0.02})
+    host_fast = stability.trial({**short, "loop": "host", "delay": 0.001})
+    host_slow = stability.trial({**short, "loop": "host", "delay": 0.02})
+    # The MCU loop does not see the link: 20 ms only delays its set points. R4's circle at
+    # 200 N/m tracks within ~2 mm mean and 0.1 mm oscillation; a host loop polled every 1 ms
+    # is close to it, one polled every 20 ms is not (the finger rings or trips).
+    assert mcu["stable"] and mcu["mean_error_m"] < 0.004
+    assert host_fast["stable"] and host_fast["mean_error_m"] < 0.004
+    assert not host_slow["stable"]
+    assert host_slow["oscillation_m"] > 10 * mcu["oscillation_m"]
+
+
+def test_s3_stability_map_quick(tmp_path) -> None:
+    res = results.get("S3")(plot=str(tmp_path / "s3.png"), quick=True)
+    m = res.metrics
+    assert res.passed, m
+    assert m["mcu"]["stable"] == m["mcu"]["cells"] == 4
+    assert m["host"]["stable"] < m["host"]["cells"]
+    assert (tmp_path / "s3.png").stat().st_size > 10_000
