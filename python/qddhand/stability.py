@@ -164,7 +164,7 @@ def run_s3(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
 
     grid = _QUICK if quick else GRID
     ps = sweep.grid(loop=["mcu", "host"], **grid, seconds=1.5 if quick else 2 * math.pi, seed=seed)
-    df = sweep.run(trial, ps, progress=False).sort_values(["loop", "stiffness", "damping", "delay"])
+    df = sweep.run(trial, ps, progress=not quick).sort_values(["loop", "stiffness", "damping", "delay"])
     metrics: Dict[str, Any] = {"uart_baud_assumed": UART_BAUD, "uart_cycle_s": uart_cycle_s(),
                                "oscillation_limit_m": OSCILLATION_LIMIT_M, "grid": grid,
                                "errors": int(df["error"].notna().sum())}

@@ -64,7 +64,7 @@ def run_s1(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
     ps = []
     for i, name in enumerate(_OBJECTS):
         ps += [dict(p, object=name) for p in sweep.sample(n, SMACK_SPACE, seed=1000 * seed + i)]
-    df = sweep.run(trials.smack, ps, progress=False)
+    df = sweep.run(trials.smack, ps, progress=not quick)
     metrics: Dict[str, Any] = {"trials_per_object": n}
     t_edges, x_edges = [0.0, 0.005, 0.010, 0.015], [0.0, 0.004, 0.008, 0.012]
     df = df.assign(abs_x=df["x"].abs())
@@ -126,7 +126,7 @@ def run_s2(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
     limits = {"max_overshoot": 0.002, "max_current": 2.0, "max_force": 5.0}
     task = tune.circle_task(**limits)
     res = tune.tune(trials.circle, space, *task, n_trials=10 if quick else 60, fixed=fixed,
-                    start=[trials.THESIS_CIRCLE_GAINS], seed=seed)
+                    start=[trials.THESIS_CIRCLE_GAINS], seed=seed, progress=not quick)
     thesis = trials.circle({**fixed, **trials.THESIS_CIRCLE_GAINS})
     keys = ("mean_error_m", "max_error_m", "overshoot_m", "oscillation_m", "peak_current_a", "peak_force_n")
     metrics = {"thesis_gains": dict(trials.THESIS_CIRCLE_GAINS), "tuned_gains":

@@ -151,6 +151,7 @@ def tune(trial: sweep.Trial, space: Mapping[str, Any], cost: Cost, constraints: 
     * ``workers`` / ``client``: as :func:`qddhand.sweep.run`; ``batch`` trials are asked for
       at a time (default: one per worker), so the run is deterministic for ``seed``.
     * ``storage``: a journal file path or a database URL; ``study_name`` names the study in it.
+    * ``progress``: a tqdm progress bar over the study's trials on stderr.
     Raises RuntimeError when no trial was feasible.
     """
     import optuna
@@ -177,11 +178,18 @@ def tune(trial: sweep.Trial, space: Mapping[str, Any], cost: Cost, constraints: 
         if not study.trials:
             for s in start:
                 study.enqueue_trial(dict(s))
+        bar = None
+        if progress:  # one bar for the study (each batch's sweep runs without its own)
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=n_trials, initial=min(_finished(study), n_trials), desc="tune", unit="trial", leave=False)
         while _finished(study) < n_trials:
             left = n_trials - _finished(study)
             asked = [study.ask() for _ in range(min(batch, left))]
             params = [{**fixed, **_suggest(t, space)} for t in asked]
-            df = sweep.run(trial, params, workers=workers, client=client, progress=progress)
+            df = sweep.run(trial, params, workers=workers, client=client, progress=False)
+            if bar is not None:
+                bar.update(len(asked))
             for t, row in zip(asked, df.to_dict("records")):
                 if row["error"] is not None:
                     t.set_user_attr("error", row["error"])
@@ -198,6 +206,8 @@ def tune(trial: sweep.Trial, space: Mapping[str, Any], cost: Cost, constraints: 
                 else:
                     t.set_user_attr("error", f"cost is {value}")
                     study.tell(t, state=optuna.trial.TrialState.FAIL)
+        if bar is not None:
+            bar.close()
     finally:
         optuna.logging.set_verbosity(verbosity)
     return _best(study, fixed)

@@ -71,3 +71,15 @@ def test_bad_arguments_raise_naming_them() -> None:
         tune.tune(trials.circle, SPACE, cost, cons, n_trials=0)
     with pytest.raises(ValueError, match="max_current"):
         tune.circle_task(max_current=-1.0)
+
+
+def test_tune_on_a_dask_cluster_matches_local_processes() -> None:
+    distributed = pytest.importorskip("dask.distributed")
+    cost, cons = tune.circle_task()
+    local = tune.tune(trials.circle, SPACE, cost, cons, n_trials=4, fixed=FIXED, batch=2, workers=2, seed=9)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        remote = tune.tune(trials.circle, SPACE, cost, cons, n_trials=4, fixed=FIXED, client=client, seed=9)
+    # batch defaults to the cluster's 2 threads, so the same trials are asked for and told.
+    assert [t.params for t in remote.study.trials] == [t.params for t in local.study.trials]
+    assert remote.params == local.params and remote.cost == local.cost
