@@ -190,7 +190,7 @@ def run_s3(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
 def _figure(df: Any, grid: Dict[str, Any], path: str) -> str:
     from . import plots
 
-    fig, ax = plots.figure(ncols=3, size=(4.0, 3.6))
+    fig, ax = plots.figure(ncols=3, size=(4.0, 4.2))
     b0 = 1.5 if 1.5 in grid["damping"] else grid["damping"][0]
     delays_ms = np.array(grid["delay"]) * 1e3
     for col, loop in enumerate(("mcu", "host")):
@@ -212,11 +212,11 @@ def _figure(df: Any, grid: Dict[str, Any], path: str) -> str:
         fig.colorbar(im, ax=a, label="log10 oscillation (mm); x: unstable")
     a = ax[0, 2]
     floor = 0.5 * delays_ms[0]  # drawn for "unstable even at the shortest delay"
-    for b in grid["damping"]:
+    for b, mk in zip(grid["damping"], "o^vD<>"):  # markers tell apart lines that coincide
         d = df[(df["loop"] == "host") & (df["damping"] == b)]
         best = [_largest_stable_delay(d[d["stiffness"] == k]) for k in grid["stiffness"]]
-        a.plot(grid["stiffness"], [floor if v is None else v * 1e3 for v in best], "o-",
-               label=f"host loop, b = {b:g} N s/m")
+        a.plot(grid["stiffness"], [floor if v is None else v * 1e3 for v in best], mk + "-",
+               ms=9 - 1.5 * grid["damping"].index(b), label=f"host loop, b = {b:g} N s/m")
     d = df[df["loop"] == "mcu"]
     worst = [min((_largest_stable_delay(d[(d["stiffness"] == k) & (d["damping"] == b)]) or 0.0)
                  for b in grid["damping"]) * 1e3 for k in grid["stiffness"]]
@@ -233,5 +233,6 @@ def _figure(df: Any, grid: Dict[str, Any], path: str) -> str:
     a.minorticks_off()
     a.set_title("S3 stability boundary")
     a.grid(True, alpha=0.3)
-    a.legend(fontsize=7)
+    a.set_ylim(floor * 0.8, 2.5 * delays_ms[-1])
+    a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     return plots.save(fig, path)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .results import Result, register
 
-__all__ = ["wilson", "SMACK_SPACE", "run_s1", "run_s2"]
+__all__ = ["wilson", "SMACK_SPACE", "run_s1", "run_s2", "render", "BEGIN", "END"]
 
 
 def wilson(successes: int, n: int, z: float = 1.959964) -> Tuple[float, float]:
@@ -31,7 +31,8 @@ def wilson(successes: int, n: int, z: float = 1.959964) -> Tuple[float, float]:
     d = 1.0 + z * z / n
     c = (p + z * z / (2 * n)) / d
     h = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / d
-    return (max(0.0, c - h), min(1.0, c + h))
+    # At 0 or n successes one bound is exact (0 or 1); rounding must not move it past p.
+    return (0.0 if successes == 0 else max(0.0, c - h), 1.0 if successes == n else min(1.0, c + h))
 
 
 #: S1's randomisation (uniform): the table top up to 15 mm above R11's (unknown to the
@@ -100,10 +101,10 @@ def _s1_figure(m: Dict[str, Any], t_edges: Sequence[float], x_edges: Sequence[fl
             bins = m[name][key]
             mid = np.array([0.5 * (b["from"] + b["to"]) for b in bins]) * 1e3 + (j - 1) * 0.25
             rate = np.array([np.nan if b["rate"] is None else b["rate"] for b in bins])
-            lo = rate - np.array([b["ci95"][0] for b in bins])
-            hi = np.array([b["ci95"][1] for b in bins]) - rate
+            lo = np.maximum(rate - np.array([b["ci95"][0] for b in bins]), 0.0)
+            hi = np.maximum(np.array([b["ci95"][1] for b in bins]) - rate, 0.0)
             a.errorbar(mid, rate, yerr=[lo, hi], marker="o", capsize=3,
-                       label=f"{name}: {m[name]['rate']:.2f} of {m[name]['trials']}")
+                       label=f"{name}: {m[name]['successes']} of {m[name]['trials']} held")
         a.set_xlabel(label)
         a.set_ylabel("success rate (95 % Wilson interval)")
         a.set_ylim(-0.05, 1.05)
@@ -176,3 +177,91 @@ def _s2_figure(res: Any, fixed: Dict[str, Any], path: str) -> str:
     a.grid(True, alpha=0.3)
     a.legend(fontsize=8)
     return plots.save(fig, path)
+
+
+# ------------------------------------------------------------------ docs/sweeps.md's table
+BEGIN = "<!-- sweeps table: python -m qddhand.sweep_reports (from qddhand reproduce S1 S2 S3 --json) -->"
+END = "<!-- end of sweeps table -->"
+
+
+def _ci(r: Dict[str, Any]) -> str:
+    return f"{r['rate']:.2f} ({r['ci95'][0]:.2f}-{r['ci95'][1]:.2f})" if r["n" if "n" in r else "trials"] else "-"
+
+
+def _row_s1(m: Dict[str, Any]) -> str:
+    parts = []
+    for name in _OBJECTS:
+        r = m[name]
+        tb = " / ".join(f"{b['rate']:.2f}" if b["n"] else "-" for b in r["by_table_height_m"])
+        xb = " / ".join(f"{b['rate']:.2f}" if b["n"] else "-" for b in r["by_abs_x_m"])
+        parts.append(f"{name} {r['successes']} of {r['trials']} = {_ci(r)}, {r['broken']} broken; by table "
+                     f"height 0-5 / 5-10 / 10-15 mm: {tb}; by abs(x) 0-4 / 4-8 / 8-12 mm: {xb}")
+    return "; ".join(parts)
+
+
+def _row_s2(m: Dict[str, Any]) -> str:
+    th, tu, g = m["thesis"], m["tuned"], m["tuned_gains"]
+    return (f"thesis 200 N/m, 1.5 N s/m: mean error {1e3 * th['mean_error_m']:.2f} mm (max "
+            f"{1e3 * th['max_error_m']:.1f}, overshoot {1e3 * th['overshoot_m']:.1f} mm), peak current "
+            f"{th['peak_current_a']:.2f} A; tuned ({m['trials']} trials) {g['stiffness']:.0f} N/m, "
+            f"{g['damping']:.2f} N s/m: {1e3 * tu['mean_error_m']:.2f} mm (max {1e3 * tu['max_error_m']:.1f}, "
+            f"overshoot {1e3 * tu['overshoot_m']:.1f} mm), {tu['peak_current_a']:.2f} A; "
+            f"{m['error_ratio']:.1f}x less error")
+
+
+def _row_s3(m: Dict[str, Any]) -> str:
+    host = m["host"]["by_gains"]
+    worst = [(k, v["largest_stable_delay_s"]) for k, v in host.items()]
+    never = [k for k, d in worst if d is None]
+    th = host.get("k200_b1.5", {}).get("largest_stable_delay_s")
+    return (f"MCU loop stable in {m['mcu']['stable']} of {m['mcu']['cells']} cells (to "
+            f"{1e3 * max(m['grid']['delay']):g} ms); host loop in {m['host']['stable']} of "
+            f"{m['host']['cells']}, {m['host_unstable_at_or_beyond_uart_cycle']} unstable at delays of "
+            f"one {m['uart_baud_assumed']:.0f} baud exchange ({1e3 * m['uart_cycle_s']:.2f} ms) or more; "
+            f"the thesis gains stay stable up to {'-' if th is None else f'{1e3 * th:g} ms'}; "
+            f"{len(never)} of {len(worst)} gain pairs unstable even at 1 ms")
+
+
+_ROWS = {"S1": ("smack-and-snatch, randomised (table, place, size, mass, friction, noise)", _row_s1,
+                "every trial ran"),
+         "S2": ("circle gains tuned by Optuna vs the thesis's", _row_s2,
+                "tuned feasible (overshoot <= 2 mm, <= 2 A, <= 5 N) and better"),
+         "S3": ("stability map: stiffness x damping x link delay, MCU vs host loop", _row_s3,
+                "MCU stable everywhere, host not")}
+
+
+def render(runs: Sequence[Dict[str, Any]]) -> str:
+    """docs/sweeps.md's table of measured figures from ``qddhand reproduce S1 S2 S3 --json``."""
+    lines = [BEGIN, "| # | report | measured | criterion |", "|---|---|---|---|"]
+    for r in runs:
+        what, row, crit = _ROWS[r["id"]]
+        lines.append(f"| {r['id']} | {what} | {row(r['metrics'])} | {crit}{'' if r['passed'] else ' (FAILED)'} |")
+    lines.append(END)
+    return "\n".join(lines)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m qddhand.sweep_reports s.json [--write]``: prints (or writes into
+    docs/sweeps.md) the table from the reports' JSON."""
+    import argparse
+    import json
+    from pathlib import Path
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("json", help="output of qddhand reproduce S1 S2 S3 --json")
+    ap.add_argument("--write", action="store_true", help="replace the table in docs/sweeps.md")
+    args = ap.parse_args(argv)
+    runs = json.loads(Path(args.json).read_text())
+    table = render(runs if isinstance(runs, list) else [runs])
+    if not args.write:
+        print(table)
+        return 0
+    doc = Path(__file__).resolve().parents[2] / "docs" / "sweeps.md"
+    text = doc.read_text()
+    a, b = text.index(BEGIN), text.index(END) + len(END)
+    doc.write_text(text[:a] + table + text[b:])
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
