@@ -183,12 +183,15 @@ class _Store:
             self.file.close()
 
 
-def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[[Trial, List[Dict[str, Any]]], Iterable]:
-    """Yields (index, result) as trials finish, on the chosen engine."""
+def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[[Trial, List[Dict[str, Any]]], Any]:
+    """A function that submits the trials to the chosen engine and returns a generator of
+    (index, result) as they finish."""
     if client is not None:
         if workers is not None:
             raise ValueError("workers: give either workers (local processes) or client (Dask), not both")
-        if not hasattr(client, "submit"):
+        from dask.distributed import Client
+
+        if not isinstance(client, Client):
             raise TypeError(f"client: expected a dask.distributed.Client, got {type(client).__name__}")
 
         def dask(trial: Trial, todo: List[Dict[str, Any]]) -> Iterable:
@@ -199,7 +202,11 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
             def results() -> Iterable:
                 try:
                     for fut in as_completed(futs):
-                        yield futs[fut], fut.result()
+                        try:
+                            yield futs[fut], fut.result()
+                        except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker): not stored
+                            yield futs[fut], {"outcome": {}, "error": f"{type(exc).__name__}: {exc}",
+                                              "wall_s": float("nan"), "transient": True}
                 finally:
                     client.cancel(list(futs))
             return results()
@@ -209,9 +216,8 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 0:
         raise ValueError(f"workers: expected an integer >= 0 (0: in this process), got {workers!r}")
     if workers == 0:
-        def inline(trial: Trial, todo: List[Dict[str, Any]]) -> Iterable:
-            for i, p in enumerate(todo):
-                yield i, _execute(trial, p)
+        def inline(trial: Trial, todo: List[Dict[str, Any]]) -> Any:
+            return ((i, _execute(trial, p)) for i, p in enumerate(todo))
         return inline
 
     def local(trial: Trial, todo: List[Dict[str, Any]]) -> Iterable:
@@ -292,6 +298,7 @@ def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
         finally:
             if bar is not None:
                 bar.close()
+            finished.close()  # stops the engine now (cancels what has not started)
     finally:
         st.close()
     rows = []

@@ -10,6 +10,9 @@ was, since other work on the same cores lowers every rate):
   1.15 s); efficiency = rate(2) / (2 rate(1)) (goal >= 0.9).
 * ``<plant>_trial_ms_1_worker_vs_2``: one trial's own wall time inside each sweep: when it
   grows with 2 workers, the cores were not free (shared with other work).
+* ``<plant>_worker_busy_1_vs_2``: the share of the sweep's wall time the workers spent inside
+  trials (sum of the trials' wall times / (workers x the sweep's)): what the engine itself
+  loses (pool start, queues, results), whatever the load.
 * ``circle_wall_s_per_trial``: the cost of one trial as it gets longer (0.25-8 s of hand
   time), in this process.
 * ``overhead_ms_per_trial_{inline,1_worker}``: what the sweep adds per trial over calling the
@@ -30,7 +33,8 @@ __all__ = ["bench_sweep"]
 
 
 def _rate(trial: Any, ps: List[Dict[str, Any]], workers: int, store: Any = None) -> tuple:
-    """(trials per second of the whole sweep, mean wall time of one trial inside it (s))."""
+    """(trials per second of the whole sweep, mean wall time of one trial inside it (s), the
+    share of the workers' time spent in trials)."""
     from . import sweep
 
     t0 = time.perf_counter()
@@ -38,7 +42,7 @@ def _rate(trial: Any, ps: List[Dict[str, Any]], workers: int, store: Any = None)
     dt = time.perf_counter() - t0
     if df["error"].notna().any():
         raise RuntimeError(f"bench: a trial failed: {df['error'].dropna().iloc[0]}")
-    return len(ps) / dt, float(df["wall_s"].mean())
+    return len(ps) / dt, float(df["wall_s"].mean()), float(df["wall_s"].sum()) / (dt * max(workers, 1))
 
 
 @register_bench("sweep", optional=True)
@@ -54,13 +58,14 @@ def bench_sweep(n_internal: int = 60, n_world: int = 40) -> Dict[str, Any]:
               "mujoco": (trials.smack, [{"object": "ball", "seed": i, "x": 1e-4 * i} for i in range(n_world)])}
     for name, (trial, ps) in plants.items():
         trial(dict(ps[0]))  # warm: imports, MuJoCo's first model
-        (r1, w1), (r2, w2) = _rate(trial, ps, 1), _rate(trial, ps, 2)
+        (r1, w1, u1), (r2, w2, u2) = _rate(trial, ps, 1), _rate(trial, ps, 2)
         out[f"{name}_trials_per_s_1_worker"] = round(r1, 2)
         out[f"{name}_trials_per_s_2_workers"] = round(r2, 2)
         out[f"{name}_scaling_efficiency_2"] = round(r2 / (2 * r1), 3)
         # A trial that takes longer beside another one: the cores are shared (or contended),
         # which no scheduler can hide.
         out[f"{name}_trial_ms_1_worker_vs_2"] = [round(w1 * 1e3, 1), round(w2 * 1e3, 1)]
+        out[f"{name}_worker_busy_1_vs_2"] = [round(u1, 3), round(u2, 3)]
     lengths = [0.25, 1.0, 4.0, 8.0]
     cost = {}
     for s in lengths:

@@ -119,3 +119,5 @@ def test_dask_local_cluster_gives_the_same_dataframe() -> None:
         remote = sweep.run(trials.circle, ps, client=client, progress=False)
     _same(local, remote)
     assert remote["error"].notna().sum() == 1  # the bad trial is an error there too
+    with pytest.raises(TypeError, match="client"):
+        sweep.run(trials.circle, ps, client=object(), progress=False)
