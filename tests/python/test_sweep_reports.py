@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("pandas")
 pytest.importorskip("optuna")
 
-from qddhand import cli, results  # noqa: E402
+from qddhand import cli, results, sweep_reports  # noqa: E402
 from qddhand.sweep_reports import wilson  # noqa: E402
 
 
@@ -43,6 +43,7 @@ def test_s1_smack_and_snatch_rates(tmp_path, capsys) -> None:
     if m["egg"]["successes"] and m["ball"]["successes"]:
         assert m["egg"]["mean_peak_force_n"] < 0.5 * m["ball"]["mean_peak_force_n"]
     assert (tmp_path / "s1.png").stat().st_size > 10_000
+    assert sweep_reports.render([out]).splitlines()[3].startswith("| S1 | smack-and-snatch")
 
 
 def test_s2_tuned_circle_beats_the_thesis_gains() -> None:
@@ -52,6 +53,9 @@ def test_s2_tuned_circle_beats_the_thesis_gains() -> None:
     assert m["tuned"]["mean_error_m"] < m["thesis"]["mean_error_m"]
     assert m["tuned"]["peak_current_a"] <= m["limits"]["max_current"]
     assert m["trials"] == 10
+    # docs/sweeps.md's row is written from these metrics (python -m qddhand.sweep_reports).
+    row = sweep_reports.render([res.to_json()]).splitlines()[3]
+    assert row.startswith("| S2 |") and f"{m['error_ratio']:.1f}x less error" in row
 
 
 def test_uart_exchange_time() -> None:
@@ -85,3 +89,5 @@ def test_s3_stability_map_quick(tmp_path) -> None:
     assert m["mcu"]["stable"] == m["mcu"]["cells"] == 4
     assert m["host"]["stable"] < m["host"]["cells"]
     assert (tmp_path / "s3.png").stat().st_size > 10_000
+    row = sweep_reports.render([res.to_json()]).splitlines()[3]
+    assert row.startswith("| S3 |") and f"host loop in {m['host']['stable']} of 4" in row
