@@ -154,17 +154,19 @@ def _largest_stable_delay(g: Any) -> Optional[float]:
 
 
 @register("S3")
-def run_s3(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
+def run_s3(plot: Optional[str] = None, quick: bool = False, seed: int = 0, *, workers: Optional[int] = None,
+           client: Any = None) -> Result:
     """S3: the stability map. Every (stiffness, damping, delay) of :data:`GRID` (quick: 4
     cells) with the loop on the MCU and on the host (:func:`trial`, one lap of the circle;
     quick: 1.5 s). Metrics per loop: stable cells of all, and for each (stiffness, damping)
     the largest delay up to which it stays stable. Passes when the MCU loop is stable in
-    every cell and the host loop is not (it goes unstable within the swept delays)."""
+    every cell and the host loop is not (it goes unstable within the swept delays).
+    ``workers`` / ``client`` choose the engine (:func:`qddhand.sweep.run`)."""
     from . import sweep
 
     grid = _QUICK if quick else GRID
     ps = sweep.grid(loop=["mcu", "host"], **grid, seconds=1.5 if quick else 2 * math.pi, seed=seed)
-    df = sweep.run(trial, ps, progress=not quick).sort_values(["loop", "stiffness", "damping", "delay"])
+    df = sweep.run(trial, ps, progress=not quick, workers=workers, client=client).sort_values(["loop", "stiffness", "damping", "delay"])
     metrics: Dict[str, Any] = {"uart_baud_assumed": UART_BAUD, "uart_cycle_s": uart_cycle_s(),
                                "oscillation_limit_m": OSCILLATION_LIMIT_M, "grid": grid,
                                "errors": int(df["error"].notna().sum())}

@@ -308,4 +308,6 @@ def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
                      "wall_s": r.get("wall_s", float("nan"))})
     df = pd.DataFrame(rows)
     order = ["trial_id"] + [c for c in df.columns if c not in META] + ["error", "wall_s"]
-    return df[order]
+    df = df[order]
+    df.attrs["trial"] = _name(trial)  # which function made these rows
+    return df

@@ -54,18 +54,20 @@ def _rates(df: Any, column: str, edges: Sequence[float]) -> List[Dict[str, Any]]
 
 
 @register("S1")
-def run_s1(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
+def run_s1(plot: Optional[str] = None, quick: bool = False, seed: int = 0, *, workers: Optional[int] = None,
+           client: Any = None) -> Result:
     """S1: smack-and-snatch over randomised trials (:data:`SMACK_SPACE`) per object, 200 each
     (quick: 6), on all cores. Metrics per object: trials, successes, the rate and its 95 %
     Wilson interval, how many broke, rates by table height and by |x| (three bins each),
-    mean peak force and time to grasp of the successes. Passes when every trial ran."""
+    mean peak force and time to grasp of the successes. Passes when every trial ran.
+    ``workers`` / ``client`` choose the engine (:func:`qddhand.sweep.run`: a Dask cluster)."""
     from . import sweep, trials
 
     n = 6 if quick else 200
     ps = []
     for i, name in enumerate(_OBJECTS):
         ps += [dict(p, object=name) for p in sweep.sample(n, SMACK_SPACE, seed=1000 * seed + i)]
-    df = sweep.run(trials.smack, ps, progress=not quick)
+    df = sweep.run(trials.smack, ps, progress=not quick, workers=workers, client=client)
     metrics: Dict[str, Any] = {"trials_per_object": n}
     t_edges, x_edges = [0.0, 0.005, 0.010, 0.015], [0.0, 0.004, 0.008, 0.012]
     df = df.assign(abs_x=df["x"].abs())
@@ -115,11 +117,14 @@ def _s1_figure(m: Dict[str, Any], t_edges: Sequence[float], x_edges: Sequence[fl
 
 
 @register("S2")
-def run_s2(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Result:
+def run_s2(plot: Optional[str] = None, quick: bool = False, seed: int = 0, *, workers: Optional[int] = None,
+           client: Any = None) -> Result:
     """S2: the thesis circle (one lap, R4) with gains tuned by Optuna (:func:`qddhand.tune.tune`,
     60 trials; quick: 10 on half a lap) against the thesis's gains (200 N/m, 1.5 N s/m): mean
     error the cost; overshoot <= 2 mm, peak current <= 2 A, peak commanded force <= 5 N the
-    constraints. Passes when the tuned gains are feasible and track with less error."""
+    constraints. Passes when the tuned gains are feasible and track with less error.
+    ``workers`` / ``client`` as for :func:`run_s1`; the study is the same on any engine
+    (batches of 2 trials)."""
     from . import trials, tune
 
     fixed = {"seconds": math.pi if quick else 2 * math.pi, "seed": seed}
@@ -127,7 +132,8 @@ def run_s2(plot: Optional[str] = None, quick: bool = False, seed: int = 0) -> Re
     limits = {"max_overshoot": 0.002, "max_current": 2.0, "max_force": 5.0}
     task = tune.circle_task(**limits)
     res = tune.tune(trials.circle, space, *task, n_trials=10 if quick else 60, fixed=fixed,
-                    start=[trials.THESIS_CIRCLE_GAINS], seed=seed, progress=not quick)
+                    start=[trials.THESIS_CIRCLE_GAINS], seed=seed, progress=not quick, workers=workers,
+                    client=client, batch=2)
     thesis = trials.circle({**fixed, **trials.THESIS_CIRCLE_GAINS})
     keys = ("mean_error_m", "max_error_m", "overshoot_m", "oscillation_m", "peak_current_a", "peak_force_n")
     metrics = {"thesis_gains": dict(trials.THESIS_CIRCLE_GAINS), "tuned_gains":

@@ -83,3 +83,15 @@ def test_tune_on_a_dask_cluster_matches_local_processes() -> None:
     # batch defaults to the cluster's 2 threads, so the same trials are asked for and told.
     assert [t.params for t in remote.study.trials] == [t.params for t in local.study.trials]
     assert remote.params == local.params and remote.cost == local.cost
+
+
+def test_grasp_task_finds_the_gentlest_snatch_that_holds() -> None:
+    # R11's ball (200 N/m, 6 N s/m); a softer grasp squeezes less, too soft lets it go.
+    space = {"stiffness": (50.0, 400.0, "log"), "damping": (2.0, 10.0)}
+    res = tune.tune(trials.smack, space, *tune.grasp_task(), n_trials=4, fixed={"object": "ball"},
+                    batch=2, seed=3)
+    done = [t for t in res.study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    held = [t for t in done if t.user_attrs["outcome"]["success"]]
+    assert res.outcome["success"] and res.constraints == [0.0]
+    assert res.cost == min(t.value for t in held)  # the least peak force among the holds
+    assert res.impedance["stiffness"] == (res.params["stiffness"],) * 2
