@@ -30,13 +30,24 @@ from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Seque
 
 import numpy as np
 
-__all__ = ["Trial", "grid", "sample", "trial_id", "run", "load_store", "default_workers"]
+__all__ = ["Trial", "grid", "sample", "trial_id", "run", "load_store", "default_workers", "require"]
 
 #: A trial: parameters in, outcomes out (both flat dicts of JSON scalars or short lists).
 Trial = Callable[[Dict[str, Any]], Dict[str, Any]]
 
 #: Columns every result has besides the parameters and the outcomes.
 META = ("trial_id", "error", "wall_s")
+
+
+def require(module: str) -> Any:
+    """Imports one of the sweep extra's packages, or ImportError naming the extra to install."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise ImportError(f"{module} is needed for sweeps and tuning: pip install 'qddhand[sweep]' "
+                          f"(pandas, pyarrow, tqdm, dask[distributed], optuna); {exc}") from exc
 
 
 def default_workers() -> int:
@@ -189,9 +200,7 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
     if client is not None:
         if workers is not None:
             raise ValueError("workers: give either workers (local processes) or client (Dask), not both")
-        from dask.distributed import Client
-
-        if not isinstance(client, Client):
+        if not isinstance(client, require("dask.distributed").Client):
             raise TypeError(f"client: expected a dask.distributed.Client, got {type(client).__name__}")
 
         def dask(trial: Trial, todo: List[Dict[str, Any]]) -> Iterable:
@@ -262,8 +271,9 @@ def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
       "spawn" or "forkserver": clean processes, the script needs ``if __name__ == "__main__"``).
     Ctrl-C stops the sweep; every trial that finished is in the store.
     """
-    import pandas as pd
-
+    pd = require("pandas")
+    if progress:
+        require("tqdm")
     if not callable(trial):
         raise TypeError(f"trial: expected a function of a parameter dict, got {type(trial).__name__}")
     ps = _check_params(params)

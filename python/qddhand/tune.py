@@ -154,7 +154,7 @@ def tune(trial: sweep.Trial, space: Mapping[str, Any], cost: Cost, constraints: 
     * ``progress``: a tqdm progress bar over the study's trials on stderr.
     Raises RuntimeError when no trial was feasible.
     """
-    import optuna
+    optuna = sweep.require("optuna")
 
     if not callable(trial) or not callable(cost) or (constraints is not None and not callable(constraints)):
         raise TypeError("trial, cost, constraints: expected functions (see qddhand.tune.circle_task)")
