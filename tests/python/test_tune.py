@@ -63,6 +63,16 @@ def test_study_resumes_from_its_journal(tmp_path) -> None:
     assert len(rerun) == 1 and rerun[0].state == optuna.trial.TrialState.COMPLETE
 
 
+def test_study_resumes_from_sqlite(tmp_path) -> None:
+    cost, cons = tune.circle_task()
+    kw = dict(fixed=FIXED, batch=2, workers=0, seed=4, storage=f"sqlite:///{tmp_path / 'study.db'}")
+    first = tune.tune(trials.circle, SPACE, cost, cons, n_trials=2, **kw)
+    ran = [t.params for t in first.study.trials]  # read now: the study lives in the database
+    more = tune.tune(trials.circle, SPACE, cost, cons, n_trials=3, **kw)
+    assert (first.n_trials, more.n_trials) == (2, 3)
+    assert [t.params for t in more.study.trials[:2]] == ran
+
+
 def test_bad_arguments_raise_naming_them() -> None:
     cost, cons = tune.circle_task()
     with pytest.raises(ValueError, match=r"space\['stiffness'\]"):
