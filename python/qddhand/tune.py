@@ -151,6 +151,7 @@ def tune(trial: sweep.Trial, space: Mapping[str, Any], cost: Cost, constraints: 
     * ``workers`` / ``client``: as :func:`qddhand.sweep.run`; ``batch`` trials are asked for
       at a time (default: one per worker), so the run is deterministic for ``seed``.
     * ``storage``: a journal file path or a database URL; ``study_name`` names the study in it.
+      One tune() at a time per study: on start it takes trials left running for interrupted.
     * ``progress``: a tqdm progress bar over the study's trials on stderr.
     Raises RuntimeError when no trial was feasible.
     """
@@ -199,7 +200,8 @@ def tune(trial: sweep.Trial, space: Mapping[str, Any], cost: Cost, constraints: 
                 value = float(cost(outcome))
                 if constraints is not None:
                     for j, c in enumerate(constraints(outcome)):
-                        t.set_constraint(f"c{j:02d}", float(c))
+                        c = float(c)  # an outcome that could not be measured (NaN) is infeasible
+                        t.set_constraint(f"c{j:02d}", math.inf if math.isnan(c) else c)
                 t.set_user_attr("outcome", outcome)
                 if math.isfinite(value):
                     study.tell(t, value)
