@@ -83,18 +83,6 @@ def test_bad_arguments_raise_naming_them() -> None:
         tune.circle_task(max_current=-1.0)
 
 
-def test_tune_on_a_dask_cluster_matches_local_processes() -> None:
-    distributed = pytest.importorskip("dask.distributed")
-    cost, cons = tune.circle_task()
-    local = tune.tune(trials.circle, SPACE, cost, cons, n_trials=4, fixed=FIXED, batch=2, workers=2, seed=9)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        remote = tune.tune(trials.circle, SPACE, cost, cons, n_trials=4, fixed=FIXED, client=client, seed=9)
-    # batch defaults to the cluster's 2 threads, so the same trials are asked for and told.
-    assert [t.params for t in remote.study.trials] == [t.params for t in local.study.trials]
-    assert remote.params == local.params and remote.cost == local.cost
-
-
 def test_grasp_task_finds_the_gentlest_snatch_that_holds() -> None:
     # R11's ball (200 N/m, 6 N s/m); a softer grasp squeezes less, too soft lets it go.
     space = {"stiffness": (50.0, 400.0, "log"), "damping": (2.0, 10.0)}
@@ -105,3 +93,15 @@ def test_grasp_task_finds_the_gentlest_snatch_that_holds() -> None:
     assert res.outcome["success"] and res.constraints == [0.0]
     assert res.cost == min(t.value for t in held)  # the least peak force among the holds
     assert res.impedance["stiffness"] == (res.params["stiffness"],) * 2
+
+
+def test_tune_on_a_dask_cluster_matches_local_processes() -> None:
+    distributed = pytest.importorskip("dask.distributed")
+    cost, cons = tune.circle_task()
+    local = tune.tune(trials.circle, SPACE, cost, cons, n_trials=4, fixed=FIXED, batch=2, workers=2, seed=9)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        remote = tune.tune(trials.circle, SPACE, cost, cons, n_trials=4, fixed=FIXED, client=client, seed=9)
+    # batch defaults to the cluster's 2 threads, so the same trials are asked for and told.
+    assert [t.params for t in remote.study.trials] == [t.params for t in local.study.trials]
+    assert remote.params == local.params and remote.cost == local.cost
