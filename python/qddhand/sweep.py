@@ -159,6 +159,17 @@ def _execute(trial: Trial, params: Dict[str, Any]) -> Dict[str, Any]:
     return {"outcome": outcome, "error": error, "wall_s": time.perf_counter() - t0}
 
 
+def _execute_chunk(trial: Trial, chunk: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """Several trials in one task: one round trip to the worker for all of them."""
+    return [_execute(trial, p) for p in chunk]
+
+
+def _lost(exc: BaseException, n: int) -> List[Dict[str, Any]]:
+    """Results for a task whose worker was lost: errors that are not stored (a rerun retries)."""
+    return [{"outcome": {}, "error": f"{type(exc).__name__}: {exc}", "wall_s": float("nan"),
+             "transient": True}] * n
+
+
 def load_store(path: Any) -> Dict[str, Dict[str, Any]]:
     """The records of a store file by trial id (``params``, ``outcome``, ``error``, ``wall_s``).
     A line cut short by an interruption is ignored (that trial runs again)."""
@@ -194,7 +205,11 @@ class _Store:
             self.file.close()
 
 
-def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[[Trial, List[Dict[str, Any]]], Any]:
+def _groups(n: int, chunk: int) -> List[List[int]]:
+    return [list(range(i, min(i + chunk, n))) for i in range(0, n, chunk)]
+
+
+def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[..., Any]:
     """A function that submits the trials to the chosen engine and returns a generator of
     (index, result) as they finish."""
     if client is not None:
@@ -203,19 +218,21 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
         if not isinstance(client, require("dask.distributed").Client):
             raise TypeError(f"client: expected a dask.distributed.Client, got {type(client).__name__}")
 
-        def dask(trial: Trial, todo: List[Dict[str, Any]]) -> Iterable:
+        def dask(trial: Trial, todo: List[Dict[str, Any]], chunk: int) -> Iterable:
             from dask.distributed import as_completed
 
-            futs = {client.submit(_execute, trial, p, pure=False): i for i, p in enumerate(todo)}
+            groups = _groups(len(todo), chunk)
+            futs = {client.submit(_execute_chunk, trial, [todo[i] for i in g], pure=False): g for g in groups}
 
             def results() -> Iterable:
                 try:
                     for fut in as_completed(futs):
+                        g = futs[fut]
                         try:
-                            yield futs[fut], fut.result()
-                        except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker): not stored
-                            yield futs[fut], {"outcome": {}, "error": f"{type(exc).__name__}: {exc}",
-                                              "wall_s": float("nan"), "transient": True}
+                            res = fut.result()
+                        except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker)
+                            res = _lost(exc, len(g))
+                        yield from zip(g, res)
                 finally:
                     client.cancel(list(futs))
             return results()
@@ -225,11 +242,11 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 0:
         raise ValueError(f"workers: expected an integer >= 0 (0: in this process), got {workers!r}")
     if workers == 0:
-        def inline(trial: Trial, todo: List[Dict[str, Any]]) -> Any:
+        def inline(trial: Trial, todo: List[Dict[str, Any]], chunk: int) -> Any:
             return ((i, _execute(trial, p)) for i, p in enumerate(todo))
         return inline
 
-    def local(trial: Trial, todo: List[Dict[str, Any]]) -> Iterable:
+    def local(trial: Trial, todo: List[Dict[str, Any]], chunk: int) -> Iterable:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
         from concurrent.futures.process import BrokenProcessPool
@@ -238,17 +255,19 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
         # every worker is forked here, before the progress bar starts its monitor thread.
         # start_method="spawn" starts each worker clean instead.
         ctx = multiprocessing.get_context(start_method)
-        pool = ProcessPoolExecutor(max_workers=min(int(workers), max(1, len(todo))), mp_context=ctx)
-        futs = {pool.submit(_execute, trial, p): i for i, p in enumerate(todo)}
+        groups = _groups(len(todo), chunk)
+        pool = ProcessPoolExecutor(max_workers=min(int(workers), max(1, len(groups))), mp_context=ctx)
+        futs = {pool.submit(_execute_chunk, trial, [todo[i] for i in g]): g for g in groups}
 
         def results() -> Iterable:
             try:
                 for fut in as_completed(futs):
+                    g = futs[fut]
                     try:
-                        yield futs[fut], fut.result()
-                    except BrokenProcessPool as exc:  # a worker died (a crash in C): not stored
-                        yield futs[fut], {"outcome": {}, "error": f"BrokenProcessPool: {exc}",
-                                          "wall_s": float("nan"), "transient": True}
+                        res = fut.result()
+                    except BrokenProcessPool as exc:  # a worker died (a crash in C)
+                        res = _lost(exc, len(g))
+                    yield from zip(g, res)
             finally:
                 pool.shutdown(wait=True, cancel_futures=True)
         return results()
@@ -257,7 +276,7 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
 
 def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
         workers: Optional[int] = None, client: Any = None, progress: bool = True,
-        retry_errors: bool = False, start_method: str = "fork") -> Any:
+        retry_errors: bool = False, start_method: str = "fork", chunk: int = 1) -> Any:
     """Runs ``trial`` once per parameter dict and returns a pandas DataFrame, one row per dict
     in their order: ``trial_id``, the parameters, the outcomes, ``error`` (None, or the
     exception's type, message and line) and ``wall_s`` (the trial's own wall time, s).
@@ -267,6 +286,9 @@ def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
     * ``store``: a JSON-lines file; finished trials are appended as they finish and trials it
       already holds are not run again (``retry_errors`` runs the failed ones again).
     * ``progress``: a tqdm progress bar on stderr.
+    * ``chunk``: trials per task sent to a worker (1); more saves the per-task round trip
+      (about a millisecond) for very short trials, and an interruption then loses up to a
+      chunk per worker.
     * ``start_method``: how local workers start ("fork": fast, no ``__main__`` guard needed;
       "spawn" or "forkserver": clean processes, the script needs ``if __name__ == "__main__"``).
     Ctrl-C stops the sweep; every trial that finished is in the store.
@@ -279,6 +301,8 @@ def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
     ps = _check_params(params)
     if start_method not in ("fork", "spawn", "forkserver"):
         raise ValueError(f"start_method: expected 'fork', 'spawn' or 'forkserver', got {start_method!r}")
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise ValueError(f"chunk: expected an integer >= 1, got {chunk!r}")
     engine = _engine(workers, client, start_method)
     ids = [trial_id(trial, p) for p in ps]
     done = load_store(store) if store is not None else {}
@@ -290,7 +314,7 @@ def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
     todo = [by_id[i] for i in todo_ids]
     st = _Store(store)
     try:
-        finished = engine(trial, todo)  # submits every trial (and starts the workers) now
+        finished = engine(trial, todo, int(chunk))  # submits every trial (starts the workers) now
         bar = None
         if progress:
             from tqdm.auto import tqdm

@@ -17,7 +17,8 @@ was, since other work on the same cores lowers every rate):
   time), in this process.
 * ``overhead_ms_per_trial_{inline,1_worker}``: what the sweep adds per trial over calling the
   trial function itself -- inline (workers=0: hashing, the store's JSON line, the DataFrame)
-  and through one worker process (plus pickling and the pool's queues).
+  and through one worker process (plus pickling and the pool's queues), one trial per task and
+  ten (``chunk=10``).
 """
 
 from __future__ import annotations
@@ -32,13 +33,13 @@ from .results import register_bench
 __all__ = ["bench_sweep"]
 
 
-def _rate(trial: Any, ps: List[Dict[str, Any]], workers: int, store: Any = None) -> tuple:
+def _rate(trial: Any, ps: List[Dict[str, Any]], workers: int, store: Any = None, chunk: int = 1) -> tuple:
     """(trials per second of the whole sweep, mean wall time of one trial inside it (s), the
     share of the workers' time spent in trials)."""
     from . import sweep
 
     t0 = time.perf_counter()
-    df = sweep.run(trial, ps, workers=workers, progress=False, store=store)
+    df = sweep.run(trial, ps, workers=workers, progress=False, store=store, chunk=chunk)
     dt = time.perf_counter() - t0
     if df["error"].notna().any():
         raise RuntimeError(f"bench: a trial failed: {df['error'].dropna().iloc[0]}")
@@ -82,8 +83,10 @@ def bench_sweep(n_internal: int = 60, n_world: int = 40) -> Dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         inline = 1.0 / _rate(trials.circle, ps, 0, store=os.path.join(tmp, "a.jsonl"))[0]
         one = 1.0 / _rate(trials.circle, ps, 1, store=os.path.join(tmp, "b.jsonl"))[0]
+        ten = 1.0 / _rate(trials.circle, ps, 1, store=os.path.join(tmp, "c.jsonl"), chunk=10)[0]
     out["bare_trial_ms"] = round(bare * 1e3, 2)
     out["overhead_ms_per_trial_inline"] = round((inline - bare) * 1e3, 3)
     out["overhead_ms_per_trial_1_worker"] = round((one - bare) * 1e3, 3)
+    out["overhead_ms_per_trial_1_worker_chunk_10"] = round((ten - bare) * 1e3, 3)
     out["loadavg_after"] = list(os.getloadavg())
     return out

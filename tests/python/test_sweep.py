@@ -40,6 +40,7 @@ def test_run_is_deterministic_across_worker_counts() -> None:
     one = sweep.run(trials.circle, ps, workers=0, progress=False)
     two = sweep.run(trials.circle, ps, workers=2, progress=False)
     _same(one, two)
+    _same(one, sweep.run(trials.circle, ps, workers=2, progress=False, chunk=4))  # 4 + 2 a task
     assert list(one["stiffness"]) == [p["stiffness"] for p in ps]  # rows in the params' order
     assert one["error"].isna().all()
     # R4's behaviour through the sweep: the stiffer finger tracks the circle more closely.
@@ -102,6 +103,8 @@ def test_bad_arguments_raise_naming_them() -> None:
         sweep.run(trials.circle, {"stiffness": 1.0}, progress=False)
     with pytest.raises(ValueError, match="workers"):
         sweep.run(trials.circle, [{}], workers=-1, progress=False)
+    with pytest.raises(ValueError, match="chunk"):
+        sweep.run(trials.circle, [{}], chunk=0, progress=False)
     with pytest.raises(TypeError, match=r"params\[0\]\['k'\]"):
         sweep.run(trials.circle, [{"k": object()}], progress=False)
     with pytest.raises(ValueError, match=r"space\['k'\]"):
@@ -117,6 +120,7 @@ def test_dask_local_cluster_gives_the_same_dataframe() -> None:
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         remote = sweep.run(trials.circle, ps, client=client, progress=False)
+        _same(local, sweep.run(trials.circle, ps, client=client, progress=False, chunk=3))
     _same(local, remote)
     assert remote["error"].notna().sum() == 1  # the bad trial is an error there too
     with pytest.raises(TypeError, match="client"):
