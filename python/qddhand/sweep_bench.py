@@ -58,7 +58,9 @@ def bench_sweep(n_internal: int = 60, n_world: int = 40) -> Dict[str, Any]:
     plants = {"internal": (trials.circle, [{"seconds": 2.0, "seed": i, "stiffness": 300.0 + i} for i in range(n_internal)]),
               "mujoco": (trials.smack, [{"object": "ball", "seed": i, "x": 1e-4 * i} for i in range(n_world)])}
     for name, (trial, ps) in plants.items():
-        trial(dict(ps[0]))  # warm: imports, MuJoCo's first model
+        # Warm: the trial's imports and MuJoCo's first model, and the sweep's own (pandas:
+        # about half a second, once per process), so the 1-worker run does not pay them.
+        sweep.run(trial, ps[:1], workers=0, progress=False)
         (r1, w1, u1), (r2, w2, u2) = _rate(trial, ps, 1), _rate(trial, ps, 2)
         out[f"{name}_trials_per_s_1_worker"] = round(r1, 2)
         out[f"{name}_trials_per_s_2_workers"] = round(r2, 2)
