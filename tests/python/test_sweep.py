@@ -125,3 +125,40 @@ def test_dask_local_cluster_gives_the_same_dataframe() -> None:
     assert remote["error"].notna().sum() == 1  # the bad trial is an error there too
     with pytest.raises(TypeError, match="client"):
         sweep.run(trials.circle, ps, client=object(), progress=False)
+
+
+_SCRIPT = """
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started in the background
+from qddhand import sweep, trials
+ps = [{"seconds": 0.5, "seed": i} for i in range(int(sys.argv[2]))]
+df = sweep.run(trials.circle, ps, store=sys.argv[1], workers=2, progress=False)
+print(len(df), int(df["error"].isna().sum()))
+"""
+
+
+def test_ctrl_c_on_local_processes_keeps_the_finished_trials(tmp_path) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    store, n = tmp_path / "c.jsonl", 400  # ~8 ms a trial: seconds of work, cut early
+    env = dict(os.environ)
+    proc = subprocess.Popen([sys.executable, "-c", _SCRIPT, str(store), str(n)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while (not store.exists() or len(store.read_text().splitlines()) < 5) and time.monotonic() - t0 < 60:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0 and "KeyboardInterrupt" in err
+    first = [json.loads(line)["trial_id"] for line in store.read_text().splitlines()]
+    assert 5 <= len(first) < n
+    again = subprocess.run([sys.executable, "-c", _SCRIPT, str(store), str(n)], env=env,
+                           capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0 and again.stdout.split() == [str(n), str(n)], again.stderr
+    ids = [json.loads(line)["trial_id"] for line in store.read_text().splitlines()]
+    assert len(ids) == len(set(ids)) == n  # the rerun ran only the trials not yet stored
+    assert ids[:len(first)] == first
