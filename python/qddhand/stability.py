@@ -190,9 +190,9 @@ def run_s3(plot: Optional[str] = None, quick: bool = False, seed: int = 0, *, wo
 
 
 def _figure(df: Any, grid: Dict[str, Any], path: str) -> str:
-    from . import plots
+    from . import plot
 
-    fig, ax = plots.figure(ncols=3, size=(4.0, 4.2))
+    fig, ax = plot.figure(ncols=3, size=(4.0, 4.2))
     b0 = 1.5 if 1.5 in grid["damping"] else grid["damping"][0]
     delays_ms = np.array(grid["delay"]) * 1e3
     for col, loop in enumerate(("mcu", "host")):
@@ -237,4 +237,4 @@ def _figure(df: Any, grid: Dict[str, Any], path: str) -> str:
     a.grid(True, alpha=0.3)
     a.set_ylim(floor * 0.8, 2.5 * delays_ms[-1])
     a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
-    return plots.save(fig, path)
+    return plot.save(fig, path)

@@ -93,9 +93,9 @@ def run_s1(plot: Optional[str] = None, quick: bool = False, seed: int = 0, *, wo
 
 
 def _s1_figure(m: Dict[str, Any], t_edges: Sequence[float], x_edges: Sequence[float], path: str) -> str:
-    from . import plots
+    from . import plot
 
-    fig, ax = plots.figure(ncols=2, size=(4.6, 3.6))
+    fig, ax = plot.figure(ncols=2, size=(4.6, 3.6))
     for col, (key, edges, label) in enumerate((("by_table_height_m", t_edges, "table height above R11's (mm)"),
                                                ("by_abs_x_m", x_edges, "object off the centre line |x| (mm)"))):
         a = ax[0, col]
@@ -113,7 +113,7 @@ def _s1_figure(m: Dict[str, Any], t_edges: Sequence[float], x_edges: Sequence[fl
         a.grid(True, alpha=0.3)
         a.legend(fontsize=8)
     ax[0, 0].set_title("S1 smack-and-snatch, randomised")
-    return plots.save(fig, path)
+    return plot.save(fig, path)
 
 
 @register("S2")
@@ -152,9 +152,9 @@ def run_s2(plot: Optional[str] = None, quick: bool = False, seed: int = 0, *, wo
 def _s2_figure(res: Any, fixed: Dict[str, Any], path: str) -> str:
     import optuna
 
-    from . import plots
+    from . import plot
 
-    fig, ax = plots.figure(ncols=2, size=(4.4, 3.8))
+    fig, ax = plot.figure(ncols=2, size=(4.4, 3.8))
     done = [t for t in res.study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     feas = [all(c <= 0 for c in t.constraints.values()) for t in done]
     ks = np.array([t.params["stiffness"] for t in done])
@@ -182,7 +182,7 @@ def _s2_figure(res: Any, fixed: Dict[str, Any], path: str) -> str:
     a.set_ylabel("mean error (mm)")
     a.grid(True, alpha=0.3)
     a.legend(fontsize=8)
-    return plots.save(fig, path)
+    return plot.save(fig, path)
 
 
 # ------------------------------------------------------------------ docs/sweeps.md's table
