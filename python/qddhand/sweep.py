@@ -298,6 +298,15 @@ def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
         require("tqdm")
     if not callable(trial):
         raise TypeError(f"trial: expected a function of a parameter dict, got {type(trial).__name__}")
+    if client is None and workers != 0:  # local workers get the trial by name (pickle)
+        import pickle
+
+        try:
+            pickle.dumps(trial)
+        except Exception as exc:  # noqa: BLE001 - any pickling failure means the same
+            raise TypeError(f"trial: local worker processes need a function importable by name "
+                            f"(defined at module level), got {trial!r} ({exc}); or use workers=0 "
+                            "or a Dask client") from None
     ps = _check_params(params)
     if start_method not in ("fork", "spawn", "forkserver"):
         raise ValueError(f"start_method: expected 'fork', 'spawn' or 'forkserver', got {start_method!r}")

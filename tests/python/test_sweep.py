@@ -103,6 +103,9 @@ def test_bad_arguments_raise_naming_them() -> None:
         sweep.run(trials.circle, {"stiffness": 1.0}, progress=False)
     with pytest.raises(ValueError, match="workers"):
         sweep.run(trials.circle, [{}], workers=-1, progress=False)
+    with pytest.raises(TypeError, match="importable by name"):
+        sweep.run(lambda p: {}, [{}], workers=2, progress=False)
+    assert sweep.run(lambda p: {"one": 1}, [{}], workers=0, progress=False)["one"][0] == 1
     with pytest.raises(ValueError, match="chunk"):
         sweep.run(trials.circle, [{}], chunk=0, progress=False)
     with pytest.raises(TypeError, match=r"params\[0\]\['k'\]"):
