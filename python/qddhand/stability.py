@@ -32,7 +32,7 @@ import numpy as np
 
 from .results import Result, register
 
-__all__ = ["trial", "uart_cycle_s", "UART_BAUD", "OSCILLATION_LIMIT_M", "run_s3"]
+__all__ = ["trial", "uart_cycle_s", "binary_cycle_s", "UART_BAUD", "OSCILLATION_LIMIT_M", "run_s3"]
 
 UART_BAUD = 115200.0  #: assumed baud rate of the thesis's first design's UART links (8N1)
 #: R4's oscillation index above which a run counts as unstable (m): 10x what the stable
@@ -47,6 +47,15 @@ def uart_cycle_s(baud: float = UART_BAUD) -> float:
 
     b = simplefoc_ascii_bytes(command=[0.1234], telemetry=[1.2345, -12.3456])
     return (b["command"] + b["telemetry"]) * 10.0 / float(baud)
+
+
+def binary_cycle_s(baud: float = 921600.0) -> float:
+    """The same exchange over this project's link (docs/protocol.md): a MotorCurrents command
+    down and one telemetry frame up, at ``baud`` (default the ESP32 boards' 921600)."""
+    from . import _core
+
+    w = _core.PROTOCOL_WIRE_SIZES
+    return (w["motor_currents"] + w["telemetry"]) * 10.0 / float(baud)
 
 
 _KEYS = {"loop", "stiffness", "damping", "delay", "seconds", "seed"}
@@ -168,6 +177,7 @@ def run_s3(plot: Optional[str] = None, quick: bool = False, seed: int = 0, *, wo
     ps = sweep.grid(loop=["mcu", "host"], **grid, seconds=1.5 if quick else 2 * math.pi, seed=seed)
     df = sweep.run(trial, ps, progress=not quick, workers=workers, client=client).sort_values(["loop", "stiffness", "damping", "delay"])
     metrics: Dict[str, Any] = {"uart_baud_assumed": UART_BAUD, "uart_cycle_s": uart_cycle_s(),
+                               "binary_921600_cycle_s": binary_cycle_s(),
                                "oscillation_limit_m": OSCILLATION_LIMIT_M, "grid": grid,
                                "errors": int(df["error"].notna().sum())}
     for loop in ("mcu", "host"):
@@ -225,6 +235,7 @@ def _figure(df: Any, grid: Dict[str, Any], path: str) -> str:
     a.plot(grid["stiffness"], [v if v > 0 else floor for v in worst], "ks--", lw=2,
            label="MCU loop, every b (stable to the\nlongest delay swept)")
     a.axhline(uart_cycle_s() * 1e3, color="k", ls=":", lw=1, label=f"one {UART_BAUD:.0f} baud exchange")
+    a.axhline(binary_cycle_s() * 1e3, color="k", ls="-.", lw=1, label="one binary exchange at 921600 baud")
     a.axhline(floor, color="0.6", lw=0.8)
     a.text(grid["stiffness"][0], floor * 1.08, f"unstable at {delays_ms[0]:g} ms", fontsize=7, color="0.4")
     a.set_xscale("log")

@@ -64,6 +64,8 @@ def test_uart_exchange_time() -> None:
     # 26 bytes (18 up in SimpleFOC's monitor format, 8 down as a Commander line), 10 bits each
     # at 115200 baud: 2.26 ms.
     assert stability.uart_cycle_s() == pytest.approx(26 * 10 / 115200.0)
+    # This project's link: MotorCurrents (16 B) down, telemetry (70 B) up at 921600 baud.
+    assert stability.binary_cycle_s() == pytest.approx(86 * 10 / 921600.0)
 
 
 def test_host_loop_goes_unstable_where_the_mcu_loop_does_not() -> None:
