@@ -123,8 +123,9 @@ def _r12(m: M) -> str:
     return (f"turns +-{abs(rot['rotation_rad']):.2f} rad against the no-slip "
             f"{abs(rot['no_slip_rad']):.2f} rad (slip {100 * rot['slip']:+.0f} %; the tip centres "
             f"roll it {abs(rot['rolling_estimate_rad']):.2f} rad, the tips' own turn with the "
-            f"distal links the rest), translates {tr['translation_mm']:.1f} mm of "
-            f"{tr['commanded_mm']:g} mm")
+            f"distal links the rest); translates {tr['translation_mm']:.1f} mm against the "
+            f"no-slip {tr['no_slip_mm']:.1f} mm (slip {100 * tr['slip']:+.0f} %; set points "
+            f"{tr['commanded_mm']:g} mm)")
 
 
 def _r13(m: M) -> str:
@@ -159,18 +160,6 @@ def _r16(m: M) -> str:
             f"one finger's)")
 
 
-def _i1(m: M) -> str:
-    worst = {k: max(abs(e) for e in v["rel_error"]) for k, v in m["parameters"].items()}
-    fit = ", ".join(f"{k} {100 * e:.1f}" for k, e in worst.items())
-    h = m["held_out"]
-    return (f"truth {m['truth']} (kt, R, L, J, friction, cogging changed), largest error per "
-            f"parameter (%): {fit}; held-out mean tracking error off by "
-            f"{100 * h['circle']['identified_difference']:.1f} % (circle) and "
-            f"{100 * h['step']['identified_difference']:.1f} % (step), with the default "
-            f"description {100 * h['circle']['default_difference']:.1f} % and "
-            f"{100 * h['step']['default_difference']:.1f} %")
-
-
 #: id -> (experiment, measured-figure writer, criterion), README's columns.
 ROWS: Dict[str, tuple] = {
     "R1": ("torque vs current", _r1, "within 2 %"),
@@ -186,13 +175,11 @@ ROWS: Dict[str, tuple] = {
     "R9": ("form closure (joint space)", _r9, "holds"),
     "R10": ("wrench on pliers", _r10, "grasp kept"),
     "R11": ("smack-and-snatch", _r11, "closes without pausing"),
-    "R12": ("in-hand ball", _r12, "rolls (slip within 10 %) and moves"),
+    "R12": ("in-hand ball", _r12, "rolls and moves, slip within 10 % each"),
     "R13": ("cylinder on a fixed axis", _r13, "turns, the way the strokes roll it, slip within 10 %"),
     "R14": ("push against the palm, kx halved", _r14, "slides; pencil and card"),
     "R15": ("coin off a table edge", _r15, "between the tips"),
     "R16": ("workspaces", _r16, "overlap"),
-    "I1": ("identification on a hidden-truth hand (docs/identification.md)", _i1,
-           "5 % (L, kt, R, J, c, A), 25 % (b), 30 % (breakaway); held-out < 10 %, default >= 2x"),
 }
 
 

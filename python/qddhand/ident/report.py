@@ -16,7 +16,7 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
-from .. import _core, plots
+from .. import _core, plot
 from ..config import HandConfig
 from ..hand import Hand
 from ..results import Result, register
@@ -253,7 +253,7 @@ def i1_identification(plot: Optional[str] = None, quick: bool = False, seed: int
 
 def _figure(path: str, fit: Any, tv: Dict[str, float], recorded: Dict[str, Any],
             sims: Dict[str, Any], repro: Dict[str, Any], truth: str) -> None:
-    fig, ax = plots.figure(ncols=2, nrows=2, size=(5.0, 4.0))
+    fig, ax = plot.figure(ncols=2, nrows=2, size=(5.0, 4.0))
     names = list(tv)
     for k, (key, ps) in enumerate(fit.motors.items()):
         vals = [100 * (ps[n].value / tv[n] - 1) for n in names]
@@ -268,16 +268,16 @@ def _figure(path: str, fit: Any, tv: Dict[str, float], recorded: Dict[str, Any],
     ax[0, 0].set_title(f"I1 ({truth}): identified vs hidden truth")
     ax[0, 0].legend(fontsize=7)
     ax[0, 0].grid(True, alpha=0.3)
-    plots.path_plot(ax[0, 1], recorded["desired"],
-                    [("recorded (truth)", recorded["circle_x"])] +
-                    [(f"sim, {k} description", s["circle_x"]) for k, s in sims.items()
-                     if k != "truth"],
-                    "held-out circle")
+    plot.draw_path(ax[0, 1], HandConfig.thesis(), recorded["desired"],
+                   [("recorded (truth)", recorded["circle_x"])] +
+                   [(f"sim, {k} description", s["circle_x"]) for k, s in sims.items()
+                    if k != "truth"],
+                   "held-out circle (hand frame, mm)")
     t = recorded["step_t"]
     series = [("recorded (truth)", 1000 * recorded["step_error"])]
     series += [(f"sim, {k}", 1000 * s["step_error"][:len(t)]) for k, s in sims.items()
                if k != "truth"]
-    plots.line_plot(ax[1, 0], t, series, "t (s)", "|x - x_d| (mm)", "held-out step")
+    plot.line_plot(ax[1, 0], t, series, "t (s)", "|x - x_d| (mm)", "held-out step")
     labels = ["circle", "step"]
     for j, name in enumerate(("identified", "default", "truth")):
         ax[1, 1].bar(np.arange(2) + 0.27 * j, [100 * repro[r][f"{name}_difference"] for r in labels],
@@ -288,4 +288,4 @@ def _figure(path: str, fit: Any, tv: Dict[str, float], recorded: Dict[str, Any],
     ax[1, 1].set_ylabel("mean tracking error vs recorded (%)")
     ax[1, 1].set_title("reproducing the held-out runs")
     ax[1, 1].legend(fontsize=7)
-    plots.save(fig, path)
+    plot.save(fig, path)
