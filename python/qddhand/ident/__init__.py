@@ -70,7 +70,7 @@ class Identification:
         under a firmware told ``told``): the plant is :attr:`config` (the mean over the
         motors) and each identified motor deviates from it by its own kt, R, L, friction,
         cogging (with its phase) and inertia, which one [motor] section cannot hold."""
-        from .. import HandTruth  # the hidden-truth plant (docs/calibration.md)
+        from .. import HandTruth  # the hidden-truth plant of the calibration module
 
         truth = HandTruth(self.config)
         m = self.config.motor

@@ -49,7 +49,7 @@ BOUNDS: Dict[str, tuple] = {
 }
 
 
-#: A hidden truth per motor (the plant's deviations the firmware is not told, docs/calibration.md):
+#: A hidden truth per motor (the plant's deviations the firmware is not told, qh.HandTruth):
 #: factors on the defaults, the cogging phase (rad) and the electrical offset (rad) that the
 #: calibration finds before the bench runs.
 HIDDEN: Dict[int, Dict[str, float]] = {
@@ -97,7 +97,7 @@ def hidden_truth_run(seed: int = 0, quick: bool = False) -> Dict[str, Any]:
                         "rel_error": [f / t - 1.0 for f, t in zip(fitted, truths)],
                         "bound": BOUNDS[name][0]}
     # The fit sees the ripple in the encoder's angle, which is the rotor's plus
-    # electrical_offset / p (docs/calibration.md): phase - (N / p) offset there.
+    # electrical_offset / p (qh.HandTruth's convention): phase - (N / p) offset there.
     n_p = told.motor.cogging_periods / told.motor.pole_pairs
     seen = [HIDDEN[k]["cogging_phase"] - n_p * HIDDEN[k]["electrical_offset"] for k in (0, 1)]
     fitted = [fit.motors[("left", k)]["phi"].value for k in (0, 1)]
