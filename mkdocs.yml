@@ -18,6 +18,7 @@ nav:
       - Pictures and animations: plots.md
       - Recordings on disk: recordings.md
       - Sweeps, tuning and the reports S1-S3: sweeps.md
+      - System identification from recordings: identification.md
   - Reference:
       - State and recording schema: state.md
       - The hand (frames, units, parameters, results): hand.md
