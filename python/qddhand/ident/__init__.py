@@ -209,9 +209,12 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
              "docs/hand.md section 5); kv = 60 / (2 pi kt)",
              f"friction: detached-bench values / (1 - mechanism_friction_share = {share:g})"]
     if cfg.motor.static_friction < cfg.motor.coulomb_friction:
-        notes.append(f"fitted breakaway {cfg.motor.static_friction:.4g} N m is below the Coulomb "
-                     f"friction {cfg.motor.coulomb_friction:.4g} N m; the description requires "
-                     f"static >= Coulomb, so static_friction is written equal to it")
+        what = "fitted" if "static" in spread or any(
+            ps.get("static") is not None and ps["static"].value is not None
+            for ps in motors.values()) else "the description's (not identified)"
+        notes.append(f"{what} breakaway {cfg.motor.static_friction:.4g} N m is below the "
+                     f"Coulomb friction {cfg.motor.coulomb_friction:.4g} N m; the description "
+                     f"requires static >= Coulomb, so static_friction is written equal to it")
         cfg.motor.static_friction = cfg.motor.coulomb_friction
     for name in FIELDS:
         if name not in spread and not any(name in ps and ps[name].value is not None

@@ -78,8 +78,11 @@ def _track(hand: Hand, side: int, q_d: np.ndarray, k_motor: float, b_motor: floa
 
 
 def _attached(hand: Hand) -> Any:
-    """Whether the finger is on, where the backend knows (the simulated hand's option); None
-    elsewhere: :func:`qddhand.identify` then takes an excitation run as a bench run."""
+    """Whether the finger is on, where the backend knows (the simulated hand's option, the
+    MuJoCo world); None elsewhere: :func:`qddhand.identify` then takes an excitation run as a
+    bench run."""
+    if hand.kind == "mujoco":
+        return True  # the MuJoCo world always has the fingers on
     options = getattr(hand.backend, "options", None)
     if isinstance(options, dict) and "finger_attached" in options:
         return bool(options["finger_attached"])
