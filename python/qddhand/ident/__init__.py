@@ -208,6 +208,10 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
     notes = ["kt from the back-EMF, (3/2) x the q-axis EMF per rad/s (amplitude-invariant d-q, "
              "docs/hand.md section 5); kv = 60 / (2 pi kt)",
              f"friction: detached-bench values / (1 - mechanism_friction_share = {share:g})"]
+    for name in FIELDS:
+        if name not in spread and not any(name in ps and ps[name].value is not None
+                                          for ps in motors.values()):
+            notes.append(f"{FIELDS[name]} not identified: kept at {cfg.get(FIELDS[name]):.6g}")
     if cfg.motor.static_friction < cfg.motor.coulomb_friction:
         what = "fitted" if "static" in spread or any(
             ps.get("static") is not None and ps["static"].value is not None
@@ -216,9 +220,5 @@ def identify(*recordings: Any, config: Optional[HandConfig] = None,
                      f"Coulomb friction {cfg.motor.coulomb_friction:.4g} N m; the description "
                      f"requires static >= Coulomb, so static_friction is written equal to it")
         cfg.motor.static_friction = cfg.motor.coulomb_friction
-    for name in FIELDS:
-        if name not in spread and not any(name in ps and ps[name].value is not None
-                                          for ps in motors.values()):
-            notes.append(f"{FIELDS[name]} not identified: kept at {cfg.get(FIELDS[name]):.6g}")
     cfg.validate()
     return Identification(motors, HandConfig.from_dict(cfg.to_dict()), spread, notes)
