@@ -202,11 +202,18 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     except (OSError, ValueError) as exc:
         print(f"excite: --config: {exc}", file=sys.stderr)
         return 2
+    if args.truth and not args.simulated:
+        print("excite: --truth: only with --simulated (the plant's hidden truth)", file=sys.stderr)
+        return 2
     with contextlib.ExitStack() as stack:
         try:
             if args.simulated:
+                extra = {"truth": args.truth} if args.truth else {}
                 hand = stack.enter_context(Hand.simulated(cfg, seed=args.seed,
-                                                          finger_attached=False, gravity=False))
+                                                          finger_attached=False, gravity=False,
+                                                          **extra))
+                if args.truth:  # find the electrical offsets and sense offsets first
+                    hand.calibrate(steps=("sense_offset", "align"))
             else:
                 hand = stack.enter_context(Hand.connect(args.left, args.right, config=cfg))
             runs = excite.bench_runs(hand, args.side, quick=args.quick)
@@ -367,7 +374,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the finger to excite (default left)")
     e.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="directory for the recordings (<side>_<run>.parquet)")
-    e.add_argument("--quick", action="store_true", help="shorter runs (about 10 s of hand time)")
+    e.add_argument("--truth", metavar="FILE",
+                   help="with --simulated: the plant's hidden truth (a HandTruth TOML file); the "
+                        "hand is calibrated (sense offsets, alignment) before the runs")
+    e.add_argument("--quick", action="store_true", help="shorter runs (23 s of hand time)")
     e.add_argument("--seed", type=int, default=0, metavar="N", help="simulation noise seed")
     e.set_defaults(fn=_cmd_excite)
 

@@ -126,6 +126,7 @@ FLAG_RUNS = {
     ("excite", "-o"): "test_excite_and_identify",
     ("excite", "--quick"): "test_excite_and_identify",
     ("excite", "--seed"): "test_excite_and_identify",
+    ("excite", "--truth"): "test_excite_and_identify",
     ("identify", "recordings"): "test_excite_and_identify",
     ("identify", "-o"): "test_excite_and_identify",
     ("identify", "--config"): "test_excite_and_identify",
@@ -362,3 +363,13 @@ def test_excite_and_identify(tmp_path):
         proc = _run(*bad, cwd=tmp_path)
         assert proc.returncode == 2 and why in proc.stderr, (bad, proc.stderr)
     assert not (tmp_path / "d").exists()  # nothing written when the run could not start
+    proc = _run("excite", "/dev/a", "/dev/b", "--truth", "t.toml", "-o", "d", cwd=tmp_path)
+    assert proc.returncode == 2 and "only with --simulated" in proc.stderr, proc.stderr
+    if hasattr(qh, "HandTruth"):  # the hidden-truth plant: kt 10 % above what it is told
+        (tmp_path / "t.toml").write_text("[left.motor0]\nkt_scale = 1.1\nelectrical_offset = 0.5\n")
+        proc = _run("excite", "--simulated", "--quick", "--truth", "t.toml", "-o", "h", cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        proc = _run("identify", *map(str, sorted((tmp_path / "h").glob("*.parquet"))), "-o",
+                    "h.toml", "--json", cwd=tmp_path)
+        kt = json.loads(proc.stdout)["motors"]["left.motor1"]["kt"]["value"]
+        assert kt == pytest.approx(1.1 * qh.HandConfig.thesis().torque_constant, rel=0.05)
