@@ -80,15 +80,51 @@ void bind_hand_sim(py::module_& m) {
       "CommandRefusedError when it refuses; sides are 0 (left) and 1 (right); SI units.")
       .def(py::init([](const HandConfig<double>& cfg, std::uint64_t seed, int substeps,
                        bool finger_attached, bool gravity, const py::object& gravity_vector,
-                       const std::string& hold, bool sensor_noise, int mechanical_ratio) {
+                       const std::string& hold, bool sensor_noise, int mechanical_ratio,
+                       const py::object& truth) {
              check_config(cfg);
-             return new HandSim(cfg, seed, plant_options(substeps, finger_attached, gravity,
-                                                         gravity_vector, hold, sensor_noise,
-                                                         mechanical_ratio));
+             const PlantOptions o = plant_options(substeps, finger_attached, gravity,
+                                                  gravity_vector, hold, sensor_noise,
+                                                  mechanical_ratio);
+             if (truth.is_none()) return new HandSim(cfg, seed, o);
+             const sim::HandTruth& t = truth.cast<const sim::HandTruth&>();
+             const char* bad = nullptr;
+             const Status s = sim::validate_truth(t, &bad);
+             if (s != Status::kOk)
+               throw py::value_error(std::string("truth: ") + (bad ? bad : "?") + ": " +
+                                     status_reason(s));
+             return new HandSim(cfg, t, seed, o);
            }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 2,
            py::arg("finger_attached") = true, py::arg("gravity") = true,
            py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
-           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2,
+           py::arg("truth") = py::none())
+      // -- calibration (docs/calibration.md) --
+      .def("start_calibration", [](HandSim& h, int side, int steps) {
+             const int s = finger_index(side);
+             if (steps < 1 || steps > 7)
+               throw py::value_error("steps: expected 1..7 (1 sense offsets, 2 alignment, 4 homing)");
+             firmware::CalibrationSettings st;
+             st.steps = static_cast<std::uint8_t>(steps);
+             check_app("calibrate", h, s, h.app(s).start_calibration(st));
+           }, py::arg("side"), py::arg("steps") = 7, "Starts a calibration run of one finger.")
+      .def("calibration", [](const HandSim& h, int side) {
+             return calibration_dict(h.app(finger_index(side)).calibration());
+           }, py::arg("side"), "The finger's last calibration report (a dict).")
+      .def("reboot", [](HandSim& h, int side) { h.reboot(finger_index(side)); }, py::arg("side"),
+           "Power-cycles a finger's app: the stored calibration is loaded, the pose taken for "
+           "the homing pose (refined by a stored joint zero).")
+      .def("calibration_store", [](HandSim& h, int side) {
+             const std::vector<std::uint8_t>& b = h.hal(finger_index(side)).store();
+             return py::bytes(reinterpret_cast<const char*>(b.data()), b.size());
+           }, py::arg("side"), "The bytes the finger's store holds (empty: none).")
+      .def("set_calibration_store", [](HandSim& h, int side, const py::bytes& data) {
+             const std::string b = data;
+             h.hal(finger_index(side)).store().assign(b.begin(), b.end());
+           }, py::arg("side"), py::arg("data"), "Replaces the store's bytes (read at reboot).")
+      .def("true_motor_angles", [](const HandSim& h, int side) {
+             return from_vec2(h.plant(finger_index(side)).q()); }, py::arg("side"),
+           "True motor angles (rad) of a finger's plant.")
       // -- commands (the app's command API) --
       .def("set_idle", [](HandSim& h, int side) {
              const int s = finger_index(side);

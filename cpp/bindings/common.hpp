@@ -110,6 +110,7 @@ void bind_serial(py::module_& m);   //!< serial client (issue 4)
 void bind_virtual(py::module_& m);  //!< virtual hand (issue 4)
 
 void bind_record(py::module_& m);   //!< the state and recording schema
+void bind_calibration(py::module_& m);  //!< HandTruth, calibration texts (docs/calibration.md)
 
 //! qddhand.CommandRefusedError (a ValueError): the firmware application refused a command, on
 //! any backend. Set up by bind_record; the serial DeviceRefusedError derives from it.
@@ -139,5 +140,9 @@ py::dict recording_dict(const record::FingerRecorder& left, const record::Finger
 
 //! The controller state as a dict of numpy arrays (shared by every backend that reports it).
 py::dict controller_state_dict(const FingerControlState<double>& s);
+
+//! A calibration report as a dict: state, phase, error, motor, value, reference, message (the
+//! error's sentence when failed), stored, steps, motors (direction, electrical_offset, ...).
+py::dict calibration_dict(const firmware::CalibrationReport& r);
 
 }  // namespace qdd::py_bind

@@ -376,6 +376,54 @@ bool StatsMsg::decode(Reader& r) {
   return r.ok();
 }
 
+void CalibrateMsg::encode(Writer& w) const { w.u8(steps); }
+bool CalibrateMsg::decode(Reader& r) {
+  steps = r.u8();
+  return r.ok();
+}
+
+void CalibrationResultMsg::encode(Writer& w) const {
+  w.u8(state);
+  w.u8(phase);
+  w.u8(error);
+  w.u8(static_cast<std::uint8_t>(motor));
+  w.u8(stored);
+  w.u8(steps);
+  w.f32(value);
+  w.f32(reference);
+  for (const MotorCalibrationMsg& m : motors) {
+    w.f32(m.direction);
+    w.f32(m.electrical_offset);
+    w.f32(m.pole_pairs);
+    w.f32(m.spread);
+    w.f32(m.current_offset_a);
+    w.f32(m.current_offset_b);
+    w.f32(m.current);
+    w.u32(m.zero_count);
+  }
+}
+bool CalibrationResultMsg::decode(Reader& r) {
+  state = r.u8();
+  phase = r.u8();
+  error = r.u8();
+  motor = static_cast<std::int8_t>(r.u8());
+  stored = r.u8();
+  steps = r.u8();
+  value = r.f32();
+  reference = r.f32();
+  for (MotorCalibrationMsg& m : motors) {
+    m.direction = r.f32();
+    m.electrical_offset = r.f32();
+    m.pole_pairs = r.f32();
+    m.spread = r.f32();
+    m.current_offset_a = r.f32();
+    m.current_offset_b = r.f32();
+    m.current = r.f32();
+    m.zero_count = r.u32();
+  }
+  return r.ok();
+}
+
 void AckMsg::encode(Writer& w) const {
   w.u8(command);
   w.u8(status);

@@ -48,10 +48,21 @@ Status FingerApp::init(Hal* hal, const HandConfig<float>& config, std::uint8_t f
   telemetry_count_ = 0;
   telemetry_due_ = false;
   last_rx_us_ = hal_->micros();
+  cal_record_ = CalibrationRecord{};
+  cal_report_ = CalibrationReport{};
+  if (cal_record_.steps == 0 && !controller_set_nominal_mounting()) return Status::kOutOfRange;
+  load_stored_calibration();  // the next boot uses what the last calibration stored
   return Status::kOk;
 }
 
-void FingerApp::set_encoder_reference(const std::uint32_t raw[2], const Vec2<float>& q) {
+void FingerApp::set_encoder_reference(const std::uint32_t raw_in[2], const Vec2<float>& q) {
+  // With a calibration record, the HAL's counts are directed and zeroed first (the joint zero
+  // of homing, else the count this pose is taken to read), and the electrical offsets follow
+  // (finger_calibration.cpp); without one, the counts as they are (encoders zeroed at q = 0).
+  last_hal_raw_[0] = raw_in[0];
+  last_hal_raw_[1] = raw_in[1];
+  std::uint32_t raw[2] = {raw_in[0], raw_in[1]};
+  if (cal_record_.steps != 0) reference_counts(raw_in, q, raw);
   controller_.set_encoder_reference(raw, q);
   last_raw_[0] = raw[0];
   last_raw_[1] = raw[1];
@@ -86,6 +97,7 @@ void FingerApp::heartbeat() {
 }
 
 Status FingerApp::set_idle() {
+  if (calibrating()) finish_calibration(CalibrationError::kAborted, -1, 0.0f, 0.0f);
   trajectory_.stop();
   controller_.set_idle();
   safe_state_ = false;  // idle is safer than the damping state
@@ -93,6 +105,7 @@ Status FingerApp::set_idle() {
 }
 
 Status FingerApp::set_joint_impedance(const JointImpedanceCommand<float>& cmd) {
+  if (calibrating()) return Status::kWrongMode;
   if (motion_blocked()) return Status::kFault;
   // A target up to kJointLimitMargin past a stop presses the finger into it (homing, a check
   // of the encoder zero); farther, the finger would trip joint_limit if it got there, so such
@@ -112,6 +125,7 @@ Status FingerApp::set_joint_impedance(const JointImpedanceCommand<float>& cmd) {
 }
 
 Status FingerApp::set_cartesian_impedance(const CartesianImpedanceCommand<float>& cmd) {
+  if (calibrating()) return Status::kWrongMode;
   if (motion_blocked()) return Status::kFault;
   Status s = cmd.check();
   if (s != Status::kOk) return s;
@@ -125,6 +139,7 @@ Status FingerApp::set_cartesian_impedance(const CartesianImpedanceCommand<float>
 }
 
 Status FingerApp::arm_trigger(const StiffnessTrigger<float>& trigger) {
+  if (calibrating()) return Status::kWrongMode;
   if (motion_blocked()) return Status::kFault;
   const Finger2R<float>& f = controller_.kinematics();
   if (is_finite(trigger.then.x_d) && trigger.then.x_d.norm() > f.l1() + f.l2())
@@ -150,6 +165,7 @@ Status FingerApp::trajectory_append(const TrajectorySegment<float>& segment) {
 }
 
 Status FingerApp::trajectory_start(const TrajectoryGains& gains, bool loop) {
+  if (calibrating()) return Status::kWrongMode;
   if (motion_blocked()) return Status::kFault;
   CartesianImpedanceCommand<float> c;
   c.x_d = controller_.state().x;
@@ -183,7 +199,7 @@ Status FingerApp::set_param(std::uint16_t reg, float* value) {
   std::size_t count = 0;
   const ConfigField<float>* fields = config_fields<float>(&count);
   if (reg >= count) return Status::kUnknownField;
-  if (controller_.state().mode != ControlMode::kIdle || trajectory_.running())
+  if (controller_.state().mode != ControlMode::kIdle || trajectory_.running() || calibrating())
     return Status::kWrongMode;
   HandConfig<float> cfg = controller_.config();
   fields[reg].ref(cfg) = *value;
@@ -230,9 +246,14 @@ void FingerApp::foc_tick() {
   }
   FingerSensors<float> sensors;
   hal_->read_sensors(&sensors);
+  const FingerSensors<float> raw = sensors;  // what a calibration run measures
+  last_hal_raw_[0] = raw.encoder_raw[0];
+  last_hal_raw_[1] = raw.encoder_raw[1];
+  correct_sensors(&sensors);
   last_raw_[0] = sensors.encoder_raw[0];
   last_raw_[1] = sensors.encoder_raw[1];
   const bool impedance_tick = controller_.state().ticks % controller_.foc_ratio() == 0;
+  if (impedance_tick && calibrating()) calibration_impedance_tick();
   if (impedance_tick && trajectory_.running()) {
     CartesianImpedanceCommand<float> c = controller_.cartesian_command();
     c.stiffness = trajectory_gains_.stiffness;
@@ -243,6 +264,7 @@ void FingerApp::foc_tick() {
   }
   FingerDuties<float> duties;
   controller_.tick(sensors, &duties);
+  if (calibrating()) calibration_foc_tick(raw, &duties);
   hal_->write_duties(duties);
   if (impedance_tick) impedance_tick_checks();
 }
@@ -250,7 +272,9 @@ void FingerApp::foc_tick() {
 void FingerApp::impedance_tick_checks() {
   const FingerControlState<float>& st = controller_.state();
   const HandConfig<float>& cfg = controller_.config();
-  const bool active = st.mode != ControlMode::kIdle || trajectory_.running();
+  // A calibration run bounds its own currents, speeds and time, and moves the joints to their
+  // stops before their zero is known: neither the watchdog nor the limit check applies.
+  const bool active = (st.mode != ControlMode::kIdle || trajectory_.running()) && !calibrating();
   if (active && !safe_state_) {
     const float silent = static_cast<float>(hal_->micros() - last_rx_us_) * 1e-6f;
     if (silent > cfg.control.watchdog_timeout) {
@@ -258,7 +282,7 @@ void FingerApp::impedance_tick_checks() {
       enter_safe_state(kFwFaultWatchdog);
     }
   }
-  if (st.mode != ControlMode::kIdle && !safe_state_) {
+  if (st.mode != ControlMode::kIdle && !safe_state_ && !calibrating()) {
     const bool outside =
         st.theta[0] < cfg.finger.theta1_min - kJointLimitMargin ||
         st.theta[0] > cfg.finger.theta1_max + kJointLimitMargin ||
@@ -405,6 +429,8 @@ void FingerApp::handle_frame(const p::Frame& frame) {
       {T::kTrajStart, static_cast<int>(p::kTrajStartSize), true, &FingerApp::on_traj_start},
       {T::kTrajClear, 0, true, &FingerApp::on_traj_clear},
       {T::kGetStats, 0, true, &FingerApp::on_get_stats},
+      {T::kCalibrate, static_cast<int>(p::kCalibrateSize), true, &FingerApp::on_calibrate},
+      {T::kGetCalibration, 0, true, &FingerApp::on_get_calibration},
   };
   for (const Handler& h : kTable) {
     if (h.type != frame.type) continue;
@@ -412,7 +438,7 @@ void FingerApp::handle_frame(const p::Frame& frame) {
     if (h.needs_session && !handshaken_) return error(frame, Status::kWrongMode);
     heartbeat();  // any well-formed frame of a session shows the host is alive
     if (h.needs_session && frame.type != T::kGetParam && frame.type != T::kGetStats &&
-        applied_before(frame.seq)) {
+        frame.type != T::kGetCalibration && applied_before(frame.seq)) {
       // The host re-sent a command whose answer it lost: answer again, apply nothing. So
       // every command is safe to re-send, a trajectory segment or a trigger included.
       ++counters_.rx_duplicate;

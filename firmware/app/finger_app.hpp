@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "calibration.hpp"
 #include "hal.hpp"
 #include "qdd/controller.hpp"
 #include "qdd/protocol.hpp"
@@ -75,6 +76,18 @@ class FingerApp {
   Status set_electrical_offset(int m, float offset_rad, float direction) {
     return controller_.set_electrical_offset(m, offset_rad, direction);
   }
+
+  // ---- Calibration (docs/calibration.md; finger_calibration.cpp) -------------------------
+  //! Starts a calibration run (idle, no latched fault, nothing else running; kWrongMode or
+  //! kFault otherwise, kOutOfRange for bad settings). The run drives the motors from the FOC
+  //! ticks with bounded voltages and currents, ends idle, and applies and stores its record
+  //! only when every step succeeded. set_idle() aborts it.
+  Status start_calibration(const CalibrationSettings& settings);
+  //! The last run's report (or kLoaded with the record loaded at boot).
+  const CalibrationReport& calibration() const { return cal_report_; }
+  //! The record in use (steps == 0: none, the description's nominal mounting).
+  const CalibrationRecord& calibration_record() const { return cal_record_; }
+  bool calibrating() const { return cal_report_.state == CalibrationState::kRunning; }  //!< running
 
   // ---- Commands: the one semantics. The protocol server decodes a frame and calls one of
   // these; a direct backend calls them itself. Each validates everything first and changes
@@ -163,6 +176,16 @@ class FingerApp {
   void flush();
   Status reconfigure(const HandConfig<float>& config);
   void update_telemetry_divider();
+  // Calibration (finger_calibration.cpp).
+  void correct_sensors(FingerSensors<float>* s) const;  // the record's direction and offsets
+  std::uint32_t directed(int m, std::uint32_t raw) const;
+  void reference_counts(const std::uint32_t hal_raw[2], const Vec2<float>& q, std::uint32_t out[2]);
+  bool controller_set_nominal_mounting();
+  void apply_record(const CalibrationRecord& r, const Vec2<float>* q_now = nullptr);
+  void calibration_impedance_tick();
+  void calibration_foc_tick(const FingerSensors<float>& raw, FingerDuties<float>* duties);
+  void finish_calibration(CalibrationError e, int motor, float value, float reference);
+  void load_stored_calibration();
 
   // Protocol handlers (one per message type; see the table in finger_app.cpp).
   void on_hello(const protocol::Frame& f);
@@ -179,6 +202,8 @@ class FingerApp {
   void on_traj_start(const protocol::Frame& f);
   void on_traj_clear(const protocol::Frame& f);
   void on_get_stats(const protocol::Frame& f);
+  void on_calibrate(const protocol::Frame& f);
+  void on_get_calibration(const protocol::Frame& f);
 
   Hal* hal_ = nullptr;
   FingerController<float> controller_{};
@@ -189,7 +214,9 @@ class FingerApp {
   AppCounters counters_{};
   std::uint8_t tx_[kTxBufferSize]{};
   std::size_t tx_used_ = 0;
-  std::uint32_t last_raw_[2] = {0, 0};
+  std::uint32_t last_raw_[2] = {0, 0};      // the counts the controller saw last
+  std::uint32_t last_hal_raw_[2] = {0, 0};  // the HAL's own counts last read
+  std::uint32_t zero_[2] = {0, 0};          // directed count at motor angle 0 (with a record)
   std::uint32_t last_rx_us_ = 0;
   std::uint32_t session_id_ = 0;
   float telemetry_rate_ = 0.0f;  // requested (Hz)
@@ -210,6 +237,26 @@ class FingerApp {
   std::uint8_t fw_faults_ = 0;
   bool handshaken_ = false;
   bool safe_state_ = false;
+  // Calibration: the record in use, the last report, and the run's working state.
+  CalibrationRecord cal_record_{};
+  CalibrationRecord cal_backup_{};  // the record before the run (restored on failure)
+  CalibrationReport cal_report_{};
+  CalibrationSettings cal_settings_{};
+  struct CalibrationRun {
+    std::uint32_t tick = 0;       // FOC ticks in the current phase
+    float sum_a[2] = {0, 0}, sum_b[2] = {0, 0};
+    std::uint32_t samples = 0;    // current readings summed
+    float current_sum = 0.0f;     // |i| summed over the sampled sweep
+    std::uint32_t current_n = 0;
+    float angle = 0.0f;           // field angle (electrical rad)
+    int n = 0;                    // alignment samples taken
+    std::uint32_t rest_ticks = 0; // impedance ticks at rest while homing
+    std::uint32_t homing_ticks = 0;
+    bool at_stops = false;        // homing ended against the stops, at q_stop
+    Vec2<float> q_stop{0.0f, 0.0f};
+    float theta_e[kMaxAlignmentSamples];
+    std::uint32_t counts[kMaxAlignmentSamples];
+  } run_{};
 };
 
 }  // namespace qdd::firmware

@@ -23,6 +23,20 @@ class Hal {
   virtual std::size_t serial_read(std::uint8_t* buf, std::size_t cap) = 0;
   //! Non-blocking: queues up to n bytes for sending, returns how many were accepted.
   virtual std::size_t serial_write(const std::uint8_t* buf, std::size_t n) = 0;
+  //! Persists a calibration record (bytes from serialise_calibration): NVS on the ESP32, a
+  //! file for the virtual hand, memory for the simulated hand. False: not stored (the default:
+  //! no store).
+  virtual bool store_calibration(const std::uint8_t* data, std::size_t n) {
+    (void)data;
+    (void)n;
+    return false;
+  }
+  //! Reads the stored record into buf (at most cap bytes); the bytes read, 0 when none.
+  virtual std::size_t load_calibration(std::uint8_t* buf, std::size_t cap) {
+    (void)buf;
+    (void)cap;
+    return 0;
+  }
 
  protected:
   ~Hal() = default;  // never deleted through the interface (no heap on the MCU)

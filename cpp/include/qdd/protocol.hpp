@@ -49,11 +49,14 @@ enum class MsgType : std::uint8_t {
   kTrajAppend = 0x30,          //!< append a segment to the MCU's trajectory ring
   kTrajStart = 0x31,           //!< start the ring with Cartesian gains
   kTrajClear = 0x32,           //!< stop and empty the ring
+  kCalibrate = 0x40,           //!< start a calibration run (docs/calibration.md), acked
+  kGetCalibration = 0x41,      //!< the calibration's state and findings, answered by kCalibrationResult
   kHelloReply = 0x81,          //!< handshake answer
   kPong = 0x82,                //!< answer to kPing (echoes its payload)
   kAck = 0x83,                 //!< a command was applied (or refused: status != ok)
   kParamValue = 0xA0,          //!< answer to kGetParam / kSetParam
   kStats = 0xA1,               //!< answer to kGetStats
+  kCalibrationResult = 0xA2,   //!< answer to kGetCalibration
   kTelemetry = 0xC0,           //!< the streamed state
   kError = 0xE0,               //!< a frame could not be served
 };
@@ -301,6 +304,34 @@ struct Telemetry {
   bool decode(Reader& r);        //!< parse; false if malformed
 };
 
+//! kCalibrate (1 B): which steps to run (bits: 1 sense offsets, 2 alignment, 4 homing).
+struct CalibrateMsg {
+  std::uint8_t steps = 7;
+  void encode(Writer& w) const;  //!< serialise
+  bool decode(Reader& r);        //!< parse; false if malformed
+};
+
+//! One motor's findings in kCalibrationResult (32 B).
+struct MotorCalibrationMsg {
+  float direction = 1, electrical_offset = 0, pole_pairs = 0, spread = 0;
+  float current_offset_a = 0, current_offset_b = 0, current = 0;
+  std::uint32_t zero_count = 0;
+};
+
+//! kCalibrationResult (78 B): state (0 none, 1 running, 2 done, 3 failed, 4 loaded at boot),
+//! phase, error code with the motor it concerns (-1: the finger) and the value seen against
+//! the reference expected, whether the record was stored, the steps the record holds, and
+//! each motor's findings (firmware/app/calibration.hpp).
+struct CalibrationResultMsg {
+  std::uint8_t state = 0, phase = 0, error = 0;
+  std::int8_t motor = -1;
+  std::uint8_t stored = 0, steps = 0;
+  float value = 0, reference = 0;
+  MotorCalibrationMsg motors[2]{};
+  void encode(Writer& w) const;  //!< serialise
+  bool decode(Reader& r);        //!< parse; false if malformed
+};
+
 //! Packs a report (the device side).
 void telemetry_from_report(const FingerReport& report, std::uint16_t ack_seq, Telemetry* t);
 //! Rebuilds the report a telemetry frame stands for (the host side), with the finger's own
@@ -312,7 +343,8 @@ void report_from_telemetry(const Telemetry& t, const Transmission<float>& transm
 constexpr std::size_t kHelloSize = 6, kHelloReplySize = 21, kJointSize = 24, kCartesianSize = 32,
                       kArmTriggerSize = 36, kSetTelemetrySize = 4, kGetParamSize = 2,
                       kParamSize = 6, kSegmentSize = 25, kTrajStartSize = 25, kAckSize = 3,
-                      kTelemetrySize = 62, kStatsSize = 40;
+                      kTelemetrySize = 62, kStatsSize = 40, kCalibrateSize = 1,
+                      kCalibrationResultSize = 78;
 
 //! Builds a frame from a message: frame->length set, ok false if the payload overflowed.
 template <class Msg>

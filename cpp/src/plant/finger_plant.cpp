@@ -63,34 +63,69 @@ Vec2<double> LinkDynamics::gravity(const Vec2<double>& theta, const Vec2<double>
 }
 
 void MotorPair::configure(const HandConfig<double>& config, std::uint64_t seed, double h,
-                          bool sensor_noise, double coulomb_scale) {
+                          bool sensor_noise, double coulomb_scale, const MotorTruth* truth) {
   MotorParams p = MotorParams::from_config(config);
   p.coulomb *= coulomb_scale;
   p.breakaway *= coulomb_scale;
-  for (auto& m : motor_) m.configure(p, h);
-  MotorParams sense = p;
-  if (!sensor_noise) {
-    sense.sense_noise = 0.0;
-    sense.sense_offset = 0.0;
+  nominal_ = true;
+  for (int m = 0; m < 2; ++m) {
+    truth_[m] = truth ? truth[m] : MotorTruth{};
+    nominal_ = nominal_ && truth_[m].nominal();
   }
-  sensor_.configure(sense);
+  for (int m = 0; m < 2; ++m) {
+    MotorParams pm = p;
+    const MotorTruth& t = truth_[m];
+    if (!t.nominal()) {
+      pm.kt *= t.kt_scale;
+      pm.flux = pm.kt / (1.5 * pm.pole_pairs);
+      pm.resistance *= t.resistance_scale;
+      pm.inductance *= t.inductance_scale;
+      pm.coulomb *= t.coulomb_scale;
+      pm.breakaway *= t.coulomb_scale;
+      pm.viscous *= t.viscous_scale;
+      pm.cogging *= t.cogging_scale;
+      pm.cogging_phase = t.cogging_phase;
+      pm.rotor_inertia *= t.inertia_scale;
+      pm.open_phase = static_cast<int>(t.open_phase);
+    }
+    motor_[m].configure(pm, h);
+    MotorParams sense = pm;
+    if (!sensor_noise) {
+      sense.sense_noise = 0.0;
+      sense.sense_offset = 0.0;
+    }
+    sensor_[m].configure(sense, t.sense_gain_scale, t.sense_offset_a, t.sense_offset_b);
+    sensor_[m].set_raw_offsets(t.sense_offset_a, t.sense_offset_b);
+  }
   rng_.seed_with(seed);
   cpr_ = static_cast<std::uint32_t>(config.encoder.counts_per_rev);
   noise_ = sensor_noise;
 }
 
+std::uint32_t MotorPair::counts(int m, double q) const {
+  if (nominal_) return encoder_counts(q, cpr_);
+  const MotorTruth& t = truth_[m];
+  if (t.encoder_stuck != 0.0) return cpr_ / 3;  // one constant count, whatever the rotor does
+  // Directed angle = q + offset / p (hand_truth.hpp), so the sensor reads d x that.
+  const double directed = q + t.electrical_offset / motor_[m].params().pole_pairs;
+  return encoder_counts(t.encoder_direction * directed, cpr_);
+}
+
 FingerSensors<double> MotorPair::sense(const Vec2<double>& q) {
   FingerSensors<double> s;
   for (int m = 0; m < 2; ++m) {
-    s.encoder_raw[m] = encoder_counts(q[m], cpr_);
+    s.encoder_raw[m] = counts(m, q[m]);
     const PhaseValues<double> truth = motor_[m].phase_currents();
-    s.currents[m] = noise_ ? sensor_.measure(truth, rng_) : truth;
+    if (noise_)
+      s.currents[m] = sensor_[m].measure(truth, rng_);
+    else
+      s.currents[m] = nominal_ ? truth : sensor_[m].ideal(truth);
   }
   return s;
 }
 
 void MotorPair::encoder_raw(const Vec2<double>& q, std::uint32_t raw[2]) const {
-  for (int m = 0; m < 2; ++m) raw[m] = encoder_counts(q[m], cpr_);
+  for (int m = 0; m < 2; ++m) raw[m] = counts(m, q[m]);
 }
 
 void MotorPair::apply(const FingerDuties<double>& duties) {
@@ -103,6 +138,10 @@ void MotorPair::step(const Vec2<double>& q, const Vec2<double>& q_dot) {
 
 FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint64_t seed,
                          const PlantOptions& options)
+    : FingerPlant(config, side, seed, options, nullptr) {}
+
+FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint64_t seed,
+                         const PlantOptions& options, const MotorTruth truth[2])
     : config_(config), options_(options), side_(side) {
   if (options_.substeps < 1) options_.substeps = 1;
   mech_ratio_ = options_.mechanical_ratio < 1 ? 1 : options_.mechanical_ratio;
@@ -112,10 +151,17 @@ FingerPlant::FingerPlant(const HandConfig<double>& config, Side side, std::uint6
   links_ = LinkDynamics::from_config(config);
   foc_dt_ = 1.0 / (config.control.impedance_rate * config.control.foc_ratio);
   h_ = foc_dt_ / options_.substeps;
-  armature_ = transmission_.reflected_inertia(config.motor.rotor_inertia);
   set_surface(options_.surface);  // normalises its normal
   const double share = options_.finger_attached ? 0.0 : options_.mechanism_friction_share;
-  motors_.configure(config, seed, h_, options_.sensor_noise, 1.0 - share);
+  motors_.configure(config, seed, h_, options_.sensor_noise, 1.0 - share, truth);
+  const double j0 = motors_.motor(0).params().rotor_inertia;
+  const double j1 = motors_.motor(1).params().rotor_inertia;
+  if (j0 == j1) {
+    armature_ = transmission_.reflected_inertia(j0);
+  } else {  // G^-T diag(J0, J1) G^-1
+    const Mat2<double>& gi = transmission_.motor_from_joint();
+    armature_ = gi.transpose() * Vec2<double>(j0, j1).asDiagonal() * gi;
+  }
   set_joint_angles(Vec2<double>(config.hand.home_theta1, config.hand.home_theta2));
 }
 

@@ -46,6 +46,7 @@
 
 #include "finger_app.hpp"
 #include "plant/direct_host.hpp"
+#include "plant/hand_truth.hpp"
 #include "plant/motor_model.hpp"
 #include "qdd/core.hpp"
 #include "record/recorder.hpp"
@@ -141,8 +142,10 @@ class MotorPair {
  public:
   //! Reads the description; h is the electrical sub-step (s).
   //! coulomb_scale multiplies motor.coulomb_friction (1 with the mechanism attached).
+  //! truth (optional, two entries): how each motor deviates from the description.
   void configure(const HandConfig<double>& config, std::uint64_t seed, double h,
-                 bool sensor_noise, double coulomb_scale = 1.0);
+                 bool sensor_noise, double coulomb_scale = 1.0,
+                 const MotorTruth* truth = nullptr);
   //! Raw counts and measured currents at motor angles q.
   FingerSensors<double> sense(const Vec2<double>& q);
   //! Raw counts alone at motor angles q.
@@ -156,8 +159,13 @@ class MotorPair {
   MotorModel& motor(int m) { return motor_[m]; }  //!< mutable (tests)
 
  private:
+  //! Raw counts of motor m's encoder at motor angle q (the truth's mounting).
+  std::uint32_t counts(int m, double q) const;
+
   MotorModel motor_[2]{};
-  CurrentSensor sensor_{};
+  CurrentSensor sensor_[2]{};
+  MotorTruth truth_[2]{};
+  bool nominal_ = true;  // both motors exactly as described: the original fast paths
   Rng rng_{};
   std::uint32_t cpr_ = 16384;
   bool noise_ = true;
@@ -168,6 +176,9 @@ class FingerPlant {
   //! A finger at rest at theta = (pi/2, pi/4), zero currents, duties 0.5 (no voltage).
   FingerPlant(const HandConfig<double>& config, Side side, std::uint64_t seed,
               const PlantOptions& options = {});
+  //! The same with a hidden truth of its two motors (truth[0], truth[1]; docs/calibration.md).
+  FingerPlant(const HandConfig<double>& config, Side side, std::uint64_t seed,
+              const PlantOptions& options, const MotorTruth truth[2]);
 
   //! Puts the finger at rest at joint angles theta (rad); currents to zero.
   void set_joint_angles(const Vec2<double>& theta);

@@ -1,5 +1,7 @@
 #include "plant/hand_sim.hpp"
 
+#include <algorithm>
+
 namespace qdd::sim {
 
 // ---- PlantHal ------------------------------------------------------------------------------
@@ -25,12 +27,28 @@ void PlantHal::write_duties(const FingerDuties<float>& f) {
   plant_->apply(d);
 }
 
+bool PlantHal::store_calibration(const std::uint8_t* data, std::size_t n) {
+  store_.assign(data, data + n);
+  return true;
+}
+
+std::size_t PlantHal::load_calibration(std::uint8_t* buf, std::size_t cap) {
+  if (store_.empty() || store_.size() > cap) return 0;
+  std::copy(store_.begin(), store_.end(), buf);
+  return store_.size();
+}
+
 // ---- HandSim -------------------------------------------------------------------------------
 
 HandSim::HandSim(const HandConfig<double>& config, std::uint64_t seed, const PlantOptions& options)
+    : HandSim(config, HandTruth::nominal(config), seed, options) {}
+
+HandSim::HandSim(const HandConfig<double>& config, const HandTruth& truth, std::uint64_t seed,
+                 const PlantOptions& options)
     : config_(config),
-      plant_{FingerPlant(config, Side::kLeft, 2 * seed, options),
-             FingerPlant(config, Side::kRight, 2 * seed + 1, options)},
+      truth_(truth),
+      plant_{FingerPlant(truth.plant, Side::kLeft, 2 * seed, options, truth.motor[0]),
+             FingerPlant(truth.plant, Side::kRight, 2 * seed + 1, options, truth.motor[1])},
       hal_{PlantHal(&plant_[0]), PlantHal(&plant_[1])} {
   const HandConfig<float> cfg = convert_config<float>(config);
   for (int s = 0; s < 2; ++s) {
@@ -44,6 +62,19 @@ void HandSim::place(int side, const Vec2<double>& theta) {
   std::uint32_t raw[2];
   plant_[side].encoder_raw(raw);  // homing reads the encoders only: no noise drawn
   const Vec2<double> q = plant_[side].q();
+  app_[side].set_encoder_reference(raw, Vec2<float>(static_cast<float>(q[0]),
+                                                     static_cast<float>(q[1])));
+}
+
+void HandSim::reboot(int side) {
+  app_[side].init(&hal_[side], convert_config<float>(config_), static_cast<std::uint8_t>(side));
+  host_[side].stop(app_[side]);
+  // At power-up the firmware takes the pose for the homing pose (the ESP32's boot); a stored
+  // joint zero refines it to the pose itself (within half a motor turn of home).
+  std::uint32_t raw[2];
+  plant_[side].encoder_raw(raw);
+  const Vec2<double> home(config_.hand.home_theta1, config_.hand.home_theta2);
+  const Vec2<double> q = plant_[side].transmission().motor_angles(home);
   app_[side].set_encoder_reference(raw, Vec2<float>(static_cast<float>(q[0]),
                                                      static_cast<float>(q[1])));
 }

@@ -15,6 +15,7 @@
 #include "finger_app.hpp"
 #include "plant/direct_host.hpp"
 #include "plant/finger_plant.hpp"
+#include "plant/hand_truth.hpp"
 #include "record/recorder.hpp"
 
 namespace qdd::sim {
@@ -29,9 +30,15 @@ class PlantHal final : public firmware::Hal {
   void write_duties(const FingerDuties<float>& duties) override;  //!< FingerPlant::apply()
   std::size_t serial_read(std::uint8_t*, std::size_t) override { return 0; }  //!< no link
   std::size_t serial_write(const std::uint8_t*, std::size_t n) override { return n; }  //!< discarded
+  //! The simulated hand's store is memory: it outlives a reboot of the app, not the HandSim.
+  bool store_calibration(const std::uint8_t* data, std::size_t n) override;
+  std::size_t load_calibration(std::uint8_t* buf, std::size_t cap) override;  //!< see above
+  //! The stored record's bytes (empty when none).
+  std::vector<std::uint8_t>& store() { return store_; }
 
  private:
   FingerPlant* plant_;
+  std::vector<std::uint8_t> store_;
 };
 
 class HandSim {
@@ -39,6 +46,10 @@ class HandSim {
   //! Both fingers at rest at theta = (pi/2, pi/4), apps idle, encoders referenced there.
   //! Precondition: config passed validate() (the binding checks it).
   HandSim(const HandConfig<double>& config, std::uint64_t seed, const PlantOptions& options = {});
+  //! The same with a hidden truth (hand_truth.hpp): the plants are built from truth.plant and
+  //! truth.motor, the apps are told config (docs/calibration.md). Precondition: both valid.
+  HandSim(const HandConfig<double>& config, const HandTruth& truth, std::uint64_t seed,
+          const PlantOptions& options = {});
   HandSim(const HandSim&) = delete;             // the HALs point into this object
   HandSim& operator=(const HandSim&) = delete;  //!< not copyable
 
@@ -49,6 +60,11 @@ class HandSim {
 
   //! Puts a finger at rest at theta (rad) and re-references its encoders there (homing).
   void place(int side, const Vec2<double>& theta);
+  //! Restarts a finger's app as a power cycle does (the description it was told, the record
+  //! its store holds), the finger at rest where it is and referenced from the homing pose.
+  void reboot(int side);
+  PlantHal& hal(int side) { return hal_[side]; }  //!< the app's HAL (its calibration store)
+  const HandTruth& hidden_truth() const { return truth_; }  //!< what the plants really are
 
   //! Plays a path of n segments through the app's ring: validates every segment (nothing
   //! changes on error), loads what fits, starts the ring from the fingertip with these gains,
@@ -88,6 +104,7 @@ class HandSim {
 
  private:
   HandConfig<double> config_;
+  HandTruth truth_;
   FingerPlant plant_[2];
   PlantHal hal_[2];
   firmware::FingerApp app_[2];

@@ -96,6 +96,10 @@ struct MotorParams {
   double breakaway = 2.4e-3;   //!< static friction: the most a rotor at rest holds (N m)
   double cogging = 4e-3;       //!< cogging ripple amplitude (N m)
   double cogging_periods = 84;  //!< ripple periods per mechanical revolution
+  double cogging_phase = 0;    //!< ripple phase (rad of the ripple; hidden truth)
+  //! 0: all phases connected; 1-3: phase a, b or c open, so the current vector is confined to
+  //! the line where that phase's current is zero (hidden truth, docs/calibration.md).
+  int open_phase = 0;
   double bus_voltage = 12;     //!< DC bus (V)
   double sense_gain = 0.04;    //!< shunt x amplifier (V/A)
   double sense_offset = 0.02;  //!< residual offset after calibration (A)
@@ -148,6 +152,15 @@ class MotorModel {
     const double ratio = p.cogging_periods / p.pole_pairs;
     cog_multiple_ = (ratio == std::floor(ratio) && ratio >= 1.0 && ratio <= 64.0)
                         ? static_cast<int>(ratio) : 0;
+    cog_phase_c_ = std::cos(p.cogging_phase);
+    cog_phase_s_ = std::sin(p.cogging_phase);
+    if (p.open_phase >= 1 && p.open_phase <= 3) {
+      // The allowed current direction: normal to the open phase's axis (a at 0, b at 120, c
+      // at 240 degrees in the amplitude-invariant alpha-beta plane).
+      const double axis = (p.open_phase - 1) * 2.0 * kPi<double> / 3.0;
+      open_u_[0] = -std::sin(axis);
+      open_u_[1] = std::cos(axis);
+    }
     reset();
   }
   //! Zero currents and voltages.
@@ -181,6 +194,11 @@ class MotorModel {
     const double ia0 = i_alpha_, ib0 = i_beta_;
     i_alpha_ = decay_ * i_alpha_ + gain_ * v.alpha - emf_alpha;
     i_beta_ = decay_ * i_beta_ + gain_ * v.beta - emf_beta;
+    if (p_.open_phase != 0) {  // an open phase: only the current along open_u_ can flow
+      const double along = i_alpha_ * open_u_[0] + i_beta_ * open_u_[1];
+      i_alpha_ = along * open_u_[0];
+      i_beta_ = along * open_u_[1];
+    }
     // The sub-step's mean rotor-frame current, exactly: in the rotor frame
     // L di_r/dt = v exp(-j th) - (R + j w_e L) i_r - j w_e lambda, so
     // int_0^h i_r dt = [L (i_r(0) - i_r(h)) + int_0^h (v exp(-j th) - j w_e lambda) dt] / (R + j X),
@@ -198,6 +216,10 @@ class MotorModel {
     const double ni2 = L * (i0 - i1) + vr * gi + vi * gr - we * p_.flux * h_;
     mean_id_ = (nr2 * r_ + ni2 * rot_x_) * rot_inv_ / h_;  // over (R + j X), per h
     mean_iq_ = (ni2 * r_ - nr2 * rot_x_) * rot_inv_ / h_;
+    if (p_.open_phase != 0) {  // the open phase's fault model: the step's end current
+      mean_id_ = i_alpha_ * c1 + i_beta_ * s1;
+      mean_iq_ = i_beta_ * c1 - i_alpha_ * s1;
+    }
     start_sin_ = s0;
     start_cos_ = c0;
     sin_ = s1;
@@ -260,9 +282,9 @@ class MotorModel {
         bi = 2.0 * br * bi;
         br = t;
       }
-      return im;
+      return p_.cogging_phase == 0.0 ? im : im * cog_phase_c_ + re * cog_phase_s_;
     }
-    return std::sin(p_.cogging_periods * q);
+    return std::sin(p_.cogging_periods * q + p_.cogging_phase);
   }
   //! The regularised sign u / sqrt(1 + u^2) (as smooth as tanh, a third of its cost);
   //! *derivative receives its slope (1 + u^2)^(-3/2).
@@ -318,6 +340,8 @@ class MotorModel {
   double rot_we_ = 0.0, rot_r_ = -1.0;         // speed and R prepare_rotation was run for
   double rot_s_ = 0.0, rot_c_ = 1.0, rot_x_ = 0.0, rot_inv_ = 0.0;
   int cog_multiple_ = 0;  // cogging_periods / pole_pairs when whole, else 0
+  double cog_phase_c_ = 1.0, cog_phase_s_ = 0.0;  // cos, sin of the ripple's phase
+  double open_u_[2] = {1.0, 0.0};  // allowed current direction with an open phase
   PhaseValues<double> v_{};
 };
 
@@ -327,19 +351,36 @@ class CurrentSensor {
  public:
   //! Sets parameters; per-phase offsets are +offset on a and -offset on b (a residual error
   //! after calibration whose sign differs between amplifiers).
-  void configure(const MotorParams& p) {
+  //! gain_scale: measured over true current; raw_a/raw_b: offsets (A) before calibration,
+  //! added to the residual ones (hidden truth).
+  void configure(const MotorParams& p, double gain_scale = 1.0, double raw_a = 0.0,
+                 double raw_b = 0.0) {
     gain_ = p.sense_gain;
     range_ = p.adc_range;
     levels_ = std::ldexp(1.0, static_cast<int>(p.adc_bits)) - 1.0;
-    offset_a_ = p.sense_offset;
-    offset_b_ = -p.sense_offset;
+    offset_a_ = p.sense_offset + raw_a;
+    offset_b_ = -p.sense_offset + raw_b;
     noise_ = p.sense_noise;
+    scale_ = gain_scale;
   }
   //! One reading of the true currents.
   PhaseValues<double> measure(const PhaseValues<double>& truth, Rng& rng) const {
-    const double a = quantise(truth.a + offset_a_ + noise_ * rng.normal());
-    const double b = quantise(truth.b + offset_b_ + noise_ * rng.normal());
+    const double ta = scale_ == 1.0 ? truth.a : scale_ * truth.a;
+    const double tb = scale_ == 1.0 ? truth.b : scale_ * truth.b;
+    const double a = quantise(ta + offset_a_ + noise_ * rng.normal());
+    const double b = quantise(tb + offset_b_ + noise_ * rng.normal());
     return {a, b, -(a + b)};
+  }
+  //! One reading without noise or quantisation (sensor_noise off), with the gain error and
+  //! the raw offsets of a hidden truth.
+  PhaseValues<double> ideal(const PhaseValues<double>& truth) const {
+    const double a = scale_ * truth.a + raw_a_, b = scale_ * truth.b + raw_b_;
+    return {a, b, -(a + b)};
+  }
+  //! Raw offsets for the ideal reading (A).
+  void set_raw_offsets(double a, double b) {
+    raw_a_ = a;
+    raw_b_ = b;
   }
   //! One ADC conversion of a current (A) around mid-scale, back to amperes.
   double quantise(double i) const {
@@ -351,11 +392,13 @@ class CurrentSensor {
 
  private:
   double gain_ = 0.04, range_ = 3.3, levels_ = 4095.0;
-  double offset_a_ = 0.0, offset_b_ = 0.0, noise_ = 0.0;
+  double offset_a_ = 0.0, offset_b_ = 0.0, noise_ = 0.0, scale_ = 1.0;
+  double raw_a_ = 0.0, raw_b_ = 0.0;
 };
 
 //! The AS5048-class encoder: single-turn raw counts of the true angle, mounted with its zero at
-//! the electrical zero (the controller's default electrical offset 0, direction +1).
+//! the electrical zero (the controller's default electrical offset 0, direction +1). A hidden
+//! truth (hand_truth.hpp) mounts it elsewhere: encoder_counts(d (q + offset / p)).
 inline std::uint32_t encoder_counts(double q, std::uint32_t cpr) {
   const double turns = q / (2.0 * kPi<double>);
   const double frac = turns - std::floor(turns);
