@@ -393,6 +393,48 @@ void bind_serial(py::module_& m) {
       .def("clear_faults", [](SerialFinger& f) {
         return f.send(p::MsgType::kClearFaults, nullptr, 0, "clear_faults");
       })
+      .def("start_calibration", [](SerialFinger& f, int steps) {
+        if (steps < 1 || steps > 7)
+          throw py::value_error("steps: expected 1..7 (1 sense offsets, 2 alignment, 4 homing)");
+        const std::uint8_t b = static_cast<std::uint8_t>(steps);
+        return f.send(p::MsgType::kCalibrate, &b, 1, "calibrate");
+      }, py::arg("steps") = 7, "Starts a calibration run (docs/calibration.md).")
+      .def("calibration", [](SerialFinger& f) {
+        Status st = Status::kOk;
+        std::string error;
+        p::Frame reply;
+        LinkStatus s;
+        {
+          py::gil_scoped_release release;
+          s = f.link_.request(p::MsgType::kGetCalibration, nullptr, 0, &reply, &st, &error);
+        }
+        if (s != LinkStatus::kOk) f.fail(s, st, "calibration", error);
+        p::CalibrationResultMsg m;
+        if (reply.type != p::MsgType::kCalibrationResult || !p::unpack(reply, &m))
+          f.fail(LinkStatus::kBadReply, Status::kOk, "calibration", "malformed CalibrationResult");
+        firmware::CalibrationReport r;
+        r.state = static_cast<firmware::CalibrationState>(m.state);
+        r.phase = static_cast<firmware::CalibrationPhase>(m.phase);
+        r.error = static_cast<firmware::CalibrationError>(m.error);
+        r.motor = m.motor;
+        r.value = m.value;
+        r.reference = m.reference;
+        r.stored = m.stored != 0;
+        r.record.steps = m.steps;
+        for (int k = 0; k < 2; ++k) {
+          const p::MotorCalibrationMsg& a = m.motors[k];
+          firmware::MotorCalibration& b = r.record.motor[k];
+          b.direction = a.direction;
+          b.electrical_offset = a.electrical_offset;
+          b.pole_pairs = a.pole_pairs;
+          b.spread = a.spread;
+          b.current_offset_a = a.current_offset_a;
+          b.current_offset_b = a.current_offset_b;
+          b.current = a.current;
+          b.zero_count = a.zero_count;
+        }
+        return calibration_dict(r);
+      }, "The finger's calibration report (GetCalibration, docs/protocol.md).")
       .def("set_telemetry", [](SerialFinger& f, double rate) {
         p::SetTelemetryMsg m;
         m.rate_hz = static_cast<float>(rate);

@@ -40,7 +40,8 @@ void bind_virtual(py::module_& m) {
       "finger, bytes paced to the baud rate; start() then connect to ports().")
       .def(py::init([](const HandConfig<double>& config, double baud, double latency,
                        double drop_rate, double corrupt_rate, double realtime_factor,
-                       std::uint64_t seed, bool gravity) {
+                       std::uint64_t seed, bool gravity, const py::object& truth,
+                       const std::string& calibration_file) {
         const char* bad = nullptr;
         const Status s = validate(config, &bad);
         if (s != Status::kOk)
@@ -54,10 +55,20 @@ void bind_virtual(py::module_& m) {
         o.realtime_factor = checked(realtime_factor, "realtime_factor", 1e-3, 100);
         o.seed = seed;
         o.plant.gravity = gravity;
+        if (!truth.is_none()) {
+          o.truth = truth.cast<const sim::HandTruth&>();
+          const Status ts = sim::validate_truth(o.truth, &bad);
+          if (ts != Status::kOk)
+            throw py::value_error(std::string("truth: ") + (bad ? bad : "?") + ": " +
+                                  status_reason(ts));
+          o.has_truth = true;
+        }
+        o.calibration_file = calibration_file;
         return std::make_unique<VirtualHand>(config, o);
       }), py::arg("config"), py::arg("baud") = 921600.0, py::arg("latency") = 0.0,
           py::arg("drop_rate") = 0.0, py::arg("corrupt_rate") = 0.0,
-          py::arg("realtime_factor") = 1.0, py::arg("seed") = 1, py::arg("gravity") = true)
+          py::arg("realtime_factor") = 1.0, py::arg("seed") = 1, py::arg("gravity") = true,
+          py::arg("truth") = py::none(), py::arg("calibration_file") = std::string())
       .def("start", [](VirtualHand& h) {
         std::string error;
         if (!h.start(&error)) throw py::value_error("virtual hand: " + error);
@@ -94,6 +105,7 @@ void bind_virtual(py::module_& m) {
         d["controller_faults"] = s.controller_faults;
         d["mode"] = s.mode;
         d["theta"] = from_vec2(Vec2d(s.theta[0], s.theta[1]));
+        d["calibration"] = calibration_dict(s.calibration);
         return d;
       }, py::arg("side"), "Firmware and link counters of one finger, and its true joint angles.");
 }

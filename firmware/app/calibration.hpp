@@ -9,7 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "alignment.hpp"
+#include "motor_alignment.hpp"
 
 namespace qdd::firmware {
 

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <cstdio>
 
-#include "alignment.hpp"
+#include "motor_alignment.hpp"
 
 namespace qdd::firmware {
 

@@ -1,6 +1,8 @@
 // The virtual hand: firmware app + simulated plant + paced pseudo-terminal link (see header).
 #include "virtual_hand.hpp"
 
+#include <cstdio>
+
 #include <fcntl.h>
 #include <termios.h>
 #include <unistd.h>
@@ -46,8 +48,10 @@ class VirtualFinger final : public firmware::Hal {
       : config_(config),
         options_(options),
         side_(side),
-        plant_(config, side == 0 ? Side::kLeft : Side::kRight,
-               options.seed * 2 + static_cast<std::uint64_t>(side), options.plant),
+        plant_(options.has_truth ? options.truth.plant : config,
+               side == 0 ? Side::kLeft : Side::kRight,
+               options.seed * 2 + static_cast<std::uint64_t>(side), options.plant,
+               options.has_truth ? options.truth.motor[side] : nullptr),
         rng_(options.seed * 7919 + static_cast<std::uint64_t>(side)) {}
 
   ~VirtualFinger() { stop(); }
@@ -117,6 +121,23 @@ class VirtualFinger final : public firmware::Hal {
   }
 
   // ---- firmware::Hal ----
+  bool store_calibration(const std::uint8_t* data, std::size_t n) override {
+    if (options_.calibration_file.empty()) return false;
+    const std::string path = store_path();
+    std::FILE* f = std::fopen((path + ".tmp").c_str(), "wb");
+    if (f == nullptr) return false;
+    const bool ok = std::fwrite(data, 1, n, f) == n;
+    if (std::fclose(f) != 0 || !ok) return false;
+    return std::rename((path + ".tmp").c_str(), path.c_str()) == 0;  // never a half record
+  }
+  std::size_t load_calibration(std::uint8_t* buf, std::size_t cap) override {
+    if (options_.calibration_file.empty()) return 0;
+    std::FILE* f = std::fopen(store_path().c_str(), "rb");
+    if (f == nullptr) return 0;
+    const std::size_t n = std::fread(buf, 1, cap, f);
+    std::fclose(f);
+    return n;
+  }
   std::uint32_t micros() override {
     return static_cast<std::uint32_t>(static_cast<std::uint64_t>(time_ * 1e6 + 0.5));
   }
@@ -267,6 +288,7 @@ class VirtualFinger final : public firmware::Hal {
     stats_.mode = static_cast<int>(app_.controller().state().mode);
     stats_.theta[0] = plant_.theta()[0];
     stats_.theta[1] = plant_.theta()[1];
+    stats_.calibration = app_.calibration();
   }
 
   HandConfig<double> config_;
@@ -287,6 +309,10 @@ class VirtualFinger final : public firmware::Hal {
   static constexpr double kMaxLag = 0.02;
   double wall0_ = 0, sim0_ = 0, rtf_ = 1;
   int master_ = -1, hold_ = -1;
+  std::string store_path() const {
+    return options_.calibration_file + (side_ == 0 ? ".left" : ".right");
+  }
+
   std::string port_;
   std::thread thread_;
   std::atomic<bool> stop_{false};

@@ -15,6 +15,7 @@
 
 #include "finger_app.hpp"
 #include "plant/finger_plant.hpp"
+#include "plant/hand_truth.hpp"
 
 namespace qdd::virtual_hand {
 
@@ -28,6 +29,13 @@ struct VirtualOptions {
   std::uint64_t seed = 1;      //!< plant noise and impairment draws
   std::size_t uart_buffer = 1024;  //!< device-side UART transmit buffer (bytes)
   sim::PlantOptions plant{};   //!< plant options (gravity, surface, ...)
+  //! The plant's hidden truth (docs/calibration.md), used when has_truth: the firmware is told
+  //! the description given to VirtualHand, the plant is built from this.
+  bool has_truth = false;
+  sim::HandTruth truth{};
+  //! The fingers' calibration store: files "<calibration_file>.left" and ".right" (the ESP32's
+  //! NVS); empty: none (a calibration is not persisted).
+  std::string calibration_file;
 };
 
 //! What one virtual finger has seen (firmware counters + link counters).
@@ -43,6 +51,7 @@ struct VirtualStats {
   std::uint32_t controller_faults = 0;  //!< latched controller faults
   int mode = 0;                     //!< ControlMode
   double theta[2] = {0, 0};         //!< true joint angles (rad)
+  firmware::CalibrationReport calibration{};  //!< the firmware's calibration report
 };
 
 class VirtualFinger;

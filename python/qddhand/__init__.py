@@ -18,6 +18,7 @@ from .config import HandConfig
 from .hand import (CommandRefusedError, Finger, FingerFaultError, FingerState, Hand,
                    NotSupportedError, Recording, load_recording)
 from . import grasps, paths, schema
+from .calibration import CalibrationFailed, CalibrationResult, HandTruth
 from .schema import fault_names
 
 try:  # the one version is pyproject.toml's, as installed
@@ -27,7 +28,8 @@ except _metadata.PackageNotFoundError:  # pragma: no cover - _core built outside
 
 __all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "grasps", "world",
            "paths", "schema", "fault_names", "CommandRefusedError", "NotSupportedError",
-           "FingerFaultError", "load_recording", "__version__"]
+           "FingerFaultError", "load_recording", "HandTruth", "CalibrationResult",
+           "CalibrationFailed", "__version__"]
 
 
 def __getattr__(name: str):

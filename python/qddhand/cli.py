@@ -1,4 +1,4 @@
-"""The ``qddhand`` command line: ``demo``, ``reproduce``, ``bench``, ``virtual``, ``status``,
+"""The ``qddhand`` command line: ``demo``, ``reproduce``, ``bench``, ``virtual``, ``calibrate``, ``status``,
 ``monitor`` and ``record``.
 
 ``qddhand --version`` prints the installed version; ``qddhand COMMAND --help`` explains every
@@ -181,6 +181,54 @@ def _cmd_record(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    import contextlib
+
+    from .calibration import STEPS, CalibrationFailed
+    from .hand import Hand
+    from .remote import LinkError
+
+    if args.virtual == (args.left is not None):
+        print("calibrate: give the two ports LEFT RIGHT, or --virtual", file=sys.stderr)
+        return 2
+    if args.right is None and not args.virtual:
+        print("calibrate: RIGHT: give the right finger's port too", file=sys.stderr)
+        return 2
+    steps = tuple(args.steps.split(",")) if args.steps else tuple(STEPS)
+    with contextlib.ExitStack() as stack:
+        try:
+            if args.virtual:
+                from .virtual import VirtualHand
+
+                vh = VirtualHand(truth=args.truth, calibration_file=args.calibration_file,
+                                 realtime_factor=args.realtime_factor)
+                hand = stack.enter_context(stack.enter_context(vh).connect())
+            else:
+                if args.truth or args.calibration_file:
+                    print("calibrate: --truth and --calibration-file need --virtual",
+                          file=sys.stderr)
+                    return 2
+                hand = stack.enter_context(Hand.connect(args.left, args.right, clear_faults=True))
+            result = hand.calibrate(steps, timeout=args.timeout)
+        except CalibrationFailed as exc:
+            print(f"calibrate: {exc} (nothing applied)", file=sys.stderr)
+            return 1
+        except (LinkError, ValueError, TypeError, OSError, TimeoutError) as exc:
+            print(f"calibrate: {exc}", file=sys.stderr)
+            return 2
+    for f in result.fingers:
+        print(f"{f.finger}: {f.state}, {'stored' if f.stored else 'NOT stored'} "
+              f"(steps {f.steps:03b})")
+        for m, mc in enumerate(f.motors):
+            print(f"  motor {m}: direction {mc.direction:+d}, electrical offset "
+                  f"{mc.electrical_offset:+.4f} rad, {mc.pole_pairs:.2f} pole pairs, "
+                  f"sweep {mc.current:.2f} A (spread {mc.spread:.3f} rad), sense offsets "
+                  f"{mc.current_offset[0]:+.3f} {mc.current_offset[1]:+.3f} A, "
+                  f"joint zero at count {mc.zero_count}")
+    print(f"took {result.duration:.1f} s of hand time")
+    return 0
+
+
 def _version() -> str:
     from . import __version__
 
@@ -279,6 +327,30 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--virtual", action="store_true",
                    help="record the virtual hand (started here) instead of two ports")
     c.set_defaults(fn=_cmd_record)
+    cal = sub.add_parser("calibrate", help="calibrate a connected or virtual hand",
+                         description="Runs the firmware's calibration on both fingers "
+                         "(docs/calibration.md): current-sense offsets at zero voltage, an "
+                         "electrical alignment sweep per motor (encoder direction, electrical "
+                         "offset, pole-pair check) and the joint zero by homing gently against "
+                         "the lower stops; prints what it found. The fingers apply and store "
+                         "it (the next boot uses it). Exit code 0 when calibrated, 1 when a "
+                         "finger's calibration failed (the error names the motor; nothing is "
+                         "applied), 2 on bad arguments or unreachable fingers.")
+    cal.add_argument("left", nargs="?", metavar="LEFT", help="the left finger's serial port")
+    cal.add_argument("right", nargs="?", metavar="RIGHT", help="the right finger's serial port")
+    cal.add_argument("--virtual", action="store_true",
+                     help="calibrate the virtual hand (started here) instead of two ports")
+    cal.add_argument("--truth", default=None, metavar="FILE",
+                     help="with --virtual: the plant's hidden truth in TOML")
+    cal.add_argument("--calibration-file", default=None, metavar="PATH",
+                     help="with --virtual: the fingers' calibration store (PATH.left/.right)")
+    cal.add_argument("--realtime-factor", type=float, default=1.0, metavar="X",
+                     help="with --virtual: simulated seconds per wall second (default 1)")
+    cal.add_argument("--steps", default=None, metavar="LIST",
+                     help="comma-separated subset of sense_offset,align,home (default: all)")
+    cal.add_argument("--timeout", type=float, default=30.0, metavar="S",
+                     help="give up after this many seconds of hand time (default 30)")
+    cal.set_defaults(fn=_cmd_calibrate)
     return p
 
 

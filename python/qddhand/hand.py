@@ -54,8 +54,9 @@ fault_names = schema.fault_names
 #: ``place`` -- put a finger at rest at a pose (simulators);
 #: ``truth`` -- simulator-only columns (``*_true``, ``contact_force``);
 #: ``world`` -- objects, a table, a moving hand (MuJoCo);
-#: ``external_force`` -- push a fingertip with a known force (the internal plant).
-CAPABILITIES = frozenset({"place", "truth", "world", "external_force"})
+#: ``external_force`` -- push a fingertip with a known force (the internal plant);
+#: ``calibrate`` -- the firmware's calibration run (docs/calibration.md).
+CAPABILITIES = frozenset({"place", "truth", "world", "external_force", "calibrate"})
 
 
 class NotSupportedError(NotImplementedError):
@@ -675,6 +676,19 @@ class Hand:
                 f.idle()
             except Exception:  # noqa: BLE001 - a vanished link must not mask the interrupt
                 pass
+
+    def calibrate(self, steps: Any = ("sense_offset", "align", "home"),
+                  timeout: float = 30.0) -> Any:
+        """Calibrates both fingers (docs/calibration.md): current-sense offsets, electrical
+        alignment (encoder direction, electrical offset, pole-pair check) and the joint zero by
+        homing against the lower stops, with bounded currents and speeds. Returns a
+        :class:`qddhand.CalibrationResult`; the device applies and stores what it found (the
+        next boot uses it). A run that cannot converge raises
+        :class:`qddhand.CalibrationFailed` naming the finger and the motor, and applies nothing;
+        Ctrl-C leaves both fingers idle."""
+        from .calibration import calibrate
+
+        return calibrate(self, steps, timeout)
 
     def set_heartbeat(self, on: bool) -> None:
         """Feeds (True, the default) or starves both fingers' watchdogs: with it off, an active

@@ -92,7 +92,7 @@ class SerialBackend:
     """
 
     kind = "serial"
-    capabilities: FrozenSet[str] = frozenset()
+    capabilities: FrozenSet[str] = frozenset({"calibrate"})
 
     def __init__(self, port_left: str, port_right: str, config: HandConfig, *,
                  baud: float = 921600.0, timeout: float = 0.5, heartbeat: float = 0.02,
@@ -211,6 +211,14 @@ class SerialBackend:
 
     def clear_faults(self, side: int) -> None:
         self._finger(side).clear_faults()
+
+    def start_calibration(self, side: int, steps: int) -> None:
+        """Calibrate (docs/protocol.md): the finger runs its calibration (docs/calibration.md)."""
+        self._finger(side).start_calibration(int(steps))
+
+    def calibration(self, side: int) -> Dict[str, Any]:
+        """GetCalibration: the finger's calibration report (a dict)."""
+        return self._finger(side).calibration()
 
     def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
                force_limit: np.ndarray, loop: bool) -> None:

@@ -23,6 +23,7 @@ from typing import Any, Dict, FrozenSet, Optional, Sequence
 import numpy as np
 
 from . import _core
+from .calibration import as_truth
 from .config import HandConfig
 
 __all__ = ["SimBackend", "SimulationDiverged", "DEFAULT_POSE"]
@@ -79,16 +80,20 @@ class SimBackend:
       most ``substeps``; 2 -> the mechanism moves once per FOC period, 200 us).
     * ``sensor_noise`` (True): False makes current sensing ideal.
     * ``hold`` ("free"): "locked" holds the rotors on a dynamometer (torque tests).
+    * ``truth``: None (the plant is what ``config`` describes), a :class:`qddhand.HandTruth`
+      or a TOML file of one: the plant's hidden truth, which the firmware is not told
+      (docs/calibration.md); ``Hand.calibrate()`` finds what it can of it.
     """
 
     kind = "internal"
-    capabilities: FrozenSet[str] = frozenset({"place", "truth", "external_force"})
+    capabilities: FrozenSet[str] = frozenset({"place", "truth", "external_force", "calibrate"})
 
     def __init__(self, config: HandConfig, seed: int = 0, *, finger_attached: bool = True,
                  gravity: bool = True, gravity_vector: Sequence[float] = (0.0, -9.81),
                  surface: Any = None, theta0: Any = None, id_control: Optional[bool] = None,
                  special_case: Optional[bool] = None, substeps: int = 2,
-                 mechanical_ratio: int = 2, sensor_noise: bool = True, hold: str = "free"):
+                 mechanical_ratio: int = 2, sensor_noise: bool = True, hold: str = "free",
+                 truth: Any = None):
         if not isinstance(config, _core.HandConfigBase):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -114,7 +119,8 @@ class SimBackend:
                                   mechanical_ratio=int(mechanical_ratio),
                                   finger_attached=bool(finger_attached), gravity=bool(gravity),
                                   gravity_vector=_vec2(gravity_vector, "gravity_vector"),
-                                  hold=str(hold), sensor_noise=bool(sensor_noise))
+                                  hold=str(hold), sensor_noise=bool(sensor_noise),
+                                  truth=as_truth(truth))
         self._fields = HandConfig.field_names()
         for s, name in enumerate(("left", "right")):
             pose = theta0.get(name) if isinstance(theta0, dict) else theta0
@@ -167,6 +173,19 @@ class SimBackend:
         held = self._sim.set_param(side, self._fields.index(name), float(value))
         self.config.set(name, held)  # the hand's description follows what the finger holds
         return held
+
+    def start_calibration(self, side: int, steps: int) -> None:
+        """Starts the firmware's calibration run (bits of qddhand.calibration.STEPS)."""
+        self._sim.start_calibration(side, int(steps))
+
+    def calibration(self, side: int) -> Dict[str, Any]:
+        """The finger's calibration report (a dict, docs/calibration.md)."""
+        return self._sim.calibration(side)
+
+    def reboot(self, side: int) -> None:
+        """Power-cycles a finger's firmware: it loads what its store (memory here) holds and
+        takes its pose for the homing pose, refined by a stored joint zero."""
+        self._sim.reboot(_side(side))
 
     def set_heartbeat(self, on: bool) -> None:
         """Off: only commands feed the watchdog, as from a silent host over serial (the

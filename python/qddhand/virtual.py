@@ -20,6 +20,7 @@ port paths and runs until Ctrl-C or for ``--duration`` seconds.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
@@ -27,6 +28,7 @@ import time
 from typing import Any, Dict, Optional, Sequence, Tuple
 
 from . import _core
+from .calibration import as_truth
 from .config import HandConfig
 from .hand import Hand
 
@@ -38,12 +40,16 @@ class VirtualHand:
 
     baud (bits/s), latency (s, extra one-way delay per byte), drop_rate and corrupt_rate
     (probability per byte, each direction), realtime_factor (simulated s per wall s), seed,
-    gravity (on the links).
+    gravity (on the links), truth (None, a :class:`qddhand.HandTruth` or a TOML file of one:
+    the plant's hidden truth, which the firmware is not told; docs/calibration.md),
+    calibration_file (the fingers' calibration store, files ``<it>.left`` and ``<it>.right``
+    as the ESP32's NVS; None: a calibration is not persisted).
     """
 
     def __init__(self, config: Optional[HandConfig] = None, *, baud: float = 921600.0,
                  latency: float = 0.0, drop_rate: float = 0.0, corrupt_rate: float = 0.0,
-                 realtime_factor: float = 1.0, seed: int = 1, gravity: bool = True):
+                 realtime_factor: float = 1.0, seed: int = 1, gravity: bool = True,
+                 truth: Any = None, calibration_file: Any = None):
         config = HandConfig.thesis() if config is None else config
         if not isinstance(config, _core.HandConfigBase):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
@@ -54,7 +60,8 @@ class VirtualHand:
                                        drop_rate=float(drop_rate),
                                        corrupt_rate=float(corrupt_rate),
                                        realtime_factor=float(realtime_factor), seed=seed,
-                                       gravity=bool(gravity))
+                                       gravity=bool(gravity), truth=as_truth(truth),
+                                       calibration_file=_store(calibration_file))
         self._started = False
 
     def start(self) -> "VirtualHand":
@@ -132,6 +139,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     parser.add_argument("--config", default=None, metavar="FILE",
                         help="hand description in TOML (e.g. examples/my_hand.toml; default: "
                              "the thesis hand, docs/hand.md)")
+    parser.add_argument("--truth", default=None, metavar="FILE",
+                        help="the plant's hidden truth in TOML (docs/calibration.md, e.g. "
+                             "examples/hidden_truth.toml): how the motors really differ from "
+                             "the description the firmware is told (default: none)")
+    parser.add_argument("--calibration-file", default=None, metavar="PATH",
+                        help="where the fingers store their calibration (PATH.left, "
+                             "PATH.right; loaded at start, as the ESP32's NVS; default: not "
+                             "stored)")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="stop after this many wall-clock seconds (default: run until "
                              "Ctrl-C)")
@@ -158,8 +173,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     try:
         vh = VirtualHand(config, baud=args.baud, latency=args.latency, drop_rate=args.drop_rate,
-                         corrupt_rate=args.corrupt_rate, seed=args.seed)
-    except (ValueError, TypeError) as exc:
+                         corrupt_rate=args.corrupt_rate, seed=args.seed, truth=args.truth,
+                         calibration_file=args.calibration_file)
+    except (OSError, ValueError, TypeError) as exc:
         print(f"qddhand virtual: {exc}", file=sys.stderr)
         return 2
     done = threading.Event()
@@ -188,3 +204,11 @@ def run(args: argparse.Namespace) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
+
+
+def _store(path: Any) -> str:
+    if path is None:
+        return ""
+    if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
+        raise TypeError(f"calibration_file: expected a file path, got {path!r}")
+    return os.fspath(path)

@@ -78,7 +78,8 @@ constexpr double kMinResend = 0.01;               // s: the shortest re-send int
 // (the others answer with data the client needs: HelloReply, Pong, ParamValue).
 bool answered_by_ack(p::MsgType t) {
   return t != p::MsgType::kHello && t != p::MsgType::kPing && t != p::MsgType::kGetParam &&
-         t != p::MsgType::kSetParam && t != p::MsgType::kGetStats;
+         t != p::MsgType::kSetParam && t != p::MsgType::kGetStats &&
+         t != p::MsgType::kGetCalibration;
 }
 
 std::string seconds_text(double s) {

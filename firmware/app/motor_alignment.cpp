@@ -1,5 +1,5 @@
-// Alignment analysis (see alignment.hpp): float only, no arrays beyond the caller's samples.
-#include "alignment.hpp"
+// Alignment analysis (see motor_alignment.hpp): float only, no arrays beyond the caller's samples.
+#include "motor_alignment.hpp"
 
 #include <cmath>
 

@@ -1,0 +1,274 @@
+"""Calibration and the hidden truth of a simulated hand (docs/calibration.md).
+
+* :class:`HandTruth` -- how a simulated plant differs from the hand description the firmware
+  and the host are told: per motor electrical offset, encoder direction, kt, R, L, friction,
+  cogging, rotor inertia, current-sense gain and offsets, and faults (an open phase, a stuck
+  encoder). ``Hand.simulated(truth=...)`` and ``qddhand virtual --truth FILE.toml`` use it.
+  The field table lives in C++ (cpp/src/plant/hand_truth.hpp); this module only maps TOML.
+* :func:`calibrate` (``Hand.calibrate()``) -- runs the firmware's calibration on both fingers
+  (current-sense offsets, electrical alignment with a pole-pair check, homing against the
+  lower stops), on every backend that has it, and returns a :class:`CalibrationResult`; a run
+  that cannot converge raises :class:`CalibrationFailed` naming the finger and the motor, and
+  its findings are never applied.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any, Dict, Optional, Tuple
+
+from . import _core
+from .config import HandConfig, tomllib
+
+__all__ = ["HandTruth", "CalibrationResult", "FingerCalibration", "MotorCalibration",
+           "CalibrationFailed", "calibrate", "STEPS"]
+
+#: Calibration steps by name (bits of the protocol's Calibrate message).
+STEPS: Dict[str, int] = {"sense_offset": 1, "align": 2, "home": 4}
+_SIDES = ("left", "right")
+
+
+class HandTruth:
+    """The hidden truth of a simulated hand: ``plant`` (the plant's own hand description,
+    by default the one the hand is told) and per motor deviations, ``truth.set("left", 0,
+    "electrical_offset", 1.2)``. Fields, units and rules: :meth:`fields` (docs/calibration.md).
+
+    TOML (``from_toml``)::
+
+        [plant.motor]          # optional: the plant's description where it differs
+        kv = 330.0
+        [left.motor0]          # per motor: left/right, motor0/motor1
+        electrical_offset = 1.2  # rad
+        encoder_direction = -1
+        kt_scale = 1.1
+    """
+
+    def __init__(self, plant: Optional[HandConfig] = None):
+        plant = HandConfig.thesis() if plant is None else plant
+        if not isinstance(plant, _core.HandConfigBase):
+            raise TypeError(f"plant: expected a qddhand.HandConfig, got {type(plant).__name__}")
+        plant.validate()
+        self._core = _core.HandTruth(plant)
+
+    @staticmethod
+    def fields() -> Tuple[Tuple[str, str, str], ...]:
+        """(name, unit, rule) of every per-motor field, from C++."""
+        return tuple(tuple(f) for f in _core.HandTruth.fields())
+
+    @property
+    def plant(self) -> HandConfig:
+        """The plant's hand description (a copy)."""
+        return HandConfig.from_dict(_as_dict(self._core.plant))
+
+    @plant.setter
+    def plant(self, config: HandConfig) -> None:
+        if not isinstance(config, _core.HandConfigBase):
+            raise TypeError(f"plant: expected a qddhand.HandConfig, got {type(config).__name__}")
+        self._core.plant = config
+
+    def set(self, side: Any, motor: int, name: str, value: float) -> None:
+        """Sets one motor's field (ValueError naming it when its rule is broken)."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise TypeError(f"{name}: expected a number, got {value!r}")
+        self._core.set(_side(side), _motor(motor), str(name), float(value))
+
+    def get(self, side: Any, motor: int, name: str) -> float:
+        """One motor's field."""
+        return self._core.get(_side(side), _motor(motor), str(name))
+
+    @classmethod
+    def from_dict(cls, data: Dict[str, Any], *, source: str = "truth") -> "HandTruth":
+        """From ``{"plant": {section: {...}}, "left": {"motor0": {...}}, ...}``."""
+        if not isinstance(data, dict):
+            raise TypeError(f"{source}: expected a table, got {type(data).__name__}")
+        unknown = set(data) - {"plant", "left", "right"}
+        if unknown:
+            raise ValueError(f"{source}: unknown table(s) {sorted(unknown)}; expected plant, "
+                             "left, right")
+        plant = HandConfig.from_dict(data["plant"], source=f"{source} [plant]") \
+            if "plant" in data else None
+        truth = cls(plant)
+        for side in ("left", "right"):
+            for key, table in data.get(side, {}).items():
+                if key not in ("motor0", "motor1") or not isinstance(table, dict):
+                    raise ValueError(f"{source}: [{side}.{key}]: expected [{side}.motor0] or "
+                                     f"[{side}.motor1]")
+                for name, value in table.items():
+                    try:
+                        truth.set(side, int(key[-1]), name, value)
+                    except (KeyError, TypeError, ValueError) as exc:
+                        msg = exc.args[0] if exc.args else exc
+                        raise ValueError(f"{source}: [{side}.{key}] {msg}") from None
+        return truth
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike[str]) -> "HandTruth":
+        """Loads a truth file (see the class docstring and examples/hidden_truth.toml)."""
+        if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
+            raise TypeError(f"path: expected a file path, got {path!r}")
+        source = os.fspath(path)
+        with open(source, "rb") as fh:
+            try:
+                data = tomllib.load(fh)
+            except tomllib.TOMLDecodeError as exc:
+                raise ValueError(f"{source}: not valid TOML: {exc}") from None
+        return cls.from_dict(data, source=source)
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The non-nominal motor fields, ``{"left": {"motor0": {...}}}`` (plant omitted)."""
+        defaults = _core.HandTruth(HandConfig.thesis())
+        out: Dict[str, Any] = {}
+        for s, side in enumerate(_SIDES):
+            for m in (0, 1):
+                for name, _unit, _rule in self.fields():
+                    v = self._core.get(s, m, name)
+                    if v != defaults.get(s, m, name):
+                        out.setdefault(side, {}).setdefault(f"motor{m}", {})[name] = v
+        return out
+
+    def __repr__(self) -> str:
+        return f"HandTruth({self.to_dict()!r})"
+
+
+def as_truth(truth: Any) -> Optional["_core.HandTruth"]:
+    """None, a :class:`HandTruth`, or a TOML path -> the C++ truth (or None)."""
+    if truth is None:
+        return None
+    if isinstance(truth, (str, os.PathLike)) and not isinstance(truth, bytes):
+        truth = HandTruth.from_toml(truth)
+    if not isinstance(truth, HandTruth):
+        raise TypeError(f"truth: expected a qddhand.HandTruth or a TOML file path, got {truth!r}")
+    return truth._core
+
+
+@dataclass(frozen=True)
+class MotorCalibration:
+    """One motor's findings: encoder direction (+1/-1), electrical offset (rad, the angle
+    convention of docs/calibration.md), pole pairs measured, the sweep's largest deviation
+    (electrical rad), current-sense offsets of phases a and b (A), the sweep's mean current
+    (A) and the joint zero (directed encoder count at motor angle 0)."""
+    direction: int
+    electrical_offset: float
+    pole_pairs: float
+    spread: float
+    current_offset: Tuple[float, float]
+    current: float
+    zero_count: int
+
+
+@dataclass(frozen=True)
+class FingerCalibration:
+    """One finger's calibration report: ``state`` ("done", "failed", "loaded", ...),
+    ``stored`` (persisted on the device), ``steps`` (bits of :data:`STEPS` the record holds),
+    ``motors`` (two :class:`MotorCalibration`), and when failed ``message``, ``motor``,
+    ``value``/``reference`` (what was seen against what was expected)."""
+    finger: str
+    state: str
+    phase: str
+    stored: bool
+    steps: int
+    motors: Tuple[MotorCalibration, MotorCalibration]
+    error: int = 0
+    motor: int = -1
+    value: float = 0.0
+    reference: float = 0.0
+    message: str = ""
+
+    @classmethod
+    def from_report(cls, finger: str, d: Dict[str, Any]) -> "FingerCalibration":
+        motors = tuple(MotorCalibration(int(m["direction"]), float(m["electrical_offset"]),
+                                        float(m["pole_pairs"]), float(m["spread"]),
+                                        tuple(m["current_offset"]), float(m["current"]),
+                                        int(m["zero_count"])) for m in d["motors"])
+        return cls(finger, d["state"], d["phase"], bool(d["stored"]), int(d["steps"]),
+                   motors, int(d["error"]), int(d["motor"]), float(d["value"]),
+                   float(d["reference"]), d["message"])
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """Both fingers' calibration (``result.left``, ``result.right``) and the hand time the
+    run took (s)."""
+    left: FingerCalibration
+    right: FingerCalibration
+    duration: float
+
+    @property
+    def fingers(self) -> Tuple[FingerCalibration, FingerCalibration]:
+        return (self.left, self.right)
+
+
+class CalibrationFailed(RuntimeError):
+    """A calibration run could not converge; ``.finger`` and ``.report`` (a
+    :class:`FingerCalibration`) say where and what was seen. Nothing was applied."""
+
+    def __init__(self, finger: str, report: FingerCalibration):
+        super().__init__(f"{finger} finger: calibration failed: {report.message}")
+        self.finger = finger
+        self.report = report
+
+
+def calibrate(hand: Any, steps: Any = ("sense_offset", "align", "home"),
+              timeout: float = 30.0) -> CalibrationResult:
+    """Runs the firmware's calibration on both fingers at once and waits for both
+    (``Hand.calibrate``). ``steps``: names of :data:`STEPS`. Ctrl-C (KeyboardInterrupt) or
+    an expired ``timeout`` (s of hand time) idles both fingers, which aborts the runs; a
+    failed run raises :class:`CalibrationFailed` naming the finger and the motor."""
+    if "calibrate" not in hand.capabilities:
+        from .hand import NotSupportedError
+
+        raise NotSupportedError(f"calibrate: the {hand.kind} backend has no calibration run")
+    if isinstance(steps, str):
+        steps = (steps,)
+    bits = 0
+    for s in steps:
+        if s not in STEPS:
+            raise ValueError(f"steps: expected names from {sorted(STEPS)}, got {s!r}")
+        bits |= STEPS[s]
+    if bits == 0:
+        raise ValueError("steps: expected at least one step")
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0:
+        raise ValueError(f"timeout: expected a positive number of seconds, got {timeout!r}")
+    backend = hand.backend
+    t0 = hand.t
+    try:
+        for side in (0, 1):
+            backend.start_calibration(side, bits)
+        reports = [backend.calibration(0), backend.calibration(1)]
+        while any(r["state"] == "running" for r in reports):
+            if hand.t - t0 > timeout:
+                raise TimeoutError(f"calibrate: not done within {timeout:g} s of hand time; "
+                                   "both fingers left idle")
+            backend.step(max(1, int(round(0.05 / hand.period))))
+            reports = [backend.calibration(0), backend.calibration(1)]
+    except BaseException:
+        hand._go_limp()  # idle aborts a run: nothing it found is applied
+        raise
+    found = [FingerCalibration.from_report(_SIDES[s], reports[s]) for s in (0, 1)]
+    for f in found:
+        if f.state != "done":
+            raise CalibrationFailed(f.finger, f)
+    return CalibrationResult(found[0], found[1], hand.t - t0)
+
+
+def _side(side: Any) -> int:
+    if side in (0, "left"):
+        return 0
+    if side in (1, "right"):
+        return 1
+    raise ValueError(f"side: expected 'left' or 'right', got {side!r}")
+
+
+def _motor(motor: Any) -> int:
+    if motor in (0, 1) and not isinstance(motor, bool):
+        return int(motor)
+    raise ValueError(f"motor: expected 0 or 1, got {motor!r}")
+
+
+def _as_dict(cfg: Any) -> Dict[str, Dict[str, float]]:
+    out: Dict[str, Dict[str, float]] = {}
+    for name, _unit, _rule in HandConfig.fields():
+        section, key = name.split(".", 1)
+        out.setdefault(section, {})[key] = cfg.get(name)
+    return out
