@@ -109,8 +109,12 @@ void bind_hand_sim(py::module_& m) {
              check_app("calibrate", h, s, h.app(s).start_calibration(st));
            }, py::arg("side"), py::arg("steps") = 7, "Starts a calibration run of one finger.")
       .def("calibration", [](const HandSim& h, int side) {
-             return calibration_dict(h.app(finger_index(side)).calibration());
-           }, py::arg("side"), "The finger's last calibration report (a dict).")
+             const firmware::FingerApp& app = h.app(finger_index(side));
+             py::dict d = calibration_dict(app.calibration());
+             d["applied_steps"] = static_cast<int>(app.calibration_record().steps);
+             return d;
+           }, py::arg("side"),
+           "The finger's last calibration report (a dict; applied_steps: the record in use).")
       .def("reboot", [](HandSim& h, int side) { h.reboot(finger_index(side)); }, py::arg("side"),
            "Power-cycles a finger's app: the stored calibration is loaded, the pose taken for "
            "the homing pose (refined by a stored joint zero).")

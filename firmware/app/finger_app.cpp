@@ -249,11 +249,12 @@ void FingerApp::foc_tick() {
   const FingerSensors<float> raw = sensors;  // what a calibration run measures
   last_hal_raw_[0] = raw.encoder_raw[0];
   last_hal_raw_[1] = raw.encoder_raw[1];
+  const bool impedance_tick = controller_.state().ticks % controller_.foc_ratio() == 0;
+  // Homing may end here and apply its record: before the readings are corrected with it.
+  if (impedance_tick && calibrating()) calibration_impedance_tick();
   correct_sensors(&sensors);
   last_raw_[0] = sensors.encoder_raw[0];
   last_raw_[1] = sensors.encoder_raw[1];
-  const bool impedance_tick = controller_.state().ticks % controller_.foc_ratio() == 0;
-  if (impedance_tick && calibrating()) calibration_impedance_tick();
   if (impedance_tick && trajectory_.running()) {
     CartesianImpedanceCommand<float> c = controller_.cartesian_command();
     c.stiffness = trajectory_gains_.stiffness;

@@ -1,0 +1,191 @@
+"""Calibration against a hidden truth (docs/calibration.md): the simulated and the virtual hand
+run the firmware's own calibration on a plant that differs from the description it is told."""
+
+import math
+import random
+
+import numpy as np
+import pytest
+
+import qddhand as qh
+from qddhand import _core
+from qddhand.virtual import VirtualHand
+
+# The issue's bound on the recovered electrical offset: 2 electrical degrees.
+OFFSET_TOL = math.radians(2.0)
+# The joint zero comes from homing against the lower stops: the plant's stops are springs of
+# 50 N m/rad (PlantOptions::limit_stiffness), pressed by homing_torque 0.05 N m plus the
+# finger's weight (~0.012 N m at the joint), so each joint rests ~1.3 mrad inside its limit;
+# plus an encoder count at the motor (2 pi / 16384 / n1 = 0.15 mrad at the joint).
+JOINT_ZERO_TOL = 2.5e-3
+
+
+def wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def random_truth(rng, direction, kt_scale):
+    t = qh.HandTruth()
+    for side in ("left", "right"):
+        for m in (0, 1):
+            t.set(side, m, "electrical_offset", rng.uniform(-math.pi, math.pi))
+            t.set(side, m, "encoder_direction", direction if m == 0 else -direction)
+            t.set(side, m, "kt_scale", kt_scale)
+            t.set(side, m, "sense_offset_a", rng.uniform(-0.1, 0.1))
+    return t
+
+
+def check_found(result, truth):
+    for f in result.fingers:
+        assert f.state == "done" and f.stored, f
+        for m, mc in enumerate(f.motors):
+            true_off = truth.get(f.finger, m, "electrical_offset")
+            assert mc.direction == truth.get(f.finger, m, "encoder_direction"), (f.finger, m)
+            assert abs(wrap(mc.electrical_offset - true_off)) < OFFSET_TOL, (f.finger, m, mc)
+            # The pole-pair check: within the analysis's 10 % tolerance of motor.pole_pairs.
+            assert abs(mc.pole_pairs - 7) < 0.7
+
+
+def test_the_default_truth_is_the_description_bit_for_bit():
+    cfg = qh.HandConfig.thesis()
+    plain = _core.HandSim(cfg, 3)
+    nominal = _core.HandSim(cfg, 3, truth=_core.HandTruth(cfg))
+    for h in (plain, nominal):
+        h.set_joint_impedance(0, [1.2, 0.6], [0.5, 0.5], [0.01, 0.01])
+        h.set_cartesian_impedance(1, [0.0, 0.07], [300.0, 300.0], [3.0, 3.0])
+        h.run(300)
+    for s in (0, 1):
+        a, b = plain.state(s), nominal.state(s)
+        assert np.array_equal(a.theta_true, b.theta_true) and np.array_equal(a.i_q, b.i_q)
+
+
+@pytest.mark.parametrize("case", range(10))
+def test_recovers_hidden_offsets_and_directions_on_the_simulated_hand(case):
+    # Five random offsets for each direction, kt 15 % off either way (the issue's spread).
+    rng = random.Random(case)
+    truth = random_truth(rng, direction=1 if case < 5 else -1,
+                         kt_scale=1.15 if case % 2 else 0.85)
+    with qh.Hand.simulated(truth=truth, seed=case) as hand:
+        result = hand.calibrate()
+        check_found(result, truth)
+        for f in hand.fingers:  # the joint zero: against both lower stops
+            st = f.state
+            assert np.max(np.abs(st.theta - st.theta_true)) < JOINT_ZERO_TOL, st.theta
+        # Calibrated, the finger holds a joint target (stiffness 0.5 N m/rad: friction and
+        # cogging leave ~0.03 rad, docs/hand.md section 5).
+        hand.left.joint_impedance([1.2, 0.6], stiffness=0.5, damping=0.01)
+        hand.run(1.5)
+        assert np.max(np.abs(hand.left.state.theta_true - [1.2, 0.6])) < 0.05
+
+
+def test_next_boot_uses_the_stored_record_and_a_damaged_one_is_ignored():
+    truth = random_truth(random.Random(42), 1, 1.0)
+    with qh.Hand.simulated(truth=truth) as hand:
+        hand.calibrate()
+        hand.left.place([1.0, 0.5])  # somewhere else, then power-cycled
+        hand.backend.reboot("left")
+        assert hand.backend.calibration(0)["state"] == "loaded"
+        hand.step()
+        st = hand.left.state
+        # From the stored joint zero, not from the homing-pose guess (1.571, 0.785).
+        assert np.max(np.abs(st.theta - st.theta_true)) < JOINT_ZERO_TOL
+        sim = hand.backend.sim
+        data = bytearray(sim.calibration_store(1))
+        assert len(data) == 77  # kCalibrationRecordBytes
+        data[10] ^= 0x01  # one flipped bit: the CRC refuses it
+        sim.set_calibration_store(1, bytes(data))
+        hand.backend.reboot("right")
+        assert hand.backend.calibration(1)["state"] == "none"
+        assert hand.backend.calibration(1)["applied_steps"] == 0
+
+
+@pytest.mark.parametrize("fault, motor, words", [
+    ("open_phase", 1, "motor 1"),     # phase c open: the rotor cannot follow a turning field
+    ("encoder_stuck", 0, "motor 0 did not move"),
+])
+def test_a_calibration_that_cannot_converge_names_the_motor_and_applies_nothing(fault, motor,
+                                                                                  words):
+    truth = qh.HandTruth()
+    truth.set("left", motor, fault, 3 if fault == "open_phase" else 1)
+    truth.set("left", 0, "encoder_direction", -1)  # what a wrongly applied record would flip
+    with qh.Hand.simulated(truth=truth) as hand:
+        with pytest.raises(qh.CalibrationFailed, match=words) as err:
+            hand.calibrate()
+        assert err.value.finger == "left" and err.value.report.motor == motor
+        rep = hand.backend.calibration(0)
+        assert rep["state"] == "failed" and rep["applied_steps"] == 0  # never applied
+        assert hand.left.state.mode == 0  # idle
+
+
+def test_ctrl_c_aborts_the_run_and_leaves_the_fingers_idle(monkeypatch):
+    with qh.Hand.simulated(truth=random_truth(random.Random(1), 1, 1.0)) as hand:
+        step = hand.backend.step
+        calls = {"n": 0}
+
+        def interrupted(n):
+            calls["n"] += 1
+            if calls["n"] == 20:  # 1 s in: the first alignment sweep
+                raise KeyboardInterrupt
+            step(n)
+
+        monkeypatch.setattr(hand.backend, "step", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            hand.calibrate()
+        monkeypatch.undo()
+        for s in (0, 1):
+            rep = hand.backend.calibration(s)
+            assert rep["state"] == "failed" and rep["error"] == 10  # kAborted
+            assert rep["applied_steps"] == 0
+        hand.step()
+        assert hand.left.state.mode == 0 and abs(hand.left.state.iq_ref).max() == 0
+
+
+def test_bad_arguments_are_refused():
+    truth = qh.HandTruth()
+    with pytest.raises(ValueError, match="kt_scale"):
+        truth.set("left", 0, "kt_scale", -1.0)
+    with pytest.raises(ValueError, match="encoder_direction"):
+        truth.set("left", 0, "encoder_direction", 0.5)
+    with pytest.raises(KeyError, match="no_such"):
+        truth.set("left", 0, "no_such", 1.0)
+    with pytest.raises(ValueError, match="motor"):
+        truth.set("left", 2, "kt_scale", 1.0)
+    with pytest.raises(ValueError, match=r"\[left.motor3\]"):
+        qh.HandTruth.from_dict({"left": {"motor3": {"kt_scale": 1.0}}})
+    with pytest.raises(TypeError, match="truth"):
+        qh.Hand.simulated(truth=42)
+    with qh.Hand.simulated() as hand:
+        with pytest.raises(ValueError, match="steps"):
+            hand.calibrate(steps=("wiggle",))
+        with pytest.raises(ValueError, match="timeout"):
+            hand.calibrate(timeout=-1)
+        hand.left.joint_impedance([1.2, 0.6], stiffness=0.5, damping=0.01)
+        with pytest.raises(qh.CommandRefusedError, match="calibrate"):
+            hand.calibrate()  # only from idle
+
+
+def test_truth_file_round_trip(tmp_path):
+    path = tmp_path / "truth.toml"
+    path.write_text("[plant.motor]\nkv = 330.0\n[right.motor1]\nelectrical_offset = -1.25\n"
+                    "encoder_direction = -1\n")
+    t = qh.HandTruth.from_toml(path)
+    assert t.plant.motor.kv == 330.0 and t.get("right", 1, "electrical_offset") == -1.25
+    assert t.to_dict() == {"right": {"motor1": {"electrical_offset": -1.25,
+                                                "encoder_direction": -1.0}}}
+
+
+def test_virtual_hand_recovers_the_truth_and_boots_calibrated(tmp_path):
+    truth = random_truth(random.Random(7), -1, 1.15)
+    store = tmp_path / "cal"
+    # Five times real time: the run is ~9 s of hand time.
+    with VirtualHand(truth=truth, calibration_file=store, realtime_factor=5) as vh:
+        with vh.connect() as hand:
+            check_found(hand.calibrate(), truth)
+    assert (tmp_path / "cal.left").stat().st_size == 77
+    with VirtualHand(truth=truth, calibration_file=store, realtime_factor=5) as vh:
+        with vh.connect() as hand:
+            assert hand.backend.calibration(0)["state"] == "loaded"
+            hand.left.joint_impedance([1.2, 0.6], stiffness=0.5, damping=0.01)
+            hand.run(1.5)
+            theta = vh.stats("left")["theta"]  # the plant's truth
+            assert np.max(np.abs(theta - np.array([1.2, 0.6]))) < 0.05
