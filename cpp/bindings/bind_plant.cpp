@@ -94,10 +94,10 @@ void bind_hand_sim(py::module_& m) {
                throw py::value_error(std::string("truth: ") + (bad ? bad : "?") + ": " +
                                      status_reason(s));
              return new HandSim(cfg, t, seed, o);
-           }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 2,
+           }), py::arg("config"), py::arg("seed") = 0, py::arg("substeps") = 1,
            py::arg("finger_attached") = true, py::arg("gravity") = true,
            py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
-           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2,
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 1,
            py::arg("truth") = py::none())
       // -- calibration (docs/calibration.md) --
       .def("start_calibration", [](HandSim& h, int side, int steps) {
@@ -141,6 +141,11 @@ void bind_hand_sim(py::module_& m) {
                        h.app(s).set_joint_impedance(joint_command_f(theta_d, k, b)));
            }, py::arg("side"), py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
            "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
+      .def("set_motor_currents", [](HandSim& h, int side, const py::handle& iq) {
+             const int s = finger_index(side);
+             check_app("motor_currents", h, s, h.app(s).set_motor_currents(vec2f(iq, "i_q")));
+           }, py::arg("side"), py::arg("i_q"),
+           "Motor current mode: i_q references (A) of both motors, each within motor.max_current.")
       .def("set_cartesian_impedance", [](HandSim& h, int side, const py::handle& x_d,
                                          const py::handle& k, const py::handle& b,
                                          const py::handle& fl) {
@@ -298,9 +303,9 @@ void bind_plant(py::module_& m) {
                                                   gravity_vector, hold, sensor_noise,
                                                   mechanical_ratio));
            }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0,
-           py::arg("substeps") = 2, py::arg("finger_attached") = true, py::arg("gravity") = true,
+           py::arg("substeps") = 1, py::arg("finger_attached") = true, py::arg("gravity") = true,
            py::arg("gravity_vector") = py::make_tuple(0.0, -9.81), py::arg("hold") = "free",
-           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 2)
+           py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 1)
       .def("set_joint_angles", [](FingerPlant& p, const py::object& theta) {
              const Vec2d th = to_vec2(theta, "theta");
              if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");

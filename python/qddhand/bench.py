@@ -4,7 +4,9 @@ Figures (numbers, not pass/fail):
 
 * ``realtime_factor``: simulated seconds per wall-clock second of the whole two-finger hand
   (4 motors with the full electrical model, sensors, both finger dynamics, both controllers at
-  5 kHz / 1 kHz), advanced by one Python call (goal >= 200 on one core).
+  5 kHz / 1 kHz), advanced by one Python call (goal >= 200 on one core);
+  ``realtime_factor_two_substeps`` the same hand with two electrical sub-steps per FOC period
+  (the default until one was shown exact), measured in the same run: before and after.
 * ``step_overhead_us``: what ``hand.step()`` costs beyond the C++ work of one period (goal
   <= 5 us): the time of one ``hand.step()`` minus the time per period inside a long run
   (not clamped, so timing noise can make it slightly negative).
@@ -13,6 +15,8 @@ Figures (numbers, not pass/fail):
 * ``cartesian_command_us``: one ``finger.cartesian_impedance(x_d, k, b)`` from Python through
   the Hand API's argument checks (goal <= 3 us); ``backend_cartesian_command_us`` the backend
   call alone with checked arrays (what the Hand API adds is the difference).
+* ``live_*``: the Jupyter live plot (:mod:`qddhand.live`) beside a recording, the hand paced
+  to real time (``bench_live``).
 * ``core_*``: the core figures from ``qddhand._core.bench_core_steps`` when it is built in.
 """
 
@@ -28,13 +32,13 @@ from .config import HandConfig
 from .hand import Hand
 from .results import register_bench
 
-__all__ = ["bench_sim", "bench_record"]
+__all__ = ["bench_sim", "bench_record", "bench_live"]
 
 
-def _busy_hand() -> Hand:
+def _busy_hand(**options: Any) -> Hand:
     """Both fingers following circles on the firmware's trajectory ring under Cartesian
     impedance (every part of the plant and of the application works)."""
-    hand = Hand.simulated(HandConfig.thesis())
+    hand = Hand.simulated(HandConfig.thesis(), **options)
     for f in hand.fingers:
         f.follow(paths.circle((0.0, 0.06), 0.02, 0.0, 20.0, 20.0), stiffness=300.0, damping=2.0)
     return hand
@@ -55,6 +59,16 @@ def _per_call_us(fn, n: int, repeats: int) -> float:
 def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
     """Real-time factor of the simulated hand, the Python overhead of ``hand.step()``, and the
     cost of reading a finger's state and sending it a Cartesian command."""
+    # Before and after in one run: the plant split each FOC period into two electrical
+    # sub-steps until its integrator was shown exact for one (tests/python/test_physics.py).
+    best_two = np.inf
+    for _ in range(repeats):
+        two = _busy_hand(substeps=2, mechanical_ratio=2)
+        periods = int(round(seconds / two.period))
+        t0 = time.perf_counter()
+        two.backend.step(periods)
+        best_two = min(best_two, time.perf_counter() - t0)
+        two.close()
     hand = _busy_hand()
     periods = int(round(seconds / hand.period))
     best = np.inf
@@ -73,6 +87,7 @@ def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
     raw_cmd_us = _per_call_us(lambda: backend.set_cartesian_impedance(0, x_d, k, b, inf), 20000, repeats)
     out: Dict[str, Any] = {
         "realtime_factor": seconds / best,
+        "realtime_factor_two_substeps": seconds / best_two,
         "period_cpp_us": per_period_us,
         "hand_step_us": step_us,
         "step_overhead_us": step_us - per_period_us,  # raw: may read slightly < 0 (noise)
@@ -154,4 +169,45 @@ def bench_record(seconds: float = 60.0, rss_minutes: float = 5.0) -> Dict[str, A
         "run_ms_per_sim_s": round(plain / seconds * 1e3, 2),
         "rss_first_min_mb": round(rss1 - rss0, 1),
         "rss_growth_mb_per_hour": round(grown * 60.0 / rss_minutes, 1),
+    }
+
+
+@register_bench("live")
+def bench_live(seconds: float = 5.0, fps: float = 30.0) -> Dict[str, Any]:
+    """The Jupyter live plot (:mod:`qddhand.live`, bqplot) while the simulated hand runs in
+    real time at 1 kHz (``hand.run`` in 1 ms steps, paced to the wall clock) with a recording
+    beside it: ``live_fps`` frames drawn per wall second (target ``fps``; goal >= 20),
+    ``live_draw_ms`` the kernel's time per frame (decimating and serialising four lines of
+    2 s), ``live_rows_missing_from_recording`` rows the recording lacks (goal 0: expected
+    rows, counted by period, minus rows recorded, plus gaps in seq) and
+    ``live_rows_not_plotted`` the rows the recording has and the plot did not receive."""
+    try:
+        import bqplot  # noqa: F401
+    except ImportError:
+        return {"skipped": "bqplot is not installed (pip install 'qddhand[notebook]')"}
+    from .live import LivePlot
+
+    with _busy_hand() as hand:
+        hand.run(0.5)
+        live = LivePlot(hand, signals=["left.x", "left.force"], window=2.0, fps=fps)
+        n = int(round(seconds / hand.period))
+        with hand.record() as rec:
+            t0 = time.monotonic()
+            for i in range(n):  # real time: never ahead of the wall clock
+                hand.run(hand.period)
+                ahead = (i + 1) * hand.period - (time.monotonic() - t0)
+                if ahead > 0:
+                    time.sleep(ahead)
+            wall = time.monotonic() - t0
+        live.close()
+    st = live.stats()
+    seq = rec.data["left.seq"]
+    gaps = int(np.sum(np.diff(seq) != 1))
+    return {
+        "live_fps": round(st["frames"] / wall, 1),
+        "live_target_fps": fps,
+        "live_draw_ms": round(st["draw_ms"], 2),
+        "live_realtime_lag_ms": round((wall - seconds) * 1e3, 1),
+        "live_rows_missing_from_recording": int(n - len(seq)) + gaps,
+        "live_rows_not_plotted": int(len(seq) - st["rows"]),
     }

@@ -189,3 +189,15 @@ def test_virtual_hand_recovers_the_truth_and_boots_calibrated(tmp_path):
             hand.run(1.5)
             theta = vh.stats("left")["theta"]  # the plant's truth
             assert np.max(np.abs(theta - np.array([1.2, 0.6]))) < 0.05
+
+
+def test_cli_calibrate_virtual_reports_a_failure_naming_the_motor(tmp_path, capsys):
+    from qddhand.cli import main
+
+    truth = tmp_path / "open.toml"
+    truth.write_text("[right.motor0]\nopen_phase = 2\n")
+    code = main(["calibrate", "--virtual", "--truth", str(truth), "--realtime-factor", "5",
+                 "--steps", "sense_offset,align"])
+    err = capsys.readouterr().err
+    assert code == 1 and "right finger" in err and "motor 0" in err and "nothing applied" in err
+    assert main(["calibrate", "LEFT_ONLY"]) == 2  # one port is no hand

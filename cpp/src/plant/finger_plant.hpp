@@ -24,9 +24,11 @@
 //! the normal force) against the motion, and the anchor is dragged along; when the motion stops
 //! or turns back, the anchor stays and it sticks again. The joints have viscous friction only
 //! (finger.joint_friction): their Coulomb share is the motors' (bearings and belt). The currents use the exact
-//! exponential integrator of motor_model.hpp on a finer fixed sub-step (default 100 us, a
-//! quarter of L/R); the mechanics steps every PlantOptions::mechanical_ratio sub-steps (default
-//! 200 us, one FOC period) with the mean motor torque of those sub-steps, the motor angle
+//! exponential integrator of motor_model.hpp, by default one step per FOC period (200 us): it
+//! is exact for the period's held PWM voltage and the speed the mechanics holds over its step,
+//! so finer sub-steps (PlantOptions::substeps) give the same currents to rounding (a test
+//! compares 1 and 4). The mechanics steps every PlantOptions::mechanical_ratio sub-steps
+//! (default one FOC period) with the mean motor torque of those sub-steps, the motor angle
 //! extrapolated in between.
 //!
 //! Where the numbers come from (all from the hand description, HandConfig, unless noted):
@@ -69,11 +71,14 @@ enum class MotorHold : std::uint8_t {
 
 //! Simulation options that are not hand parameters.
 struct PlantOptions {
-  int substeps = 2;              //!< electrical sub-steps per FOC period (2 -> 100 us at 5 kHz)
+  //! Electrical sub-steps per FOC period. 1 (200 us at 5 kHz) is exact: the integrator is the
+  //! closed form for the period's held voltage at the mechanical step's constant speed, so more
+  //! sub-steps at the same speed only split it (they change results by rounding, about 1e-15).
+  int substeps = 1;
   //! Electrical sub-steps per mechanical step, at most `substeps` (the mechanism's time
   //! constants are milliseconds; its step uses the mean motor torque of those sub-steps).
-  //! 2: the finger moves once per FOC period (200 us), the currents twice.
-  int mechanical_ratio = 2;
+  //! With substeps = 1: the finger moves once per FOC period (200 us).
+  int mechanical_ratio = 1;
   bool finger_attached = true;   //!< false: motors run free (thesis's "finger not attached")
   bool gravity = true;           //!< gravity on the links
   Vec2<double> gravity_vector{0.0, -9.81};  //!< finger frame (m/s^2): hand upright, fingers up
@@ -154,6 +159,10 @@ class MotorPair {
   void apply(const FingerDuties<double>& duties);
   //! One electrical sub-step at motor angles q and speeds q_dot.
   void step(const Vec2<double>& q, const Vec2<double>& q_dot);
+  //! A new electrical sub-step h (s); currents, temperatures and noise state carry on.
+  void set_substep(double h) {
+    for (auto& m : motor_) m.set_substep(h);
+  }
   //! Motor m's model.
   const MotorModel& motor(int m) const { return motor_[m]; }
   MotorModel& motor(int m) { return motor_[m]; }  //!< mutable (tests)
@@ -193,6 +202,10 @@ class FingerPlant {
   //! Integrates dt seconds with fixed sub-steps of foc_period / substeps (dt is rounded to
   //! whole sub-steps, at least one). Does nothing once faulted.
   void advance(double dt);
+  //! The FOC period the firmware now runs (s, > 0): the sub-step becomes dt / substeps, so each
+  //! FOC tick is whole sub-steps at any control.impedance_rate (a driver calls it when the
+  //! app's period changes; the state carries on).
+  void set_foc_period(double dt);
 
   Vec2<double> theta() const { return theta_; }          //!< true joint angles (rad)
   Vec2<double> theta_dot() const { return theta_dot_; }  //!< true joint velocities (rad/s)
@@ -289,13 +302,19 @@ class FingerPlant {
 //! host keeps: a trajectory feeder (segments beyond the ring's eight topped up each impedance
 //! period), the heartbeat that feeds the app's watchdog, and a FingerRecorder of the MuJoCo
 //! columns (record/schema.hpp) with the world's truth. Rotor inertia is not included: the world
-//! adds Transmission::reflected_inertia as joint armature. Its rotors' friction is regularised
-//! Coulomb (no stiction: an explicitly coupled world step of 1 ms cannot hold FingerPlant's
-//! stiff stick spring), so a load below motor.coulomb_friction creeps (0.02 rad/s at 90 % of it).
+//! adds Transmission::reflected_inertia as joint armature. The rotors' Coulomb friction is the
+//! world's when it models it (world_friction true: the MuJoCo world puts it on one fixed tendon
+//! per motor, q_m = (G^-1 theta)_m, as MuJoCo's dry-friction constraint, which sticks: an
+//! explicitly coupled 1 ms world step cannot hold FingerPlant's stiff stick spring). Otherwise
+//! the drive applies it as regularised Coulomb, so a load below motor.coulomb_friction creeps
+//! (0.02 rad/s at 90 % of it). The viscous part is always the drive's.
 class FingerDrive {
  public:
   //! A drive for a validated description; the motors' sensor noise is seeded with seed.
-  FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed);
+  //! world_friction: the world applies the motors' Coulomb friction (see above).
+  FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed,
+              bool world_friction = false);
+  bool world_friction() const { return world_friction_; }  //!< see the constructor
 
   //! The firmware application (its command API; re-read foc_period() as it changes).
   firmware::FingerApp& app() { return app_; }
@@ -381,6 +400,7 @@ class FingerDrive {
   Vec2<double> q_now_{0.0, 0.0};  // motor angles the sensors read now
   Vec2<double> tau_last_{0.0, 0.0};
   int substeps_ = 2;
+  bool world_friction_ = false;  // the world applies the rotors' Coulomb friction
   double h_ = 1e-4;
   double foc_dt_ = 2e-4;  // the FOC period the motors are prepared for
   double coulomb_speed_ = 0.01;
