@@ -17,6 +17,7 @@ nav:
       - Writing a hardware-in-the-loop test: hil.md
       - Pictures and animations: plots.md
       - Recordings on disk: recordings.md
+      - Calibration and the hidden truth: calibration.md
   - Reference:
       - State and recording schema: state.md
       - The hand (frames, units, parameters, results): hand.md

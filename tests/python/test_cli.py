@@ -118,6 +118,16 @@ FLAG_RUNS = {
     ("record", "-o"): "test_record_ports_and_virtual",
     ("record", "--duration"): "test_record_ports_and_virtual",
     ("record", "--virtual"): "test_record_ports_and_virtual",
+    ("virtual", "--truth"): "test_virtual_truth_and_calibration_file",
+    ("virtual", "--calibration-file"): "test_virtual_truth_and_calibration_file",
+    ("calibrate", "left"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "right"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "--virtual"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "--truth"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "--calibration-file"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "--realtime-factor"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "--steps"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "--timeout"): "test_calibrate_ports_and_virtual",
 }
 
 
@@ -316,3 +326,44 @@ def test_record_ports_and_virtual(tmp_path):
                      (["-o", "no/such/x.parquet", "--duration", "1", "--virtual"], "path: folder")):
         proc = _run("record", *bad, cwd=tmp_path)
         assert proc.returncode == 2 and why in proc.stderr, (bad, proc.stderr)
+
+
+TRUTH = ROOT / "examples" / "hidden_truth.toml"
+
+
+def test_virtual_truth_and_calibration_file(tmp_path):
+    """A virtual hand on a hidden truth whose calibration is stored in the given file."""
+    from qddhand import Hand
+
+    store = tmp_path / "cal"
+    proc = subprocess.Popen([QDDHAND, "virtual", "--truth", str(TRUTH), "--calibration-file",
+                             str(store), "--duration", "15"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        with Hand.connect(*_ports(proc)) as hand:
+            res = hand.calibrate(("sense_offset", "align"))
+            assert res.left.motors[0].direction == -1  # examples/hidden_truth.toml
+        assert (tmp_path / "cal.left").stat().st_size == 77
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=15)
+    bad = _run("virtual", "--truth", str(tmp_path / "none.toml"), "--duration", "1")
+    assert bad.returncode == 2 and "none.toml" in bad.stderr
+
+
+def test_calibrate_ports_and_virtual(tmp_path):
+    from qddhand.virtual import VirtualHand
+
+    proc = _run("calibrate", "--virtual", "--truth", str(TRUTH), "--calibration-file",
+                str(tmp_path / "cal"), "--realtime-factor", "5", "--timeout", "30",
+                "--steps", "sense_offset,align,home")
+    assert proc.returncode == 0, proc.stderr
+    assert "left: done, stored" in proc.stdout and "direction -1" in proc.stdout
+    assert (tmp_path / "cal.right").exists()
+    with VirtualHand(realtime_factor=5) as vh:
+        proc = _run("calibrate", *vh.ports, "--steps", "sense_offset,align")
+        assert proc.returncode == 0, proc.stderr
+        assert "right: done" in proc.stdout
+    for bad in (("--virtual", "--steps", "wiggle"), ("only_left",)):
+        proc = _run("calibrate", *bad)
+        assert proc.returncode == 2 and "calibrate" in proc.stderr
