@@ -343,6 +343,7 @@ void FingerApp::publish_report() {
   r.tau_joint = st.tau_joint;
   r.tau_motor = st.tau_motor;
   r.temperature = st.temperature;
+  r.thermal_budget = st.thermal_budget;
   r.force = st.force;
   r.force_command = st.force_command;
   const Vec2<float> none(kNaN, kNaN);

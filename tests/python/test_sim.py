@@ -220,17 +220,18 @@ def test_windings_heat_and_the_estimate_trails_the_copper() -> None:
     assert np.all(rise_true < rise_est * (1 + 0.00393 * rise_true) * 1.03)
 
 
-def test_thermal_protection_latches_and_cuts_the_current() -> None:
-    be = _locked_at(8.0)  # at motor.max_current: the estimate passes 80 C after ~2.6 min
+def test_thermal_derating_keeps_a_stall_below_the_fault() -> None:
+    # At motor.max_current the estimate would pass 80 C after ~2.6 min; the derating
+    # (tests/python/test_thermal.py) holds it below, so the fault never latches while the
+    # copper, hotter than the estimate (tempco), still stays under the limit + 5 K.
+    be = _locked_at(8.0)
     for _ in range(40):
         be.step(5000)
-        if be.state(0).faults:
-            break
+        assert not be.state(0).faults
     s = be.state(0)
-    assert s.fault_names == ["over_temperature"]
-    assert s.temperature_true.max() > be.config.motor.max_temperature - 5.0  # really hot
-    be.step(50)
-    np.testing.assert_allclose(be.state(0).i_q_true, 0.0, atol=0.1)  # offsets only
+    assert s.temperature.max() < be.config.motor.max_temperature
+    assert s.temperature_true.max() > be.config.motor.max_temperature - 10.0  # really hot
+    assert s.current_limited
 
 
 # ---- the fingers are the firmware application ---------------------------------------------

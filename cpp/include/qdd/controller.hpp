@@ -8,6 +8,7 @@
 //! fixed-size: one FingerController is a few hundred bytes.
 
 #include <cstdint>
+#include <limits>
 
 #include "qdd/encoder.hpp"
 #include "qdd/foc.hpp"
@@ -77,6 +78,12 @@ struct FingerControlState {
   Vec2<T> u_q{T(0), T(0)};         //!< commanded U_q (V)
   Vec2<T> u_d{T(0), T(0)};         //!< commanded U_d (V)
   Vec2<T> temperature{T(25), T(25)};  //!< winding temperature estimates (deg C)
+  //! Each motor's current limit now (A): motor.max_current, derated as the winding estimate
+  //! nears motor.max_temperature (thermal_current_limit).
+  Vec2<T> current_limit{T(8), T(8)};
+  //! Thermal budget (s): how long each motor may still carry motor.max_current before its
+  //! limit starts to derate (thermal_budget); +inf when that current is sustainable.
+  Vec2<T> thermal_budget{T(0), T(0)};
   std::uint32_t faults = kFaultNone;  //!< FaultBits
   std::uint32_t ticks = 0;            //!< FOC ticks since configure()
   std::uint32_t impedance_ticks = 0;  //!< impedance updates since configure()
@@ -87,6 +94,52 @@ struct FingerControlState {
   bool trigger_armed = false;        //!< a StiffnessTrigger waits
   bool trigger_fired = false;        //!< the trigger has fired since it was armed
 };
+
+//! Temperature band (K) below motor.max_temperature over which the current limit derates:
+//! wide enough that the winding, heated at motor.max_current (8 A: ~64 W into 40 J/K, 1.6 K/s
+//! with the defaults), is brought down to its holding current within the band.
+template <class T>
+constexpr T kThermalDerateBand = T(10);
+
+//! The current (A) whose copper loss a winding at temperature temp (deg C) sheds to ambient:
+//! 3/2 R I^2 = (temp - T_amb) / R_th, the steady state of the controller's thermal model.
+template <class T>
+T thermal_hold_current(const HandConfig<T>& c, T temp) {
+  const T rise = temp - c.motor.ambient_temperature;
+  if (!(rise > T(0))) return T(0);
+  return std::sqrt(rise / (T(1.5) * c.motor.phase_resistance * c.motor.thermal_resistance));
+}
+
+//! The current limit (A) at winding estimate temp: motor.max_current (bursts above the
+//! continuous current are allowed) up to max_temperature - kThermalDerateBand, then falling
+//! linearly to the current that holds the winding at max_temperature - 1 K, so the estimate
+//! settles below the over-temperature fault instead of tripping it.
+template <class T>
+T thermal_current_limit(const HandConfig<T>& c, T temp) {
+  const T imax = c.motor.max_current;
+  const T t_top = c.motor.max_temperature - T(1);
+  const T t_start = c.motor.max_temperature - kThermalDerateBand<T>;
+  if (temp <= t_start) return imax;
+  T hold = thermal_hold_current(c, t_top);
+  if (hold > imax) hold = imax;
+  if (temp >= t_top) return hold;
+  return hold + (imax - hold) * (t_top - temp) / (t_top - t_start);
+}
+
+//! Thermal budget (s) at winding estimate temp: how long motor.max_current can flow before
+//! derating starts, C (T_start - temp) / (3/2 R I_max^2 - (temp - T_amb) / R_th) with the
+//! loss held at its present value (a lower bound: the loss grows as it heats); 0 while
+//! derating, +inf when max_current is sustainable.
+template <class T>
+T thermal_budget(const HandConfig<T>& c, T temp) {
+  const T t_start = c.motor.max_temperature - kThermalDerateBand<T>;
+  if (temp >= t_start) return T(0);
+  const T i = c.motor.max_current;
+  const T net = T(1.5) * c.motor.phase_resistance * i * i -
+                (temp - c.motor.ambient_temperature) / c.motor.thermal_resistance;
+  if (!(net > T(0))) return std::numeric_limits<T>::infinity();
+  return c.motor.thermal_capacitance * (t_start - temp) / net;
+}
 
 template <class T>
 class FingerController {
@@ -132,6 +185,9 @@ class FingerController {
     last_q_valid_ = false;  // the trackers restart
     state_.temperature = Vec2<T>(config.motor.ambient_temperature,
                                  config.motor.ambient_temperature);
+    state_.current_limit = Vec2<T>(config.motor.max_current, config.motor.max_current);
+    for (int m = 0; m < 2; ++m)
+      state_.thermal_budget[m] = thermal_budget(config, config.motor.ambient_temperature);
     joint_cmd_ = JointImpedanceCommand<T>{};
     cart_cmd_ = CartesianImpedanceCommand<T>{};
     current_cmd_ = Vec2<T>(T(0), T(0));
@@ -324,7 +380,12 @@ class FingerController {
                                                      : transmission_.motor_torques(tau);
     st.current_limited = false;
     for (int m = 0; m < 2; ++m) {
-      const T c = std::isnan(tau_m[m]) ? T(0) : clamp_symmetric(tau_m[m], tau_max);
+      // The thermal derating: the limit falls as the winding estimate nears the fault.
+      st.current_limit[m] = thermal_current_limit(config_, st.temperature[m]);
+      st.thermal_budget[m] = thermal_budget(config_, st.temperature[m]);
+      const T lim = st.current_limit[m] == config_.motor.max_current ? tau_max
+                                                                     : kt_ * st.current_limit[m];
+      const T c = std::isnan(tau_m[m]) ? T(0) : clamp_symmetric(tau_m[m], lim);
       if (c != tau_m[m]) st.current_limited = true;
       tau_m[m] = c;
     }

@@ -89,6 +89,9 @@ struct FingerReport {
   Vec2<float> tau_joint{0.0f, 0.0f};  //!< applied joint torques after limits (N m)
   Vec2<float> tau_motor{0.0f, 0.0f};  //!< motor torque references after limits (N m)
   Vec2<float> temperature{25.0f, 25.0f};  //!< winding temperature estimates (deg C)
+  //! Seconds each motor may still carry motor.max_current before its limit derates
+  //! (qdd::thermal_budget of the estimate; over serial rebuilt from the temperature).
+  Vec2<float> thermal_budget{0.0f, 0.0f};
   Vec2<float> force{0.0f, 0.0f};    //!< J^-T tau_joint (N): what proprioception measures
   Vec2<float> force_command{0.0f, 0.0f};  //!< Cartesian law after the limit (N); 0 otherwise
   Vec2<float> x_desired{0.0f, 0.0f};  //!< Cartesian setpoint (m); NaN unless Cartesian

@@ -25,7 +25,7 @@ constexpr ColumnInfo kColumns[] = {
     {C::kForceLimited, "force_limited", 1, "", "", S::kReport, kAll,
      "1 when the Cartesian force limit clamped this tick"},
     {C::kCurrentLimited, "current_limited", 1, "", "", S::kReport, kAll,
-     "1 when a motor current reference hit motor.max_current"},
+     "1 when a motor current reference hit its limit (motor.max_current, thermally derated)"},
     {C::kTriggerArmed, "trigger_armed", 1, "", "", S::kReport, kAll,
      "1 while a stiffness trigger waits"},
     {C::kTriggerFired, "trigger_fired", 1, "", "", S::kReport, kAll,
@@ -50,6 +50,9 @@ constexpr ColumnInfo kColumns[] = {
      "motor torque references after the current limit"},
     {C::kTemperature, "temperature", 2, "degC", "motor", S::kReport, kAll,
      "winding temperature estimates of the thermal model"},
+    {C::kThermalBudget, "thermal_budget", 2, "s", "motor", S::kReport, kAll,
+     "seconds each motor may still carry motor.max_current before its current limit derates "
+     "(docs/hand.md section 4); inf when that current is sustainable"},
     {C::kForce, "force", 2, "N", "finger", S::kReport, kAll,
      "fingertip force the applied joint torques stand for, J^-T tau_joint (proprioception); "
      "NaN at a singular pose"},
@@ -127,6 +130,7 @@ void column_values(Column c, const FingerReport& r, const PlantTruth* t, double 
     case C::kTauJoint: return put(r.tau_joint, out);
     case C::kTauMotor: return put(r.tau_motor, out);
     case C::kTemperature: return put(r.temperature, out);
+    case C::kThermalBudget: return put(r.thermal_budget, out);
     case C::kForce: return put(r.force, out);
     case C::kForceCommand: return put(r.force_command, out);
     case C::kXDesired: return put(r.x_desired, out);

@@ -27,6 +27,7 @@ enum class Column : std::uint8_t {
   kSeq, kMode, kFaults, kSpecialCase, kForceLimited, kCurrentLimited, kTriggerArmed, kTriggerFired,
   kTrajectoryRunning, kSafeState,
   kQ, kQDot, kTheta, kThetaDot, kX, kXDot, kIQ, kID, kTauJoint, kTauMotor, kTemperature,
+  kThermalBudget,
   kForce, kForceCommand, kXDesired, kThetaDesired,
   // the report, not carried by telemetry
   kIqRef, kUQ, kUD, kTauJointDesired,
