@@ -561,6 +561,25 @@ class FingerPlant:
     def foc_period(self) -> float:
         """FOC period (s)."""
 
+class HandTruth:
+    """The hidden truth of a simulated hand: the plant's description and per-motor deviations
+    (electrical offset in rad, encoder direction, scales, sense offsets in A, faults)."""
+
+    def __init__(self, plant: HandConfigBase) -> None: ...
+    @staticmethod
+    def fields() -> List[Tuple[str, str, str]]:
+        """[(name, unit, rule)] of every per-motor field."""
+    plant: HandConfigBase
+    def get(self, side: int, motor: int, name: str) -> float:
+        """One motor's field (its unit: fields())."""
+    def set(self, side: int, motor: int, name: str, value: float) -> None:
+        """Sets one motor's field; ValueError when its rule is broken."""
+    def nominal(self, side: int, motor: int) -> bool:
+        """True when that motor is as described."""
+
+def calibration_text(error: int, motor: int, value: float, reference: float) -> str:
+    """The sentence for a calibration error code (docs/calibration.md)."""
+
 class HandSim:
     """The simulated two-finger hand: the finger firmware application (FingerApp, float) of
     each finger on its plant (motors, driver, sensors, finger dynamics), run and recorded in
@@ -578,9 +597,23 @@ class HandSim:
         hold: str = "free",
         sensor_noise: bool = True,
         mechanical_ratio: int = 1,
+        truth: Optional[HandTruth] = None,
     ) -> None:
         """gravity_vector in m/s^2 (finger frame); substeps: electrical steps per FOC tick;
-        mechanical_ratio: electrical steps per mechanical step (at most substeps)."""
+        mechanical_ratio: electrical steps per mechanical step (at most substeps); truth: the
+        plants' hidden truth (docs/calibration.md), None: as config describes."""
+    def start_calibration(self, side: int, steps: int = 7) -> None:
+        """Starts a calibration run (steps: bits 1 sense offsets, 2 alignment, 4 homing)."""
+    def calibration(self, side: int) -> Dict[str, Any]:
+        """The finger's calibration report (angles in rad, currents in A) and applied_steps."""
+    def reboot(self, side: int) -> None:
+        """Power-cycles a finger's app: its stored calibration is loaded."""
+    def calibration_store(self, side: int) -> bytes:
+        """The bytes the finger's calibration store holds (empty: none)."""
+    def set_calibration_store(self, side: int, data: bytes) -> None:
+        """Replaces the store's bytes (read at the next reboot)."""
+    def true_motor_angles(self, side: int) -> _FloatArray:
+        """True motor angles (rad) of a finger's plant."""
     def set_idle(self, side: int) -> None:
         """Zero current (also ends the safe state)."""
     def set_joint_impedance(
@@ -781,6 +814,9 @@ class FingerState:
     def temperature(self) -> _FloatArray:
         """winding temperature estimates of the thermal model (degC); backends: internal, mujoco, serial."""
     @property
+    def thermal_budget(self) -> _FloatArray:
+        """seconds each motor may still carry motor.max_current before its current limit derates (s); backends: internal, mujoco, serial."""
+    @property
     def force(self) -> _FloatArray:
         """fingertip force the applied joint torques stand for, J^-T tau_joint (proprioception); NaN at a singular pose (N); backends: internal, mujoco, serial."""
     @property
@@ -934,6 +970,10 @@ class SerialFinger:
         """Zero current; seq."""
     def clear_faults(self) -> int:
         """Clears latched faults (the mode stays); seq."""
+    def start_calibration(self, steps: int = 7) -> int:
+        """Calibrate (docs/calibration.md): starts the finger's calibration run."""
+    def calibration(self) -> Dict[str, Any]:
+        """GetCalibration: the finger's calibration report (rad, A)."""
     def set_telemetry(self, rate_hz: float) -> int:
         """Telemetry rate (Hz, 0 = off; the device runs every round(impedance_rate / hz) ticks); seq."""
     def set_heartbeat(self, on: bool) -> None:
@@ -1016,8 +1056,11 @@ class VirtualHand:
         realtime_factor: float = 1.0,
         seed: int = 1,
         gravity: bool = True,
+        truth: Optional[HandTruth] = None,
+        calibration_file: str = "",
     ) -> None:
-        """baud (bit/s), latency (s), drop/corrupt rates (per byte or frame, 0..1)."""
+        """baud (bit/s), latency (s), drop/corrupt rates (per byte or frame, 0..1); truth:
+        the plants' hidden truth; calibration_file: the fingers' store (PATH.left/.right)."""
     def start(self) -> None:
         """Starts both fingers."""
     def stop(self) -> None:
