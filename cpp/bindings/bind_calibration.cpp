@@ -38,11 +38,11 @@ const sim::TruthField& field_of(const std::string& name) {
 py::dict calibration_dict(const firmware::CalibrationReport& r) {
   static const char* kStates[] = {"none", "running", "done", "failed", "loaded"};
   static const char* kPhases[] = {"idle", "sense_offset", "align_motor0", "align_motor1",
-                                  "homing"};
+                                  "homing", "cogging_motor0", "cogging_motor1"};
   py::dict d;
   const auto state = static_cast<unsigned>(r.state), phase = static_cast<unsigned>(r.phase);
   d["state"] = state < 5 ? kStates[state] : "unknown";
-  d["phase"] = phase < 5 ? kPhases[phase] : "unknown";
+  d["phase"] = phase < 7 ? kPhases[phase] : "unknown";
   d["error"] = static_cast<int>(r.error);
   d["motor"] = static_cast<int>(r.motor);
   d["value"] = static_cast<double>(r.value);
@@ -65,6 +65,7 @@ py::dict calibration_dict(const firmware::CalibrationReport& r) {
                                           static_cast<double>(m.current_offset_b));
     md["current"] = static_cast<double>(m.current);
     md["zero_count"] = m.zero_count;
+    md["cogging"] = py::make_tuple(static_cast<double>(m.cog_sin), static_cast<double>(m.cog_cos));
     motors.append(md);
   }
   d["motors"] = motors;

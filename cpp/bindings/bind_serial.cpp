@@ -401,11 +401,11 @@ void bind_serial(py::module_& m) {
         return f.send(p::MsgType::kClearFaults, nullptr, 0, "clear_faults");
       })
       .def("start_calibration", [](SerialFinger& f, int steps) {
-        if (steps < 1 || steps > 7)
-          throw py::value_error("steps: expected 1..7 (1 sense offsets, 2 alignment, 4 homing)");
+        if (steps < 1 || steps > 15)
+          throw py::value_error("steps: expected 1..15 (1 sense offsets, 2 alignment, 4 homing, 8 cogging)");
         const std::uint8_t b = static_cast<std::uint8_t>(steps);
         return f.send(p::MsgType::kCalibrate, &b, 1, "calibrate");
-      }, py::arg("steps") = 7, "Starts a calibration run (docs/calibration.md).")
+      }, py::arg("steps") = 15, "Starts a calibration run (docs/calibration.md).")
       .def("calibration", [](SerialFinger& f) {
         Status st = Status::kOk;
         std::string error;
@@ -439,6 +439,8 @@ void bind_serial(py::module_& m) {
           b.current_offset_b = a.current_offset_b;
           b.current = a.current;
           b.zero_count = a.zero_count;
+          b.cog_sin = a.cog_sin;
+          b.cog_cos = a.cog_cos;
         }
         return calibration_dict(r);
       }, "The finger's calibration report (GetCalibration, docs/protocol.md).")

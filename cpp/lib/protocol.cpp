@@ -406,6 +406,8 @@ void CalibrationResultMsg::encode(Writer& w) const {
     w.f32(m.current_offset_b);
     w.f32(m.current);
     w.u32(m.zero_count);
+    w.f32(m.cog_sin);
+    w.f32(m.cog_cos);
   }
 }
 bool CalibrationResultMsg::decode(Reader& r) {
@@ -426,6 +428,8 @@ bool CalibrationResultMsg::decode(Reader& r) {
     m.current_offset_b = r.f32();
     m.current = r.f32();
     m.zero_count = r.u32();
+    m.cog_sin = r.f32();
+    m.cog_cos = r.f32();
   }
   return r.ok();
 }

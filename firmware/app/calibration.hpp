@@ -18,7 +18,8 @@ enum CalibrationSteps : std::uint8_t {
   kCalSenseOffset = 1u << 0,  //!< current-sense offsets, zero voltage
   kCalAlign = 1u << 1,        //!< encoder direction, electrical offset, pole-pair check
   kCalHome = 1u << 2,         //!< joint zero: homing against the lower stops
-  kCalAll = kCalSenseOffset | kCalAlign | kCalHome,
+  kCalCogging = 1u << 3,      //!< cogging profile: a slow sweep's torque ripple per motor
+  kCalAll = kCalSenseOffset | kCalAlign | kCalHome | kCalCogging,
 };
 
 //! One motor's calibration.
@@ -31,6 +32,10 @@ struct MotorCalibration {
   float current_offset_b = 0.0f;  //!< sense offset of phase b (A), subtracted
   float current = 0.0f;           //!< mean |i| during the sweep (A)
   std::uint32_t zero_count = 0;   //!< directed encoder count at motor angle 0 (joint zero)
+  //! Cogging as the i_q (A) that cancels it: cog_sin sin(P a) + cog_cos cos(P a), a the
+  //! directed encoder angle, P = motor.cogging_periods (the feedforward's two coefficients).
+  float cog_sin = 0.0f;
+  float cog_cos = 0.0f;  //!< see cog_sin
 };
 
 //! What a finger's calibration holds (valid steps in `steps`).
@@ -42,7 +47,7 @@ struct CalibrationRecord {
 };
 
 //! Bytes of a serialised record: magic, version, fields, CRC-16.
-constexpr std::size_t kCalibrationRecordBytes = 4 + 1 + 1 + 4 + 1 + 2 * (7 * 4 + 4) + 2;
+constexpr std::size_t kCalibrationRecordBytes = 4 + 1 + 1 + 4 + 1 + 2 * (9 * 4 + 4) + 2;
 //! Writes a record; returns the bytes written (0 when cap is too small).
 std::size_t serialise_calibration(const CalibrationRecord& r, std::uint8_t* out,
                                   std::size_t cap);
@@ -63,6 +68,11 @@ struct CalibrationSettings {
   float rest_speed = 0.05f;       //!< |theta_dot| below this (rad/s) is at rest
   float rest_time_s = 0.3f;       //!< at rest this long (after min_homing_s) is at the stops
   float min_homing_s = 0.5f;      //!< homing runs at least this long
+  //! Cogging sweep: the field turns this many electrical turns each way this slowly, so the
+  //! ripple (12 periods per electrical turn) comes at 6 Hz, well below the rotor's 28 Hz on
+  //! the field's stiffness (quasi-static within 5 %).
+  float cogging_turns = 1.0f;
+  float cogging_turns_per_s = 0.5f;  //!< see cogging_turns
 };
 
 //! Where a run is.
@@ -77,6 +87,7 @@ enum class CalibrationState : std::uint8_t {
 //! The step a run is in.
 enum class CalibrationPhase : std::uint8_t {
   kIdle = 0, kSenseOffset = 1, kAlignMotor0 = 2, kAlignMotor1 = 3, kHoming = 4,
+  kCoggingMotor0 = 5, kCoggingMotor1 = 6,
 };
 
 //! What a run reports (also the protocol's CalibrationResult).

@@ -188,6 +188,8 @@ class FingerApp {
   void apply_record(const CalibrationRecord& r, const Vec2<float>* q_now = nullptr);
   void calibration_impedance_tick();
   void calibration_foc_tick(const FingerSensors<float>& raw, FingerDuties<float>* duties);
+  void cogging_tick(const FingerSensors<float>& raw, FingerDuties<float>* duties);
+  void after_alignment();
   void finish_calibration(CalibrationError e, int motor, float value, float reference);
   void load_stored_calibration();
 
@@ -257,6 +259,8 @@ class FingerApp {
     int n = 0;                    // alignment samples taken
     std::uint32_t rest_ticks = 0; // impedance ticks at rest while homing
     std::uint32_t homing_ticks = 0;
+    float cog_s = 0.0f, cog_c = 0.0f, cog_mean = 0.0f;  // sums of i_q sin, cos, i_q
+    std::uint32_t cog_n = 0;
     bool at_stops = false;        // homing ended against the stops, at q_stop
     Vec2<float> q_stop{0.0f, 0.0f};
     float theta_e[kMaxAlignmentSamples];

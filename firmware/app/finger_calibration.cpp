@@ -11,7 +11,7 @@ namespace p = qdd::protocol;
 namespace {
 constexpr float kTwoPi = 6.28318530718f;
 constexpr std::uint32_t kRecordMagic = 0x31434451u;  // "QDC1"
-constexpr std::uint8_t kRecordVersion = 1;
+constexpr std::uint8_t kRecordVersion = 2;  // 2: the cogging coefficients
 
 std::uint32_t ticks_of(float seconds, float dt) {
   const float n = seconds / dt + 0.5f;
@@ -41,6 +41,8 @@ std::size_t serialise_calibration(const CalibrationRecord& r, std::uint8_t* out,
     w.f32(m.current_offset_b);
     w.f32(m.current);
     w.u32(m.zero_count);
+    w.f32(m.cog_sin);
+    w.f32(m.cog_cos);
   }
   w.u16(p::crc16(out, w.size()));
   return w.ok() && w.size() == kCalibrationRecordBytes ? w.size() : 0;
@@ -65,11 +67,14 @@ bool deserialise_calibration(const std::uint8_t* in, std::size_t n, CalibrationR
     m.current_offset_b = rd.f32();
     m.current = rd.f32();
     m.zero_count = rd.u32();
+    m.cog_sin = rd.f32();
+    m.cog_cos = rd.f32();
   }
   if (!rd.done() || (r.steps & ~kCalAll) != 0) return false;
   for (const MotorCalibration& m : r.motor)
     if ((m.direction != 1.0f && m.direction != -1.0f) || !std::isfinite(m.electrical_offset) ||
         !std::isfinite(m.current_offset_a) || !std::isfinite(m.current_offset_b) ||
+        !std::isfinite(m.cog_sin) || !std::isfinite(m.cog_cos) ||
         m.zero_count >= r.counts_per_rev)
       return false;
   *out = r;
@@ -95,6 +100,8 @@ void FingerApp::load_stored_calibration() {
 // ---- Applying a record ----------------------------------------------------------------------
 
 bool FingerApp::controller_set_nominal_mounting() {
+  controller_.set_cogging_compensation(0, 0.0f, 0.0f, 0.0f);
+  controller_.set_cogging_compensation(1, 0.0f, 0.0f, 0.0f);
   return controller_.set_electrical_offset(0, 0.0f, 1.0f) == Status::kOk &&
          controller_.set_electrical_offset(1, 0.0f, 1.0f) == Status::kOk;
 }
@@ -144,6 +151,12 @@ void FingerApp::reference_counts(const std::uint32_t hal_raw[2], const Vec2<floa
       controller_.set_electrical_offset(
           m, wrap_pi(r.motor[m].electrical_offset - wrap_pi(pp * wrap_pi(zero_angle))), 1.0f);
     }
+    // The cogging feedforward in the controller's angle: a = q + angle(zero).
+    const float zero_angle = static_cast<float>(zero_[m]) * (kTwoPi / static_cast<float>(cpr));
+    if ((r.steps & kCalCogging) != 0)
+      controller_.set_cogging_compensation(m, r.motor[m].cog_sin, r.motor[m].cog_cos, zero_angle);
+    else
+      controller_.set_cogging_compensation(m, 0.0f, 0.0f, 0.0f);
   }
 }
 
@@ -155,6 +168,8 @@ void FingerApp::apply_record(const CalibrationRecord& r, const Vec2<float>* q_no
   if (r.steps == 0) {
     controller_set_nominal_mounting();
     zero_[0] = zero_[1] = 0;
+    controller_.set_cogging_compensation(0, 0.0f, 0.0f, 0.0f);
+    controller_.set_cogging_compensation(1, 0.0f, 0.0f, 0.0f);
   }
   set_encoder_reference(hal_raw, q);
 }
@@ -175,8 +190,8 @@ Status FingerApp::start_calibration(const CalibrationSettings& st) {
       n_way < 4 || 2 * (n_way + 1) > kMaxAlignmentSamples || !(a.turns_per_s > 0.0f) ||
       !(st.sense_time_s > 0.0f) || !(st.homing_torque > 0.0f) || !(st.homing_timeout_s > 0.0f))
     return Status::kOutOfRange;
-  // Homing needs the field where the record (or this run) puts it.
-  if ((st.steps & kCalHome) != 0 && (st.steps & kCalAlign) == 0 &&
+  // Homing and the cogging sweep need the field where the record (or this run) puts it.
+  if ((st.steps & (kCalHome | kCalCogging)) != 0 && (st.steps & kCalAlign) == 0 &&
       (cal_record_.steps & kCalAlign) == 0)
     return Status::kWrongMode;
   cal_settings_ = st;
@@ -189,6 +204,7 @@ Status FingerApp::start_calibration(const CalibrationSettings& st) {
   run_ = CalibrationRun{};
   cal_report_.phase = (st.steps & kCalSenseOffset) != 0 ? CalibrationPhase::kSenseOffset
                       : (st.steps & kCalAlign) != 0     ? CalibrationPhase::kAlignMotor0
+                      : (st.steps & kCalCogging) != 0   ? CalibrationPhase::kCoggingMotor0
                                                         : CalibrationPhase::kHoming;
   if (cal_report_.phase == CalibrationPhase::kHoming) apply_record(cal_report_.record);
   trajectory_.stop();
@@ -295,11 +311,15 @@ void FingerApp::calibration_foc_tick(const FingerSensors<float>& raw, FingerDuti
     }
     rec.steps |= kCalSenseOffset;
     r = CalibrationRun{};
-    rep.phase = (cs.steps & kCalAlign) != 0 ? CalibrationPhase::kAlignMotor0
-                                            : CalibrationPhase::kHoming;
-    if (rep.phase == CalibrationPhase::kHoming) apply_record(rec);
-    return;
+    if ((cs.steps & kCalAlign) != 0) {
+      rep.phase = CalibrationPhase::kAlignMotor0;
+      return;
+    }
+    return after_alignment();
   }
+  if (rep.phase == CalibrationPhase::kCoggingMotor0 ||
+      rep.phase == CalibrationPhase::kCoggingMotor1)
+    return cogging_tick(raw, duties);
   // Alignment of one motor (the other at zero voltage): ramp at angle 0, one unsampled turn
   // (wherever the rotor started, it then follows the field), n_way samples forward and back,
   // a settle at zero voltage; each sample at the end of its dwell.
@@ -377,11 +397,90 @@ void FingerApp::calibration_foc_tick(const FingerSensors<float>& raw, FingerDuti
           return;
         }
         rec.steps |= kCalAlign;
-        if ((cs.steps & kCalHome) == 0) return finish_calibration(CalibrationError::kNone, -1, 0, 0);
-        rep.phase = CalibrationPhase::kHoming;
-        apply_record(rec);  // tentatively, for homing; restored if homing fails
+        return after_alignment();
+      }
+    }
+  }
+  const DirectQuadrature<float> v{volts, 0.0f};
+  svpwm(inverse_park(v, r.angle), c.driver.bus_voltage, &duties->motor[m]);
+}
+
+void FingerApp::after_alignment() {
+  CalibrationReport& rep = cal_report_;
+  run_ = CalibrationRun{};
+  if ((cal_settings_.steps & kCalCogging) != 0) {
+    rep.phase = CalibrationPhase::kCoggingMotor0;
+    return;
+  }
+  if ((cal_settings_.steps & kCalHome) == 0)
+    return finish_calibration(CalibrationError::kNone, -1, 0.0f, 0.0f);
+  rep.phase = CalibrationPhase::kHoming;
+  apply_record(rep.record);  // tentatively, for homing; restored if homing fails
+}
+
+// The cogging sweep of one motor: the d-axis field, started where the aligned rotor is,
+// turns slowly forward and back; the rotor lags it by the load, so i_q in the rotor's frame
+// (the alignment's angle) is the current whose torque balances cogging, friction and gravity.
+// Friction flips sign between the ways and gravity barely changes over 1/7 of a motor turn,
+// so the ripple at cogging_periods per turn is their Fourier coefficient over whole periods.
+void FingerApp::cogging_tick(const FingerSensors<float>& raw, FingerDuties<float>* duties) {
+  CalibrationReport& rep = cal_report_;
+  CalibrationRecord& rec = rep.record;
+  const CalibrationSettings& cs = cal_settings_;
+  const HandConfig<float>& c = controller_.config();
+  CalibrationRun& r = run_;
+  const int m = rep.phase == CalibrationPhase::kCoggingMotor0 ? 0 : 1;
+  const float dt = controller_.foc_period();
+  const float pp = c.motor.pole_pairs;
+  const MotorCalibration& mc = rec.motor[m];
+  const float cpr = static_cast<float>(rec.counts_per_rev);
+  const std::uint32_t raw_c = raw.encoder_raw[m] % rec.counts_per_rev;
+  const float d = mc.direction > 0.0f ? static_cast<float>(raw_c)
+                                      : std::fmod(cpr - static_cast<float>(raw_c), cpr);
+  const float a = d * (kTwoPi / cpr);                    // directed encoder angle (rad)
+  const float rotor_e = pp * a - mc.electrical_offset;   // the rotor's electrical angle
+  const std::uint32_t ramp = ticks_of(cs.align.ramp_s, dt);
+  const std::uint32_t way = ticks_of(cs.cogging_turns / cs.cogging_turns_per_s, dt);
+  const std::uint32_t settle = ticks_of(cs.align.settle_s, dt);
+  ++r.tick;
+  float volts = cs.align.voltage;
+  if (r.tick == 1) r.angle = wrap_pi(rotor_e);  // the field starts on the rotor: no jerk
+  if (r.tick <= ramp) {
+    volts *= static_cast<float>(r.tick) / static_cast<float>(ramp);
+  } else if (r.tick <= ramp + 2 * way) {
+    const bool forward = r.tick <= ramp + way;
+    r.angle += (forward ? 1.0f : -1.0f) * kTwoPi * cs.cogging_turns_per_s * dt;
+    // Sampled after a quarter of each way (the rotor has caught up with the moving field).
+    const std::uint32_t into = forward ? r.tick - ramp : r.tick - ramp - way;
+    if (into > way / 4) {
+      const float ia = raw.currents[m].a - mc.current_offset_a;
+      const float ib = raw.currents[m].b - mc.current_offset_b;
+      const float beta = (ia + 2.0f * ib) * 0.57735026919f;
+      const float iq = beta * std::cos(rotor_e) - ia * std::sin(rotor_e);
+      const float ph = c.motor.cogging_periods * a;
+      r.cog_s += iq * std::sin(ph);
+      r.cog_c += iq * std::cos(ph);
+      r.cog_mean += iq;
+      ++r.cog_n;
+    }
+  } else {
+    volts = 0.0f;
+    if (r.tick >= ramp + 2 * way + settle) {
+      // sum iq sin(P a) over whole ripple periods is (n / 2) times the sine coefficient.
+      const float n = static_cast<float>(r.cog_n > 0 ? r.cog_n : 1);
+      rec.motor[m].cog_sin = 2.0f * r.cog_s / n;
+      rec.motor[m].cog_cos = 2.0f * r.cog_c / n;
+      r = CalibrationRun{};
+      if (m == 0) {
+        rep.phase = CalibrationPhase::kCoggingMotor1;
         return;
       }
+      rec.steps |= kCalCogging;
+      if ((cs.steps & kCalHome) == 0)
+        return finish_calibration(CalibrationError::kNone, -1, 0.0f, 0.0f);
+      rep.phase = CalibrationPhase::kHoming;
+      apply_record(rec);  // tentatively, for homing; restored if homing fails
+      return;
     }
   }
   const DirectQuadrature<float> v{volts, 0.0f};
@@ -420,6 +519,8 @@ void FingerApp::on_get_calibration(const p::Frame& frame) {
     o.current_offset_b = c.current_offset_b;
     o.current = c.current;
     o.zero_count = c.zero_count;
+    o.cog_sin = c.cog_sin;
+    o.cog_cos = c.cog_cos;
   }
   std::uint8_t payload[p::kCalibrationResultSize];
   p::Writer w(payload, sizeof(payload));

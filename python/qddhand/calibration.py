@@ -25,7 +25,7 @@ __all__ = ["HandTruth", "CalibrationResult", "FingerCalibration", "MotorCalibrat
            "CalibrationFailed", "calibrate", "STEPS"]
 
 #: Calibration steps by name (bits of the protocol's Calibrate message).
-STEPS: Dict[str, int] = {"sense_offset": 1, "align": 2, "home": 4}
+STEPS: Dict[str, int] = {"sense_offset": 1, "align": 2, "home": 4, "cogging": 8}
 _SIDES = ("left", "right")
 
 
@@ -147,7 +147,9 @@ class MotorCalibration:
     """One motor's findings: encoder direction (+1/-1), electrical offset (rad, the angle
     convention of docs/calibration.md), pole pairs measured, the sweep's largest deviation
     (electrical rad), current-sense offsets of phases a and b (A), the sweep's mean current
-    (A) and the joint zero (directed encoder count at motor angle 0)."""
+    (A), the joint zero (directed encoder count at motor angle 0) and the cogging
+    feedforward (sine and cosine coefficients, A of i_q, of motor.cogging_periods times the
+    directed encoder angle)."""
     direction: int
     electrical_offset: float
     pole_pairs: float
@@ -155,6 +157,7 @@ class MotorCalibration:
     current_offset: Tuple[float, float]
     current: float
     zero_count: int
+    cogging: Tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -180,7 +183,8 @@ class FingerCalibration:
         motors = tuple(MotorCalibration(int(m["direction"]), float(m["electrical_offset"]),
                                         float(m["pole_pairs"]), float(m["spread"]),
                                         tuple(m["current_offset"]), float(m["current"]),
-                                        int(m["zero_count"])) for m in d["motors"])
+                                        int(m["zero_count"]), tuple(m["cogging"]))
+                       for m in d["motors"])
         return cls(finger, d["state"], d["phase"], bool(d["stored"]), int(d["steps"]),
                    motors, int(d["error"]), int(d["motor"]), float(d["value"]),
                    float(d["reference"]), d["message"])
@@ -209,7 +213,7 @@ class CalibrationFailed(RuntimeError):
         self.report = report
 
 
-def calibrate(hand: Any, steps: Any = ("sense_offset", "align", "home"),
+def calibrate(hand: Any, steps: Any = ("sense_offset", "align", "cogging", "home"),
               timeout: float = 30.0) -> CalibrationResult:
     """Runs the firmware's calibration on both fingers at once and waits for both
     (``Hand.calibrate``). ``steps``: names of :data:`STEPS`. Ctrl-C (KeyboardInterrupt) or

@@ -183,6 +183,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
 def _cmd_calibrate(args: argparse.Namespace) -> int:
     import contextlib
+    import math
 
     from .calibration import STEPS, CalibrationFailed
     from .hand import Hand
@@ -218,13 +219,14 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
             return 2
     for f in result.fingers:
         print(f"{f.finger}: {f.state}, {'stored' if f.stored else 'NOT stored'} "
-              f"(steps {f.steps:03b})")
+              f"(steps {f.steps:04b})")
         for m, mc in enumerate(f.motors):
             print(f"  motor {m}: direction {mc.direction:+d}, electrical offset "
                   f"{mc.electrical_offset:+.4f} rad, {mc.pole_pairs:.2f} pole pairs, "
                   f"sweep {mc.current:.2f} A (spread {mc.spread:.3f} rad), sense offsets "
                   f"{mc.current_offset[0]:+.3f} {mc.current_offset[1]:+.3f} A, "
-                  f"joint zero at count {mc.zero_count}")
+                  f"joint zero at count {mc.zero_count}, cogging feedforward "
+                  f"{math.hypot(*mc.cogging):.3f} A")
     print(f"took {result.duration:.1f} s of hand time")
     return 0
 
@@ -350,7 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--realtime-factor", type=float, default=1.0, metavar="X",
                      help="with --virtual: simulated seconds per wall second (default 1)")
     cal.add_argument("--steps", default=None, metavar="LIST",
-                     help="comma-separated subset of sense_offset,align,home (default: all)")
+                     help="comma-separated subset of sense_offset,align,cogging,home (default: all)")
     cal.add_argument("--timeout", type=float, default=30.0, metavar="S",
                      help="give up after this many seconds of hand time (default 30)")
     cal.set_defaults(fn=_cmd_calibrate)

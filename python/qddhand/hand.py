@@ -765,11 +765,12 @@ class Hand:
             except Exception:  # noqa: BLE001 - a vanished link must not mask the interrupt
                 pass
 
-    def calibrate(self, steps: Any = ("sense_offset", "align", "home"),
+    def calibrate(self, steps: Any = ("sense_offset", "align", "cogging", "home"),
                   timeout: float = 30.0) -> Any:
         """Calibrates both fingers (docs/calibration.md): current-sense offsets, electrical
-        alignment (encoder direction, electrical offset, pole-pair check) and the joint zero by
-        homing against the lower stops, with bounded currents and speeds. Returns a
+        alignment (encoder direction, electrical offset, pole-pair check), each motor's cogging
+        profile (compensated from then on) and the joint zero by homing against the lower
+        stops, with bounded currents and speeds. Returns a
         :class:`qddhand.CalibrationResult`; the device applies and stores what it found (the
         next boot uses it). A run that cannot converge raises
         :class:`qddhand.CalibrationFailed` naming the finger and the motor, and applies nothing;

@@ -91,7 +91,7 @@ def test_next_boot_uses_the_stored_record_and_a_damaged_one_is_ignored():
         assert np.max(np.abs(st.theta - st.theta_true)) < JOINT_ZERO_TOL
         sim = hand.backend.sim
         data = bytearray(sim.calibration_store(1))
-        assert len(data) == 77  # kCalibrationRecordBytes
+        assert len(data) == 93  # kCalibrationRecordBytes
         data[10] ^= 0x01  # one flipped bit: the CRC refuses it
         sim.set_calibration_store(1, bytes(data))
         hand.backend.reboot("right")
@@ -181,7 +181,7 @@ def test_virtual_hand_recovers_the_truth_and_boots_calibrated(tmp_path):
     with VirtualHand(truth=truth, calibration_file=store, realtime_factor=5) as vh:
         with vh.connect() as hand:
             check_found(hand.calibrate(), truth)
-    assert (tmp_path / "cal.left").stat().st_size == 77
+    assert (tmp_path / "cal.left").stat().st_size == 93
     with VirtualHand(truth=truth, calibration_file=store, realtime_factor=5) as vh:
         with vh.connect() as hand:
             assert hand.backend.calibration(0)["state"] == "loaded"

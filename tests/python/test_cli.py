@@ -343,7 +343,7 @@ def test_virtual_truth_and_calibration_file(tmp_path):
         with Hand.connect(*_ports(proc)) as hand:
             res = hand.calibrate(("sense_offset", "align"))
             assert res.left.motors[0].direction == -1  # examples/hidden_truth.toml
-        assert (tmp_path / "cal.left").stat().st_size == 77
+        assert (tmp_path / "cal.left").stat().st_size == 93
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=15)

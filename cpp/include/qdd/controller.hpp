@@ -212,6 +212,13 @@ class FingerController {
     state_.x_dot = Vec2<T>(T(0), T(0));
   }
   //! The electrical angle at encoder zero for motor m (rad), from an alignment run.
+  //! Cogging compensation of motor m (from calibration): the i_q feedforward
+  //! s sin(P (q + angle_offset)) + c cos(P (q + angle_offset)) (A), P = motor.cogging_periods,
+  //! added to the reference in every active mode within the current limit. s = c = 0: off.
+  void set_cogging_compensation(int m, T s, T c, T angle_offset) {
+    if (m < 0 || m > 1 || !is_finite(s) || !is_finite(c) || !is_finite(angle_offset)) return;
+    cog_[m] = CoggingFeedforward{s, c, angle_offset};
+  }
   Status set_electrical_offset(int m, T offset_rad, T direction) {
     if (m < 0 || m > 1) return Status::kOutOfRange;
     if (!is_finite(offset_rad)) return Status::kNotFinite;
@@ -297,7 +304,15 @@ class FingerController {
     }
     if (state_.ticks % foc_ratio_ == 0) update_impedance(q);
     for (int m = 0; m < 2; ++m) {
-      const T iq_ref = state_.faults != kFaultNone ? T(0) : state_.iq_ref[m];
+      T iq_ref = state_.faults != kFaultNone ? T(0) : state_.iq_ref[m];
+      const CoggingFeedforward& cf = cog_[m];
+      if ((cf.s != T(0) || cf.c != T(0)) && state_.mode != ControlMode::kIdle &&
+          state_.faults == kFaultNone) {
+        // The ripple's phase from the encoder angle: one sine and cosine per motor and tick.
+        const T ph = config_.motor.cogging_periods * (q[m] + cf.angle_offset);
+        const T lim = state_.current_limit[m];
+        iq_ref = clamp_symmetric(iq_ref + cf.s * std::sin(ph) + cf.c * std::cos(ph), lim);
+      }
       const Status s = foc_step(foc_[m], foc_state_[m], sensors.currents[m], q[m], iq_ref,
                                 foc_dt_, &duties->motor[m]);
       if (s != Status::kOk) state_.faults |= kFaultSensor;
@@ -409,6 +424,10 @@ class FingerController {
       state_.faults |= kFaultOverTemperature;
   }
 
+  struct CoggingFeedforward {
+    T s = T(0), c = T(0), angle_offset = T(0);
+  };
+  CoggingFeedforward cog_[2]{};  // per motor, from calibration (zero: off)
   HandConfig<T> config_{};
   Transmission<T> transmission_{};
   Finger2R<T> finger_{};

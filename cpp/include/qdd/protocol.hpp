@@ -312,21 +312,23 @@ struct Telemetry {
   bool decode(Reader& r);        //!< parse; false if malformed
 };
 
-//! kCalibrate (1 B): which steps to run (bits: 1 sense offsets, 2 alignment, 4 homing).
+//! kCalibrate (1 B): which steps to run (bits: 1 sense offsets, 2 alignment, 4 homing,
+//! 8 cogging).
 struct CalibrateMsg {
-  std::uint8_t steps = 7;
+  std::uint8_t steps = 15;
   void encode(Writer& w) const;  //!< serialise
   bool decode(Reader& r);        //!< parse; false if malformed
 };
 
-//! One motor's findings in kCalibrationResult (32 B).
+//! One motor's findings in kCalibrationResult (40 B).
 struct MotorCalibrationMsg {
   float direction = 1, electrical_offset = 0, pole_pairs = 0, spread = 0;
   float current_offset_a = 0, current_offset_b = 0, current = 0;
   std::uint32_t zero_count = 0;
+  float cog_sin = 0, cog_cos = 0;  //!< cogging feedforward coefficients (A)
 };
 
-//! kCalibrationResult (78 B): state (0 none, 1 running, 2 done, 3 failed, 4 loaded at boot),
+//! kCalibrationResult (94 B): state (0 none, 1 running, 2 done, 3 failed, 4 loaded at boot),
 //! phase, error code with the motor it concerns (-1: the finger) and the value seen against
 //! the reference expected, whether the record was stored, the steps the record holds, and
 //! each motor's findings (firmware/app/calibration.hpp).
@@ -352,7 +354,7 @@ constexpr std::size_t kHelloSize = 6, kHelloReplySize = 21, kJointSize = 24, kCa
                       kArmTriggerSize = 36, kSetTelemetrySize = 4, kGetParamSize = 2,
                       kParamSize = 6, kSegmentSize = 25, kTrajStartSize = 25, kAckSize = 3,
                       kTelemetrySize = 62, kStatsSize = 40, kCalibrateSize = 1,
-                      kCalibrationResultSize = 78, kMotorCurrentsSize = 8;
+                      kCalibrationResultSize = 94, kMotorCurrentsSize = 8;
 
 //! Builds a frame from a message: frame->length set, ok false if the payload overflowed.
 template <class Msg>
