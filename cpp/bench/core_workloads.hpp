@@ -85,8 +85,12 @@ class ImpedanceWorkload {
 template <class T>
 class ControllerWorkload {
  public:
-  ControllerWorkload() {
+  //! cogging: with a calibrated cogging feedforward on both motors (0.15 A, the default
+  //! ripple over kt), to time what compensation adds.
+  explicit ControllerWorkload(bool cogging = false) {
     controller_.configure(HandConfig<T>{}, nullptr);
+    if (cogging)
+      for (int m = 0; m < 2; ++m) controller_.set_cogging_compensation(m, T(0.1), T(-0.11), T(0.3));
     const std::uint32_t home[2] = {1000u, 3000u};
     controller_.set_encoder_reference(home, Vec2<T>(T(5), T(-2)));
     CartesianImpedanceCommand<T> cmd;

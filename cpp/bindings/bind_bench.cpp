@@ -30,6 +30,7 @@ void time_scalar(std::uint32_t n, const std::string& suffix, py::dict& out) {
   bench::FocWorkload<T> foc;
   bench::ImpedanceWorkload<T> imp;
   bench::ControllerWorkload<T> ctl;
+  bench::ControllerWorkload<T> ctl_cog(true);
   out[("foc_step_" + suffix + "_ns").c_str()] = ns_per_step(n, [&](std::uint32_t i) { return foc.step(i); });
   out[("joint_impedance_" + suffix + "_ns").c_str()] =
       ns_per_step(n, [&](std::uint32_t i) { return imp.joint_step(i); });
@@ -37,6 +38,8 @@ void time_scalar(std::uint32_t n, const std::string& suffix, py::dict& out) {
       ns_per_step(n, [&](std::uint32_t i) { return imp.cartesian_step(i); });
   out[("controller_tick_" + suffix + "_ns").c_str()] =
       ns_per_step(n, [&](std::uint32_t i) { return ctl.step(i); });
+  out[("controller_tick_cogging_" + suffix + "_ns").c_str()] =
+      ns_per_step(n, [&](std::uint32_t i) { return ctl_cog.step(i); });
 }
 
 }  // namespace

@@ -483,3 +483,45 @@ def r16_workspace(plot: Optional[str] = None, quick: bool = False, seed: int = 0
     return Result("R16", passed, {"shared_area_m2": area_shared, "left_area_m2": area_left,
                                   "shared_fraction": area_shared / area_left, "grid_cell_m": cell},
                   criteria="the two workspaces overlap (shared area > 0)", plot=plot)
+
+
+def r4_cogging_compensation(truth: Any = None, quick: bool = False, seed: int = 0,
+                            stiffness: float = 200.0, damping: float = 1.5) -> Dict[str, Any]:
+    """R4's base circle (k = 200 N/m, b = 1.5 N s/m) and its motors-only run on a simulated hand
+    with a hidden truth (default: each motor's cogging phase shifted, docs/calibration.md),
+    calibrated with and without the cogging step: the mean tracking error (m) of each. The
+    firmware measures the ripple in its calibration and feeds it forward (controller.hpp)."""
+    from .calibration import HandTruth
+    from .hand import Hand
+
+    if truth is None:
+        truth = HandTruth()
+        for side in ("left", "right"):
+            for m in (0, 1):
+                truth.set(side, m, "cogging_phase", 1.0 + m)
+                truth.set(side, m, "electrical_offset", 0.7 - m)
+    seconds = 2 * np.pi * (1.0 if quick else 2.0)
+    path = circle_path(seconds)
+    seg, n = circle_segments(seconds), len(path)
+    cfg = HandConfig.thesis()
+    fk = _core.Finger2R.from_config(cfg)
+    out: Dict[str, Any] = {"stiffness": stiffness, "damping": damping, "seconds": seconds}
+    for attached, name in ((True, "circle"), (False, "motors_only")):
+        for comp in (False, True):
+            steps = ["sense_offset", "align"] + (["cogging"] if comp else []) + \
+                (["home"] if attached else [])  # detached: no stops to home against
+            hand = Hand.simulated(truth=truth, seed=seed, finger_attached=attached)
+            hand.calibrate(tuple(steps))
+            be = hand.backend
+            be.place(0, fk.inverse(path[0]))
+            be.set_cartesian_impedance(0, np.asarray(path[0], dtype=float), _pair(stiffness),
+                                       _pair(damping), _INF2)
+            be.step(1)
+            be.follow(0, seg, _pair(stiffness), _pair(damping), _INF2, False)
+            be.start_recording(n)
+            be.step(n)
+            d = be.stop_recording()
+            key = f"{name}_{'compensated' if comp else 'uncompensated'}_mean_error_m"
+            out[key] = float(_errors(d).mean())
+            hand.close()
+    return out

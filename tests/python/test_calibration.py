@@ -201,3 +201,26 @@ def test_cli_calibrate_virtual_reports_a_failure_naming_the_motor(tmp_path, caps
     err = capsys.readouterr().err
     assert code == 1 and "right finger" in err and "motor 0" in err and "nothing applied" in err
     assert main(["calibrate", "LEFT_ONLY"]) == 2  # one port is no hand
+
+
+def test_cogging_is_measured_and_compensating_it_halves_the_motors_only_circle_error():
+    from qddhand.experiments import r4_cogging_compensation
+
+    truth = qh.HandTruth()
+    truth.set("left", 0, "cogging_phase", 2.0)
+    truth.set("left", 1, "cogging_scale", 1.5)
+    with qh.Hand.simulated(truth=truth) as hand:
+        res = hand.calibrate(("sense_offset", "align", "cogging"))
+    m = qh.HandConfig.thesis().motor
+    kt = 60 / (2 * math.pi * m.kv)
+    # The ripple's i_q amplitude is cogging / kt; the sweep sees it at 6 Hz against the rotor's
+    # 28 Hz on the field, amplified by 1 / (1 - (6/28)^2) = 1.05, plus noise: within 15 %.
+    for motor, scale in ((0, 1.0), (1, 1.5)):
+        amp = math.hypot(*res.left.motors[motor].cogging)
+        assert abs(amp / (scale * m.cogging_amplitude / kt) - 1) < 0.15, (motor, amp)
+    r = r4_cogging_compensation(quick=True)
+    # What compensation cannot remove is friction (0.002 N m against the 0.004 N m ripple)
+    # and the estimate's few per cent: measured 2.19 -> 1.50 mm with the finger, 1.56 -> 0.76
+    # mm motors only.
+    assert r["circle_compensated_mean_error_m"] < 0.85 * r["circle_uncompensated_mean_error_m"]
+    assert r["motors_only_compensated_mean_error_m"] < 0.6 * r["motors_only_uncompensated_mean_error_m"]
