@@ -105,8 +105,8 @@ Status FingerApp::set_idle() {
 }
 
 Status FingerApp::set_joint_impedance(const JointImpedanceCommand<float>& cmd) {
+  if (motion_blocked()) return Status::kFault;  // a latched fault is named first
   if (calibrating()) return Status::kWrongMode;
-  if (motion_blocked()) return Status::kFault;
   // A target up to kJointLimitMargin past a stop presses the finger into it (homing, a check
   // of the encoder zero); farther, the finger would trip joint_limit if it got there, so such
   // a target is refused, like an unreachable Cartesian target.
@@ -125,8 +125,8 @@ Status FingerApp::set_joint_impedance(const JointImpedanceCommand<float>& cmd) {
 }
 
 Status FingerApp::set_cartesian_impedance(const CartesianImpedanceCommand<float>& cmd) {
+  if (motion_blocked()) return Status::kFault;  // a latched fault is named first
   if (calibrating()) return Status::kWrongMode;
-  if (motion_blocked()) return Status::kFault;
   Status s = cmd.check();
   if (s != Status::kOk) return s;
   const Finger2R<float>& f = controller_.kinematics();
@@ -139,8 +139,8 @@ Status FingerApp::set_cartesian_impedance(const CartesianImpedanceCommand<float>
 }
 
 Status FingerApp::set_motor_currents(const Vec2<float>& iq) {
+  if (motion_blocked()) return Status::kFault;  // a latched fault is named first
   if (calibrating()) return Status::kWrongMode;
-  if (motion_blocked()) return Status::kFault;
   const Status s = controller_.set_motor_currents(iq);
   if (s != Status::kOk) return s;
   trajectory_.stop();
@@ -149,8 +149,8 @@ Status FingerApp::set_motor_currents(const Vec2<float>& iq) {
 }
 
 Status FingerApp::arm_trigger(const StiffnessTrigger<float>& trigger) {
+  if (motion_blocked()) return Status::kFault;  // a latched fault is named first
   if (calibrating()) return Status::kWrongMode;
-  if (motion_blocked()) return Status::kFault;
   const Finger2R<float>& f = controller_.kinematics();
   if (is_finite(trigger.then.x_d) && trigger.then.x_d.norm() > f.l1() + f.l2())
     return Status::kUnreachable;
@@ -175,8 +175,8 @@ Status FingerApp::trajectory_append(const TrajectorySegment<float>& segment) {
 }
 
 Status FingerApp::trajectory_start(const TrajectoryGains& gains, bool loop) {
+  if (motion_blocked()) return Status::kFault;  // a latched fault is named first
   if (calibrating()) return Status::kWrongMode;
-  if (motion_blocked()) return Status::kFault;
   CartesianImpedanceCommand<float> c;
   c.x_d = controller_.state().x;
   c.stiffness = gains.stiffness;

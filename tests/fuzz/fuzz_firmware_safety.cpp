@@ -248,7 +248,7 @@ class Program {
       CHECK(s == Status::kFault);
       CHECK(unchanged(before, snapshot(app_)));
       ++g_reach.fault_refusals;
-    } else if (valid_if_unfaulted) {
+    } else if (valid_if_unfaulted && !app_.calibrating()) {  // a run refuses motion
       CHECK(s == Status::kOk);
     }
     if (s != Status::kOk) CHECK(unchanged(before, snapshot(app_)));
@@ -518,7 +518,7 @@ class Program {
         const Status s = app_.set_motor_currents(iq);
         if (faulted) {
           CHECK(s == Status::kFault && unchanged(before, snapshot(app_)));
-        } else if (valid) {
+        } else if (valid && !app_.calibrating()) {
           CHECK(s == Status::kOk);
         }
         if (s != Status::kOk) CHECK(unchanged(before, snapshot(app_)));
