@@ -45,6 +45,9 @@ class HandTruth:
     """
 
     def __init__(self, plant: Optional[HandConfig] = None):
+        #: False: the plant is the description of the hand it is given to (as_truth), whatever
+        #: that is; ``plant`` reads the thesis hand until then.
+        self.plant_given = plant is not None
         plant = HandConfig.thesis() if plant is None else plant
         if not isinstance(plant, _core.HandConfigBase):
             raise TypeError(f"plant: expected a qddhand.HandConfig, got {type(plant).__name__}")
@@ -66,6 +69,7 @@ class HandTruth:
         if not isinstance(config, _core.HandConfigBase):
             raise TypeError(f"plant: expected a qddhand.HandConfig, got {type(config).__name__}")
         self._core.plant = config
+        self.plant_given = True
 
     def set(self, side: Any, motor: int, name: str, value: float) -> None:
         """Sets one motor's field (ValueError naming it when its rule is broken)."""
@@ -131,15 +135,24 @@ class HandTruth:
         return f"HandTruth({self.to_dict()!r})"
 
 
-def as_truth(truth: Any) -> Optional["_core.HandTruth"]:
-    """None, a :class:`HandTruth`, or a TOML path -> the C++ truth (or None)."""
+def as_truth(truth: Any, config: Optional[HandConfig] = None) -> Optional["_core.HandTruth"]:
+    """None, a :class:`HandTruth`, or a TOML path -> the C++ truth (or None). A truth without a
+    plant of its own gets ``config`` (the description the hand is told) as its plant, so
+    ``Hand.simulated(cfg, truth=HandTruth())`` hides only the per-motor deviations."""
     if truth is None:
         return None
     if isinstance(truth, (str, os.PathLike)) and not isinstance(truth, bytes):
         truth = HandTruth.from_toml(truth)
     if not isinstance(truth, HandTruth):
         raise TypeError(f"truth: expected a qddhand.HandTruth or a TOML file path, got {truth!r}")
-    return truth._core
+    if truth.plant_given or config is None:
+        return truth._core
+    told = _core.HandTruth(config)
+    for s in range(2):
+        for m in (0, 1):
+            for name, _unit, _rule in HandTruth.fields():
+                told.set(s, m, name, truth._core.get(s, m, name))
+    return told
 
 
 @dataclass(frozen=True)

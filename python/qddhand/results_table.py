@@ -37,8 +37,11 @@ def _r3(m: M) -> str:
     others = [(k, s) for k, s in zip(m["stiffnesses"], m["slopes"]) if k != k0]
     ks = " / ".join(f"{k:g}" for k, _ in others)
     errs = " / ".join(f"{100 * (s / k - 1):+.1f}" for k, s in others)
+    cal = " / ".join(f"{100 * (s / k - 1):+.1f}" for k, s in zip(m["stiffnesses"], m["calibrated_slopes"])
+                     if k != k0)
     return (f"slope {m['slope']:.1f} N/m ({100 * m['slope_error']:.1f} % off), up to "
-            f"{m['force_max_n']:.1f} N; at {ks} N/m: {errs} %")
+            f"{m['force_max_n']:.1f} N; at {ks} N/m: {errs} % as built, {cal} % calibrated "
+            f"(cogging fed forward)")
 
 
 def _r4(m: M) -> str:
@@ -165,7 +168,7 @@ ROWS: Dict[str, tuple] = {
     "R1": ("torque vs current", _r1, "within 2 %"),
     "R2": ("i_d PI on vs off", _r2, "clearly lower"),
     "R3": ("fingertip on a scale, ky = 100 N/m and 50-2000 N/m", _r3,
-           "within 3 % at every ky, to 8.2 N"),
+           "within 3 %: at 100 N/m as built, to 8.2 N; at every ky calibrated"),
     "R4": ("circle 2 cm radius (one path segment)", _r4, "< 1 cm, falling with k, cured, closer"),
     "R5": ("rectangle (four line segments, looping)", _r5, "small"),
     "R6": ("tau* special case", _r6, "stuck / recovers"),

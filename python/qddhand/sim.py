@@ -121,7 +121,7 @@ class SimBackend:
                                   finger_attached=bool(finger_attached), gravity=bool(gravity),
                                   gravity_vector=_vec2(gravity_vector, "gravity_vector"),
                                   hold=str(hold), sensor_noise=bool(sensor_noise),
-                                  truth=as_truth(truth))
+                                  truth=as_truth(truth, cfg))
         self._fields = HandConfig.field_names()
         for s, name in enumerate(("left", "right")):
             pose = theta0.get(name) if isinstance(theta0, dict) else theta0

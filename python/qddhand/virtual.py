@@ -60,7 +60,7 @@ class VirtualHand:
                                        drop_rate=float(drop_rate),
                                        corrupt_rate=float(corrupt_rate),
                                        realtime_factor=float(realtime_factor), seed=seed,
-                                       gravity=bool(gravity), truth=as_truth(truth),
+                                       gravity=bool(gravity), truth=as_truth(truth, config),
                                        calibration_file=_store(calibration_file))
         self._started = False
 

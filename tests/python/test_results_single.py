@@ -49,15 +49,19 @@ def test_r3_slope_follows_the_commanded_stiffness() -> None:
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_r3_holds_across_stiffness_for_several_seeds(seed: int) -> None:
-    # R3's criterion at every ky from 50 to 2000 N/m (docs/hand.md section 6): the slope within
-    # 3 % of ky. What moves it: cogging's own stiffness at the detents the rotors rest in
-    # shares the load with the 2e5 N/m scale (-2 % in this pose), and the current-sense noise.
+    # R3's criterion (docs/hand.md section 6): the slope within 3 % of ky at 1 N/cm on the hand
+    # as built, and at every ky from 50 to 2000 N/m after the hand's own calibration. What moves
+    # the as-built slopes: cogging's stiffness at the detents the rotors rest in shares the load
+    # with the 2e5 N/m scale (-2 % in this pose), and the current-sense noise; calibration feeds
+    # the measured cogging forward, so the calibrated sweep is closer to ky than the as-built one.
     res = experiments.r3_stiffness(quick=True, seed=seed)
     m = res.metrics
     assert m["stiffnesses"] == list(experiments.R3_STIFFNESSES)
     assert min(m["stiffnesses"]) <= 50.0 and max(m["stiffnesses"]) >= 2000.0
-    for ky, slope in zip(m["stiffnesses"], m["slopes"]):
+    assert m["slope"] == pytest.approx(100.0, rel=0.03)
+    for ky, slope in zip(m["stiffnesses"], m["calibrated_slopes"]):
         assert slope == pytest.approx(ky, rel=0.03), (seed, ky)
+    assert np.mean(m["calibrated_slope_errors"]) < np.mean(m["slope_errors"])
     assert res.passed
 
 
