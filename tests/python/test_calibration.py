@@ -224,3 +224,26 @@ def test_cogging_is_measured_and_compensating_it_halves_the_motors_only_circle_e
     # mm motors only.
     assert r["circle_compensated_mean_error_m"] < 0.85 * r["circle_uncompensated_mean_error_m"]
     assert r["motors_only_compensated_mean_error_m"] < 0.6 * r["motors_only_uncompensated_mean_error_m"]
+
+
+def test_a_truth_without_a_plant_takes_the_hands_description():
+    """HandTruth() hides per-motor deviations only: the plant is the description the hand is
+    given (a scale 10x stiffer than the thesis's contact must stay 10x stiffer under a truth),
+    while a truth with a plant of its own keeps it."""
+    cfg = qh.HandConfig.thesis()
+    cfg.contact.stiffness = 2.0e5
+    depth = {}
+    for name, truth in (("none", None), ("default", qh.HandTruth()),
+                        ("own", qh.HandTruth(qh.HandConfig.thesis()))):
+        hand = qh.Hand.simulated(cfg, truth=truth, gravity=False)
+        hand.backend.set_surface("left", (0.0, 0.07), (0.0, 1.0))
+        hand.backend.place(0, qh.core.Finger2R.from_config(cfg).inverse([0.0, 0.071]))
+        hand.left.cartesian_impedance([0.0, 0.06], stiffness=200.0, damping=2.0)  # 2 N into it
+        hand.run(0.5)
+        st = hand.left.state
+        depth[name] = 0.07 - st.x_true[1]
+        hand.close()
+    # 2 N on 2e5 N/m: 10 um; on the thesis's 2e4 N/m: 100 um, ten times as deep (friction and
+    # cogging take some of the 2 N: more than 5x is asked).
+    assert depth["default"] == pytest.approx(depth["none"], rel=1e-6)
+    assert depth["own"] > 5 * depth["none"]
