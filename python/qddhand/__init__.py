@@ -19,6 +19,7 @@ from .hand import (CommandRefusedError, Finger, FingerFaultError, FingerState, H
                    NotSupportedError, Recording, load_recording)
 from . import grasps, paths, schema
 from .ident import identify
+from .calibration import CalibrationFailed, CalibrationResult, HandTruth
 from .schema import fault_names
 
 try:  # the one version is pyproject.toml's, as installed
@@ -28,7 +29,8 @@ except _metadata.PackageNotFoundError:  # pragma: no cover - _core built outside
 
 __all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "grasps", "world",
            "paths", "schema", "fault_names", "CommandRefusedError", "NotSupportedError",
-           "FingerFaultError", "load_recording", "identify", "live", "notebook", "__version__"]
+           "FingerFaultError", "load_recording", "identify", "live", "notebook", "HandTruth",
+           "CalibrationResult", "CalibrationFailed", "__version__"]
 
 
 def __getattr__(name: str):
