@@ -107,7 +107,8 @@ def hidden_truth_run(seed: int = 0, quick: bool = False) -> Dict[str, Any]:
                                          for k in (0, 1)]}
 
     def run(truth: Any, s: int) -> Dict[str, Any]:
-        return held_out(told, s, quick=quick, truth=truth)
+        # every hand calibrated, as the recorded one: they differ in their plants alone
+        return held_out(told, s, quick=quick, truth=truth, calibrate=True)
 
     recorded = run(hidden_truth(), seed + 2)
     sims = {"identified": run(fit.to_truth(), seed + 3), "default": run(None, seed + 3),
@@ -148,12 +149,13 @@ def truth_values(cfg: HandConfig) -> Dict[str, float]:
 
 
 def held_out(config: HandConfig, seed: int, *, quick: bool = False,
-             truth: Any = None) -> Dict[str, Any]:
+             truth: Any = None, calibrate: bool = False) -> Dict[str, Any]:
     """The held-out runs on a simulated hand with ``config`` (finger attached, gravity on),
     each from rest: the thesis circle (2 cm around (0, 6) cm at 1 rad/s, 200 N/m, 1.5 N s/m;
     R4's base run; one lap, two without ``quick``) and a step of the Cartesian setpoint from
     (0, 6) cm by :data:`STEP`. ``truth``: a hidden truth for the plant (the firmware is
-    told ``config``; the finger is calibrated first). Returns paths and errors."""
+    told ``config``); ``calibrate``: ``Hand.calibrate()`` first (offsets, alignment, cogging
+    feedforward, joint zero). Returns paths and errors."""
     from ..experiments import circle_path, circle_segments
 
     seconds = 2 * np.pi * (1.0 if quick else 2.0)
@@ -163,7 +165,7 @@ def held_out(config: HandConfig, seed: int, *, quick: bool = False,
     for run, start in (("circle", path[0]), ("step", np.array([0.0, 0.06]))):
         extra = {} if truth is None else {"truth": truth}
         with Hand.simulated(config, seed=seed, **extra) as hand:
-            if truth is not None:
+            if calibrate:
                 hand.calibrate()
             f = hand.left
             f.place(fk.inverse(start))
