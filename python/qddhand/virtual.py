@@ -202,13 +202,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
-
-
 def _store(path: Any) -> str:
     if path is None:
         return ""
     if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
         raise TypeError(f"calibration_file: expected a file path, got {path!r}")
     return os.fspath(path)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
