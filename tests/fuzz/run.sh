@@ -22,7 +22,7 @@ OUT=build/fuzz
 mkdir -p "$OUT/artifacts"
 EIGEN_INC=$(pkg-config --cflags-only-I eigen3 2>/dev/null || echo -I/usr/include/eigen3)
 SAN="-std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all"
-FIRMWARE_SRC="firmware/app/finger_app.cpp cpp/lib/protocol.cpp cpp/lib/trajectory.cpp"
+FIRMWARE_SRC="firmware/app/finger_app.cpp firmware/app/finger_calibration.cpp firmware/app/motor_alignment.cpp cpp/lib/protocol.cpp cpp/lib/trajectory.cpp"
 TARGETS=(fuzz_protocol fuzz_firmware_safety fuzz_client)
 declare -A SOURCES FLAGS MAXLEN
 # The firmware side builds as the MCU does: no exceptions, no RTTI.

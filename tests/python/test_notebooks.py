@@ -142,6 +142,14 @@ assert len(torque_sign) == 4 and all(r["ok"] for r in torque_sign), torque_sign
 # The live plot saw every row while the fingers idled: one per period, none missing.
 assert live.seq_gaps == 0
 assert live.rows >= {min_rows} * WATCH_S / hand.period, live.rows
+# Calibration found the plant's mounting (no hidden truth: direction +1, the description's 7
+# pole pairs to within the alignment check's 10 %), identification its kt (within 5 %, the
+# identification's bound, docs/identification.md).
+motors = [m for s in ("left", "right") for m in getattr(calibration, s).motors]
+assert len(motors) == 4 and all(m.direction == 1 for m in motors), motors
+assert all(abs(m.pole_pairs / cfg.motor.pole_pairs - 1) < 0.1 for m in motors), motors
+kt = [ps["kt"].value for ps in identified.motors.values()]
+assert kt and all(abs(v / cfg.torque_constant - 1) < 0.05 for v in kt), kt
 """
 _HIL_PASSED = ('assert hil.returncode == 0, hil.stdout[-2000:]\n'
                'assert "1 passed" in hil.stdout')
