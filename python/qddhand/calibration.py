@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
 from . import _core
-from .config import HandConfig, tomllib
+from .config import HandConfig, load_toml
 
 __all__ = ["HandTruth", "CalibrationResult", "FingerCalibration", "MotorCalibration",
            "CalibrationFailed", "calibrate", "STEPS"]
@@ -109,14 +109,7 @@ class HandTruth:
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> "HandTruth":
         """Loads a truth file (see the class docstring and examples/hidden_truth.toml)."""
-        if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
-            raise TypeError(f"path: expected a file path, got {path!r}")
-        source = os.fspath(path)
-        with open(source, "rb") as fh:
-            try:
-                data = tomllib.load(fh)
-            except tomllib.TOMLDecodeError as exc:
-                raise ValueError(f"{source}: not valid TOML: {exc}") from None
+        data, source = load_toml(path)
         return cls.from_dict(data, source=source)
 
     def to_dict(self) -> Dict[str, Any]:

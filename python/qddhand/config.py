@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy as _copy
 import os
 import sys
-from typing import Any, Mapping
+from typing import Any, Dict, Mapping, Tuple
 
 from . import _core
 
@@ -20,6 +20,21 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = ["HandConfig"]
+
+
+def load_toml(path: Any) -> Tuple[Dict[str, Any], str]:
+    """(the parsed tables, the file name) of a TOML file. ``path`` is a file path (str or
+    os.PathLike; an int would be taken by ``open`` as a file descriptor, so it is refused);
+    syntax errors name the file and the line."""
+    if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
+        raise TypeError(f"path: expected a file path (str or os.PathLike), got {path!r}")
+    source = os.fspath(path)
+    with open(source, "rb") as fh:
+        try:
+            data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{source}: not valid TOML: {exc}") from None
+    return data, source
 
 
 class HandConfig(_core.HandConfigBase):
@@ -72,14 +87,7 @@ class HandConfig(_core.HandConfigBase):
 
         ``path`` is a file path (str or os.PathLike; an int would be taken by ``open`` as a
         file descriptor, so it is refused). Syntax errors name the file and the line."""
-        if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
-            raise TypeError(f"path: expected a file path (str or os.PathLike), got {path!r}")
-        source = os.fspath(path)
-        with open(source, "rb") as fh:
-            try:
-                data = tomllib.load(fh)
-            except tomllib.TOMLDecodeError as exc:
-                raise ValueError(f"{source}: not valid TOML: {exc}") from None
+        data, source = load_toml(path)
         return cls.from_dict(data, source=source)
 
     def to_dict(self) -> dict[str, dict[str, float]]:
