@@ -445,5 +445,20 @@ TYPED_TEST(ControllerTest, DutiesAlwaysFiniteAndInRange) {
   }
 }
 
+TEST(Thermal, ANonFiniteEstimateAllowsNoCurrent) {
+  // Found by fuzzing: a winding estimate overflowed to NaN made the derated limit NaN, and a
+  // NaN limit clamped nothing (a -157 A reference). The limit is 0 there; it never goes below.
+  const HandConfig<float> c{};
+  EXPECT_EQ(thermal_current_limit(c, std::numeric_limits<float>::quiet_NaN()), 0.0f);
+  EXPECT_EQ(thermal_current_limit(c, std::numeric_limits<float>::infinity()),
+            thermal_current_limit(c, c.motor.max_temperature));
+  EXPECT_EQ(thermal_current_limit(c, c.motor.ambient_temperature), c.motor.max_current);
+  for (float t = c.motor.ambient_temperature; t < c.motor.max_temperature + 20.0f; t += 0.5f) {
+    const float lim = thermal_current_limit(c, t);
+    EXPECT_GE(lim, 0.0f);
+    EXPECT_LE(lim, c.motor.max_current);
+  }
+}
+
 }  // namespace
 }  // namespace qdd

@@ -120,10 +120,15 @@ T thermal_current_limit(const HandConfig<T>& c, T temp) {
   const T t_top = c.motor.max_temperature - T(1);
   const T t_start = c.motor.max_temperature - kThermalDerateBand<T>;
   if (temp <= t_start) return imax;
+  // A non-finite estimate (a winding current that overflowed it) allows no current at all;
+  // update_temperature latches the fault. Found by fuzzing: a NaN limit clamped nothing.
+  if (std::isnan(temp)) return T(0);
   T hold = thermal_hold_current(c, t_top);
   if (hold > imax) hold = imax;
+  if (!(hold >= T(0))) hold = T(0);
   if (temp >= t_top) return hold;
-  return hold + (imax - hold) * (t_top - temp) / (t_top - t_start);
+  const T lim = hold + (imax - hold) * (t_top - temp) / (t_top - t_start);
+  return lim >= T(0) ? lim : T(0);
 }
 
 //! Thermal budget (s) at winding estimate temp: how long motor.max_current can flow before
@@ -420,7 +425,7 @@ class FingerController {
     const T loss = (state_.temperature[m] - config_.motor.ambient_temperature) /
                    config_.motor.thermal_resistance;
     state_.temperature[m] += foc_dt_ * (power - loss) / config_.motor.thermal_capacitance;
-    if (state_.temperature[m] > config_.motor.max_temperature)
+    if (!(state_.temperature[m] <= config_.motor.max_temperature))  // NaN latches it too
       state_.faults |= kFaultOverTemperature;
   }
 
