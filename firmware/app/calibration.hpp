@@ -51,8 +51,11 @@ constexpr std::size_t kCalibrationRecordBytes = 4 + 1 + 1 + 4 + 1 + 2 * (9 * 4 +
 //! Writes a record; returns the bytes written (0 when cap is too small).
 std::size_t serialise_calibration(const CalibrationRecord& r, std::uint8_t* out,
                                   std::size_t cap);
-//! Reads a record; false (and *r untouched) on a bad magic, version, length or CRC.
+//! Reads a record; false (and *r untouched) on a bad magic, version, length or CRC, or a
+//! record valid_record refuses.
 bool deserialise_calibration(const std::uint8_t* in, std::size_t n, CalibrationRecord* r);
+//! Steps known, an encoder given, directions +-1, every value finite, joint zeros within a turn.
+bool valid_record(const CalibrationRecord& r);
 
 //! How a run goes; every current and speed bounded.
 struct CalibrationSettings {

@@ -88,6 +88,12 @@ class FingerApp {
   //! The record in use (steps == 0: none, the description's nominal mounting).
   const CalibrationRecord& calibration_record() const { return cal_record_; }
   bool calibrating() const { return cal_report_.state == CalibrationState::kRunning; }  //!< running
+  //! Uses r, found outside a run (the ESP32's boot alignment), as the record in use and
+  //! references the encoders at pose q of the HAL's counts raw; not stored, the report kept.
+  //! Idle and not calibrating only (kWrongMode); kOutOfRange for a record this description
+  //! cannot use (another encoder or pole-pair count, a direction not +-1, a non-finite value).
+  Status use_calibration(const CalibrationRecord& r, const std::uint32_t raw[2],
+                         const Vec2<float>& q);
 
   // ---- Commands: the one semantics. The protocol server decodes a frame and calls one of
   // these; a direct backend calls them itself. Each validates everything first and changes
@@ -186,12 +192,14 @@ class FingerApp {
   void reference_counts(const std::uint32_t hal_raw[2], const Vec2<float>& q, std::uint32_t out[2]);
   bool controller_set_nominal_mounting();
   void apply_record(const CalibrationRecord& r, const Vec2<float>* q_now = nullptr);
+  void adopt_record(const CalibrationRecord& r, const std::uint32_t hal_raw[2], const Vec2<float>& q);
   void calibration_impedance_tick();
   void calibration_foc_tick(const FingerSensors<float>& raw, FingerDuties<float>* duties);
   void cogging_tick(const FingerSensors<float>& raw, FingerDuties<float>* duties);
   void after_alignment();
   void finish_calibration(CalibrationError e, int motor, float value, float reference);
   void load_stored_calibration();
+  bool record_fits(const CalibrationRecord& r) const;  // measured with this encoder and motor
 
   // Protocol handlers (one per message type; see the table in finger_app.cpp).
   void on_hello(const protocol::Frame& f);

@@ -70,31 +70,46 @@ bool deserialise_calibration(const std::uint8_t* in, std::size_t n, CalibrationR
     m.cog_sin = rd.f32();
     m.cog_cos = rd.f32();
   }
-  if (!rd.done() || (r.steps & ~kCalAll) != 0) return false;
+  if (!rd.done() || !valid_record(r)) return false;
+  *out = r;
+  return true;
+}
+
+bool valid_record(const CalibrationRecord& r) {
+  if ((r.steps & ~kCalAll) != 0 || r.counts_per_rev == 0) return false;
   for (const MotorCalibration& m : r.motor)
     if ((m.direction != 1.0f && m.direction != -1.0f) || !std::isfinite(m.electrical_offset) ||
         !std::isfinite(m.current_offset_a) || !std::isfinite(m.current_offset_b) ||
         !std::isfinite(m.cog_sin) || !std::isfinite(m.cog_cos) ||
         m.zero_count >= r.counts_per_rev)
       return false;
-  *out = r;
   return true;
+}
+
+bool FingerApp::record_fits(const CalibrationRecord& r) const {
+  // A record measured with another encoder or pole-pair count describes another motor.
+  const HandConfig<float>& c = controller_.config();
+  return valid_record(r) && static_cast<float>(r.counts_per_rev) == c.encoder.counts_per_rev &&
+         static_cast<float>(r.pole_pairs) == c.motor.pole_pairs;
 }
 
 void FingerApp::load_stored_calibration() {
   std::uint8_t buf[kCalibrationRecordBytes];
   const std::size_t n = hal_->load_calibration(buf, sizeof(buf));
   CalibrationRecord r;
-  if (n == 0 || !deserialise_calibration(buf, n, &r)) return;
-  const HandConfig<float>& c = controller_.config();
-  // A record measured with another encoder or pole-pair count describes another motor.
-  if (static_cast<float>(r.counts_per_rev) != c.encoder.counts_per_rev ||
-      static_cast<float>(r.pole_pairs) != c.motor.pole_pairs)
-    return;
+  if (n == 0 || !deserialise_calibration(buf, n, &r) || !record_fits(r)) return;
   cal_record_ = r;
   cal_report_.state = CalibrationState::kLoaded;
   cal_report_.record = r;
   cal_report_.stored = true;
+}
+
+Status FingerApp::use_calibration(const CalibrationRecord& r, const std::uint32_t raw[2],
+                                  const Vec2<float>& q) {
+  if (calibrating() || controller_.state().mode != ControlMode::kIdle) return Status::kWrongMode;
+  if (!record_fits(r) || !std::isfinite(q[0]) || !std::isfinite(q[1])) return Status::kOutOfRange;
+  adopt_record(r, raw, q);
+  return Status::kOk;
 }
 
 // ---- Applying a record ----------------------------------------------------------------------
@@ -163,13 +178,15 @@ void FingerApp::reference_counts(const std::uint32_t hal_raw[2], const Vec2<floa
 void FingerApp::apply_record(const CalibrationRecord& r, const Vec2<float>* q_now) {
   // Referenced again with the new record where the finger is now (or at *q_now).
   const std::uint32_t hal_raw[2] = {last_hal_raw_[0], last_hal_raw_[1]};
-  const Vec2<float> q = q_now != nullptr ? *q_now : controller_.state().q;
+  adopt_record(r, hal_raw, q_now != nullptr ? *q_now : controller_.state().q);
+}
+
+void FingerApp::adopt_record(const CalibrationRecord& r, const std::uint32_t hal_raw[2],
+                             const Vec2<float>& q) {
   cal_record_ = r;
-  if (r.steps == 0) {
+  if (r.steps == 0) {  // nominal mounting, no cogging feedforward
     controller_set_nominal_mounting();
     zero_[0] = zero_[1] = 0;
-    controller_.set_cogging_compensation(0, 0.0f, 0.0f, 0.0f);
-    controller_.set_cogging_compensation(1, 0.0f, 0.0f, 0.0f);
   }
   set_encoder_reference(hal_raw, q);
 }

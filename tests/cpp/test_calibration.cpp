@@ -109,4 +109,43 @@ TEST(CalibrationRun, FindsAHiddenTruthOnThePlant) {
   EXPECT_EQ(h.hal(0).store().size(), qdd::firmware::kCalibrationRecordBytes);
 }
 
+// A record found outside a run (the ESP32's boot sweep, or its NVS): FingerApp::use_calibration.
+TEST(CalibrationRecord, UsedAsGivenOrRefusedWithTheOldOneKept) {
+  const qdd::HandConfig<double> cfg;
+  qdd::sim::HandSim h(cfg, 3);
+  qdd::firmware::FingerApp& app = h.app(0);
+  // The nominal mounting as a record: direction +1, offset 0, joint zero at count 0 (homed).
+  qdd::firmware::CalibrationRecord r;
+  r.steps = qdd::firmware::kCalAlign | qdd::firmware::kCalHome;
+  r.counts_per_rev = kCpr;
+  r.pole_pairs = 7;
+  std::uint32_t raw[2];
+  h.plant(0).encoder_raw(raw);
+  const qdd::Vec2<double> q_true = h.plant(0).q();
+  const qdd::Vec2<float> q(static_cast<float>(q_true[0]), static_cast<float>(q_true[1]));
+  // Refused, naming nothing applied: another motor, a direction not +-1, a pose not finite.
+  qdd::firmware::CalibrationRecord other = r;
+  other.pole_pairs = 6;
+  EXPECT_EQ(app.use_calibration(other, raw, q), qdd::Status::kOutOfRange);
+  other = r;
+  other.motor[1].direction = 0.5f;
+  EXPECT_EQ(app.use_calibration(other, raw, q), qdd::Status::kOutOfRange);
+  EXPECT_EQ(app.use_calibration(r, raw, qdd::Vec2<float>(NAN, 0.0f)), qdd::Status::kOutOfRange);
+  EXPECT_EQ(app.calibration_record().steps, 0u);
+  qdd::JointImpedanceCommand<float> hold;
+  hold.theta_d = app.controller().state().theta;
+  ASSERT_EQ(app.set_joint_impedance(hold), qdd::Status::kOk);
+  EXPECT_EQ(app.use_calibration(r, raw, q), qdd::Status::kWrongMode);  // not while it drives
+  ASSERT_EQ(app.set_idle(), qdd::Status::kOk);
+  // With a joint zero the pose given only picks the motor turn: 0.05 rad off, the encoders
+  // still give the true pose (to one count, 0.4 mrad) after the first tick.
+  const qdd::Vec2<float> off(0.05f, -0.05f);
+  ASSERT_EQ(app.use_calibration(r, raw, q + off), qdd::Status::kOk);
+  EXPECT_EQ(app.calibration_record().steps, r.steps);
+  EXPECT_EQ(app.calibration().state, qdd::firmware::CalibrationState::kNone);  // report kept
+  h.run(1);
+  for (int m = 0; m < 2; ++m)
+    EXPECT_NEAR(app.controller().state().q[m], h.plant(0).q()[m], kTwoPi / kCpr);
+}
+
 }  // namespace

@@ -216,7 +216,6 @@ class FingerController {
     state_.x = finger_.forward(state_.theta);
     state_.x_dot = Vec2<T>(T(0), T(0));
   }
-  //! The electrical angle at encoder zero for motor m (rad), from an alignment run.
   //! Cogging compensation of motor m (from calibration): the i_q feedforward
   //! s sin(P (q + angle_offset)) + c cos(P (q + angle_offset)) (A), P = motor.cogging_periods,
   //! added to the reference in every active mode within the current limit. s = c = 0: off.
@@ -224,6 +223,8 @@ class FingerController {
     if (m < 0 || m > 1 || !is_finite(s) || !is_finite(c) || !is_finite(angle_offset)) return;
     cog_[m] = CoggingFeedforward{s, c, angle_offset};
   }
+  //! The electrical angle at encoder zero for motor m (rad) and the encoder's direction
+  //! (+1/-1), from an alignment run.
   Status set_electrical_offset(int m, T offset_rad, T direction) {
     if (m < 0 || m > 1) return Status::kOutOfRange;
     if (!is_finite(offset_rad)) return Status::kNotFinite;
@@ -232,6 +233,8 @@ class FingerController {
     foc_[m].direction = direction;
     return Status::kOk;
   }
+  //! Motor m's electrical offset in use (rad; m is 0 or 1).
+  T electrical_offset(int m) const { return foc_[m & 1].electrical_offset; }
 
   //! Joint impedance; the command is validated first and not applied on error.
   Status set_joint_impedance(const JointImpedanceCommand<T>& cmd) {

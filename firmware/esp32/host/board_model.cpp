@@ -3,11 +3,13 @@
 #include "board_model.hpp"
 
 #include <Arduino.h>
+#include <Preferences.h>
 #include <SPI.h>
 #include <Wire.h>
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 
 #include "board.hpp"
 #include "current_sense/hardware_api.h"
@@ -60,6 +62,7 @@ void Board::reset(const BoardOptions& options) {
     enc_[m] = Encoder{};
   }
   duty_writes_ = 0;
+  peak_spread_ = 0.0;
   for (int& p : pin_state_) p = HIGH;  // inputs float high through their pull-ups
   for (int m = 0; m < 2; ++m) pin_state_[board::kMotor[m].enable] = LOW;  // pull-downs
   nfault_low_ = false;
@@ -67,6 +70,31 @@ void Board::reset(const BoardOptions& options) {
   wdt_on_ = wdt_reset_ = false;
   rx_.clear();
   tx_.clear();
+  // The flash outlives the power cycle: read it back from its file (none yet: empty).
+  nvs_.clear();
+  nvs_writes_ = 0;
+  std::ifstream in(opt_.nvs_path, std::ios::binary);
+  std::string key;
+  std::uint32_t n = 0;
+  while (!opt_.nvs_path.empty() && std::getline(in, key, '\0') &&
+         in.read(reinterpret_cast<char*>(&n), sizeof(n))) {
+    std::vector<std::uint8_t> bytes(n);
+    if (!in.read(reinterpret_cast<char*>(bytes.data()), n)) break;
+    nvs_[key] = bytes;
+  }
+}
+
+void Board::nvs_written() {
+  ++nvs_writes_;
+  advance(opt_.nvs_write_s);  // the loop task waits for the flash; the timer runs on
+  if (opt_.nvs_path.empty()) return;
+  std::ofstream out(opt_.nvs_path, std::ios::binary | std::ios::trunc);
+  for (const auto& kv : nvs_) {
+    const std::uint32_t n = static_cast<std::uint32_t>(kv.second.size());
+    out.write(kv.first.c_str(), static_cast<std::streamsize>(kv.first.size() + 1));
+    out.write(reinterpret_cast<const char*>(&n), sizeof(n));
+    out.write(reinterpret_cast<const char*>(kv.second.data()), n);
+  }
 }
 
 void Board::step_plant() {
@@ -175,6 +203,8 @@ void Board::write_duty(void* params, double a, double b, double c) {
   advance(opt_.cpu_us_per_duty_write * 1e-6);
   duty_[m] = qdd::PhaseValues<double>{a, b, c};
   ++duty_writes_;
+  if (en_[m])
+    peak_spread_ = std::fmax(peak_spread_, std::fmax(a, std::fmax(b, c)) - std::fmin(a, std::fmin(b, c)));
 }
 
 void* Board::configure_adc(const void* driver_params) {
@@ -265,6 +295,47 @@ std::uint8_t SPIClass::transfer(std::uint8_t data) {
 }
 std::uint16_t SPIClass::transfer16(std::uint16_t data) {
   return Board::get().spi_transfer16(data, settings_.clock_hz);
+}
+
+// ---- Preferences (NVS) -----------------------------------------------------------------------
+bool Preferences::begin(const char* name, bool read_only, const char*) {
+  ns_ = name != nullptr ? name : "";
+  read_only_ = read_only;
+  open_ = false;
+  if (ns_.empty() || ns_.size() > 15) return false;  // NVS names: 1..15 characters
+  if (read_only) {  // a namespace never written cannot be opened read-only
+    bool any = false;
+    for (const auto& kv : Board::get().nvs()) any = any || kv.first.rfind(ns_ + "/", 0) == 0;
+    if (!any) return false;
+  }
+  open_ = true;
+  return true;
+}
+void Preferences::end() { open_ = false; }
+std::size_t Preferences::putBytes(const char* key, const void* value, std::size_t len) {
+  if (!open_ || read_only_ || key == nullptr || std::strlen(key) > 15 || value == nullptr || len == 0)
+    return 0;
+  const auto* p = static_cast<const std::uint8_t*>(value);
+  Board::get().nvs()[ns_ + "/" + key] = std::vector<std::uint8_t>(p, p + len);
+  Board::get().nvs_written();
+  return len;
+}
+std::size_t Preferences::getBytesLength(const char* key) {
+  if (!open_ || key == nullptr) return 0;
+  const auto it = Board::get().nvs().find(ns_ + "/" + key);
+  return it == Board::get().nvs().end() ? 0 : it->second.size();
+}
+std::size_t Preferences::getBytes(const char* key, void* buf, std::size_t max_len) {
+  const std::size_t n = getBytesLength(key);
+  if (n == 0 || buf == nullptr || n > max_len) return 0;  // too small a buffer: nothing read
+  std::memcpy(buf, Board::get().nvs()[ns_ + "/" + key].data(), n);
+  return n;
+}
+bool Preferences::remove(const char* key) {
+  if (!open_ || read_only_ || key == nullptr) return false;
+  const bool had = Board::get().nvs().erase(ns_ + "/" + key) != 0;
+  if (had) Board::get().nvs_written();
+  return had;
 }
 
 // ---- SimpleFOC's hardware functions (strong definitions over its weak generic ones) -------

@@ -20,7 +20,9 @@
 
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "plant/finger_plant.hpp"
@@ -42,6 +44,12 @@ struct BoardOptions {
   qdd::sim::PlantOptions plant{};                  //!< e.g. hold = kLocked
   std::uint64_t seed = 7;
   bool log_to_serial = false;  //!< boot log also on the serial port, as on the chip
+  //! The flash's NVS: "" keeps it in memory for this power-up only; a path keeps it in that
+  //! file, read at reset and written at every change (a power cycle is the next process).
+  std::string nvs_path;
+  //! Time one NVS write holds the loop task (s): an assumption (ESP-IDF's NVS writes a small
+  //! blob in milliseconds, tens when it must erase a page); the timer interrupt runs on.
+  double nvs_write_s = 0.03;
 };
 
 class Board {
@@ -71,12 +79,20 @@ class Board {
   void feed_watchdog() { last_feed_ = t_; }
   std::deque<std::uint8_t>& serial_rx() { return rx_; }  //!< bytes the firmware will read
   std::vector<std::uint8_t>& serial_tx() { return tx_; }  //!< bytes the firmware wrote
+  //! NVS: the flash's key-value store, "namespace/key" -> bytes (Preferences' back end).
+  std::map<std::string, std::vector<std::uint8_t>>& nvs() { return nvs_; }
+  //! A write to NVS: charges nvs_write_s to the clock and persists the file (if any).
+  void nvs_written();
+  std::uint32_t nvs_writes() const { return nvs_writes_; }  //!< since reset
 
   // ---- what the test sees and does ----
   bool gate(int m) const { return en_[m]; }  //!< EN_GATE of motor m
   //! Latest duties written to motor m (phases a, b, c).
   qdd::PhaseValues<double> duty(int m) const { return duty_[m]; }
   std::uint32_t duty_writes() const { return duty_writes_; }  //!< PWM writes since reset
+  //! Largest spread max(d) - min(d) of one motor's three duties written while its gates were
+  //! on, since reset: the line voltage over the bus; 0 means no winding ever saw a voltage.
+  double peak_duty_spread() const { return peak_spread_; }
   void set_fault_pin(bool low) { nfault_low_ = low; }        //!< DRV8302 nFAULT
   bool watchdog_reset() const { return wdt_reset_; }          //!< the task watchdog fired
   double watchdog_reset_time() const { return wdt_reset_t_; }  //!< when (s)
@@ -103,6 +119,7 @@ class Board {
   double en_since_[2] = {0.0, 0.0};
   qdd::PhaseValues<double> duty_[2]{};
   std::uint32_t duty_writes_ = 0;
+  double peak_spread_ = 0.0;
   int pin_state_[64] = {};
   bool nfault_low_ = false;
   Encoder enc_[2]{};
@@ -110,6 +127,8 @@ class Board {
   double period_s_ = 2e-4, next_mark_ = 0.0;
   double wdt_timeout_ = 0.0, last_feed_ = 0.0, wdt_reset_t_ = 0.0;
   bool wdt_on_ = false, wdt_reset_ = false;
+  std::map<std::string, std::vector<std::uint8_t>> nvs_;
+  std::uint32_t nvs_writes_ = 0;
   std::deque<std::uint8_t> rx_;
   std::vector<std::uint8_t> tx_;
 };

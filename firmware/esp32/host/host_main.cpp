@@ -16,12 +16,20 @@
 //   register         the PC writes a motor.pole_pairs other than alignment measured: gates off
 //   duty_cap         the low-side duty cap on a saturated vector
 //   alignment        the sweep analysis on synthetic encoder records: each refusal, by name
+//   calibrate_store NVS  boot with an empty flash, the PC runs the calibration over the link:
+//                    record stored in NVS (the file NVS) without tripping the stall guard
+//   stored_boot NVS  the next power-up with that flash, the finger 0.03 rad off its homing
+//                    pose: no alignment sweep, no voltage on a winding, the stored joint zero
+//                    gives the true pose, the pose held
+//   corrupt_store NVS  the same flash with one byte of the record flipped: refused by its
+//                    CRC, the boot aligns as with an empty flash
 #include <Arduino.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "board.hpp"
 #include "board_model.hpp"
@@ -99,16 +107,28 @@ void run(double seconds, double ping_s = 0.0) {
   run(seconds, ping_s, [] {});
 }
 
-//! Electrical angle error (deg) of the controller's field angle for motor m, against the plant.
+//! Electrical angle error (deg) of the controller's field angle for motor m (its motor angle
+//! from the directed, zeroed encoder counts, times the pole pairs, minus its offset), against
+//! the plant's rotor. At rest.
 double offset_error_deg(int m) {
   const double pp = kConfig.motor.pole_pairs;
-  const std::uint32_t counts = fw().hal().hal_counts(m, model().sensor_counts(m));
-  const double theta_ctrl = pp * kTwoPi * counts / 16384.0 - fw().electrical_offset(m);
+  const double theta_ctrl = pp * static_cast<double>(fw().app().controller().state().q[m]) -
+                            static_cast<double>(fw().electrical_offset(m));
   return wrap_pi(theta_ctrl - pp * model().plant().q()[m]) * 180.0 / kPi;
 }
 
 bool boot(const BoardOptions& o) {
   model().reset(o);
+  setup();
+  return fw().running();
+}
+
+//! The same, with `before_power_up(board)` run after the board's reset (its flash read back),
+//! before setup().
+template <class F>
+bool boot(const BoardOptions& o, F before_power_up) {
+  model().reset(o);
+  before_power_up(model());
   setup();
   return fw().running();
 }
@@ -125,17 +145,6 @@ void check_boot(const BoardOptions& o) {
             fmt("motor %.0f phase %.0f offset within %.2f mV of the amplifier's mid-rail", m, ph,
                 tol * 1e3) + fmt(" (%.3f mV)", err * 1e3));
     }
-  for (int m = 0; m < 2; ++m) {
-    const AlignmentResult& a = fw().alignment(m);
-    check(a.direction == o.encoder_direction[m],
-          fmt("motor %.0f direction %+.0f detected (encoder mounted %+.0f)", m, a.direction,
-              o.encoder_direction[m]));
-    check(std::fabs(a.pole_pairs - kConfig.motor.pole_pairs) < 0.1,
-          fmt("motor %.0f pole pairs measured %.3f (motor has %.0f)", m, a.pole_pairs,
-              kConfig.motor.pole_pairs));
-    const double e = offset_error_deg(m);
-    check(std::fabs(e) < 2.0, fmt("motor %.0f electrical offset error %.3f deg (< 2 deg)", m, e));
-  }
   // Idle after boot: zero current commanded, so duties at 50 %. A calibration error of
   // delta amperes would settle at |d - 0.5| ~ R delta / V_bus: 0.01 is 0.6 A of phantom current
   // (0.2 ohm, 12 V); uncalibrated amplifiers chase ~34 A and sit at 0.93 / 0.07.
@@ -153,6 +162,19 @@ void check_boot(const BoardOptions& o) {
   check(model().duty_writes() - writes0 > 2000, "the FOC loop writes the duties in idle");
   check(worst < 0.01, fmt("idle duties within 0.5 +- 0.01 over 0.3 s (worst |d - 0.5| = %.4f)", worst));
   check(worst_i < 0.6, fmt("idle winding current below 0.6 A (worst %.3f A)", worst_i));
+  // The field angles, now that the controller's pose comes from its encoders (until the first
+  // tick it is the pose the boot referenced at).
+  for (int m = 0; m < 2; ++m) {
+    const qdd::firmware::MotorCalibration& a = fw().app().calibration_record().motor[m];
+    check(a.direction == o.encoder_direction[m],
+          fmt("motor %.0f direction %+.0f in use (encoder mounted %+.0f)", m, a.direction,
+              o.encoder_direction[m]));
+    check(std::fabs(a.pole_pairs - kConfig.motor.pole_pairs) < 0.1,
+          fmt("motor %.0f pole pairs measured %.3f (motor has %.0f)", m, a.pole_pairs,
+              kConfig.motor.pole_pairs));
+    const double e = offset_error_deg(m);
+    check(std::fabs(e) < 2.0, fmt("motor %.0f electrical offset error %.3f deg (< 2 deg)", m, e));
+  }
 }
 
 // Handshake and a joint impedance pose held for 1.5 s; returns the final pose error bound check.
@@ -454,15 +476,147 @@ int scenario_alignment() {
   return 0;
 }
 
+// ---- The calibration record in NVS: one board, three power-ups -----------------------------
+
+using qdd::firmware::CalibrationReport;
+using qdd::firmware::CalibrationState;
+
+//! The board of the NVS scenarios: motor 0's encoder mounted reversed, both at odd offsets
+//! (the same hardware at every power-up), its flash in the file nvs.
+BoardOptions nvs_board(const char* nvs) {
+  BoardOptions o;
+  o.encoder_direction[0] = -1;
+  o.encoder_offset_rad[0] = 5.0;
+  o.encoder_offset_rad[1] = 0.3;
+  o.nvs_path = nvs;
+  return o;
+}
+
+//! Joint angle error (rad) of the firmware's pose against the plant's, the larger joint's.
+double joint_error() {
+  const qdd::Vec2<float>& th = fw().app().controller().state().theta;
+  const qdd::Vec2<double> e(static_cast<double>(th[0]) - model().plant().theta()[0],
+                            static_cast<double>(th[1]) - model().plant().theta()[1]);
+  return e.cwiseAbs().maxCoeff();
+}
+
+int scenario_calibrate_store(const char* nvs) {
+  std::remove(nvs);  // a new board: nothing in its flash
+  const BoardOptions o = nvs_board(nvs);
+  boot(o);
+  check_boot(o);
+  if (!fw().running()) return 1;
+  check(!fw().from_store() && model().nvs_writes() == 0,
+        "empty flash: the boot aligned and wrote nothing to NVS");
+  // The PC's calibration run over the link, as `qddhand calibrate` sends it, pinging meanwhile.
+  p::Hello h;
+  h.session_id = 7;
+  send(p::MsgType::kHello, &h);
+  p::CalibrateMsg c;
+  c.steps = qdd::firmware::kCalAll;
+  send(p::MsgType::kCalibrate, &c);
+  const double t0 = model().now();
+  run(0.05, 0.05);
+  while (fw().app().calibrating() && model().now() - t0 < 40.0) run(0.1, 0.05);
+  const CalibrationReport& r = fw().app().calibration();
+  check(r.state == CalibrationState::kDone && r.record.steps == qdd::firmware::kCalAll,
+        fmt("calibration over the link done in %.1f s (state %.0f, steps %.0f of 15)",
+            model().now() - t0, static_cast<double>(r.state), r.record.steps));
+  const std::vector<std::uint8_t>& stored =
+      model().nvs()[std::string(board::kNvsNamespace) + "/" + board::kNvsKey];
+  check(r.stored && model().nvs_writes() == 1 &&
+            stored.size() == qdd::firmware::kCalibrationRecordBytes,
+        fmt("record stored in NVS: %.0f B in %.0f write(s)", static_cast<double>(stored.size()),
+            model().nvs_writes()));
+  // The write held the loop for nvs_write_s = 30 ms (150 FOC periods), past the 10-tick
+  // stall guard: without the pause the interrupt would latch kBoardFaultStall here.
+  run(0.1, 0.05);
+  check(fw().hal().faults() == 0 && fw().app().faults() == 0 && model().gate(0) &&
+            model().gate(1) && fw().rates().missed_total == 0,
+        fmt("the %.0f ms flash write tripped nothing: gates on, no fault, no tick counted missed",
+            o.nvs_write_s * 1e3));
+  for (int m = 0; m < 2; ++m) {
+    check(r.record.motor[m].direction == o.encoder_direction[m],
+          fmt("motor %.0f direction %+.0f found (mounted %+.0f)", m, r.record.motor[m].direction,
+              o.encoder_direction[m]));
+    const double e = offset_error_deg(m);
+    check(std::fabs(e) < 2.0, fmt("motor %.0f field angle error after the run %.3f deg (< 2)", m, e));
+  }
+  // Homing rests the finger on its lower stops and takes that as the joint zero; the stops
+  // give under the 0.05 N m push (the plant's stop stiffness), so the zero is that far off.
+  const double je = joint_error();
+  check(je < 2e-3, fmt("joint angles after homing within 2 mrad of the plant's (%.2f mrad)", je * 1e3));
+  hold_pose(qdd::Vec2<double>(0.12, 0.1));
+  return 0;
+}
+
+int scenario_stored_boot(const char* nvs) {
+  BoardOptions o = nvs_board(nvs);
+  // Put back to its homing pose by hand after the power cycle, not exactly: -0.03 and 0.03
+  // rad of motor angle off (a pose where the model's unpowered finger stays put: from others
+  // its belts pull the rotors back towards the links within the first milliseconds). The
+  // stored joint zero (homing) gives the true pose; the homing-pose assumption of a boot
+  // without it would be off by what the check below prints.
+  o.start_q_offset = qdd::Vec2<double>(-0.03, 0.03);
+  qdd::Vec2<double> q_start(0.0, 0.0);
+  boot(o, [&](Board& b) { q_start = b.plant().q(); });
+  const double t_boot = model().now();
+  check(fw().running() && fw().from_store(),
+        std::string("booted from the calibration stored in NVS") + (fw().running() ? "" : fw().why()));
+  if (!fw().running()) return 1;
+  const double count = kTwoPi / 16384.0;
+  const double moved = (model().plant().q() - q_start).cwiseAbs().maxCoeff();
+  check(model().peak_duty_spread() < 1e-9 && moved < 2.0 * count,
+        fmt("no voltage on a winding during boot (peak duty spread %.2g), rotors moved %.2f counts",
+            model().peak_duty_spread(), moved / count));
+  // Before the sweeps the boot spends SimpleFOC's offset calibration (2 x 2000 samples, 1 ms
+  // apart) and the 50 ms amplifier settle; the two sweeps would add 2 x 2.8 s (ramp, a turn,
+  // 2 x 65 dwells, settle).
+  check(t_boot < 4.0 + 0.05 + 0.1,
+        fmt("boot took %.3f s of board time: the offsets' 4.05 s, no sweeps (5.7 s)", t_boot));
+  const CalibrationReport& r = fw().app().calibration();
+  check(r.state == CalibrationState::kLoaded &&
+            fw().app().calibration_record().steps == qdd::firmware::kCalAll,
+        fmt("the app reports the stored record loaded (state %.0f, steps %.0f of 15 in use)",
+            static_cast<double>(r.state), fw().app().calibration_record().steps));
+  check_boot(o);  // directions, field angles within 2 deg, idle duties at 0.5
+  const qdd::Vec2<double> home(kConfig.hand.home_theta1, kConfig.hand.home_theta2);
+  const double assumed = (home - model().plant().theta()).cwiseAbs().maxCoeff();
+  const double je = joint_error();
+  check(je < 2e-3, fmt("joint angles within 2 mrad of the plant's (%.2f mrad; taking the homing "
+                       "pose as given would be %.1f mrad off)", je * 1e3, assumed * 1e3));
+  hold_pose(qdd::Vec2<double>(-0.1, 0.12));
+  return 0;
+}
+
+int scenario_corrupt_store(const char* nvs) {
+  const BoardOptions o = nvs_board(nvs);
+  std::size_t size = 0;
+  boot(o, [&](Board& b) {
+    std::vector<std::uint8_t>& rec = b.nvs()[std::string(board::kNvsNamespace) + "/" + board::kNvsKey];
+    size = rec.size();
+    if (size > 20) rec[20] ^= 0x04;  // one bit of motor 0's electrical offset
+  });
+  check(size == qdd::firmware::kCalibrationRecordBytes, "the flash held the stored record");
+  check(fw().running() && !fw().from_store() && fw().alignment(0).ok && fw().alignment(1).ok,
+        "a record failing its CRC is not trusted: the boot aligned both motors");
+  check(fw().app().calibration().state == CalibrationState::kNone,
+        "the app reports no record loaded");
+  check_boot(o);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s boot_hold|reversed|dead_amplifiers|locked_rotor|nfault|hang|overrun|register|duty_cap|alignment\n",
-                 argv[0]);
+  const std::string s = argc >= 2 ? argv[1] : "";
+  const bool nvs = s == "calibrate_store" || s == "stored_boot" || s == "corrupt_store";
+  if (argc != (nvs ? 3 : 2)) {
+    std::fprintf(stderr, "usage: %s boot_hold|reversed|dead_amplifiers|locked_rotor|nfault|hang|"
+                 "overrun|register|duty_cap|alignment\n"
+                 "       %s calibrate_store|stored_boot|corrupt_store NVS_FILE\n", argv[0], argv[0]);
     return 2;
   }
-  const std::string s = argv[1];
   std::printf("== %s\n", s.c_str());
   int r = 0;
   if (s == "boot_hold") r = scenario_boot_hold();
@@ -475,6 +629,9 @@ int main(int argc, char** argv) {
   else if (s == "register") r = scenario_register();
   else if (s == "duty_cap") r = scenario_duty_cap();
   else if (s == "alignment") r = scenario_alignment();
+  else if (s == "calibrate_store") r = scenario_calibrate_store(argv[2]);
+  else if (s == "stored_boot") r = scenario_stored_boot(argv[2]);
+  else if (s == "corrupt_store") r = scenario_corrupt_store(argv[2]);
   else {
     std::fprintf(stderr, "unknown scenario '%s'\n", s.c_str());
     return 2;

@@ -1,8 +1,10 @@
 // One virtual finger that runs the ESP32 layer (firmware/esp32/src against SimpleFOC, on the
 // board model over the simulated plant) behind a pseudo-terminal, in real time after boot: the
 // code a user flashes, reachable by Hand.connect and the HIL suite like a real finger.
-// Usage: esp32-virtual-finger-left  (or -right)   -- prints "PORT <path>" once it has booted,
-// then serves until SIGINT/SIGTERM (or its task watchdog resets the chip).
+// Usage: esp32-virtual-finger-left [--nvs FILE]  (or -right) -- prints "PORT <path>" once it
+// has booted, then serves until SIGINT/SIGTERM (or its task watchdog resets the chip). FILE
+// holds the board's NVS across runs (a calibration the PC stores there is used at the next
+// start, as on the chip); without it the flash starts empty each time.
 #include <fcntl.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -40,13 +42,19 @@ bool open_pty(int* master, int* hold, char* name, std::size_t cap) {
 }
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
   ::signal(SIGINT, on_signal);
   ::signal(SIGTERM, on_signal);
   ::signal(SIGPIPE, SIG_IGN);
   hostboard::Board& board = hostboard::Board::get();
   hostboard::BoardOptions options;
   options.log_to_serial = true;  // as on the chip: the client meets the boot log before a frame
+  if (argc == 3 && std::strcmp(argv[1], "--nvs") == 0) {
+    options.nvs_path = argv[2];
+  } else if (argc != 1) {
+    std::fprintf(stderr, "usage: %s [--nvs FILE]\n", argv[0]);
+    return 2;
+  }
   board.reset(options);
   setup();  // simulated time, as fast as the host runs it (calibration and alignment take ~10 s)
   int master = -1, hold = -1;

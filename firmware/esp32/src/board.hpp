@@ -3,6 +3,7 @@
 // AS5048A on one SPI bus). Change here, nowhere else. The DRV8302 strap settings these numbers
 // assume are in README.md ("DRV8302 board settings").
 
+#include <cstddef>
 #include <cstdint>
 
 namespace board {
@@ -64,6 +65,12 @@ constexpr std::uint32_t kStallTicks = 10;          // FOC ticks the loop may mis
                                                    // interrupt itself drops the gates
 constexpr std::uint32_t kTaskWatchdogMs = 300;     // ESP32 task watchdog: panic and reset
 constexpr float kMaxMissedTickShare = 0.01f;       // of the ticks of one second: overrun fault
+
+// The calibration record in NVS (Preferences): namespace and key (at most 15 characters), and
+// the largest record read back (firmware/app/calibration.hpp: kCalibrationRecordBytes).
+constexpr const char* kNvsNamespace = "qddhand";
+constexpr const char* kNvsKey = "calibration";
+constexpr std::size_t kNvsRecordMax = 128;
 
 constexpr unsigned long kBaud = 921600;  // USB-UART bridge (CP2102) to the PC
 

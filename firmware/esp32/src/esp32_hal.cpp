@@ -1,10 +1,14 @@
 // ESP32 HAL over SimpleFOC's driver, sensor and current-sense classes (see esp32_hal.hpp).
 #include "esp32_hal.hpp"
 
+#include <Preferences.h>
+
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 
+#include "calibration.hpp"
 #include "platform.hpp"
 
 namespace {
@@ -178,16 +182,6 @@ std::uint32_t Esp32Hal::simplefoc_counts(int m) {
   return static_cast<std::uint32_t>(static_cast<long>(angle * (kCpr / kTwoPi) + 0.5f)) % kCpr;
 }
 
-void Esp32Hal::set_calibration(int m, int direction, std::uint32_t count_offset) {
-  direction_[m & 1] = direction < 0 ? -1 : 1;
-  count_offset_[m & 1] = count_offset % kCpr;
-}
-
-std::uint32_t Esp32Hal::hal_counts(int m, std::uint32_t sensor) const {
-  const std::uint32_t directed = direction_[m & 1] > 0 ? sensor : (kCpr - sensor) % kCpr;
-  return (directed + kCpr - count_offset_[m & 1]) % kCpr;
-}
-
 void Esp32Hal::apply_voltage(int m, float u_volts, float theta_e) {
   // Inverse Park/Clarke of (u_d = u, u_q = 0), centred on half the bus.
   const float a = u_volts * std::cos(theta_e);
@@ -210,7 +204,7 @@ void Esp32Hal::read_sensors(qdd::FingerSensors<float>* s) {
       trip(kBoardFaultEncoder, m == 0 ? "motor 0 encoder: bad SPI frames"
                                       : "motor 1 encoder: bad SPI frames");
     }
-    s->encoder_raw[m] = hal_counts(m, last_counts_[m]);
+    s->encoder_raw[m] = last_counts_[m];
     PhaseCurrent_s i = sense_[m]->getPhaseCurrents();
     if (settling_) i.a = i.b = 0.0f;  // amplifiers powering up after a re-enable
     if (gates_on_ && (std::fabs(i.a) > board::kImplausibleCurrentA ||
@@ -256,4 +250,33 @@ std::size_t Esp32Hal::serial_write(const std::uint8_t* buf, std::size_t n) {
   if (space <= 0) return 0;
   const std::size_t k = static_cast<std::size_t>(space) < n ? static_cast<std::size_t>(space) : n;
   return Serial.write(buf, k);
+}
+
+static_assert(qdd::firmware::kCalibrationRecordBytes <= board::kNvsRecordMax,
+              "board::kNvsRecordMax must hold a calibration record");
+
+bool Esp32Hal::store_calibration(const std::uint8_t* data, std::size_t n) {
+  std::uint8_t back[board::kNvsRecordMax];
+  if (data == nullptr || n == 0 || n > sizeof(back)) return false;
+  flash_pause_ = true;  // before the write: the interrupt must not count these marks
+  for (int m = 0; m < 2; ++m)
+    if (gates_on_) set_mid(m);
+  platform::feed_task_watchdog();
+  Preferences nvs;
+  bool ok = nvs.begin(board::kNvsNamespace, false);
+  ok = ok && nvs.putBytes(board::kNvsKey, data, n) == n;
+  ok = ok && nvs.getBytes(board::kNvsKey, back, sizeof(back)) == n &&
+       std::memcmp(back, data, n) == 0;
+  nvs.end();
+  platform::feed_task_watchdog();
+  return ok;
+}
+
+std::size_t Esp32Hal::load_calibration(std::uint8_t* buf, std::size_t cap) {
+  Preferences nvs;
+  if (buf == nullptr || !nvs.begin(board::kNvsNamespace, true)) return 0;  // none yet
+  const std::size_t n = nvs.getBytesLength(board::kNvsKey);
+  const std::size_t got = n != 0 && n <= cap ? nvs.getBytes(board::kNvsKey, buf, n) : 0;
+  nvs.end();
+  return got == n ? got : 0;
 }

@@ -5,7 +5,8 @@
 // loop is not used: the core's FingerController (the code the host and the virtual hand run)
 // closes every loop. Here live the board's safety duties: enable, settle, then calibrate the
 // current offsets (EN_GATE powers the amplifiers) with a plausibility check; the duty cap of
-// the low-side window; the board fault latch, which disables the gates.
+// the low-side window; the board fault latch, which disables the gates; the calibration
+// record in NVS (Arduino-ESP32's Preferences), written without tripping the stall guard.
 
 #include <Arduino.h>
 #include <SimpleFOC.h>
@@ -61,13 +62,6 @@ class Esp32Hal final : public qdd::firmware::Hal {
   bool sensor_counts(int m, std::uint32_t* counts);
   //! The count SimpleFOC's MagneticSensorSPI reads (boot cross-check of the fast read).
   std::uint32_t simplefoc_counts(int m);
-  //! From alignment and homing: direction (+1: counts rise as the field turns forward) and the
-  //! counts subtracted so that the HAL's counts are zero at q = 0.
-  void set_calibration(int m, int direction, std::uint32_t count_offset);
-  //! The HAL's count of a sensor count: direction applied, offset subtracted.
-  std::uint32_t hal_counts(int m, std::uint32_t sensor) const;
-  int direction(int m) const { return direction_[m & 1]; }  //!< from alignment
-  std::uint32_t count_offset(int m) const { return count_offset_[m & 1]; }  //!< from homing
   //! A voltage vector of magnitude u_volts at electrical angle theta_e on motor m (alignment).
   void apply_voltage(int m, float u_volts, float theta_e);
   //! The calibrated zero-current voltages of motor m's phases a and b (V).
@@ -78,13 +72,26 @@ class Esp32Hal final : public qdd::firmware::Hal {
   static qdd::PhaseValues<float> cap_duties(const qdd::PhaseValues<float>& d, float cap);
 
   std::uint32_t micros() override { return static_cast<std::uint32_t>(::micros()); }
-  //! Encoder counts and phase currents; while a board fault is latched the currents read NaN,
-  //! so the controller latches kFaultSensor and the host sees the fault in telemetry.
+  //! The sensors' own counts (FingerApp's calibration record directs and zeroes them) and the
+  //! phase currents; while a board fault is latched the currents read NaN, so the controller
+  //! latches kFaultSensor and the host sees the fault in telemetry.
   void read_sensors(qdd::FingerSensors<float>* sensors) override;
   //! Duties, capped for the low-side window; ignored while the gates are off.
   void write_duties(const qdd::FingerDuties<float>& duties) override;
   std::size_t serial_read(std::uint8_t* buf, std::size_t cap) override;
   std::size_t serial_write(const std::uint8_t* buf, std::size_t n) override;
+  //! Writes the record to NVS (namespace board::kNvsNamespace, key board::kNvsKey) and reads
+  //! it back; true only when the bytes read back are the bytes given. A flash write stops this
+  //! task for milliseconds (tens when NVS erases a page) while the timer interrupt runs on
+  //! from IRAM: the bridges rest at zero voltage meanwhile and flash_paused() tells the stall
+  //! guard (FingerApp stores only at the end of a run, idle).
+  bool store_calibration(const std::uint8_t* data, std::size_t n) override;
+  //! The record NVS holds (0 bytes when none, or when it does not fit in cap).
+  std::size_t load_calibration(std::uint8_t* buf, std::size_t cap) override;
+  //! A flash write is under way or has just ended (until end_flash_pause()): the loop stood
+  //! still on purpose, so its timer marks are neither a stall nor an overrun.
+  bool flash_paused() const { return flash_pause_; }
+  void end_flash_pause() { flash_pause_ = false; }  //!< the loop has resynchronised
 
  private:
   void set_mid(int m);
@@ -100,13 +107,12 @@ class Esp32Hal final : public qdd::firmware::Hal {
   As5048a encoder_[2];
   float bus_voltage_ = 12.0f;
   float duty_cap_ = 0.84f;
-  int direction_[2] = {1, 1};
-  std::uint32_t count_offset_[2] = {0, 0};
   std::uint32_t last_counts_[2] = {0, 0};
   int bad_frames_[2] = {0, 0};
   std::uint32_t settle_until_us_ = 0;  // after a re-enable: amplifiers powering up until then
   bool settling_ = false;
   std::uint32_t faults_ = kBoardFaultNone;
   bool gates_on_ = false;
+  volatile bool flash_pause_ = false;  // read by the timer interrupt
   char why_[120] = "";
 };

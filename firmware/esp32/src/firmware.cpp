@@ -13,12 +13,6 @@ namespace {
 constexpr float kTwoPi = 6.28318530718f;
 constexpr std::uint32_t kCpr = 16384;
 
-float wrap_pi(float a) {
-  a = std::fmod(a + 3.14159265359f, kTwoPi);
-  if (a < 0.0f) a += kTwoPi;
-  return a - 3.14159265359f;
-}
-
 long count_delta(std::uint32_t a, std::uint32_t b) {
   long d = static_cast<long>(b) - static_cast<long>(a);
   if (d >= static_cast<long>(kCpr / 2)) d -= kCpr;
@@ -70,50 +64,74 @@ bool Firmware::setup(std::uint8_t finger_id, void (*timer_isr)()) {
   }
   pole_pairs_ = app_.config().motor.pole_pairs;
   pwm_frequency_ = defaults.driver.pwm_frequency;
-  for (int m = 0; ok && m < 2; ++m) {
-    alignment_[m] = align_motor(hal_, m, static_cast<int>(pole_pairs_), AlignmentSettings{});
-    if (!alignment_[m].ok) {
-      hal_.trip(kBoardFaultAlignment, alignment_[m].reason);
-      ok = false;
+  // A record a calibration run stored in NVS (FingerApp::init loaded it, checked against this
+  // encoder and pole-pair count) that holds the alignment is trusted: no sweep moves the
+  // rotors. Without one, each motor's sweep finds direction and offset now (not stored: only
+  // a calibration run the PC asks for writes the flash).
+  qdd::firmware::CalibrationRecord rec = app_.calibration_record();
+  from_store_ = ok && (rec.steps & qdd::firmware::kCalAlign) != 0;
+  if (ok && !from_store_) {
+    rec.counts_per_rev = kCpr;
+    rec.pole_pairs = static_cast<std::uint8_t>(pole_pairs_);
+    for (int m = 0; ok && m < 2; ++m) {
+      alignment_[m] = align_motor(hal_, m, static_cast<int>(pole_pairs_), AlignmentSettings{});
+      if (!alignment_[m].ok) {
+        hal_.trip(kBoardFaultAlignment, alignment_[m].reason);
+        ok = false;
+        break;
+      }
+      qdd::firmware::MotorCalibration& mc = rec.motor[m];
+      // A stored joint zero counted the other way round is no joint zero for this direction.
+      if (mc.direction != static_cast<float>(alignment_[m].direction))
+        rec.steps &= static_cast<std::uint8_t>(~(qdd::firmware::kCalHome | qdd::firmware::kCalCogging));
+      mc.direction = static_cast<float>(alignment_[m].direction);
+      mc.electrical_offset = alignment_[m].offset_rad;
+      mc.pole_pairs = alignment_[m].pole_pairs;
+      mc.spread = alignment_[m].spread_rad;
     }
+    rec.steps |= qdd::firmware::kCalAlign;
   }
   if (ok) {
-    // Homing: the HAL's counts are zero at q = 0 (the core's trackers assume absolute encoders
-    // zeroed there), so at home they must read q0 = G^-1 theta_home modulo a turn.
+    // The pose at power-up is the homing pose, q0 = G^-1 theta_home; the sweeps end near, not
+    // exactly at, it: the pose now is q0 plus what the encoders moved since (directed). With a
+    // stored joint zero (homing), q only picks the motor turn.
     const qdd::Vec2<float> q0 = app_.controller().transmission().motor_angles(
         qdd::Vec2<float>(defaults.hand.home_theta1, defaults.hand.home_theta2));
-    std::uint32_t raw_now[2] = {0, 0};
+    std::uint32_t raw_now[2] = {home[0], home[1]};
     qdd::Vec2<float> q_now = q0;
-    for (int m = 0; m < 2; ++m) {
-      const int dir = alignment_[m].direction;
-      const std::uint32_t directed_home = dir > 0 ? home[m] : (kCpr - home[m]) % kCpr;
-      const float single = q0[m] - kTwoPi * std::floor(q0[m] / kTwoPi);
-      const std::uint32_t want =
-          static_cast<std::uint32_t>(single * (static_cast<float>(kCpr) / kTwoPi) + 0.5f) % kCpr;
-      const std::uint32_t offset = (directed_home + kCpr - want) % kCpr;
-      hal_.set_calibration(m, dir, offset);
-      // The alignment offset is in directed sensor counts; the controller sees HAL counts.
-      electrical_offset_[m] = wrap_pi(alignment_[m].offset_rad -
-                                      pole_pairs_ * kTwoPi * static_cast<float>(offset) /
-                                          static_cast<float>(kCpr));
-      app_.set_electrical_offset(m, electrical_offset_[m], 1.0f);
-      // The sweeps end near, not exactly at, the homing pose: reference at the pose now.
-      std::uint32_t counts = home[m];
-      if (!hal_.sensor_counts(m, &counts)) {
+    for (int m = 0; ok && m < 2; ++m) {
+      if (!hal_.sensor_counts(m, &raw_now[m])) {
         hal_.trip(kBoardFaultEncoder, "encoder: no good frame after alignment");
         ok = false;
       }
-      raw_now[m] = hal_.hal_counts(m, counts);
-      q_now[m] = q0[m] + static_cast<float>(count_delta(hal_.hal_counts(m, home[m]), raw_now[m])) *
+      q_now[m] = q0[m] + rec.motor[m].direction *
+                             static_cast<float>(count_delta(home[m], raw_now[m])) *
                              (kTwoPi / static_cast<float>(kCpr));
+    }
+    if (ok && app_.use_calibration(rec, raw_now, q_now) != qdd::Status::kOk) {
+      hal_.trip(kBoardFaultInit, "FingerApp refused the alignment record");
+      ok = false;
+    }
+    for (int m = 0; ok && m < 2; ++m) {
       char line[160];
-      std::snprintf(line, sizeof(line),
-                    "qdd: motor %d aligned: direction %+d, %.2f pole pairs, offset %.4f rad",
-                    m, dir, static_cast<double>(alignment_[m].pole_pairs),
-                    static_cast<double>(electrical_offset_[m]));
+      if (from_store_)
+        std::snprintf(line, sizeof(line),
+                      "qdd: motor %d from the stored calibration: direction %+d, offset %.4f rad",
+                      m, static_cast<int>(rec.motor[m].direction),
+                      static_cast<double>(electrical_offset(m)));
+      else
+        std::snprintf(line, sizeof(line),
+                      "qdd: motor %d aligned: direction %+d, %.2f pole pairs, offset %.4f rad",
+                      m, alignment_[m].direction, static_cast<double>(alignment_[m].pole_pairs),
+                      static_cast<double>(electrical_offset(m)));
       platform::log(line);
     }
-    app_.set_encoder_reference(raw_now, q_now);
+    if (ok && from_store_) {
+      char line[120];
+      std::snprintf(line, sizeof(line), "qdd: calibration from NVS (steps 0x%02x): no alignment sweep",
+                    static_cast<unsigned>(rec.steps));
+      platform::log(line);
+    }
   }
   // The loop runs even after a refusal (gates off, currents reported NaN), so the PC's
   // handshake succeeds and its telemetry shows the fault.
@@ -131,7 +149,7 @@ void IRAM_ATTR Firmware::on_timer_tick() {
   issued_ = issued_ + 1;
   // The loop has not served a mark for kStallTicks periods: it hangs. Drop the gates here,
   // long before the task watchdog's reset.
-  if (!stalled_ && issued_ - served_ > board::kStallTicks) {
+  if (!stalled_ && !hal_.flash_paused() && issued_ - served_ > board::kStallTicks) {
     stalled_ = true;
     hal_.stall_from_isr();
   }
@@ -153,6 +171,14 @@ void Firmware::loop() {
   hal_.check_fault_pins();
   const bool impedance_tick = app_.controller().state().ticks % app_.foc_ratio() == 0;
   app_.foc_tick();
+  if (hal_.flash_paused()) {
+    // The tick stored a calibration record: the loop stood still for the flash write on
+    // purpose. Its marks are neither missed ticks nor a stall; the rate window starts again.
+    served_ = issued_;
+    window_start_us_ = ::micros();
+    window_foc_ = window_imp_ = window_missed_ = 0;
+    hal_.end_flash_pause();
+  }
   hal_.follow_app_faults(app_.faults());
   if (impedance_tick) {
     // The registers may change after the handshake: the timer follows the FOC period, and a
@@ -163,7 +189,7 @@ void Firmware::loop() {
       platform::set_tick_period(p);
     }
     if (running_ && app_.config().motor.pole_pairs != pole_pairs_)
-      hal_.trip(kBoardFaultConfig, "motor.pole_pairs changed from the value alignment measured");
+      hal_.trip(kBoardFaultConfig, "motor.pole_pairs changed from the value the motors were aligned with");
     // SimpleFOC configures the PWM (and the duty cap follows from it) once, at boot.
     if (running_ && app_.config().driver.pwm_frequency != pwm_frequency_)
       hal_.trip(kBoardFaultConfig, "driver.pwm_frequency changed: the PWM is set up at boot only");

@@ -1,7 +1,8 @@
 #pragma once
 // The ESP32 finger firmware around the portable FingerApp: boot (enable, settle, calibrate the
-// current offsets, align, home), the timer-paced loop, and the board's fault handling (any fault
-// disables the gates). main.cpp owns one Firmware and calls setup()/loop().
+// current offsets; then the calibration record stored in NVS, or an alignment sweep; reference
+// at the homing pose), the timer-paced loop, and the board's fault handling (any fault disables
+// the gates). main.cpp owns one Firmware and calls setup()/loop().
 //
 // Timing: a hardware timer interrupt marks FOC ticks every FingerApp::foc_period(); the loop
 // runs one foc_tick() per mark and serves the serial link in between. The controller integrates
@@ -37,9 +38,12 @@ class Firmware {
   Esp32Hal& hal() { return hal_; }                    //!< the board
   const Esp32Hal& hal() const { return hal_; }        //!< the board
   qdd::firmware::FingerApp& app() { return app_; }    //!< the portable application
-  const AlignmentResult& alignment(int m) const { return alignment_[m & 1]; }  //!< boot result
-  //! Electrical offset (rad) given to the controller for motor m (HAL counts, direction +1).
-  float electrical_offset(int m) const { return electrical_offset_[m & 1]; }
+  //! The boot sweep's result (ok false when the stored calibration was used instead).
+  const AlignmentResult& alignment(int m) const { return alignment_[m & 1]; }
+  //! The boot trusted the calibration record stored in NVS: no alignment sweep ran.
+  bool from_store() const { return from_store_; }
+  //! Electrical offset (rad) the controller uses for motor m (its zeroed, directed angle).
+  float electrical_offset(int m) const { return app_.controller().electrical_offset(m); }
   const LoopRates& rates() const { return rates_; }   //!< achieved rates
   bool running() const { return running_; }           //!< setup() succeeded
   const char* why() const { return hal_.why(); }      //!< reason of a refusal or trip
@@ -51,8 +55,8 @@ class Firmware {
   Esp32Hal hal_;
   qdd::firmware::FingerApp app_;
   AlignmentResult alignment_[2];
-  float electrical_offset_[2] = {0.0f, 0.0f};
-  float pole_pairs_ = 7.0f;      // what alignment measured (and the register said) at boot
+  bool from_store_ = false;
+  float pole_pairs_ = 7.0f;      // the register the motors were aligned with at boot
   float pwm_frequency_ = 20000.0f;  // what SimpleFOC configured at boot
   std::uint32_t period_us_ = 200;
   // One writer each, so no lock: the interrupt counts marks issued, the loop marks served.
