@@ -5,6 +5,8 @@
 # pytest --qddhand=LEFT,RIGHT on tests/hil (or the arguments given), and stops the fingers.
 # Not part of tests/run_all.sh.
 # Usage: bash firmware/esp32/host/hil.sh [pytest args]      PYTHON=path/to/python (default python3)
+#        NVS_DIR=dir: each finger's flash in dir/left.nvs, dir/right.nvs, kept between runs (a
+#        calibration stored in one run is used at the next boot); default: empty at each start.
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 ROOT=$(cd "$HERE/../../.." && pwd)
@@ -13,9 +15,12 @@ PYTHON=${PYTHON:-python3}
 [ -f "$OUT/CMakeCache.txt" ] || { echo "hil.sh: run firmware/esp32/host/run.sh first" >&2; exit 1; }
 cmake --build "$OUT" --target esp32-virtual-finger-left esp32-virtual-finger-right -j 2 >/dev/null
 LOGS=$(mktemp -d)
-"$OUT/esp32-virtual-finger-left" >"$LOGS/left.log" 2>&1 &
+nvs() { if [ -n "${NVS_DIR:-}" ]; then mkdir -p "$NVS_DIR"; echo --nvs "$NVS_DIR/$1.nvs"; fi; }
+# shellcheck disable=SC2046  # nvs() gives two words or none
+"$OUT/esp32-virtual-finger-left" $(nvs left) >"$LOGS/left.log" 2>&1 &
 LEFT=$!
-"$OUT/esp32-virtual-finger-right" >"$LOGS/right.log" 2>&1 &
+# shellcheck disable=SC2046
+"$OUT/esp32-virtual-finger-right" $(nvs right) >"$LOGS/right.log" 2>&1 &
 RIGHT=$!
 trap 'kill $LEFT $RIGHT 2>/dev/null || true; wait $LEFT $RIGHT 2>/dev/null || true' EXIT
 for _ in $(seq 100); do
