@@ -428,20 +428,8 @@ void bind_serial(py::module_& m) {
         r.reference = m.reference;
         r.stored = m.stored != 0;
         r.record.steps = m.steps;
-        for (int k = 0; k < 2; ++k) {
-          const p::MotorCalibrationMsg& a = m.motors[k];
-          firmware::MotorCalibration& b = r.record.motor[k];
-          b.direction = a.direction;
-          b.electrical_offset = a.electrical_offset;
-          b.pole_pairs = a.pole_pairs;
-          b.spread = a.spread;
-          b.current_offset_a = a.current_offset_a;
-          b.current_offset_b = a.current_offset_b;
-          b.current = a.current;
-          b.zero_count = a.zero_count;
-          b.cog_sin = a.cog_sin;
-          b.cog_cos = a.cog_cos;
-        }
+        r.record.motor[0] = m.motors[0];
+        r.record.motor[1] = m.motors[1];
         return calibration_dict(r);
       }, "The finger's calibration report (GetCalibration, docs/protocol.md).")
       .def("set_telemetry", [](SerialFinger& f, double rate) {

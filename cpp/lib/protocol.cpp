@@ -388,6 +388,32 @@ bool CalibrateMsg::decode(Reader& r) {
   return r.ok();
 }
 
+void MotorCalibration::encode(Writer& w) const {
+  w.f32(direction);
+  w.f32(electrical_offset);
+  w.f32(pole_pairs);
+  w.f32(spread);
+  w.f32(current_offset_a);
+  w.f32(current_offset_b);
+  w.f32(current);
+  w.u32(zero_count);
+  w.f32(cog_sin);
+  w.f32(cog_cos);
+}
+bool MotorCalibration::decode(Reader& r) {
+  direction = r.f32();
+  electrical_offset = r.f32();
+  pole_pairs = r.f32();
+  spread = r.f32();
+  current_offset_a = r.f32();
+  current_offset_b = r.f32();
+  current = r.f32();
+  zero_count = r.u32();
+  cog_sin = r.f32();
+  cog_cos = r.f32();
+  return r.ok();
+}
+
 void CalibrationResultMsg::encode(Writer& w) const {
   w.u8(state);
   w.u8(phase);
@@ -397,18 +423,7 @@ void CalibrationResultMsg::encode(Writer& w) const {
   w.u8(steps);
   w.f32(value);
   w.f32(reference);
-  for (const MotorCalibrationMsg& m : motors) {
-    w.f32(m.direction);
-    w.f32(m.electrical_offset);
-    w.f32(m.pole_pairs);
-    w.f32(m.spread);
-    w.f32(m.current_offset_a);
-    w.f32(m.current_offset_b);
-    w.f32(m.current);
-    w.u32(m.zero_count);
-    w.f32(m.cog_sin);
-    w.f32(m.cog_cos);
-  }
+  for (const MotorCalibration& m : motors) m.encode(w);
 }
 bool CalibrationResultMsg::decode(Reader& r) {
   state = r.u8();
@@ -419,18 +434,7 @@ bool CalibrationResultMsg::decode(Reader& r) {
   steps = r.u8();
   value = r.f32();
   reference = r.f32();
-  for (MotorCalibrationMsg& m : motors) {
-    m.direction = r.f32();
-    m.electrical_offset = r.f32();
-    m.pole_pairs = r.f32();
-    m.spread = r.f32();
-    m.current_offset_a = r.f32();
-    m.current_offset_b = r.f32();
-    m.current = r.f32();
-    m.zero_count = r.u32();
-    m.cog_sin = r.f32();
-    m.cog_cos = r.f32();
-  }
+  for (MotorCalibration& m : motors) m.decode(r);
   return r.ok();
 }
 

@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "motor_alignment.hpp"
+#include "qdd/protocol.hpp"
 
 namespace qdd::firmware {
 
@@ -22,21 +23,9 @@ enum CalibrationSteps : std::uint8_t {
   kCalAll = kCalSenseOffset | kCalAlign | kCalHome | kCalCogging,
 };
 
-//! One motor's calibration.
-struct MotorCalibration {
-  float direction = 1.0f;         //!< +1/-1: encoder counts vs the phase order
-  float electrical_offset = 0.0f; //!< rad: theta_e = p angle(directed count) - offset
-  float pole_pairs = 0.0f;        //!< measured by the alignment sweep
-  float spread = 0.0f;            //!< the sweep's largest sample deviation (electrical rad)
-  float current_offset_a = 0.0f;  //!< sense offset of phase a (A), subtracted
-  float current_offset_b = 0.0f;  //!< sense offset of phase b (A), subtracted
-  float current = 0.0f;           //!< mean |i| during the sweep (A)
-  std::uint32_t zero_count = 0;   //!< directed encoder count at motor angle 0 (joint zero)
-  //! Cogging as the i_q (A) that cancels it: cog_sin sin(P a) + cog_cos cos(P a), a the
-  //! directed encoder angle, P = motor.cogging_periods (the feedforward's two coefficients).
-  float cog_sin = 0.0f;
-  float cog_cos = 0.0f;  //!< see cog_sin
-};
+//! One motor's calibration: the protocol's type (qdd/protocol.hpp), so that the record and
+//! the CalibrationResult message carry the same fields in the same bytes.
+using MotorCalibration = protocol::MotorCalibration;
 
 //! What a finger's calibration holds (valid steps in `steps`).
 struct CalibrationRecord {
@@ -47,7 +36,7 @@ struct CalibrationRecord {
 };
 
 //! Bytes of a serialised record: magic, version, fields, CRC-16.
-constexpr std::size_t kCalibrationRecordBytes = 4 + 1 + 1 + 4 + 1 + 2 * (9 * 4 + 4) + 2;
+constexpr std::size_t kCalibrationRecordBytes = 4 + 1 + 1 + 4 + 1 + 2 * 40 + 2;
 //! Writes a record; returns the bytes written (0 when cap is too small).
 std::size_t serialise_calibration(const CalibrationRecord& r, std::uint8_t* out,
                                   std::size_t cap);

@@ -32,18 +32,7 @@ std::size_t serialise_calibration(const CalibrationRecord& r, std::uint8_t* out,
   w.u8(r.steps);
   w.u32(r.counts_per_rev);
   w.u8(r.pole_pairs);
-  for (const MotorCalibration& m : r.motor) {
-    w.f32(m.direction);
-    w.f32(m.electrical_offset);
-    w.f32(m.pole_pairs);
-    w.f32(m.spread);
-    w.f32(m.current_offset_a);
-    w.f32(m.current_offset_b);
-    w.f32(m.current);
-    w.u32(m.zero_count);
-    w.f32(m.cog_sin);
-    w.f32(m.cog_cos);
-  }
+  for (const MotorCalibration& m : r.motor) m.encode(w);
   w.u16(p::crc16(out, w.size()));
   return w.ok() && w.size() == kCalibrationRecordBytes ? w.size() : 0;
 }
@@ -58,18 +47,7 @@ bool deserialise_calibration(const std::uint8_t* in, std::size_t n, CalibrationR
   r.steps = rd.u8();
   r.counts_per_rev = rd.u32();
   r.pole_pairs = rd.u8();
-  for (MotorCalibration& m : r.motor) {
-    m.direction = rd.f32();
-    m.electrical_offset = rd.f32();
-    m.pole_pairs = rd.f32();
-    m.spread = rd.f32();
-    m.current_offset_a = rd.f32();
-    m.current_offset_b = rd.f32();
-    m.current = rd.f32();
-    m.zero_count = rd.u32();
-    m.cog_sin = rd.f32();
-    m.cog_cos = rd.f32();
-  }
+  for (MotorCalibration& m : r.motor) m.decode(rd);
   if (!rd.done() || !valid_record(r)) return false;
   *out = r;
   return true;
@@ -525,20 +503,8 @@ void FingerApp::on_get_calibration(const p::Frame& frame) {
   msg.steps = r.record.steps;
   msg.value = r.value;
   msg.reference = r.reference;
-  for (int m = 0; m < 2; ++m) {
-    const MotorCalibration& c = r.record.motor[m];
-    p::MotorCalibrationMsg& o = msg.motors[m];
-    o.direction = c.direction;
-    o.electrical_offset = c.electrical_offset;
-    o.pole_pairs = c.pole_pairs;
-    o.spread = c.spread;
-    o.current_offset_a = c.current_offset_a;
-    o.current_offset_b = c.current_offset_b;
-    o.current = c.current;
-    o.zero_count = c.zero_count;
-    o.cog_sin = c.cog_sin;
-    o.cog_cos = c.cog_cos;
-  }
+  msg.motors[0] = r.record.motor[0];
+  msg.motors[1] = r.record.motor[1];
   std::uint8_t payload[p::kCalibrationResultSize];
   p::Writer w(payload, sizeof(payload));
   msg.encode(w);

@@ -320,12 +320,23 @@ struct CalibrateMsg {
   bool decode(Reader& r);        //!< parse; false if malformed
 };
 
-//! One motor's findings in kCalibrationResult (40 B).
-struct MotorCalibrationMsg {
-  float direction = 1, electrical_offset = 0, pole_pairs = 0, spread = 0;
-  float current_offset_a = 0, current_offset_b = 0, current = 0;
-  std::uint32_t zero_count = 0;
-  float cog_sin = 0, cog_cos = 0;  //!< cogging feedforward coefficients (A)
+//! One motor's calibration (docs/calibration.md): what a run found, what the firmware's record
+//! stores (firmware/app/calibration.hpp) and what kCalibrationResult carries; 40 B either way.
+struct MotorCalibration {
+  float direction = 1.0f;         //!< +1/-1: encoder counts vs the phase order
+  float electrical_offset = 0.0f; //!< rad: theta_e = p angle(directed count) - offset
+  float pole_pairs = 0.0f;        //!< measured by the alignment sweep
+  float spread = 0.0f;            //!< the sweep's largest sample deviation (electrical rad)
+  float current_offset_a = 0.0f;  //!< sense offset of phase a (A), subtracted
+  float current_offset_b = 0.0f;  //!< sense offset of phase b (A), subtracted
+  float current = 0.0f;           //!< mean |i| during the sweep (A)
+  std::uint32_t zero_count = 0;   //!< directed encoder count at motor angle 0 (joint zero)
+  //! Cogging as the i_q (A) that cancels it: cog_sin sin(P a) + cog_cos cos(P a), a the
+  //! directed encoder angle, P = motor.cogging_periods (the feedforward's two coefficients).
+  float cog_sin = 0.0f;
+  float cog_cos = 0.0f;  //!< see cog_sin
+  void encode(Writer& w) const;  //!< serialise (40 B)
+  bool decode(Reader& r);        //!< parse; false if malformed
 };
 
 //! kCalibrationResult (94 B): state (0 none, 1 running, 2 done, 3 failed, 4 loaded at boot),
@@ -337,7 +348,7 @@ struct CalibrationResultMsg {
   std::int8_t motor = -1;
   std::uint8_t stored = 0, steps = 0;
   float value = 0, reference = 0;
-  MotorCalibrationMsg motors[2]{};
+  MotorCalibration motors[2]{};
   void encode(Writer& w) const;  //!< serialise
   bool decode(Reader& r);        //!< parse; false if malformed
 };
