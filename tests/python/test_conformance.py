@@ -19,40 +19,12 @@ import qddhand as qh
 from qddhand import paths
 from qddhand.hand import SCHEMA, CommandRefusedError, Recording
 
-BACKENDS = ("internal", "mujoco", "virtual")
-START = np.array([np.pi / 2, np.pi / 4])  # rad: where every finger starts these checks
-
-
-def _open(kind: str):
-    """(hand, closer) for one backend, both fingers at rest at START, gravity off."""
-    if kind == "internal":
-        hand = qh.Hand.simulated(gravity=False, theta0=START)
-        return hand, hand.close
-    if kind == "mujoco":
-        pytest.importorskip("mujoco")
-        hand = qh.Hand.simulated(world="mujoco", gravity=0.0, theta0=START)
-        return hand, hand.close
-    from qddhand.virtual import VirtualHand
-
-    vh = VirtualHand(gravity=False).start()
-    try:
-        hand = vh.connect()
-    except BaseException:
-        vh.stop()
-        raise
-
-    def close() -> None:
-        hand.close()
-        vh.stop()
-
-    # The virtual fingers start at rest at the plant's START pose.
-    np.testing.assert_allclose(hand.left.state.theta, START, atol=2e-3)
-    return hand, close
+from _backends import BACKENDS, START, open_hand  # the three backends, opened alike
 
 
 @pytest.fixture(params=BACKENDS)
 def hand(request):
-    h, close = _open(request.param)
+    h, close = open_hand(request.param)
     try:
         yield h
     finally:

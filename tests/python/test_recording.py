@@ -14,32 +14,12 @@ import qddhand as qh
 from qddhand import recfile
 from qddhand.hand import SCHEMA
 
-BACKENDS = ("internal", "mujoco", "virtual")
-START = np.array([np.pi / 2, np.pi / 4])  # rad
-
-
-def _open(kind: str):
-    if kind == "internal":
-        hand = qh.Hand.simulated(gravity=False, theta0=START)
-        return hand, hand.close
-    if kind == "mujoco":
-        hand = qh.Hand.simulated(world="mujoco", gravity=0.0, theta0=START)
-        return hand, hand.close
-    from qddhand.virtual import VirtualHand
-
-    vh = VirtualHand(gravity=False).start()
-    hand = vh.connect()
-
-    def close() -> None:
-        hand.close()
-        vh.stop()
-
-    return hand, close
+from _backends import BACKENDS, START, open_hand  # the three backends, opened alike
 
 
 @pytest.fixture(params=BACKENDS)
 def hand(request):
-    h, close = _open(request.param)
+    h, close = open_hand(request.param)
     try:
         yield h
     finally:
