@@ -36,7 +36,7 @@ class HandTruth:
 
     TOML (``from_toml``)::
 
-        [plant.motor]          # optional: the plant's description where it differs
+        [plant.motor]          # optional: where the plant differs from the hand's description
         kv = 330.0
         [left.motor0]          # per motor: left/right, motor0/motor1
         electrical_offset = 1.2  # rad
@@ -48,6 +48,9 @@ class HandTruth:
         #: False: the plant is the description of the hand it is given to (as_truth), whatever
         #: that is; ``plant`` reads the thesis hand until then.
         self.plant_given = plant is not None
+        #: From a TOML [plant] table: the fields where the plant differs from the description
+        #: of the hand it is given to (applied on top of it by as_truth), not from the thesis's.
+        self.plant_overrides: Optional[Dict[str, Dict[str, Any]]] = None
         plant = HandConfig.thesis() if plant is None else plant
         if not isinstance(plant, _core.HandConfigBase):
             raise TypeError(f"plant: expected a qddhand.HandConfig, got {type(plant).__name__}")
@@ -70,6 +73,7 @@ class HandTruth:
             raise TypeError(f"plant: expected a qddhand.HandConfig, got {type(config).__name__}")
         self._core.plant = config
         self.plant_given = True
+        self.plant_overrides = None  # a whole description: nothing is left to the hand's
 
     def set(self, side: Any, motor: int, name: str, value: float) -> None:
         """Sets one motor's field (ValueError naming it when its rule is broken)."""
@@ -93,6 +97,8 @@ class HandTruth:
         plant = HandConfig.from_dict(data["plant"], source=f"{source} [plant]") \
             if "plant" in data else None
         truth = cls(plant)
+        if plant is not None:
+            truth.plant_overrides = data["plant"]
         for side in ("left", "right"):
             for key, table in data.get(side, {}).items():
                 if key not in ("motor0", "motor1") or not isinstance(table, dict):
@@ -131,16 +137,23 @@ class HandTruth:
 def as_truth(truth: Any, config: Optional[HandConfig] = None) -> Optional["_core.HandTruth"]:
     """None, a :class:`HandTruth`, or a TOML path -> the C++ truth (or None). A truth without a
     plant of its own gets ``config`` (the description the hand is told) as its plant, so
-    ``Hand.simulated(cfg, truth=HandTruth())`` hides only the per-motor deviations."""
+    ``Hand.simulated(cfg, truth=HandTruth())`` hides only the per-motor deviations; one from a
+    TOML [plant] table gets ``config`` with that table's fields changed."""
     if truth is None:
         return None
     if isinstance(truth, (str, os.PathLike)) and not isinstance(truth, bytes):
         truth = HandTruth.from_toml(truth)
     if not isinstance(truth, HandTruth):
         raise TypeError(f"truth: expected a qddhand.HandTruth or a TOML file path, got {truth!r}")
-    if truth.plant_given or config is None:
+    if config is None or (truth.plant_given and truth.plant_overrides is None):
         return truth._core
-    told = _core.HandTruth(config)
+    plant = config
+    if truth.plant_overrides is not None:
+        merged = _as_dict(config)
+        for section, table in truth.plant_overrides.items():
+            merged.setdefault(section, {}).update(table)
+        plant = HandConfig.from_dict(merged, source="truth [plant] on the hand's description")
+    told = _core.HandTruth(plant)
     for s in range(2):
         for m in (0, 1):
             for name, _unit, _rule in HandTruth.fields():

@@ -247,3 +247,21 @@ def test_a_truth_without_a_plant_takes_the_hands_description():
     # cogging take some of the 2 N: more than 5x is asked).
     assert depth["default"] == pytest.approx(depth["none"], rel=1e-6)
     assert depth["own"] > 5 * depth["none"]
+
+
+def test_a_truth_files_plant_table_changes_the_hands_description(tmp_path):
+    """A TOML [plant] table says where the plant differs from the hand it is given to: the
+    rest of the plant is that hand's description (here its 10x stiffer scale), not the
+    thesis's."""
+    from qddhand.calibration import as_truth
+
+    path = tmp_path / "truth.toml"
+    path.write_text("[plant.motor]\nkv = 330.0\n[left.motor0]\nkt_scale = 1.1\n")
+    cfg = qh.HandConfig.thesis()
+    cfg.contact.stiffness = 2.0e5
+    plant = as_truth(path, cfg).plant
+    assert plant.motor.kv == 330.0 and plant.contact.stiffness == 2.0e5
+    assert as_truth(path, cfg).get(0, 0, "kt_scale") == pytest.approx(1.1)
+    # A whole description set in Python stays whole.
+    own = qh.HandTruth(qh.HandConfig.thesis())
+    assert as_truth(own, cfg).plant.contact.stiffness == qh.HandConfig.thesis().contact.stiffness
