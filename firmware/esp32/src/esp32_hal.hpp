@@ -89,8 +89,9 @@ class Esp32Hal final : public qdd::firmware::Hal {
   //! The record NVS holds (0 bytes when none, or when it does not fit in cap).
   std::size_t load_calibration(std::uint8_t* buf, std::size_t cap) override;
   //! A flash write is under way or has just ended (until end_flash_pause()): the loop stood
-  //! still on purpose, so its timer marks are neither a stall nor an overrun.
-  bool flash_paused() const { return flash_pause_; }
+  //! still on purpose, so its timer marks are neither a stall nor an overrun. In IRAM: the
+  //! timer interrupt asks while the flash (and so its code cache) is busy.
+  bool IRAM_ATTR flash_paused() const { return flash_pause_; }
   void end_flash_pause() { flash_pause_ = false; }  //!< the loop has resynchronised
 
  private:
