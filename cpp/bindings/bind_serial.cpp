@@ -617,8 +617,13 @@ void bind_serial(py::module_& m) {
       });
 
   m.def("serial_recording", [](SerialFinger& left, SerialFinger& right) {
-    left.last_recording_ = left.link_.stop_recording();
-    right.last_recording_ = right.link_.stop_recording();
+    record::FingerRecorder rows[2];
+    {
+      py::gil_scoped_release nogil;  // the links' reader threads deliver the last frames
+      serial::stop_recordings(left.link_, right.link_, rows);
+    }
+    left.last_recording_ = std::move(rows[0]);
+    right.last_recording_ = std::move(rows[1]);
     return recording_dict(left.last_recording_, right.last_recording_);
   }, py::arg("left"), py::arg("right"),
      "Stops both fingers' recordings; the hand recording {'t', '<side>.t', '<side>.<column>'}.");

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <thread>
 #include <utility>
 
 namespace qdd::serial {
@@ -780,6 +781,16 @@ record::FingerRecorder FingerLink::take_recording(std::size_t max_rows) {
   record::FingerRecorder out(record::kSerial);
   recorder_.take(&out, max_rows);
   return out;
+}
+
+void stop_recordings(FingerLink& left, FingerLink& right, record::FingerRecorder out[2]) {
+  const double rate = std::fmin(left.telemetry_rate(), right.telemetry_rate());
+  const double wait = std::fmin(0.1, std::fmax(0.005, rate > 0.0 ? 3.0 / rate : 0.0));
+  const double until = now_seconds() + wait;
+  while (left.recorded_rows() != right.recorded_rows() && now_seconds() < until)
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  out[0] = left.stop_recording();
+  out[1] = right.stop_recording();
 }
 
 std::size_t FingerLink::recorded_rows() const {

@@ -290,4 +290,10 @@ class FingerLink {
 //! Steady clock (s).
 double now_seconds();
 
+//! Stops both fingers' recordings for a hand recording, which pairs their rows in arrival
+//! order: first waits (at most three telemetry periods of the slower link, within 5-100 ms)
+//! until both hold as many rows, since a finger one frame behind the other would cut the
+//! other's last rows off (a fault seen in them, say). out[0] left, out[1] right.
+void stop_recordings(FingerLink& left, FingerLink& right, record::FingerRecorder out[2]);
+
 }  // namespace qdd::serial
