@@ -72,6 +72,21 @@ py::dict calibration_dict(const firmware::CalibrationReport& r) {
   return d;
 }
 
+firmware::CalibrationSettings calibration_settings(int steps) {
+  if (steps < 1 || steps > 15)
+    throw py::value_error("steps: expected 1..15 (1 sense offsets, 2 alignment, 4 homing, 8 cogging), got " +
+                          std::to_string(steps));
+  firmware::CalibrationSettings st;
+  st.steps = static_cast<std::uint8_t>(steps);
+  return st;
+}
+
+py::dict app_calibration_dict(const firmware::FingerApp& app) {
+  py::dict d = calibration_dict(app.calibration());
+  d["applied_steps"] = static_cast<int>(app.calibration_record().steps);
+  return d;
+}
+
 void bind_calibration(py::module_& m) {
   py::class_<HandTruth>(m, "HandTruth",
       "The hidden truth of a simulated hand: the plant's own hand description and, per motor, "

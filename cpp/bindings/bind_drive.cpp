@@ -8,6 +8,7 @@
 
 #include "common.hpp"
 #include "plant/finger_plant.hpp"
+#include "plant/hand_truth.hpp"
 
 namespace qdd::py_bind {
 
@@ -42,9 +43,31 @@ struct Bound {
   FingerDrive drive;
   Coupling world;
   int qadr = -1, dadr = -1;
-  Bound(const HandConfig<double>& c, Side s, std::uint64_t seed, bool world_friction)
-      : drive(c, s, seed, world_friction) {}
+  Bound(const HandConfig<double>& c, Side s, std::uint64_t seed, bool world_friction,
+        const sim::HandTruth* truth)
+      : drive(c, s, seed, world_friction, truth) {}
 };
+
+// A hidden truth for a drive: validated, and its plant one the world can honour (the mechanism
+// is the world's, built from the told description): ValueError naming the field otherwise.
+const sim::HandTruth* drive_truth(const HandConfig<double>& cfg, const py::object& truth) {
+  if (truth.is_none()) return nullptr;
+  if (!py::isinstance<sim::HandTruth>(truth))
+    throw py::type_error("truth: expected None or a _core.HandTruth");
+  const sim::HandTruth& t = truth.cast<const sim::HandTruth&>();
+  const char* bad = nullptr;
+  const Status s = sim::validate_truth(t, &bad);
+  if (s != Status::kOk)
+    throw py::value_error(std::string("truth: ") + (bad ? bad : "?") + ": " + status_reason(s));
+  if (const char* f = FingerDrive::unhonoured_plant_field(cfg, t.plant))
+    throw py::value_error(std::string("truth: plant ") + f +
+                          " differs from the hand description, and the MuJoCo world cannot "
+                          "honour that: its mechanism (finger, hand, transmission, contact) is "
+                          "built from the description and the control registers are the "
+                          "firmware's; only the plant's motor, driver and encoder sections and "
+                          "the per-motor truth can differ (world='internal' takes any plant)");
+  return &t;
+}
 
 int step_drive_pair(Bound& left, Bound& right, double dt) {
   int ticks = 0;
@@ -111,14 +134,55 @@ void bind_finger_drive(py::module_& m) {
       "motors deliver. Commands go to the app and raise CommandRefusedError when it refuses. "
       "Rotor inertia is not included: add Transmission.reflected_inertia as joint armature.")
       .def(py::init([](const HandConfig<double>& cfg, const std::string& side, std::uint64_t seed,
-                       bool world_friction) {
+                       bool world_friction, const py::object& truth) {
              check_config(cfg);
-             return new Bound(cfg, side_from(side), seed, world_friction);
+             return new Bound(cfg, side_from(side), seed, world_friction, drive_truth(cfg, truth));
            }), py::arg("config"), py::arg("side") = "left", py::arg("seed") = 0,
-           py::arg("world_friction") = false,
+           py::arg("world_friction") = false, py::arg("truth") = py::none(),
            "world_friction: the world applies the motors' Coulomb friction (the MuJoCo world: "
-           "dry friction on one tendon per motor); else the drive applies it, regularised.")
+           "dry friction on one tendon per motor); else the drive applies it, regularised. "
+           "truth: None or a _core.HandTruth (docs/calibration.md): this side's motor truths and "
+           "the plant's motor, driver and encoder sections build the motors; a plant that differs "
+           "from config elsewhere is refused (ValueError naming the field).")
       .def_property_readonly("world_friction", [](const Bound& b) { return b.drive.world_friction(); })
+      .def_property_readonly("has_truth", [](const Bound& b) { return b.drive.has_truth(); },
+                             "True when the motors deviate from the description (a hidden truth).")
+      .def_property_readonly("true_motors", [](const Bound& b) {
+             py::list out;
+             for (int m = 0; m < 2; ++m) {
+               const sim::MotorParams& p = b.drive.motor(m).params();
+               py::dict d;
+               d["rotor_inertia"] = p.rotor_inertia;
+               d["coulomb_friction"] = p.coulomb;
+               d["viscous_friction"] = p.viscous;
+               out.append(d);
+             }
+             return py::tuple(out);
+           },
+           "The true motors' mechanical parameters the world must carry (rotor_inertia kg m^2 "
+           "as armature, coulomb_friction N m as dry friction, viscous_friction N m s/rad), "
+           "truth included: ({...}, {...}) for motor 0 and 1.")
+      // -- calibration (docs/calibration.md) --
+      .def("start_calibration", [](Bound& b, int steps) {
+             check(b.drive, "calibrate", b.drive.app().start_calibration(calibration_settings(steps)));
+           }, py::arg("steps") = 15, "Starts the firmware's calibration run (bits of STEPS).")
+      .def("calibration", [](const Bound& b) { return app_calibration_dict(b.drive.app()); },
+           "The finger's last calibration report (a dict; applied_steps: the record in use).")
+      .def("reboot", [](Bound& b, const py::object& theta) {
+             const Vec2d th = to_vec2(theta, "theta");
+             if (!is_finite(th)) throw_if_error(Status::kNotFinite, "theta");
+             b.drive.reboot(th);
+           }, py::arg("theta"),
+           "Power-cycles the app at the world's joint angles theta (rad): it loads the stored "
+           "calibration and takes the pose for the homing pose (refined by a stored joint zero).")
+      .def("calibration_store", [](Bound& b) {
+             const std::vector<std::uint8_t>& s = b.drive.store();
+             return py::bytes(reinterpret_cast<const char*>(s.data()), s.size());
+           }, "The bytes the finger's store holds (empty: none).")
+      .def("set_calibration_store", [](Bound& b, const py::bytes& data) {
+             const std::string s = data;
+             b.drive.store().assign(s.begin(), s.end());
+           }, py::arg("data"), "Replaces the store's bytes (read at reboot).")
       .def("set_idle", [](Bound& b) { check(b.drive, "set_idle", b.drive.app().set_idle()); },
            "Zero current (limp); also ends the safe state.")
       .def("set_joint_impedance", [](Bound& b, const py::object& theta_d, const py::object& k,

@@ -102,17 +102,10 @@ void bind_hand_sim(py::module_& m) {
       // -- calibration (docs/calibration.md) --
       .def("start_calibration", [](HandSim& h, int side, int steps) {
              const int s = finger_index(side);
-             if (steps < 1 || steps > 15)
-               throw py::value_error("steps: expected 1..15 (1 sense offsets, 2 alignment, 4 homing, 8 cogging)");
-             firmware::CalibrationSettings st;
-             st.steps = static_cast<std::uint8_t>(steps);
-             check_app("calibrate", h, s, h.app(s).start_calibration(st));
+             check_app("calibrate", h, s, h.app(s).start_calibration(calibration_settings(steps)));
            }, py::arg("side"), py::arg("steps") = 15, "Starts a calibration run of one finger.")
       .def("calibration", [](const HandSim& h, int side) {
-             const firmware::FingerApp& app = h.app(finger_index(side));
-             py::dict d = calibration_dict(app.calibration());
-             d["applied_steps"] = static_cast<int>(app.calibration_record().steps);
-             return d;
+             return app_calibration_dict(h.app(finger_index(side)));
            }, py::arg("side"),
            "The finger's last calibration report (a dict; applied_steps: the record in use).")
       .def("reboot", [](HandSim& h, int side) { h.reboot(finger_index(side)); }, py::arg("side"),

@@ -144,5 +144,11 @@ py::dict controller_state_dict(const FingerControlState<double>& s);
 //! A calibration report as a dict: state, phase, error, motor, value, reference, message (the
 //! error's sentence when failed), stored, steps, motors (direction, electrical_offset, ...).
 py::dict calibration_dict(const firmware::CalibrationReport& r);
+//! The settings of a run of these steps (bits: 1 sense offsets, 2 alignment, 4 homing, 8
+//! cogging; the firmware's defaults otherwise); ValueError naming steps outside 1..15.
+firmware::CalibrationSettings calibration_settings(int steps);
+//! The calibration report of an app as the backends return it: calibration_dict of its report
+//! plus applied_steps (the steps of the record in use).
+py::dict app_calibration_dict(const firmware::FingerApp& app);
 
 }  // namespace qdd::py_bind

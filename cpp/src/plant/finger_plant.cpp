@@ -1,6 +1,8 @@
 #include "plant/finger_plant.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace qdd::sim {
 
@@ -440,10 +442,51 @@ void FingerDrive::WorldHal::write_duties(const FingerDuties<float>& f) {
   d_->motors_.apply(d);
 }
 
+bool FingerDrive::WorldHal::store_calibration(const std::uint8_t* data, std::size_t n) {
+  d_->store_.assign(data, data + n);
+  return true;
+}
+
+std::size_t FingerDrive::WorldHal::load_calibration(std::uint8_t* buf, std::size_t cap) {
+  const std::vector<std::uint8_t>& s = d_->store_;
+  if (s.empty() || s.size() > cap) return 0;
+  std::copy(s.begin(), s.end(), buf);
+  return s.size();
+}
+
+const char* FingerDrive::unhonoured_plant_field(const HandConfig<double>& config,
+                                                const HandConfig<double>& plant) {
+  std::size_t n = 0;
+  const ConfigField<double>* f = config_fields<double>(&n);
+  HandConfig<double> told = config, real = plant;
+  for (std::size_t i = 0; i < n; ++i) {
+    const char* name = f[i].name;
+    if (std::strncmp(name, "motor.", 6) == 0 || std::strncmp(name, "driver.", 7) == 0 ||
+        std::strncmp(name, "encoder.", 8) == 0)
+      continue;  // the drive's own hardware: built from the plant
+    if (f[i].ref(told) != f[i].ref(real)) return name;
+  }
+  return nullptr;
+}
+
 FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed,
-                         bool world_friction)
-    : config_(config), side_(side), seed_(seed), world_friction_(world_friction) {
-  // Precondition: config passed validate() (the bindings check it), so init cannot fail.
+                         bool world_friction, const HandTruth* truth)
+    : config_(config),
+      plant_(truth != nullptr ? truth->plant : config),
+      side_(side),
+      seed_(seed),
+      world_friction_(world_friction) {
+  // Precondition: config (and truth) passed validation and unhonoured_plant_field (the
+  // bindings check them), so init cannot fail.
+  if (truth != nullptr) {
+    const int s = side == Side::kLeft ? 0 : 1;
+    for (int m = 0; m < 2; ++m) motor_truth_[m] = truth->motor[s][m];
+    has_truth_ = !motor_truth_[0].nominal() || !motor_truth_[1].nominal();
+    std::size_t n = 0;
+    const ConfigField<double>* f = config_fields<double>(&n);
+    HandConfig<double> a = config, b = plant_;
+    for (std::size_t i = 0; i < n; ++i) has_truth_ = has_truth_ || f[i].ref(a) != f[i].ref(b);
+  }
   Transmission<double>::create(config.transmission.n1, config.transmission.n2, &transmission_);
   make_finger(config, &finger_);
   app_.init(&hal_, convert_config<float>(config), static_cast<std::uint8_t>(side));
@@ -453,7 +496,25 @@ FingerDrive::FingerDrive(const HandConfig<double>& config, Side side, std::uint6
 void FingerDrive::retime() {
   foc_dt_ = static_cast<double>(app_.foc_period());
   h_ = foc_dt_ / substeps_;
-  motors_.configure(config_, seed_, h_, true);
+  // Nominal motor truths keep MotorPair's nominal fast paths: bit for bit the description.
+  motors_.configure(plant_, seed_, h_, true, 1.0, motor_truth_);
+}
+
+void FingerDrive::reboot(const Vec2<double>& theta) {
+  app_.init(&hal_, convert_config<float>(config_), static_cast<std::uint8_t>(side_));
+  host_.stop(app_);
+  if (static_cast<double>(app_.foc_period()) != foc_dt_) retime();  // the told rate again
+  // At power-up the firmware takes the pose for the homing pose (the ESP32's boot); a stored
+  // joint zero refines it to the pose itself (within half a motor turn of home).
+  const Vec2<double> q = transmission_.motor_angles(theta);
+  std::uint32_t raw[2];
+  motors_.encoder_raw(q, raw);
+  const Vec2<double> home(config_.hand.home_theta1, config_.hand.home_theta2);
+  const Vec2<double> q_home = transmission_.motor_angles(home);
+  app_.set_encoder_reference(raw, Vec2<float>(static_cast<float>(q_home[0]),
+                                              static_cast<float>(q_home[1])));
+  q_now_ = q;
+  referenced_ = true;
 }
 
 void FingerDrive::set_joint_angles(const Vec2<double>& theta) {
@@ -531,11 +592,11 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
   // Friction, applied by a world that integrates explicitly over the span: capped at the torque
   // that stops the rotor within it (J_r |w| / span), so that the stiff regularised Coulomb law
   // can slow a rotor to rest but never flip its velocity back and forth (chatter).
-  const double j_r = config_.motor.rotor_inertia;
   for (int m = 0; m < 2; ++m) {
-    double f = world_friction_ ? config_.motor.viscous_friction * q_dot[m]
+    const MotorParams& mp = motors_.motor(m).params();  // the true motor (its truth's scales)
+    double f = world_friction_ ? mp.viscous * q_dot[m]
                                : motors_.motor(m).friction_torque(q_dot[m], coulomb_speed_);
-    const double cap = j_r * std::fabs(q_dot[m]) / span;
+    const double cap = mp.rotor_inertia * std::fabs(q_dot[m]) / span;
     if (std::fabs(f) > cap) f = f > 0.0 ? cap : -cap;
     mean[m] -= f;
   }

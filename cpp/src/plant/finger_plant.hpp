@@ -312,9 +312,30 @@ class FingerDrive {
  public:
   //! A drive for a validated description; the motors' sensor noise is seeded with seed.
   //! world_friction: the world applies the motors' Coulomb friction (see above).
+  //! truth (optional, validated): the hidden truth (docs/calibration.md). The drive's motors,
+  //! driver and encoders are built from truth->plant's motor, driver and encoder sections and
+  //! this side's truth->motor[side]; the app is told config. The mechanism is the world's,
+  //! built from config: a plant differing from it elsewhere is refused first
+  //! (unhonoured_plant_field).
   FingerDrive(const HandConfig<double>& config, Side side, std::uint64_t seed,
-              bool world_friction = false);
+              bool world_friction = false, const HandTruth* truth = nullptr);
   bool world_friction() const { return world_friction_; }  //!< see the constructor
+  //! The first field of plant (a dotted name) that a world built from config cannot honour:
+  //! one outside the motor, driver and encoder sections that differs from config's (the
+  //! mechanism, geometry and contacts are the world's, from config; control is the firmware's,
+  //! told config). nullptr when the drive and the world together are the plant.
+  static const char* unhonoured_plant_field(const HandConfig<double>& config,
+                                            const HandConfig<double>& plant);
+  //! True when the drive's motors deviate from config (a non-nominal truth).
+  bool has_truth() const { return has_truth_; }
+
+  //! Power-cycles the app as the hardware's reset does: it starts again from the description
+  //! it was told and loads the record its store holds (FingerApp::init), the finger at rest at
+  //! joint angles theta (rad, the world's) taken for the homing pose, refined by a stored
+  //! joint zero (as HandSim::reboot). Paths and the feeder are dropped.
+  void reboot(const Vec2<double>& theta);
+  //! The calibration store (memory: it outlives reboot(), not the drive); empty when none.
+  std::vector<std::uint8_t>& store() { return store_; }
 
   //! The firmware application (its command API; re-read foc_period() as it changes).
   firmware::FingerApp& app() { return app_; }
@@ -379,6 +400,9 @@ class FingerDrive {
     void write_duties(const FingerDuties<float>& duties) override;
     std::size_t serial_read(std::uint8_t*, std::size_t) override { return 0; }
     std::size_t serial_write(const std::uint8_t*, std::size_t n) override { return n; }
+    //! The store is the drive's memory (FingerDrive::store), as the simulated hand's PlantHal.
+    bool store_calibration(const std::uint8_t* data, std::size_t n) override;
+    std::size_t load_calibration(std::uint8_t* buf, std::size_t cap) override;  //!< see above
 
    private:
     FingerDrive* d_;
@@ -386,7 +410,11 @@ class FingerDrive {
 
   void retime();  // motors' sub-step after a change of the FOC period
 
-  HandConfig<double> config_;
+  HandConfig<double> config_;  // told to the app
+  HandConfig<double> plant_;   // the motors', driver's and encoders' description (the truth's)
+  MotorTruth motor_truth_[2]{};
+  bool has_truth_ = false;
+  std::vector<std::uint8_t> store_;  // the calibration record (WorldHal)
   Side side_;
   std::uint64_t seed_;
   Transmission<double> transmission_{};

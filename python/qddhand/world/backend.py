@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from .. import _core
+from ..calibration import as_truth
 from ..config import HandConfig
 from .model import HandPose, Table, build_mjcf, hand_to_world, world_to_hand
 from .objects import WorldObject
@@ -43,6 +44,14 @@ from .objects import WorldObject
 __all__ = ["MujocoBackend"]
 
 _SIDES = ("left", "right")
+
+
+def _side(side: Any) -> int:
+    if side in (0, "left"):
+        return 0
+    if side in (1, "right"):
+        return 1
+    raise ValueError(f"side: expected 0/'left' or 1/'right', got {side!r}")
 
 
 class MujocoBackend:
@@ -55,22 +64,35 @@ class MujocoBackend:
     ``gravity`` (m/s^2, world -z), ``motor_friction``: ``"regularised"`` (default: the drive
     applies the motors' Coulomb friction as a smooth law, so a rotor loaded below it creeps,
     0.02 rad/s at 90 %) or ``"stick"`` (MuJoCo's dry friction on one tendon per motor: a rotor
-    loaded below motor.coulomb_friction stays put; docs/hand.md section 5).
+    loaded below motor.coulomb_friction stays put; docs/hand.md section 5), ``truth``: None,
+    a :class:`qddhand.HandTruth` or a TOML file of one (the hidden truth, docs/calibration.md;
+    ``Hand.calibrate()`` finds what it can of it).
+
+    What the world honours of a truth: every per-motor field (electrical offset, encoder
+    direction, kt, R, L, friction, cogging, rotor inertia, current sensing, an open phase, a
+    stuck encoder: the drive's motors are built from them, and the world's joint armature and,
+    with ``motor_friction="stick"``, its tendon friction from the true rotors), and the plant's
+    ``motor``, ``driver`` and ``encoder`` sections. What it cannot: a plant whose ``finger``,
+    ``hand``, ``transmission``, ``contact`` or ``control`` fields differ from ``config`` (the
+    mechanism, geometry and contacts are MuJoCo's, built from the description; the control
+    registers are the firmware's): refused with a ValueError naming the field, never ignored.
 
     Extras beyond the Backend protocol ('world' capability): :meth:`object_pose`,
     :meth:`object_pose_hand`, :meth:`object_turn`, :meth:`contact_force`, :attr:`peak_force`,
     :attr:`peak_finger_force`, :attr:`events`, :meth:`broken`, :meth:`reset_peaks`,
     :meth:`move_hand`, :meth:`moving`, :meth:`apply_wrench`, :attr:`hand_pose`,
-    :meth:`to_world`, :meth:`to_hand`, :attr:`model`, :attr:`data`, :attr:`dt`.
+    :meth:`to_world`, :meth:`to_hand`, :attr:`model`, :attr:`data`, :attr:`dt`; and
+    ('calibrate') :meth:`start_calibration`, :meth:`calibration`, :meth:`reboot` (a power cycle:
+    the record in the finger's store, memory here, is loaded and used).
     """
 
     kind = "mujoco"
-    capabilities = frozenset({"place", "truth", "world"})
+    capabilities = frozenset({"place", "truth", "world", "calibrate"})
 
     def __init__(self, config: HandConfig, objects: Sequence[WorldObject] = (), seed: int = 0, *,
                  hand_pose: HandPose = (0.0, 0.2, math.pi), table: Any = None,
                  theta0: Any = None, foc_periods_per_step: Optional[int] = None,
-                 gravity: float = 9.81, motor_friction: str = "regularised"):
+                 gravity: float = 9.81, motor_friction: str = "regularised", truth: Any = None):
         if not isinstance(config, HandConfig):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         objects = list(objects)
@@ -99,15 +121,16 @@ class MujocoBackend:
         if motor_friction not in ("regularised", "stick"):
             raise ValueError(f"motor_friction: expected 'regularised' or 'stick', got {motor_friction!r}")
         stick = motor_friction == "stick"  # then the world's dry friction (model._motor_tendons)
-        self._drives = [_core.FingerDrive(config, side, int(seed), world_friction=stick)
-                        for side in _SIDES]
+        hidden = as_truth(truth, config)  # the C++ truth (or None); the drives check its plant
+        self._drives = [_core.FingerDrive(config, side, int(seed), world_friction=stick,
+                                          truth=hidden) for side in _SIDES]
         self._frame = _core.HandFrame.from_config(config)
         # The C++ HandFrame's sign of finger X in hand X: the finger <-> hand map of directions.
         self._mirror = [float(self._frame.mirror(sd)) for sd in _SIDES]
 
         self.model = mujoco.MjModel.from_xml_string(build_mjcf(
             config, objects, hand_pose=pose, table=table, timestep=self.dt, gravity=gravity,
-            motor_friction=stick))
+            motor_friction=stick, motors=[d.true_motors for d in self._drives]))
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._qadr = [np.array([m.jnt_qposadr[m.joint(f"{sd}_j{i}").id] for i in (1, 2)]) for sd in _SIDES]
@@ -247,6 +270,25 @@ class MujocoBackend:
     def set_heartbeat(self, on: bool) -> None:
         for d in self._drives:
             d.heartbeat = bool(on)
+
+    def start_calibration(self, side: int, steps: int) -> None:
+        """Starts the firmware's calibration run (bits of qddhand.calibration.STEPS)."""
+        self._drives[side].start_calibration(int(steps))
+
+    def calibration(self, side: int) -> Dict[str, Any]:
+        """The finger's calibration report (a dict, docs/calibration.md)."""
+        return self._drives[side].calibration()
+
+    def reboot(self, side: Any) -> None:
+        """Power-cycles a finger's firmware where the world holds it: it loads what its store
+        (memory here) holds and takes its pose for the homing pose, refined by a stored joint
+        zero (docs/calibration.md)."""
+        s = _side(side)
+        self._drives[s].reboot(self.data.qpos[self._qadr[s]].copy())
+
+    def calibration_store(self, side: Any) -> bytes:
+        """The bytes a finger's store holds (empty: none)."""
+        return self._drives[_side(side)].calibration_store()
 
     def place(self, side: int, theta: np.ndarray) -> None:
         """Puts finger ``side`` at rest at joint angles theta (rad) in the world and re-homes

@@ -202,32 +202,46 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 MOTOR_FRICTION_TIMECONST = 0.002
 
 
-def _motor_tendons(cfg: HandConfig) -> str:
+def _motor_tendons(cfg: HandConfig, motors: Sequence[Sequence[dict]], friction: bool,
+                   tendon_inertia: Sequence[bool]) -> str:
     """One fixed tendon per motor, its length the motor angle q_m = (G^-1 theta)_m, carrying
-    the motor's Coulomb friction (motor.coulomb_friction, N m) as MuJoCo's dry friction: a
-    constraint that holds the rotor still against any load below it and slides at it, so the
-    world's motors stick as the internal plant's do (``_core.FingerDrive(world_friction=True)``
-    then applies only their viscous part). MuJoCo has one friction level, so the world's
-    breakaway is the kinetic value (the plant's motor.static_friction is 1.2x it)."""
+    (``friction``) the motor's Coulomb friction (``coulomb_friction`` of ``motors``, N m) as
+    MuJoCo's dry friction: a constraint that holds the rotor still against any load below it
+    and slides at it, so the world's motors stick as the internal plant's do
+    (``_core.FingerDrive(world_friction=True)`` then applies only their viscous part). MuJoCo
+    has one friction level, so the world's breakaway is the kinetic value (the plant's
+    motor.static_friction is 1.2x it). Where a finger's two rotors differ in inertia
+    (``tendon_inertia[side]``, a hidden truth), each tendon also carries its rotor's inertia as
+    armature: G^-T diag(J0, J1) G^-1 then has off-diagonal terms no joint armature can hold."""
     tr = _core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
     g_inv = np.asarray(tr.G_inv)
-    out = ["\n  <tendon>"]
-    for sd in _SIDES:
+    out = []
+    for s, sd in enumerate(_SIDES):
+        if not (friction or tendon_inertia[s]):
+            continue
         for m in range(2):
             coefs = "".join(f'<joint joint="{sd}_j{j + 1}" coef="{g_inv[m, j]:.12g}"/>' for j in range(2))
-            out.append(f'\n    <fixed name="{sd}_motor{m}" frictionloss="{cfg.motor.coulomb_friction:.9g}" '
-                       f'solreffriction="{MOTOR_FRICTION_TIMECONST:.9g} 1" '
-                       f'solimpfriction="0.99 0.99 0.001">{coefs}</fixed>')
-    return "".join(out) + "\n  </tendon>"
+            attrs = ""
+            if friction:
+                attrs += (f' frictionloss="{motors[s][m]["coulomb_friction"]:.9g}" '
+                          f'solreffriction="{MOTOR_FRICTION_TIMECONST:.9g} 1" '
+                          f'solimpfriction="0.99 0.99 0.001"')
+            if tendon_inertia[s]:
+                attrs += f' armature="{motors[s][m]["rotor_inertia"]:.9g}"'
+            out.append(f'\n    <fixed name="{sd}_motor{m}"{attrs}>{coefs}</fixed>')
+    return "\n  <tendon>" + "".join(out) + "\n  </tendon>" if out else ""
 
 
 
 def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
                hand_pose: HandPose = (0.0, 0.2, math.pi), table: Optional[Table] = None,
-               timestep: float = 1e-3, gravity: float = 9.81, motor_friction: bool = False) -> str:
+               timestep: float = 1e-3, gravity: float = 9.81, motor_friction: bool = False,
+               motors: Optional[Sequence[Sequence[dict]]] = None) -> str:
     """The MJCF text of the world: the hand (a servoed base with palm and two 2R fingers), an
     optional table (a mocap body, so it can move) and the objects, placed in the hand frame.
-    motor_friction: the motors' Coulomb friction as MuJoCo dry friction (_motor_tendons)."""
+    motor_friction: the motors' Coulomb friction as MuJoCo dry friction (_motor_tendons).
+    motors: per side, both motors' true ``rotor_inertia`` and ``coulomb_friction``
+    (``_core.FingerDrive.true_motors``, a hidden truth included); None: the description's."""
     objects = list(objects)
     names = [o.name for o in objects]
     if len(set(names)) != len(names):
@@ -235,7 +249,16 @@ def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
     if not (math.isfinite(timestep) and timestep > 0):
         raise ValueError(f"timestep: must be finite and > 0 (s), got {timestep!r}")
     tr = _core.Transmission(config.transmission.n1, config.transmission.n2)
-    armature = np.diag(np.asarray(tr.reflected_inertia(config.motor.rotor_inertia)))
+    if motors is None:
+        nominal = {"rotor_inertia": config.motor.rotor_inertia,
+                   "coulomb_friction": config.motor.coulomb_friction}
+        motors = ((nominal, nominal), (nominal, nominal))
+    # Each finger's reflected rotor inertia as joint armature (diagonal for this differential
+    # when its two rotors are alike); on the motor tendons when they differ (_motor_tendons).
+    tendon_inertia = [motors[s][0]["rotor_inertia"] != motors[s][1]["rotor_inertia"] for s in (0, 1)]
+    armatures = [np.zeros(2) if tendon_inertia[s] else
+                 np.diag(np.asarray(tr.reflected_inertia(motors[s][0]["rotor_inertia"])))
+                 for s in (0, 1)]
     s = config.hand.base_spacing
     px, pz, phi = (float(v) for v in hand_pose)
     palm_half_x = s / 2 + 0.02
@@ -267,14 +290,14 @@ def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
       <body name="hand" quat="{_v(*quat_y(phi))}">
         <geom name="palm" type="box" size="{_v(palm_half_x, 0.02, 0.005)}" pos="0 0 -0.005"
               friction="{config.contact.friction:.9g} 0.005 0.0001" rgba="0.4 0.4 0.45 1" mass="0.01"/>
-        {''.join(_finger(config, sd, armature) for sd in _SIDES)}
+        {''.join(_finger(config, sd, armatures[s]) for s, sd in enumerate(_SIDES))}
       </body>
     </body>{''.join(_object(o, (px, pz, phi)) for o in objects)}
   </worldbody>
   <contact>
     {exclude}
   </contact>
-{_motor_tendons(config) if motor_friction else ""}
+{_motor_tendons(config, motors, motor_friction, tendon_inertia)}
   <actuator>
     <position name="hand_x" joint="hand_x" kp="{HAND_KP:.9g}" kv="{HAND_KV:.9g}"/>
     <position name="hand_z" joint="hand_z" kp="{HAND_KP:.9g}" kv="{HAND_KV:.9g}"/>
