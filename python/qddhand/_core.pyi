@@ -362,12 +362,34 @@ class FingerDrive:
     Commands go to the app and raise CommandRefusedError when it refuses them."""
 
     def __init__(
-        self, config: HandConfigBase, side: str = "left", seed: int = 0, world_friction: bool = False
+        self, config: HandConfigBase, side: str = "left", seed: int = 0, world_friction: bool = False,
+        truth: Optional[HandTruth] = None,
     ) -> None:
         """world_friction: the world applies the motors' Coulomb friction (the MuJoCo world: dry
-        friction on one tendon per motor); else the drive applies it, regularised."""
+        friction on one tendon per motor); else the drive applies it, regularised. truth: the
+        hidden truth (docs/calibration.md): this side's motor truths and the plant's motor,
+        driver and encoder sections build the motors; a plant differing from config elsewhere
+        raises ValueError naming the field."""
     @property
     def world_friction(self) -> bool: ...
+    @property
+    def has_truth(self) -> bool:
+        """True when the motors deviate from the description (a hidden truth)."""
+    @property
+    def true_motors(self) -> Tuple[Dict[str, float], Dict[str, float]]:
+        """Both true motors' rotor_inertia (kg m^2), coulomb_friction (N m), viscous_friction
+        (N m s/rad), truth included: what the world carries as armature and dry friction."""
+    def start_calibration(self, steps: int = 15) -> None:
+        """Starts the firmware's calibration run (bits of qddhand.calibration.STEPS)."""
+    def calibration(self) -> Dict[str, Any]:
+        """The finger's last calibration report (applied_steps: the record in use)."""
+    def reboot(self, theta: ArrayLike) -> None:
+        """Power-cycles the app at the world's joint angles theta (rad): the stored record is
+        loaded, the pose taken for the homing pose (refined by a stored joint zero)."""
+    def calibration_store(self) -> bytes:
+        """The bytes the finger's store holds (empty: none)."""
+    def set_calibration_store(self, data: bytes) -> None:
+        """Replaces the store's bytes (read at reboot)."""
     def set_idle(self) -> None:
         """Zero current (limp); also ends the safe state."""
     def set_joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:

@@ -3,7 +3,8 @@
 * :class:`HandTruth` -- how a simulated plant differs from the hand description the firmware
   and the host are told: per motor electrical offset, encoder direction, kt, R, L, friction,
   cogging, rotor inertia, current-sense gain and offsets, and faults (an open phase, a stuck
-  encoder). ``Hand.simulated(truth=...)`` and ``qddhand virtual --truth FILE.toml`` use it.
+  encoder). ``Hand.simulated(truth=...)`` (the internal plant and ``world="mujoco"``) and
+  ``qddhand virtual --truth FILE.toml`` use it.
   The field table lives in C++ (cpp/src/plant/hand_truth.hpp); this module only maps TOML.
 * :func:`calibrate` (``Hand.calibrate()``) -- runs the firmware's calibration on both fingers
   (current-sense offsets, electrical alignment with a pole-pair check, homing against the

@@ -641,7 +641,9 @@ class Hand:
     def simulated(cls, config: Optional[HandConfig] = None, *, world: str = "internal",
                   objects: Sequence[Any] = (), seed: int = 0, **options: Any) -> "Hand":
         """A simulated hand. ``world="internal"``: the fast C++ plant (options of
-        :class:`qddhand.sim.SimBackend`); ``world="mujoco"``: a MuJoCo world with ``objects``."""
+        :class:`qddhand.sim.SimBackend`); ``world="mujoco"``: a MuJoCo world with ``objects``
+        (options of :class:`qddhand.world.MujocoBackend`). Both take ``truth=`` (a hidden
+        truth, docs/calibration.md; what the MuJoCo world honours of it: its docstring)."""
         config = HandConfig.thesis() if config is None else config
         if not isinstance(config, HandConfig):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")

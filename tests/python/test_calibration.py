@@ -247,3 +247,220 @@ def test_a_truth_without_a_plant_takes_the_hands_description():
     # cogging take some of the 2 N: more than 5x is asked).
     assert depth["default"] == pytest.approx(depth["none"], rel=1e-6)
     assert depth["own"] > 5 * depth["none"]
+
+
+# ---- The MuJoCo world (docs/calibration.md, "In the MuJoCo world") -------------------------
+# The same firmware run, on MuJoCo's mechanism: each finger a FingerDrive (the app over the
+# truth's motors), the links, joint armature and the joints' lower stops MuJoCo's.
+from qddhand.world import CALIBRATION_POSE  # noqa: E402
+
+# The joint zero: MuJoCo's joint limits are soft constraints (default solref 0.02 s, damping
+# ratio 1; solimp 0.9-0.95 over 1 mrad). A joint resting against one under a load settles where
+# d k r = (1 - d) a0, i.e. r = (1 - d) / d x (d_max x 0.02 s)^2 x a0 = 1.9e-5 s^2 x a0, a0 the
+# unconstrained acceleration: the homing push (0.05 N m, up to 15 % more with kt 15 % above
+# the description) plus the finger's weight (0.012 N m on joint 1) on the joints' inertia
+# (4.0e-4 and 4.6e-4 kg m^2, nearly all reflected rotor inertia as armature), up to ~145
+# rad/s^2: 2.8 mrad inside the limit, the plant's 50 N m/rad stops give 1.3 (a stop 2.5x
+# softer). Plus an encoder count at the joint (0.15 mrad) and the cogging compensation's
+# residual; a quarter more for the solver coupling the two limit rows: 4 mrad.
+MJ_JOINT_ZERO_TOL = 4.0e-3
+# The cogging coefficients: the sweep's method (the rotor's dynamic response to the 6 Hz ripple,
+# friction and gravity over the sweep) leaves up to 0.21 of the truth's vector on the internal
+# plant over these truths (measured); the bound is 0.3 of it, and MuJoCo against the internal
+# plant on the same truth, pose and orientation is held to 0.05 of it (noise seeds aside, the
+# two run the same motors through the same sweep).
+COG_TOL, COG_AGREE = 0.3, 0.05
+# Held after calibration at 0.5 N m/rad: the motors' friction (Coulomb 2 mN m, static 2.4 mN m)
+# reflected to a joint through G^-T (n1 = 2.57: up to 2 x 2.57 x 2.4 mN m = 12 mN m) and the
+# finger's weight (12 mN m, not compensated in joint mode) leave at most 0.048 rad; a field
+# offset wrong by more than the 2 degree bound would cost no stability but a wrong
+# direction or offset would not hold at all.
+HOLD_TOL = 0.05
+
+
+def mujoco_truth(case):
+    """Six hidden truths: directions flipped (case parity, the two motors opposite), offsets
+    and cogging phases across the circle, kt 15 % above or below, sense offsets up to 0.1 A."""
+    rng = random.Random(100 + case)
+    t = qh.HandTruth()
+    for side in ("left", "right"):
+        for m in (0, 1):
+            d = (1 if case % 2 == 0 else -1) * (1 if m == 0 else -1)
+            t.set(side, m, "electrical_offset", rng.uniform(-math.pi, math.pi))
+            t.set(side, m, "encoder_direction", d)
+            t.set(side, m, "kt_scale", 1.15 if case % 4 < 2 else 0.85)
+            t.set(side, m, "cogging_phase", rng.uniform(-math.pi, math.pi))
+            t.set(side, m, "sense_offset_a", rng.uniform(-0.1, 0.1))
+    return t
+
+
+def true_cogging(truth, side, m):
+    """The i_q (A) that cancels the truth's ripple, as (sin, cos) coefficients of
+    cogging_periods x the directed encoder angle a = q + offset / pole_pairs: the ripple
+    cogging sin(P q + phase) is (cogging / kt) sin(P a + phase - (P / p) offset) in current."""
+    c = qh.HandConfig.thesis().motor
+    kt = 60 / (2 * math.pi * c.kv) * truth.get(side, m, "kt_scale")
+    amp = c.cogging_amplitude * truth.get(side, m, "cogging_scale") / kt
+    psi = (truth.get(side, m, "cogging_phase")
+           - c.cogging_periods / c.pole_pairs * truth.get(side, m, "electrical_offset"))
+    return amp * np.array([math.cos(psi), math.sin(psi)])
+
+
+def test_mujoco_world_offers_calibration_with_a_truth():
+    hand = qh.Hand.simulated(world="mujoco", truth=mujoco_truth(0))
+    assert "calibrate" in hand.capabilities
+    assert all(d.has_truth for d in hand.backend._drives)
+    # The default truth is the description: both drives' motors bit for bit the nominal ones.
+    cfg = qh.HandConfig.thesis()
+    plain = _core.FingerDrive(cfg, "left", 3)
+    nominal = _core.FingerDrive(cfg, "left", 3, truth=_core.HandTruth(cfg))
+    assert not nominal.has_truth
+    for d in (plain, nominal):
+        d.set_joint_impedance([1.2, 0.6], [0.5, 0.5], [0.01, 0.01])
+        d.place([1.0, 0.5])
+    for k in range(50):
+        th, thd = [1.0 + 1e-3 * k, 0.5], [1.0, 0.0]
+        assert np.array_equal(plain.advance(th, thd, 1e-3), nominal.advance(th, thd, 1e-3))
+
+
+@pytest.mark.parametrize("case", range(6))
+def test_mujoco_calibration_recovers_the_hidden_truth(case):
+    truth = mujoco_truth(case)
+    with qh.Hand.simulated(world="mujoco", truth=truth, seed=case,
+                           theta0=CALIBRATION_POSE) as hand:
+        result = hand.calibrate()
+        check_found(result, truth)
+        for f in result.fingers:
+            for m, mc in enumerate(f.motors):
+                want = true_cogging(truth, f.finger, m)
+                err = np.linalg.norm(np.array(mc.cogging) - want) / np.linalg.norm(want)
+                assert err < COG_TOL, (f.finger, m, mc.cogging, want)
+        hand.step()
+        for f in hand.fingers:  # the joint zero: both joints against MuJoCo's lower limits
+            st = f.state
+            assert np.max(np.abs(st.theta - st.theta_true)) < MJ_JOINT_ZERO_TOL, st.theta
+        hand.left.joint_impedance([1.2, 0.6], stiffness=0.5, damping=0.01)
+        hand.right.joint_impedance([1.0, 0.3], stiffness=0.5, damping=0.01)
+        hand.run(1.5)
+        assert np.max(np.abs(hand.left.state.theta_true - [1.2, 0.6])) < HOLD_TOL
+        assert np.max(np.abs(hand.right.state.theta_true - [1.0, 0.3])) < HOLD_TOL
+
+
+@pytest.mark.parametrize("case", (1, 2))
+def test_mujoco_and_the_internal_plant_agree_on_the_same_truth(case):
+    # Same truth, same start pose, same orientation (fingers up: the internal plant's gravity).
+    # Gravity is a load that does not flip between the sweep's ways, so both runs share its
+    # bias (0.5-1 electrical degree here, of opposite sign with the fingers down); everything
+    # else is the same motors through the same sweep: within 0.1 electrical degree.
+    truth = mujoco_truth(case)
+    runs = {}
+    for world, extra in (("internal", {}), ("mujoco", {"hand_pose": (0.0, 0.2, 0.0)})):
+        with qh.Hand.simulated(world=world, truth=truth, seed=case, theta0=CALIBRATION_POSE,
+                               **extra) as hand:
+            runs[world] = hand.calibrate()
+    for fi, fm in zip(runs["internal"].fingers, runs["mujoco"].fingers):
+        for m, (a, b) in enumerate(zip(fi.motors, fm.motors)):
+            assert a.direction == b.direction
+            assert abs(wrap(a.electrical_offset - b.electrical_offset)) < math.radians(0.1), m
+            ref = np.linalg.norm(true_cogging(truth, fi.finger, m))
+            assert np.linalg.norm(np.subtract(a.cogging, b.cogging)) / ref < COG_AGREE, m
+
+
+def test_mujoco_calibration_is_the_same_at_a_fifth_of_the_physics_step():
+    # The world's step is one impedance period (1 ms, five FOC ticks on a held joint state);
+    # the field holds the rotor at 28 Hz (omega dt = 0.18 at 1 ms) and homing's 1 N m/rad with
+    # 0.04 N m s/rad on ~4e-4 kg m^2 is critically damped at 50 rad/s (b dt / M = 0.1): both far
+    # inside what explicit coupling integrates stably. At 0.2 ms (one FOC tick per step) the
+    # findings must agree within the 0.1 degree the two plants agree to, and the joint zeros
+    # within two encoder counts at the motor (one of rounding, one for the rest pose on the
+    # soft limit: 2 pi / 16384 rad each, 0.15 mrad at the joint).
+    truth = mujoco_truth(3)
+    found = []
+    for k in (None, 1):
+        with qh.Hand.simulated(world="mujoco", truth=truth, theta0=CALIBRATION_POSE,
+                               foc_periods_per_step=k) as hand:
+            found.append(hand.calibrate())
+    a, b = found
+    for fa, fb in zip(a.fingers, b.fingers):
+        for ma, mb in zip(fa.motors, fb.motors):
+            assert abs(wrap(ma.electrical_offset - mb.electrical_offset)) < math.radians(0.1)
+            assert abs(ma.zero_count - mb.zero_count) <= 2
+
+
+def test_mujoco_record_survives_the_worlds_power_cycle():
+    truth = mujoco_truth(1)
+    with qh.Hand.simulated(world="mujoco", truth=truth, theta0=CALIBRATION_POSE) as hand:
+        hand.calibrate()
+        assert len(hand.backend.calibration_store("left")) == 93  # kCalibrationRecordBytes
+        hand.left.joint_impedance([1.0, 0.4], stiffness=0.5, damping=0.01)
+        hand.run(1.0)  # somewhere else than the homing pose (1.571, 0.785), then power-cycled
+        hand.left.idle()
+        hand.run(0.1)
+        hand.backend.reboot("left")
+        rep = hand.backend.calibration(0)
+        assert rep["state"] == "loaded" and rep["applied_steps"] == 15
+        hand.step()
+        st = hand.left.state
+        # From the stored joint zero, not from the homing-pose guess.
+        assert np.max(np.abs(st.theta - st.theta_true)) < MJ_JOINT_ZERO_TOL
+        # And with the stored field offsets and directions: it holds a pose.
+        hand.left.joint_impedance([1.2, 0.6], stiffness=0.5, damping=0.01)
+        hand.run(1.5)
+        assert np.max(np.abs(hand.left.state.theta_true - [1.2, 0.6])) < HOLD_TOL
+        # The store is what the next boot finds: a damaged record (one flipped bit, the CRC
+        # refuses it) leaves the other finger uncalibrated after its power cycle.
+        drive = hand.backend._drives[1]
+        data = bytearray(drive.calibration_store())
+        data[10] ^= 0x01
+        drive.set_calibration_store(bytes(data))
+        hand.backend.reboot("right")
+        assert hand.backend.calibration(1)["state"] == "none"
+        assert hand.backend.calibration(1)["applied_steps"] == 0
+
+
+@pytest.mark.parametrize("fault, motor, words", [
+    ("open_phase", 1, "motor 1"),  # phase c open: a rotor pulled by one phase pair only
+    ("encoder_stuck", 0, "motor 0 did not move"),
+])
+def test_mujoco_calibration_that_cannot_converge_names_the_motor_and_applies_nothing(
+        fault, motor, words):
+    truth = qh.HandTruth()
+    truth.set("left", motor, fault, 3 if fault == "open_phase" else 1)
+    truth.set("left", 0, "encoder_direction", -1)  # what a wrongly applied record would flip
+    with qh.Hand.simulated(world="mujoco", truth=truth, theta0=CALIBRATION_POSE) as hand:
+        with pytest.raises(qh.CalibrationFailed, match=words) as err:
+            hand.calibrate()
+        assert err.value.finger == "left" and err.value.report.motor == motor
+        rep = hand.backend.calibration(0)
+        assert rep["state"] == "failed" and rep["applied_steps"] == 0  # never applied
+        assert hand.backend.calibration_store("left") == b""  # nor stored
+        assert hand.left.state.mode == 0  # idle
+
+
+def test_mujoco_world_honours_the_motors_and_refuses_another_mechanism():
+    cfg = qh.HandConfig.thesis()
+    # The plant's motor section and per-motor truths are the drive's (and the world's armature
+    # and dry friction come from the true rotors).
+    truth = qh.HandTruth()
+    truth.set("left", 0, "inertia_scale", 1.5)  # the left rotors differ: armature on tendons
+    truth.set("right", 1, "coulomb_scale", 2.0)
+    hand = qh.Hand.simulated(world="mujoco", truth=truth, motor_friction="stick")
+    m = hand.backend.model
+    j = cfg.motor.rotor_inertia
+    assert m.tendon_armature[m.tendon("left_motor0").id] == pytest.approx(1.5 * j)
+    assert m.tendon_armature[m.tendon("left_motor1").id] == pytest.approx(j)
+    assert m.dof_armature[hand.backend._dadr[0]].tolist() == [0.0, 0.0]
+    assert m.tendon_frictionloss[m.tendon("right_motor1").id] == pytest.approx(
+        2.0 * cfg.motor.coulomb_friction)
+    plant = qh.HandConfig.thesis()
+    plant.motor.kv = 330.0
+    hand = qh.Hand.simulated(world="mujoco", truth=qh.HandTruth(plant))
+    assert hand.backend._drives[0].has_truth
+    # The mechanism is MuJoCo's, built from the description: a plant with other links is
+    # refused, naming the field, never ignored.
+    plant = qh.HandConfig.thesis()
+    plant.finger.l1 = 0.06
+    with pytest.raises(ValueError, match="finger.l1"):
+        qh.Hand.simulated(world="mujoco", truth=qh.HandTruth(plant))
+    with pytest.raises(TypeError, match="truth"):
+        qh.Hand.simulated(world="mujoco", truth=42)

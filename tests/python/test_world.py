@@ -232,7 +232,7 @@ def test_the_finger_api_runs_on_the_world_backend():
     # follow (a path longer than the 8-slot ring), parameters by name with the live period,
     # the watchdog with the heartbeat off, place: the firmware application's, in the world.
     hand = qh.Hand.simulated(world="mujoco", gravity=0.0)
-    assert hand.kind == "mujoco" and hand.capabilities == {"place", "truth", "world"}
+    assert hand.kind == "mujoco" and hand.capabilities == {"place", "truth", "world", "calibrate"}
     f = hand.left
     x0 = np.asarray(f.state.x)
     target = x0 + [0.01, -0.01]

@@ -8,9 +8,9 @@ supplies the joint torques every physics step. The model is generated from the H
 edited by hand.
 """
 
-from .backend import MujocoBackend
+from .backend import CALIBRATION_POSE, MujocoBackend
 from .model import HandPose, Table, build_mjcf, hand_to_world, world_to_hand
 from .objects import WorldObject, ball, box, card, chip, coin, cylinder, egg, pencil, pliers
 
-__all__ = ["MujocoBackend", "Table", "HandPose", "build_mjcf", "hand_to_world", "world_to_hand",
+__all__ = ["MujocoBackend", "CALIBRATION_POSE", "Table", "HandPose", "build_mjcf", "hand_to_world", "world_to_hand",
            "WorldObject", "ball", "box", "card", "chip", "egg", "cylinder", "pencil", "coin", "pliers"]

@@ -41,7 +41,19 @@ from ..config import HandConfig
 from .model import HandPose, Table, build_mjcf, hand_to_world, world_to_hand
 from .objects import WorldObject
 
-__all__ = ["MujocoBackend"]
+__all__ = ["MujocoBackend", "CALIBRATION_POSE"]
+
+#: Joint angles (rad) to start a calibration run from in the world (``theta0=``): the firmware's
+#: sweeps (docs/calibration.md) stay clear of the other finger, the palm and the stops from here.
+#: Why it is needed: the field turns forward, so motor 0's alignment sweep (one unsampled and two
+#: sampled electrical turns, 3/7 of a motor turn, plus up to half a turn as the rotor snaps to
+#: the field) turns both joints forward by up to 0.61 rad (q0 = n1 (theta1 + theta2), n1 = 2.57)
+#: and curls each finger toward the other: from the open pose (the default ``theta0``) or the
+#: homing pose the two fingertips meet in that sweep, which biases motor 0's offset by about a
+#: degree (measured: up to 1.4 electrical degrees). From (0.9, -0.6) motor 0's sweep ends with
+#: the tip above its own base (|X| < 6 mm of it, the bases 80 mm apart) and motor 1's (theta1
+#: back by up to 0.61 rad) keeps theta1 above 0.2 rad, clear of its lower stop.
+CALIBRATION_POSE = (0.9, -0.6)
 
 _SIDES = ("left", "right")
 
