@@ -309,7 +309,7 @@ def true_cogging(truth, side, m):
 def test_mujoco_world_offers_calibration_with_a_truth():
     hand = qh.Hand.simulated(world="mujoco", truth=mujoco_truth(0))
     assert "calibrate" in hand.capabilities
-    assert all(d.has_truth for d in hand.backend._drives)
+    assert all(d.has_truth for d in hand.backend.drives)
     # The default truth is the description: both drives' motors bit for bit the nominal ones.
     cfg = qh.HandConfig.thesis()
     plain = _core.FingerDrive(cfg, "left", 3)
@@ -409,10 +409,9 @@ def test_mujoco_record_survives_the_worlds_power_cycle():
         assert np.max(np.abs(hand.left.state.theta_true - [1.2, 0.6])) < HOLD_TOL
         # The store is what the next boot finds: a damaged record (one flipped bit, the CRC
         # refuses it) leaves the other finger uncalibrated after its power cycle.
-        drive = hand.backend._drives[1]
-        data = bytearray(drive.calibration_store())
+        data = bytearray(hand.backend.calibration_store("right"))
         data[10] ^= 0x01
-        drive.set_calibration_store(bytes(data))
+        hand.backend.set_calibration_store("right", bytes(data))
         hand.backend.reboot("right")
         assert hand.backend.calibration(1)["state"] == "none"
         assert hand.backend.calibration(1)["applied_steps"] == 0
@@ -455,7 +454,7 @@ def test_mujoco_world_honours_the_motors_and_refuses_another_mechanism():
     plant = qh.HandConfig.thesis()
     plant.motor.kv = 330.0
     hand = qh.Hand.simulated(world="mujoco", truth=qh.HandTruth(plant))
-    assert hand.backend._drives[0].has_truth
+    assert hand.backend.drives[0].has_truth
     # The mechanism is MuJoCo's, built from the description: a plant with other links is
     # refused, naming the field, never ignored.
     plant = qh.HandConfig.thesis()

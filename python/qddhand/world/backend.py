@@ -95,7 +95,8 @@ class MujocoBackend:
     :meth:`move_hand`, :meth:`moving`, :meth:`apply_wrench`, :attr:`hand_pose`,
     :meth:`to_world`, :meth:`to_hand`, :attr:`model`, :attr:`data`, :attr:`dt`; and
     ('calibrate') :meth:`start_calibration`, :meth:`calibration`, :meth:`reboot` (a power cycle:
-    the record in the finger's store, memory here, is loaded and used).
+    the record in the finger's store, memory here, is loaded and used),
+    :meth:`calibration_store`, :meth:`set_calibration_store`; :attr:`drives`.
     """
 
     kind = "mujoco"
@@ -301,6 +302,15 @@ class MujocoBackend:
     def calibration_store(self, side: Any) -> bytes:
         """The bytes a finger's store holds (empty: none)."""
         return self._drives[_side(side)].calibration_store()
+
+    def set_calibration_store(self, side: Any, data: bytes) -> None:
+        """Replaces the bytes a finger's store holds (what its next :meth:`reboot` finds)."""
+        self._drives[_side(side)].set_calibration_store(bytes(data))
+
+    @property
+    def drives(self) -> Tuple["_core.FingerDrive", "_core.FingerDrive"]:
+        """The two C++ drives (left, right): the firmware app over each finger's motors."""
+        return (self._drives[0], self._drives[1])
 
     def place(self, side: int, theta: np.ndarray) -> None:
         """Puts finger ``side`` at rest at joint angles theta (rad) in the world and re-homes
