@@ -346,6 +346,28 @@ def test_mujoco_calibration_recovers_the_hidden_truth(case):
         assert np.max(np.abs(hand.right.state.theta_true - [1.0, 0.3])) < HOLD_TOL
 
 
+def finger_contacts_during_a_run(**options):
+    """Calibrates a MuJoCo hand one period at a time; the most contacts seen at once."""
+    hand = qh.Hand.simulated(world="mujoco", truth=mujoco_truth(2), **options)
+    b = hand.backend
+    for s in (0, 1):
+        b.start_calibration(s, 15)
+    most = 0
+    while "running" in (b.calibration(0)["state"], b.calibration(1)["state"]):
+        b.step(1)
+        most = max(most, b.data.ncon)
+    assert b.calibration(0)["state"] == b.calibration(1)["state"] == "done"
+    return most
+
+
+def test_mujoco_sweeps_from_the_calibration_pose_touch_nothing():
+    # Motor 0's sweep turns both joints forward by up to 0.61 rad (world/backend.py,
+    # CALIBRATION_POSE): from the open pose the two fingertips meet in it; from
+    # CALIBRATION_POSE nothing touches anything in the whole run (no table, no objects here).
+    assert finger_contacts_during_a_run() > 0
+    assert finger_contacts_during_a_run(theta0=CALIBRATION_POSE) == 0
+
+
 @pytest.mark.parametrize("case", (1, 2))
 def test_mujoco_and_the_internal_plant_agree_on_the_same_truth(case):
     # Same truth, same start pose, same orientation (fingers up: the internal plant's gravity).
