@@ -315,5 +315,73 @@ TEST(FingerDrive, DeliversTheImpedanceTorqueWithinTheMotorLosses) {
   EXPECT_EQ(d.report().tick, 50u);         // one impedance tick per 1 ms world step
 }
 
+TEST(FingerDrive, BuildsItsMotorsFromItsSidesTruthAndThePlantsMotorSection) {
+  const HandConfig<double> c = thesis();
+  HandTruth truth = HandTruth::nominal(c);
+  truth.plant.motor.phase_resistance = 0.25;       // the plant's motor section: the drive's
+  truth.motor[0][0].kt_scale = 1.2;                // left motor 0
+  truth.motor[0][1].inertia_scale = 1.5;           // left motor 1
+  truth.motor[1][0].kt_scale = 2.0;                // the right finger's: not the left drive's
+  FingerDrive d(c, Side::kLeft, 0, false, &truth);
+  EXPECT_TRUE(d.has_truth());
+  const double kt = torque_constant(c);
+  EXPECT_DOUBLE_EQ(d.motor(0).params().kt, 1.2 * kt);
+  EXPECT_DOUBLE_EQ(d.motor(1).params().kt, kt);
+  EXPECT_DOUBLE_EQ(d.motor(1).params().rotor_inertia, 1.5 * c.motor.rotor_inertia);
+  EXPECT_DOUBLE_EQ(d.motor(0).params().resistance, 0.25);
+  // A nominal truth is the description: the same torques, bit for bit.
+  const HandTruth nominal = HandTruth::nominal(c);
+  FingerDrive a(c, Side::kLeft, 3), b(c, Side::kLeft, 3, false, &nominal);
+  EXPECT_FALSE(b.has_truth());
+  JointImpedanceCommand<float> cmd;
+  cmd.theta_d = Vec2<float>(1.5f, 0.9f);
+  cmd.stiffness = Vec2<float>(0.4f, 0.4f);
+  ASSERT_EQ(a.app().set_joint_impedance(cmd), Status::kOk);
+  ASSERT_EQ(b.app().set_joint_impedance(cmd), Status::kOk);
+  for (int k = 0; k < 20; ++k) {
+    const Vec2<double> th(1.4 + 1e-3 * k, 1.0), thd(1.0, 0.0);
+    const Vec2<double> ta = a.advance(th, thd, 1e-3), tb = b.advance(th, thd, 1e-3);
+    EXPECT_EQ(ta[0], tb[0]);
+    EXPECT_EQ(ta[1], tb[1]);
+  }
+}
+
+TEST(FingerDrive, NamesThePlantFieldsAWorldBuiltFromTheDescriptionCannotHonour) {
+  const HandConfig<double> c = thesis();
+  HandConfig<double> plant = c;
+  plant.motor.kv = 330;
+  plant.driver.current_noise = 0.1;
+  plant.encoder.counts_per_rev = 4096;
+  EXPECT_EQ(FingerDrive::unhonoured_plant_field(c, plant), nullptr);  // the drive's hardware
+  plant.transmission.n1 = 3.0;
+  EXPECT_STREQ(FingerDrive::unhonoured_plant_field(c, plant), "transmission.n1");
+  plant = c;
+  plant.control.impedance_rate = 500;
+  EXPECT_STREQ(FingerDrive::unhonoured_plant_field(c, plant), "control.impedance_rate");
+}
+
+TEST(FingerDrive, ARebootLoadsTheRecordItsStoreHolds) {
+  const HandConfig<double> c = thesis();
+  FingerDrive d(c, Side::kLeft, 0);
+  firmware::CalibrationRecord r;
+  r.steps = firmware::kCalAlign;
+  r.counts_per_rev = static_cast<std::uint32_t>(c.encoder.counts_per_rev);
+  r.pole_pairs = static_cast<std::uint8_t>(c.motor.pole_pairs);
+  r.motor[0].direction = -1.0f;
+  r.motor[0].electrical_offset = 1.25f;
+  std::uint8_t buf[firmware::kCalibrationRecordBytes];
+  ASSERT_EQ(firmware::serialise_calibration(r, buf, sizeof(buf)), sizeof(buf));
+  d.store().assign(buf, buf + sizeof(buf));
+  EXPECT_EQ(d.app().calibration().state, firmware::CalibrationState::kNone);  // until a boot
+  d.reboot(Vec2<double>(1.0, 0.5));
+  EXPECT_EQ(d.app().calibration().state, firmware::CalibrationState::kLoaded);
+  EXPECT_EQ(d.app().calibration_record().motor[0].direction, -1.0f);
+  EXPECT_EQ(d.app().calibration_record().motor[0].electrical_offset, 1.25f);
+  d.store().clear();  // an empty store: the next boot has the description's nominal mounting
+  d.reboot(Vec2<double>(1.0, 0.5));
+  EXPECT_EQ(d.app().calibration().state, firmware::CalibrationState::kNone);
+  EXPECT_EQ(d.app().calibration_record().steps, 0);
+}
+
 }  // namespace
 }  // namespace qdd::sim
