@@ -272,9 +272,9 @@ MJ_JOINT_ZERO_TOL = 4.0e-3
 COG_TOL, COG_AGREE = 0.3, 0.05
 # Held after calibration at 0.5 N m/rad: the motors' friction (Coulomb 2 mN m, static 2.4 mN m)
 # reflected to a joint through G^-T (n1 = 2.57: up to 2 x 2.57 x 2.4 mN m = 12 mN m) and the
-# finger's weight (12 mN m, not compensated in joint mode) leave at most 0.048 rad; a field
-# offset wrong by more than the 2 degree bound would cost no stability but a wrong
-# direction or offset would not hold at all.
+# finger's weight (12 mN m, not compensated in joint mode) leave at most 0.048 rad. An offset
+# within the 2 degree bound costs 0.06 % of the torque (1 - cos 2 deg); a wrong direction or an
+# offset a quarter turn off would not hold the pose at all.
 HOLD_TOL = 0.05
 
 

@@ -301,8 +301,10 @@ class FingerPlant {
 //! motors, no serial port. Commands go to app() directly. Around the app the drive keeps what a
 //! host keeps: a trajectory feeder (segments beyond the ring's eight topped up each impedance
 //! period), the heartbeat that feeds the app's watchdog, and a FingerRecorder of the MuJoCo
-//! columns (record/schema.hpp) with the world's truth. Rotor inertia is not included: the world
-//! adds Transmission::reflected_inertia as joint armature. The rotors' Coulomb friction is the
+//! columns (record/schema.hpp) with the world's truth; the calibration store is its memory
+//! (reboot() loads it, as the simulated hand's). Rotor inertia is not included: the world adds
+//! the true rotors' (motor(m).params(), a hidden truth included) as armature, reflected onto
+//! the joints, or on the motor tendons where a finger's two differ. The rotors' Coulomb friction is the
 //! world's when it models it (world_friction true: the MuJoCo world puts it on one fixed tendon
 //! per motor, q_m = (G^-1 theta)_m, as MuJoCo's dry-friction constraint, which sticks: an
 //! explicitly coupled 1 ms world step cannot hold FingerPlant's stiff stick spring). Otherwise
