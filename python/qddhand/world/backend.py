@@ -21,6 +21,11 @@ phi (rad)), ``<object>.pose`` (N, 3) (hand-frame X, Y (m) and angle (rad)) and
 ``<object>.force`` (N, 4) (normal contact force on the object from the left finger, the right
 finger, the palm and the table, N).
 
+With a hidden truth (``truth=``) the drives' motors, drivers and encoders are the truth's and
+``Hand.calibrate()`` runs the firmware's calibration on the world's mechanism, its record kept
+in each drive's memory across :meth:`MujocoBackend.reboot` (docs/calibration.md; start it from
+:data:`CALIBRATION_POSE`).
+
 Everything is deterministic for a given seed (the drives' sensor noise is seeded; MuJoCo is
 deterministic).
 """
