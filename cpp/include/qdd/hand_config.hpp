@@ -65,7 +65,7 @@ struct HandConfig {
   struct Driver {
     T bus_voltage = T(12);            //!< thesis operating voltage (V)
     T pwm_frequency = T(20000);       //!< DRV8302 PWM (Hz)
-    T current_sense_gain = T(0.04);   //!< shunt 2 mOhm x gain 20 (V/A); DRV8302 board default
+    T current_sense_gain = T(0.04);   //!< V/A, simulated plant only (the ESP32 board: 0.08, board.hpp)
     T current_offset = T(0.02);       //!< residual offset after calibration (A); assumption
     T current_noise = T(0.05);        //!< sense noise, standard deviation (A); assumption
     T adc_bits = T(12);               //!< ESP32 ADC resolution
