@@ -185,8 +185,11 @@ class SimBackend:
         return self._sim.calibration(side)
 
     def reboot(self, side: int) -> None:
-        """Power-cycles a finger's firmware: it loads what its store (memory here) holds and
-        takes its pose for the homing pose, refined by a stored joint zero."""
+        """Power-cycles a finger's firmware: it loads what its store (memory here) holds and,
+        as the ESP32's boot does, takes the pose for the homing pose where its encoders cannot
+        say more (a record without a joint zero); with a stored joint zero, or with no record
+        (the simulated encoders' nominal mounting reads zero at q = 0), the encoders give the
+        true pose and the homing pose only picks the motor turn."""
         self._sim.reboot(_side(side))
 
     def set_heartbeat(self, on: bool) -> None:

@@ -333,8 +333,8 @@ class FingerDrive {
 
   //! Power-cycles the app as the hardware's reset does: it starts again from the description
   //! it was told and loads the record its store holds (FingerApp::init), the finger at rest at
-  //! joint angles theta (rad, the world's) taken for the homing pose, refined by a stored
-  //! joint zero (as HandSim::reboot). Paths and the feeder are dropped.
+  //! joint angles theta (rad, the world's) and referenced from the homing pose as
+  //! HandSim::reboot is. Paths and the feeder are dropped.
   void reboot(const Vec2<double>& theta);
   //! The calibration store (memory: it outlives reboot(), not the drive); empty when none.
   std::vector<std::uint8_t>& store() { return store_; }

@@ -61,7 +61,9 @@ class HandSim {
   //! Puts a finger at rest at theta (rad) and re-references its encoders there (homing).
   void place(int side, const Vec2<double>& theta);
   //! Restarts a finger's app as a power cycle does (the description it was told, the record
-  //! its store holds), the finger at rest where it is and referenced from the homing pose.
+  //! its store holds), the finger at rest where it is and referenced from the homing pose:
+  //! exact with a stored joint zero or with no record (the nominal encoders read zero at
+  //! q = 0), the homing pose itself with a record that has no joint zero.
   void reboot(int side);
   PlantHal& hal(int side) { return hal_[side]; }  //!< the app's HAL (its calibration store)
   const HandTruth& hidden_truth() const { return truth_; }  //!< what the plants really are

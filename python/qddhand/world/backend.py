@@ -299,8 +299,10 @@ class MujocoBackend:
 
     def reboot(self, side: Any) -> None:
         """Power-cycles a finger's firmware where the world holds it: it loads what its store
-        (memory here) holds and takes its pose for the homing pose, refined by a stored joint
-        zero (docs/calibration.md)."""
+        (memory here) holds and, as the ESP32's boot does, takes the pose for the homing pose
+        where its encoders cannot say more (a record without a joint zero); with a stored
+        joint zero, or with no record (the nominal encoders read zero at q = 0), the encoders
+        give the true pose (docs/calibration.md)."""
         s = _side(side)
         self._drives[s].reboot(self.data.qpos[self._qadr[s]].copy())
 
