@@ -101,6 +101,10 @@ bash firmware/toolchain/check.sh
 
 step "ESP32 layer on the host with SimpleFOC"
 JOBS=$(( JOBS < 2 ? JOBS : 2 )) bash firmware/esp32/host/run.sh
+if [ -x "${QDD_ESP32_HOST_OUT:-build/esp32-host}/esp32_host_check" ]; then
+  step "HIL suite against two virtual ESP32 fingers (the code a user flashes, behind ptys)"
+  PYTHON="$VENV/bin/python" bash firmware/esp32/host/hil.sh tests/hil -q -p no:cacheprovider
+fi
 
 if [ -x tests/fuzz/run.sh ]; then
   step "fuzzing (bounded time)"
