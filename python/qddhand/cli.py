@@ -17,6 +17,31 @@ from . import results
 __all__ = ["main"]
 
 
+def add_baud_argument(p: argparse.ArgumentParser) -> None:
+    """--baud, the serial speed, as every command that opens the fingers' ports takes it."""
+    p.add_argument("--baud", type=float, default=921600.0, metavar="BITS",
+                   help="serial speed (default 921600)")
+
+
+def _add_ports(p: argparse.ArgumentParser, alternative: str, alternative_help: str) -> None:
+    """LEFT RIGHT (both or neither) or --<alternative> instead (see _ports_error)."""
+    p.add_argument("left", nargs="?", metavar="LEFT", help="the left finger's serial port")
+    p.add_argument("right", nargs="?", metavar="RIGHT", help="the right finger's serial port")
+    p.add_argument(f"--{alternative}", action="store_true", help=alternative_help)
+
+
+def _ports_error(args: argparse.Namespace, cmd: str, alternative: str) -> bool:
+    """True (after saying why) unless exactly one of LEFT RIGHT and --<alternative> is given."""
+    alt = getattr(args, alternative)
+    if alt == (args.left is not None):
+        print(f"{cmd}: give the two ports LEFT RIGHT, or --{alternative}", file=sys.stderr)
+        return True
+    if args.right is None and not alt:
+        print(f"{cmd}: RIGHT: give the right finger's port too", file=sys.stderr)
+        return True
+    return False
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     ids = results.all_ids() if args.all else args.ids
     if not ids:
@@ -153,11 +178,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from .hand import Hand
     from .remote import LinkError
 
-    if args.virtual == (args.left is not None):
-        print("record: give the two ports LEFT RIGHT, or --virtual", file=sys.stderr)
-        return 2
-    if args.right is None and not args.virtual:
-        print("record: RIGHT: give the right finger's port too", file=sys.stderr)
+    if _ports_error(args, "record", "virtual"):
         return 2
     if not (args.duration > 0):
         print(f"record: --duration: expected seconds > 0, got {args.duration}", file=sys.stderr)
@@ -169,7 +190,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
                 hand = stack.enter_context(stack.enter_context(VirtualHand()).connect())
             else:
-                hand = stack.enter_context(Hand.connect(args.left, args.right))
+                hand = stack.enter_context(Hand.connect(args.left, args.right, baud=args.baud))
             rec = hand.record(args.output)
         except (LinkError, ValueError, TypeError, ImportError) as exc:
             print(f"record: {exc}", file=sys.stderr)
@@ -193,9 +214,7 @@ def _cmd_excite(args: argparse.Namespace) -> int:
     from .ident import excite
     from .remote import LinkError
 
-    if args.simulated == (args.left is not None) or (args.left is not None and args.right is None):
-        print("excite: give the two ports LEFT RIGHT (finger detached), or --simulated",
-              file=sys.stderr)
+    if _ports_error(args, "excite", "simulated"):
         return 2
     try:
         cfg = HandConfig.from_toml(args.config) if args.config else HandConfig.thesis()
@@ -262,11 +281,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     from .hand import Hand
     from .remote import LinkError
 
-    if args.virtual == (args.left is not None):
-        print("calibrate: give the two ports LEFT RIGHT, or --virtual", file=sys.stderr)
-        return 2
-    if args.right is None and not args.virtual:
-        print("calibrate: RIGHT: give the right finger's port too", file=sys.stderr)
+    if _ports_error(args, "calibrate", "virtual"):
         return 2
     steps = tuple(args.steps.split(",")) if args.steps else tuple(STEPS)
     with contextlib.ExitStack() as stack:
@@ -282,7 +297,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
                     print("calibrate: --truth and --calibration-file need --virtual",
                           file=sys.stderr)
                     return 2
-                hand = stack.enter_context(Hand.connect(args.left, args.right, clear_faults=True))
+                hand = stack.enter_context(Hand.connect(args.left, args.right, clear_faults=True,
+                                                        baud=args.baud))
             result = hand.calibrate(steps, timeout=args.timeout)
         except CalibrationFailed as exc:
             print(f"calibrate: {exc} (nothing applied)", file=sys.stderr)
@@ -380,8 +396,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true",
                    help="print one JSON object: side -> port, firmware, protocol, mode, "
                         "faults, cleared, link counters")
-    s.add_argument("--baud", type=float, default=921600.0, metavar="BITS",
-                   help="serial speed (default 921600)")
+    add_baud_argument(s)
     s.set_defaults(fn=_cmd_status)
 
     from .monitor import add_arguments as add_monitor_arguments
@@ -400,14 +415,12 @@ def build_parser() -> argparse.ArgumentParser:
                        "(docs/recordings.md; needs pip install 'qddhand[record]'). Prints the "
                        "rows, the file size and the samples lost on the link. Exit code 0 when "
                        "written, 2 on bad arguments or unreachable fingers.")
-    c.add_argument("left", nargs="?", metavar="LEFT", help="the left finger's serial port")
-    c.add_argument("right", nargs="?", metavar="RIGHT", help="the right finger's serial port")
+    _add_ports(c, "virtual", "record the virtual hand (started here) instead of two ports")
+    add_baud_argument(c)
     c.add_argument("-o", "--output", required=True, metavar="FILE",
                    help="the recording file to write, e.g. run.parquet")
     c.add_argument("--duration", type=float, required=True, metavar="S",
                    help="seconds of hand time to record")
-    c.add_argument("--virtual", action="store_true",
-                   help="record the virtual hand (started here) instead of two ports")
     c.set_defaults(fn=_cmd_record)
 
     e = sub.add_parser("excite", help="run the identification excitation on a motor bench",
@@ -415,10 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "steps and breakaway ramps; docs/identification.md) on one finger with "
                        "the finger detached, and writes one recording per run to DIR for "
                        "'qddhand identify'. Exit code 0 when written, 2 on bad arguments.")
-    e.add_argument("left", nargs="?", metavar="LEFT", help="the left finger's serial port")
-    e.add_argument("right", nargs="?", metavar="RIGHT", help="the right finger's serial port")
-    e.add_argument("--simulated", action="store_true",
-                   help="run on the internal simulated hand with the finger detached")
+    _add_ports(e, "simulated", "run on the internal simulated hand with the finger detached")
     e.add_argument("--config", metavar="FILE", help="hand description (TOML) of the hand")
     e.add_argument("--side", choices=("left", "right"), default="left",
                    help="the finger to excite (default left)")
@@ -459,10 +469,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "it (the next boot uses it). Exit code 0 when calibrated, 1 when a "
                          "finger's calibration failed (the error names the motor; nothing is "
                          "applied), 2 on bad arguments or unreachable fingers.")
-    cal.add_argument("left", nargs="?", metavar="LEFT", help="the left finger's serial port")
-    cal.add_argument("right", nargs="?", metavar="RIGHT", help="the right finger's serial port")
-    cal.add_argument("--virtual", action="store_true",
-                     help="calibrate the virtual hand (started here) instead of two ports")
+    _add_ports(cal, "virtual", "calibrate the virtual hand (started here) instead of two ports")
+    add_baud_argument(cal)
     cal.add_argument("--truth", default=None, metavar="FILE",
                      help="with --virtual: the plant's hidden truth in TOML")
     cal.add_argument("--calibration-file", default=None, metavar="PATH",

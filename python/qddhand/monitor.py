@@ -76,8 +76,9 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    help="screen refreshes per second (default 5; 0.2 to 50)")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="stop after S seconds (default: run until Ctrl-C)")
-    p.add_argument("--baud", type=float, default=921600.0, metavar="BITS",
-                   help="serial speed (default 921600)")
+    from .cli import add_baud_argument
+
+    add_baud_argument(p)
     return p
 
 

@@ -118,6 +118,7 @@ FLAG_RUNS = {
     ("record", "-o"): "test_record_ports_and_virtual",
     ("record", "--duration"): "test_record_ports_and_virtual",
     ("record", "--virtual"): "test_record_ports_and_virtual",
+    ("record", "--baud"): "test_record_ports_and_virtual",
     ("excite", "left"): "test_excite_and_identify",
     ("excite", "right"): "test_excite_and_identify",
     ("excite", "--simulated"): "test_excite_and_identify",
@@ -138,6 +139,7 @@ FLAG_RUNS = {
     ("calibrate", "left"): "test_calibrate_ports_and_virtual",
     ("calibrate", "right"): "test_calibrate_ports_and_virtual",
     ("calibrate", "--virtual"): "test_calibrate_ports_and_virtual",
+    ("calibrate", "--baud"): "test_calibrate_ports_and_virtual",
     ("calibrate", "--truth"): "test_calibrate_ports_and_virtual",
     ("calibrate", "--calibration-file"): "test_calibrate_ports_and_virtual",
     ("calibrate", "--realtime-factor"): "test_calibrate_ports_and_virtual",
@@ -336,6 +338,15 @@ def test_record_ports_and_virtual(tmp_path):
         proc = _run("record", *vh.ports, "-o", str(tmp_path / "p.parquet"), "--duration", "0.3")
     assert proc.returncode == 0, proc.stderr
     assert len(qh.load_recording(tmp_path / "p.parquet").data["t"]) >= 150
+    # At 460800 baud a 1 kHz telemetry stream does not fit (70 B x 10 bits x 1000 per second):
+    # told the speed, the client asks for every second frame and loses none.
+    with VirtualHand(baud=460800) as vh:
+        proc = _run("record", *vh.ports, "-o", str(tmp_path / "s.parquet"), "--duration", "0.4",
+                    "--baud", "460800")
+    assert proc.returncode == 0, proc.stderr
+    assert "lost samples left 0 right 0" in proc.stdout, proc.stdout
+    slow = qh.load_recording(tmp_path / "s.parquet").data
+    assert 120 <= len(slow["t"]) <= 201 and np.allclose(np.diff(slow["left.t"]), 2e-3)
     for bad, why in ((["-o", "x.parquet", "--duration", "1"], "LEFT RIGHT, or --virtual"),
                      (["-o", "x.parquet", "--duration", "0", "--virtual"], "--duration"),
                      (["-o", "no/such/x.parquet", "--duration", "1", "--virtual"], "path: folder")):
@@ -417,8 +428,8 @@ def test_calibrate_ports_and_virtual(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "left: done, stored" in proc.stdout and "direction -1" in proc.stdout
     assert (tmp_path / "cal.right").exists()
-    with VirtualHand(realtime_factor=5) as vh:
-        proc = _run("calibrate", *vh.ports, "--steps", "sense_offset,align")
+    with VirtualHand(realtime_factor=5, baud=460800) as vh:
+        proc = _run("calibrate", *vh.ports, "--steps", "sense_offset,align", "--baud", "460800")
         assert proc.returncode == 0, proc.stderr
         assert "right: done" in proc.stdout
     for bad in (("--virtual", "--steps", "wiggle"), ("only_left",)):
