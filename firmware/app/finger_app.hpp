@@ -94,6 +94,9 @@ class FingerApp {
   //! cannot use (another encoder or pole-pair count, a direction not +-1, a non-finite value).
   Status use_calibration(const CalibrationRecord& r, const std::uint32_t raw[2],
                          const Vec2<float>& q);
+  //! The record loaded at boot does not fit the hardware (the ESP32's check saw a rotor turn):
+  //! dropped, the report says none was loaded (the store keeps it until a run replaces it).
+  void drop_loaded_calibration();
 
   // ---- Commands: the one semantics. The protocol server decodes a frame and calls one of
   // these; a direct backend calls them itself. Each validates everything first and changes

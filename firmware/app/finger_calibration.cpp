@@ -82,6 +82,12 @@ void FingerApp::load_stored_calibration() {
   cal_report_.stored = true;
 }
 
+void FingerApp::drop_loaded_calibration() {
+  if (cal_report_.state != CalibrationState::kLoaded) return;
+  cal_report_ = CalibrationReport{};
+  adopt_record(CalibrationRecord{}, last_hal_raw_, controller_.state().q);
+}
+
 Status FingerApp::use_calibration(const CalibrationRecord& r, const std::uint32_t raw[2],
                                   const Vec2<float>& q) {
   if (calibrating() || controller_.state().mode != ControlMode::kIdle) return Status::kWrongMode;

@@ -148,4 +148,24 @@ TEST(CalibrationRecord, UsedAsGivenOrRefusedWithTheOldOneKept) {
     EXPECT_NEAR(app.controller().state().q[m], h.plant(0).q()[m], kTwoPi / kCpr);
 }
 
+// The ESP32's boot check found a loaded record wrong for the hardware: the app drops it.
+TEST(CalibrationRecord, ALoadedRecordDroppedIsNeitherUsedNorReported) {
+  const qdd::HandConfig<double> cfg;
+  qdd::sim::HandSim h(cfg, 5);
+  qdd::firmware::CalibrationSettings st;
+  st.steps = qdd::firmware::kCalSenseOffset | qdd::firmware::kCalAlign;
+  ASSERT_EQ(h.app(0).start_calibration(st), qdd::Status::kOk);
+  for (int k = 0; k < 200 && h.app(0).calibrating(); ++k) h.run(100);
+  ASSERT_EQ(h.app(0).calibration().state, qdd::firmware::CalibrationState::kDone);
+  h.reboot(0);
+  ASSERT_EQ(h.app(0).calibration().state, qdd::firmware::CalibrationState::kLoaded);
+  h.app(0).drop_loaded_calibration();
+  EXPECT_EQ(h.app(0).calibration().state, qdd::firmware::CalibrationState::kNone);
+  EXPECT_EQ(h.app(0).calibration_record().steps, 0u);
+  EXPECT_EQ(h.hal(0).store().size(), qdd::firmware::kCalibrationRecordBytes);  // still stored
+  // Dropping twice, or with nothing loaded, changes nothing.
+  h.app(0).drop_loaded_calibration();
+  EXPECT_EQ(h.app(0).calibration().state, qdd::firmware::CalibrationState::kNone);
+}
+
 }  // namespace

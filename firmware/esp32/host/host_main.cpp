@@ -19,10 +19,12 @@
 //   calibrate_store NVS  boot with an empty flash, the PC runs the calibration over the link:
 //                    record stored in NVS (the file NVS) without tripping the stall guard
 //   stored_boot NVS  the next power-up with that flash, the finger 0.03 rad off its homing
-//                    pose: no alignment sweep, no voltage on a winding, the stored joint zero
-//                    gives the true pose, the pose held
+//                    pose: no alignment sweep (only the record's 0.5 V check, which turns no
+//                    rotor), the stored joint zero gives the true pose, the pose held
 //   corrupt_store NVS  the same flash with one byte of the record flipped: refused by its
 //                    CRC, the boot aligns as with an empty flash
+//   remounted NVS    the same flash, motor 1's encoder remounted 30 electrical degrees round:
+//                    the record's check at power-up sees the rotor turn, the boot aligns
 #include <Arduino.h>
 
 #include <cmath>
@@ -566,14 +568,21 @@ int scenario_stored_boot(const char* nvs) {
   if (!fw().running()) return 1;
   const double count = kTwoPi / 16384.0;
   const double moved = (model().plant().q() - q_start).cwiseAbs().maxCoeff();
-  check(model().peak_duty_spread() < 1e-9 && moved < 2.0 * count,
-        fmt("no voltage on a winding during boot (peak duty spread %.2g), rotors moved %.2f counts",
-            model().peak_duty_spread(), moved / count));
+  // The only voltage: the record's check, 0.5 V on each d axis where the record puts it (line
+  // voltage sqrt(3) x 0.5 V over the 12 V bus: a duty spread of 0.072; a sweep's 1 V: 0.144).
+  const double check_spread = std::sqrt(3.0) * board::kVerifyVolts / kConfig.driver.bus_voltage;
+  check(model().peak_duty_spread() < check_spread + 1e-3 && moved < 3.0 * count,
+        fmt("boot's only voltage the record's check (peak duty spread %.3f, at most %.3f); "
+            "rotors moved %.2f counts", model().peak_duty_spread(), check_spread, moved / count));
+  check(std::labs(fw().verify_moved(0)) <= 2 && std::labs(fw().verify_moved(1)) <= 2,
+        fmt("the right record's field turned the rotors %.0f and %.0f counts (stale beyond 20)",
+            static_cast<double>(fw().verify_moved(0)), static_cast<double>(fw().verify_moved(1))));
   // Before the sweeps the boot spends SimpleFOC's offset calibration (2 x 2000 samples, 1 ms
-  // apart) and the 50 ms amplifier settle; the two sweeps would add 2 x 2.8 s (ramp, a turn,
-  // 2 x 65 dwells, settle).
-  check(t_boot < 4.0 + 0.05 + 0.1,
-        fmt("boot took %.3f s of board time: the offsets' 4.05 s, no sweeps (5.7 s)", t_boot));
+  // apart) and the 50 ms amplifier settle, then the record's check (0.25 s); the two sweeps
+  // would add 2 x 2.8 s (ramp, a turn, 2 x 65 dwells, settle).
+  check(t_boot < 4.05 + 0.25 + 0.1,
+        fmt("boot took %.3f s of board time: the offsets' 4.05 s and the check's 0.25 s, no "
+            "sweeps (5.7 s)", t_boot));
   const CalibrationReport& r = fw().app().calibration();
   check(r.state == CalibrationState::kLoaded &&
             fw().app().calibration_record().steps == qdd::firmware::kCalAll,
@@ -586,6 +595,27 @@ int scenario_stored_boot(const char* nvs) {
   check(je < 2e-3, fmt("joint angles within 2 mrad of the plant's (%.2f mrad; taking the homing "
                        "pose as given would be %.1f mrad off)", je * 1e3, assumed * 1e3));
   hold_pose(qdd::Vec2<double>(-0.1, 0.12));
+  return 0;
+}
+
+int scenario_remounted(const char* nvs) {
+  BoardOptions o = nvs_board(nvs);
+  // Motor 1's encoder remounted 30 electrical degrees round from where it was calibrated: the
+  // stored offset is 30 degrees off, enough to lose a sixth of the torque and tilt the field.
+  const double shift = 30.0 * kPi / 180.0 / kConfig.motor.pole_pairs;
+  o.encoder_offset_rad[1] += shift;
+  boot(o);
+  const double want = shift * 16384.0 / kTwoPi;  // the rotor turns by the error, mechanical
+  check(fw().running() && !fw().from_store() && fw().alignment(0).ok && fw().alignment(1).ok,
+        "a record that no longer fits is not used: the boot aligned both motors");
+  check(fw().app().calibration().state == CalibrationState::kNone,
+        "the app reports no record loaded (the PC sees it should calibrate again)");
+  check(std::labs(fw().verify_moved(0)) <= 2 &&
+            std::fabs(std::fabs(static_cast<double>(fw().verify_moved(1))) - want) < 0.3 * want,
+        fmt("the record's field turned motor 0 by %.0f counts and motor 1 by %.0f (its error: "
+            "%.0f)", static_cast<double>(fw().verify_moved(0)),
+            static_cast<double>(fw().verify_moved(1)), want));
+  check_boot(o);  // the sweep's offsets right for the new mounting
   return 0;
 }
 
@@ -610,11 +640,12 @@ int scenario_corrupt_store(const char* nvs) {
 
 int main(int argc, char** argv) {
   const std::string s = argc >= 2 ? argv[1] : "";
-  const bool nvs = s == "calibrate_store" || s == "stored_boot" || s == "corrupt_store";
+  const bool nvs = s == "calibrate_store" || s == "stored_boot" || s == "corrupt_store" ||
+                   s == "remounted";
   if (argc != (nvs ? 3 : 2)) {
     std::fprintf(stderr, "usage: %s boot_hold|reversed|dead_amplifiers|locked_rotor|nfault|hang|"
                  "overrun|register|duty_cap|alignment\n"
-                 "       %s calibrate_store|stored_boot|corrupt_store NVS_FILE\n", argv[0], argv[0]);
+                 "       %s calibrate_store|stored_boot|corrupt_store|remounted NVS_FILE\n", argv[0], argv[0]);
     return 2;
   }
   std::printf("== %s\n", s.c_str());
@@ -632,6 +663,7 @@ int main(int argc, char** argv) {
   else if (s == "calibrate_store") r = scenario_calibrate_store(argv[2]);
   else if (s == "stored_boot") r = scenario_stored_boot(argv[2]);
   else if (s == "corrupt_store") r = scenario_corrupt_store(argv[2]);
+  else if (s == "remounted") r = scenario_remounted(argv[2]);
   else {
     std::fprintf(stderr, "unknown scenario '%s'\n", s.c_str());
     return 2;

@@ -72,6 +72,17 @@ constexpr const char* kNvsNamespace = "qddhand";
 constexpr const char* kNvsKey = "calibration";
 constexpr std::size_t kNvsRecordMax = 128;
 
+// Before a stored record is trusted at power-up, each motor's field is put where the record
+// says the rotor's d axis is (kVerifyVolts, ramped over kVerifyRampMs, held kVerifyHoldMs): a
+// right record pulls the rotor nowhere; one off by more than a few electrical degrees (an
+// encoder or motor remounted) turns it toward the field by its error over the pole pairs.
+// Moved more than kVerifyCounts (3 electrical degrees at 7 pole pairs: 20 counts): the record
+// is not used and the boot aligns.
+constexpr float kVerifyVolts = 0.5f;
+constexpr std::uint32_t kVerifyRampMs = 50;
+constexpr std::uint32_t kVerifyHoldMs = 150;
+constexpr long kVerifyCounts = 20;
+
 constexpr unsigned long kBaud = 921600;  // USB-UART bridge (CP2102) to the PC
 
 }  // namespace board

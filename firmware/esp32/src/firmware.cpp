@@ -32,6 +32,42 @@ bool Firmware::refuse(const char* reason) {
   return false;
 }
 
+bool Firmware::stored_record_holds(const qdd::firmware::CalibrationRecord& rec) {
+  // The field on each motor's d axis as the record places it; see board::kVerifyVolts.
+  std::uint32_t start[2] = {0, 0}, end[2] = {0, 0};
+  float theta_e[2] = {0.0f, 0.0f};
+  std::snprintf(stale_why_, sizeof(stale_why_),
+                "qdd: stored calibration NOT used: no encoder frame; aligning");
+  for (int m = 0; m < 2; ++m) {
+    if (!hal_.sensor_counts(m, &start[m])) return false;
+    const std::uint32_t d = rec.motor[m].direction > 0.0f ? start[m] : (kCpr - start[m]) % kCpr;
+    theta_e[m] = pole_pairs_ * kTwoPi * static_cast<float>(d) / static_cast<float>(kCpr) -
+                 rec.motor[m].electrical_offset;
+  }
+  const int ramp_steps = 10;
+  for (int k = 1; k <= ramp_steps; ++k) {
+    for (int m = 0; m < 2; ++m)
+      hal_.apply_voltage(m, board::kVerifyVolts * static_cast<float>(k) / ramp_steps, theta_e[m]);
+    delay(board::kVerifyRampMs / ramp_steps);
+  }
+  delay(board::kVerifyHoldMs);
+  bool read = true;
+  for (int m = 0; m < 2; ++m) read = hal_.sensor_counts(m, &end[m]) && read;
+  for (int m = 0; m < 2; ++m) hal_.apply_voltage(m, 0.0f, 0.0f);
+  delay(board::kVerifyRampMs);  // the current decays, the rotor settles
+  for (int m = 0; read && m < 2; ++m) {
+    moved_[m] = count_delta(start[m], end[m]);
+    if (std::labs(moved_[m]) > board::kVerifyCounts) {
+      std::snprintf(stale_why_, sizeof(stale_why_),
+                    "qdd: stored calibration NOT used: motor %d turned %ld counts toward the "
+                    "field it placed (at most %ld): remounted? aligning",
+                    m, moved_[m], board::kVerifyCounts);
+      return false;
+    }
+  }
+  return read;
+}
+
 bool Firmware::setup(std::uint8_t finger_id, void (*timer_isr)()) {
   const qdd::HandConfig<float> defaults;  // the PC uploads its registers after the handshake
   bool ok = hal_.begin(defaults.driver.bus_voltage, defaults.driver.pwm_frequency);
@@ -70,6 +106,12 @@ bool Firmware::setup(std::uint8_t finger_id, void (*timer_isr)()) {
   // a calibration run the PC asks for writes the flash).
   qdd::firmware::CalibrationRecord rec = app_.calibration_record();
   from_store_ = ok && (rec.steps & qdd::firmware::kCalAlign) != 0;
+  if (from_store_ && !stored_record_holds(rec)) {
+    platform::log(stale_why_);
+    from_store_ = false;
+    app_.drop_loaded_calibration();  // the PC sees no record loaded, and may calibrate again
+    rec = qdd::firmware::CalibrationRecord{};  // the sweep finds everything again
+  }
   if (ok && !from_store_) {
     rec.counts_per_rev = kCpr;
     rec.pole_pairs = static_cast<std::uint8_t>(pole_pairs_);

@@ -42,6 +42,9 @@ class Firmware {
   const AlignmentResult& alignment(int m) const { return alignment_[m & 1]; }
   //! The boot trusted the calibration record stored in NVS: no alignment sweep ran.
   bool from_store() const { return from_store_; }
+  //! Counts each rotor turned when the stored record's field was placed on it at boot
+  //! (board::kVerifyVolts; 0 when no record was checked).
+  long verify_moved(int m) const { return moved_[m & 1]; }
   //! Electrical offset (rad) the controller uses for motor m (its zeroed, directed angle).
   float electrical_offset(int m) const { return app_.controller().electrical_offset(m); }
   const LoopRates& rates() const { return rates_; }   //!< achieved rates
@@ -50,12 +53,17 @@ class Firmware {
 
  private:
   bool refuse(const char* reason);
+  //! The check of a stored record before it is trusted (board::kVerifyVolts); false, with
+  //! stale_why_ set, when a rotor turned toward the field it placed.
+  bool stored_record_holds(const qdd::firmware::CalibrationRecord& rec);
   void measure_rates(std::uint32_t now_us, bool impedance_tick);
 
   Esp32Hal hal_;
   qdd::firmware::FingerApp app_;
   AlignmentResult alignment_[2];
   bool from_store_ = false;
+  long moved_[2] = {0, 0};
+  char stale_why_[160] = "";
   float pole_pairs_ = 7.0f;      // the register the motors were aligned with at boot
   float pwm_frequency_ = 20000.0f;  // what SimpleFOC configured at boot
   std::uint32_t period_us_ = 200;
