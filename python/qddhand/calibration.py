@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
 from . import _core
-from .config import HandConfig, load_toml
+from .config import HandConfig, load_toml, side_index as _side
 
 __all__ = ["HandTruth", "CalibrationResult", "FingerCalibration", "MotorCalibration",
            "CalibrationFailed", "calibrate", "STEPS"]
@@ -275,13 +275,6 @@ def calibrate(hand: Any, steps: Any = ("sense_offset", "align", "cogging", "home
             raise CalibrationFailed(f.finger, f)
     return CalibrationResult(found[0], found[1], hand.t - t0)
 
-
-def _side(side: Any) -> int:
-    if side in (0, "left"):
-        return 0
-    if side in (1, "right"):
-        return 1
-    raise ValueError(f"side: expected 'left' or 'right', got {side!r}")
 
 
 def _motor(motor: Any) -> int:

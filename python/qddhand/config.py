@@ -22,6 +22,16 @@ else:  # pragma: no cover
 __all__ = ["HandConfig"]
 
 
+def side_index(side: Any) -> int:
+    """0 for 0 or "left", 1 for 1 or "right" (ValueError naming ``side`` otherwise): the
+    finger a backend's per-side call means."""
+    if side in (0, "left") and not isinstance(side, bool):
+        return 0
+    if side in (1, "right") and not isinstance(side, bool):
+        return 1
+    raise ValueError(f"side: expected 0/'left' or 1/'right', got {side!r}")
+
+
 def load_toml(path: Any) -> Tuple[Dict[str, Any], str]:
     """(the parsed tables, the file name) of a TOML file. ``path`` is a file path (str or
     os.PathLike; an int would be taken by ``open`` as a file descriptor, so it is refused);

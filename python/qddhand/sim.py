@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _core
 from .calibration import as_truth
-from .config import HandConfig
+from .config import HandConfig, side_index as _side
 
 __all__ = ["SimBackend", "SimulationDiverged", "DEFAULT_POSE"]
 
@@ -38,13 +38,6 @@ _RESERVE_ROWS = 20000  # rows reserved when a recording starts (it grows beyond 
 class SimulationDiverged(RuntimeError):
     """The plant's state ran away or became NaN; the message names the likely cause."""
 
-
-def _side(side: Any) -> int:
-    if side in (0, "left"):
-        return 0
-    if side in (1, "right"):
-        return 1
-    raise ValueError(f"side: expected 0/'left' or 1/'right', got {side!r}")
 
 
 def _vec2(value: Any, name: str) -> np.ndarray:

@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import _core
 from ..calibration import as_truth
-from ..config import HandConfig
+from ..config import HandConfig, side_index as _side
 from .model import HandPose, Table, build_mjcf, hand_to_world, world_to_hand
 from .objects import WorldObject
 
@@ -62,13 +62,6 @@ CALIBRATION_POSE = (0.9, -0.6)
 
 _SIDES = ("left", "right")
 
-
-def _side(side: Any) -> int:
-    if side in (0, "left"):
-        return 0
-    if side in (1, "right"):
-        return 1
-    raise ValueError(f"side: expected 0/'left' or 1/'right', got {side!r}")
 
 
 class MujocoBackend:
