@@ -25,6 +25,7 @@
 //                    CRC, the boot aligns as with an empty flash
 //   remounted NVS    the same flash, motor 1's encoder remounted 30 electrical degrees round:
 //                    the record's check at power-up sees the rotor turn, the boot aligns
+//   remounted_180 NVS  the same, 180 degrees round: the field's step shows it, the boot aligns
 #include <Arduino.h>
 
 #include <cmath>
@@ -570,18 +571,26 @@ int scenario_stored_boot(const char* nvs) {
   const double moved = (model().plant().q() - q_start).cwiseAbs().maxCoeff();
   // The only voltage: the record's check, 0.5 V on each d axis where the record puts it (line
   // voltage sqrt(3) x 0.5 V over the 12 V bus: a duty spread of 0.072; a sweep's 1 V: 0.144).
+  // The field's 45 degree step: 45 / 7 mechanical degrees, 293 counts.
+  const double step = board::kVerifyStepRad / kConfig.motor.pole_pairs / count;
   const double check_spread = std::sqrt(3.0) * board::kVerifyVolts / kConfig.driver.bus_voltage;
-  check(model().peak_duty_spread() < check_spread + 1e-3 && moved < 3.0 * count,
+  check(model().peak_duty_spread() < check_spread + 1e-3 && moved < 0.3 * step,
         fmt("boot's only voltage the record's check (peak duty spread %.3f, at most %.3f); "
-            "rotors moved %.2f counts", model().peak_duty_spread(), check_spread, moved / count));
+            "rotors %.0f counts from where they stood", model().peak_duty_spread(), check_spread,
+            moved / count) + fmt(" (its step: %.0f; a sweep turns them two electrical turns "
+                                 "each way)", step));
   check(std::labs(fw().verify_moved(0)) <= 2 && std::labs(fw().verify_moved(1)) <= 2,
         fmt("the right record's field turned the rotors %.0f and %.0f counts (stale beyond 20)",
             static_cast<double>(fw().verify_moved(0)), static_cast<double>(fw().verify_moved(1))));
+  for (int m = 0; m < 2; ++m)
+    check(std::fabs(fw().verify_followed(m) - step) < board::kVerifyFollowShare * step,
+          fmt("motor %.0f followed the check's field step by %.0f counts (the step: %.0f)", m,
+              static_cast<double>(fw().verify_followed(m)), step));
   // Before the sweeps the boot spends SimpleFOC's offset calibration (2 x 2000 samples, 1 ms
-  // apart) and the 50 ms amplifier settle, then the record's check (0.25 s); the two sweeps
-  // would add 2 x 2.8 s (ramp, a turn, 2 x 65 dwells, settle).
-  check(t_boot < 4.05 + 0.25 + 0.1,
-        fmt("boot took %.3f s of board time: the offsets' 4.05 s and the check's 0.25 s, no "
+  // apart) and the 50 ms amplifier settle, then the record's check (0.55 s: ramp, three holds,
+  // decay); the two sweeps would add 2 x 2.8 s (ramp, a turn, 2 x 65 dwells, settle).
+  check(t_boot < 4.05 + 0.55 + 0.1,
+        fmt("boot took %.3f s of board time: the offsets' 4.05 s and the check's 0.55 s, no "
             "sweeps (5.7 s)", t_boot));
   const CalibrationReport& r = fw().app().calibration();
   check(r.state == CalibrationState::kLoaded &&
@@ -598,11 +607,12 @@ int scenario_stored_boot(const char* nvs) {
   return 0;
 }
 
-int scenario_remounted(const char* nvs) {
+int scenario_remounted(const char* nvs, double degrees) {
   BoardOptions o = nvs_board(nvs);
-  // Motor 1's encoder remounted 30 electrical degrees round from where it was calibrated: the
-  // stored offset is 30 degrees off, enough to lose a sixth of the torque and tilt the field.
-  const double shift = 30.0 * kPi / 180.0 / kConfig.motor.pole_pairs;
+  // Motor 1's encoder remounted `degrees` electrical round from where it was calibrated: 30
+  // loses a sixth of the torque; 180 reverses it, and its field first sits where it has no
+  // torque on the rotor (so only the check's step shows it).
+  const double shift = degrees * kPi / 180.0 / kConfig.motor.pole_pairs;
   o.encoder_offset_rad[1] += shift;
   boot(o);
   const double want = shift * 16384.0 / kTwoPi;  // the rotor turns by the error, mechanical
@@ -610,11 +620,15 @@ int scenario_remounted(const char* nvs) {
         "a record that no longer fits is not used: the boot aligned both motors");
   check(fw().app().calibration().state == CalibrationState::kNone,
         "the app reports no record loaded (the PC sees it should calibrate again)");
-  check(std::labs(fw().verify_moved(0)) <= 2 &&
-            std::fabs(std::fabs(static_cast<double>(fw().verify_moved(1))) - want) < 0.3 * want,
-        fmt("the record's field turned motor 0 by %.0f counts and motor 1 by %.0f (its error: "
-            "%.0f)", static_cast<double>(fw().verify_moved(0)),
-            static_cast<double>(fw().verify_moved(1)), want));
+  if (degrees < 90.0)
+    check(std::labs(fw().verify_moved(0)) <= 2 &&
+              std::fabs(std::fabs(static_cast<double>(fw().verify_moved(1))) - want) < 0.3 * want,
+          fmt("the record's field turned motor 0 by %.0f counts and motor 1 by %.0f (its error: "
+              "%.0f)", static_cast<double>(fw().verify_moved(0)),
+              static_cast<double>(fw().verify_moved(1)), want));
+  else
+    std::printf("  the record's field turned motor 1 by %ld counts, its step by %ld (the step: "
+                "293)\n", fw().verify_moved(1), fw().verify_followed(1));
   check_boot(o);  // the sweep's offsets right for the new mounting
   return 0;
 }
@@ -641,11 +655,11 @@ int scenario_corrupt_store(const char* nvs) {
 int main(int argc, char** argv) {
   const std::string s = argc >= 2 ? argv[1] : "";
   const bool nvs = s == "calibrate_store" || s == "stored_boot" || s == "corrupt_store" ||
-                   s == "remounted";
+                   s == "remounted" || s == "remounted_180";
   if (argc != (nvs ? 3 : 2)) {
     std::fprintf(stderr, "usage: %s boot_hold|reversed|dead_amplifiers|locked_rotor|nfault|hang|"
                  "overrun|register|duty_cap|alignment\n"
-                 "       %s calibrate_store|stored_boot|corrupt_store|remounted NVS_FILE\n", argv[0], argv[0]);
+                 "       %s calibrate_store|stored_boot|corrupt_store|remounted|remounted_180 NVS_FILE\n", argv[0], argv[0]);
     return 2;
   }
   std::printf("== %s\n", s.c_str());
@@ -663,7 +677,8 @@ int main(int argc, char** argv) {
   else if (s == "calibrate_store") r = scenario_calibrate_store(argv[2]);
   else if (s == "stored_boot") r = scenario_stored_boot(argv[2]);
   else if (s == "corrupt_store") r = scenario_corrupt_store(argv[2]);
-  else if (s == "remounted") r = scenario_remounted(argv[2]);
+  else if (s == "remounted") r = scenario_remounted(argv[2], 30.0);
+  else if (s == "remounted_180") r = scenario_remounted(argv[2], 180.0);
   else {
     std::fprintf(stderr, "unknown scenario '%s'\n", s.c_str());
     return 2;

@@ -41,7 +41,7 @@ for scenario in boot_hold reversed dead_amplifiers locked_rotor nfault hang over
   "$OUT/esp32_host_check" "$scenario"
 done
 # One board, three power-ups: its flash (NVS) is a file that outlives each process.
-for scenario in calibrate_store stored_boot remounted corrupt_store; do
+for scenario in calibrate_store stored_boot remounted remounted_180 corrupt_store; do
   "$OUT/esp32_host_check" "$scenario" "$OUT/nvs.bin"
 done
 echo "scenarios ran in $((SECONDS - t1)) s; whole step $((SECONDS - t0)) s"

@@ -77,11 +77,15 @@ constexpr std::size_t kNvsRecordMax = 128;
 // right record pulls the rotor nowhere; one off by more than a few electrical degrees (an
 // encoder or motor remounted) turns it toward the field by its error over the pole pairs.
 // Moved more than kVerifyCounts (3 electrical degrees at 7 pole pairs: 20 counts): the record
-// is not used and the boot aligns.
+// is not used and the boot aligns. An error near 180 degrees puts the field where it has no
+// torque on the rotor, so the field then steps kVerifyStepRad forward: a right record's rotor
+// follows by that over the pole pairs (within kVerifyFollowShare); a reversed field's does not.
 constexpr float kVerifyVolts = 0.5f;
 constexpr std::uint32_t kVerifyRampMs = 50;
 constexpr std::uint32_t kVerifyHoldMs = 150;
 constexpr long kVerifyCounts = 20;
+constexpr float kVerifyStepRad = 0.785398f;  // 45 electrical degrees
+constexpr float kVerifyFollowShare = 0.3f;
 
 constexpr unsigned long kBaud = 921600;  // USB-UART bridge (CP2102) to the PC
 

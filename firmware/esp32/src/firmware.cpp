@@ -53,15 +53,32 @@ bool Firmware::stored_record_holds(const qdd::firmware::CalibrationRecord& rec) 
   delay(board::kVerifyHoldMs);
   bool read = true;
   for (int m = 0; m < 2; ++m) read = hal_.sensor_counts(m, &end[m]) && read;
+  // Then a step forward: the rotor must follow it, in the record's direction.
+  std::uint32_t stepped[2] = {0, 0};
+  for (int m = 0; m < 2; ++m)
+    hal_.apply_voltage(m, board::kVerifyVolts, theta_e[m] + board::kVerifyStepRad);
+  delay(board::kVerifyHoldMs);
+  for (int m = 0; m < 2; ++m) read = hal_.sensor_counts(m, &stepped[m]) && read;
+  for (int m = 0; m < 2; ++m) hal_.apply_voltage(m, board::kVerifyVolts, theta_e[m]);
+  delay(board::kVerifyHoldMs);  // back where it was
   for (int m = 0; m < 2; ++m) hal_.apply_voltage(m, 0.0f, 0.0f);
   delay(board::kVerifyRampMs);  // the current decays, the rotor settles
+  const float want = board::kVerifyStepRad / pole_pairs_ * static_cast<float>(kCpr) / kTwoPi;
   for (int m = 0; read && m < 2; ++m) {
     moved_[m] = count_delta(start[m], end[m]);
+    followed_[m] = static_cast<long>(rec.motor[m].direction) * count_delta(end[m], stepped[m]);
     if (std::labs(moved_[m]) > board::kVerifyCounts) {
       std::snprintf(stale_why_, sizeof(stale_why_),
                     "qdd: stored calibration NOT used: motor %d turned %ld counts toward the "
                     "field it placed (at most %ld): remounted? aligning",
                     m, moved_[m], board::kVerifyCounts);
+      return false;
+    }
+    if (std::fabs(static_cast<float>(followed_[m]) - want) > board::kVerifyFollowShare * want) {
+      std::snprintf(stale_why_, sizeof(stale_why_),
+                    "qdd: stored calibration NOT used: motor %d followed the field's step by %ld "
+                    "counts, expected %.0f: remounted? aligning",
+                    m, followed_[m], static_cast<double>(want));
       return false;
     }
   }

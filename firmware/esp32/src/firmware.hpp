@@ -45,6 +45,8 @@ class Firmware {
   //! Counts each rotor turned when the stored record's field was placed on it at boot
   //! (board::kVerifyVolts; 0 when no record was checked).
   long verify_moved(int m) const { return moved_[m & 1]; }
+  //! Counts (directed) each rotor followed the check's field step (board::kVerifyStepRad).
+  long verify_followed(int m) const { return followed_[m & 1]; }
   //! Electrical offset (rad) the controller uses for motor m (its zeroed, directed angle).
   float electrical_offset(int m) const { return app_.controller().electrical_offset(m); }
   const LoopRates& rates() const { return rates_; }   //!< achieved rates
@@ -63,6 +65,7 @@ class Firmware {
   AlignmentResult alignment_[2];
   bool from_store_ = false;
   long moved_[2] = {0, 0};
+  long followed_[2] = {0, 0};
   char stale_why_[160] = "";
   float pole_pairs_ = 7.0f;      // the register the motors were aligned with at boot
   float pwm_frequency_ = 20000.0f;  // what SimpleFOC configured at boot
