@@ -224,18 +224,8 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
             groups = _groups(len(todo), chunk)
             futs = {client.submit(_execute_chunk, trial, [todo[i] for i in g], pure=False): g for g in groups}
 
-            def results() -> Iterable:
-                try:
-                    for fut in as_completed(futs):
-                        g = futs[fut]
-                        try:
-                            res = fut.result()
-                        except Exception as exc:  # noqa: BLE001 - a lost worker (KilledWorker)
-                            res = _lost(exc, len(g))
-                        yield from zip(g, res)
-                finally:
-                    client.cancel(list(futs))
-            return results()
+            # Any exception of a future is a lost worker (KilledWorker and the like).
+            return _collect(futs, as_completed, Exception, lambda: client.cancel(list(futs)))
         return dask
     if workers is None:
         workers = default_workers()
@@ -259,20 +249,28 @@ def _engine(workers: Optional[int], client: Any, start_method: str) -> Callable[
         pool = ProcessPoolExecutor(max_workers=min(int(workers), max(1, len(groups))), mp_context=ctx)
         futs = {pool.submit(_execute_chunk, trial, [todo[i] for i in g]): g for g in groups}
 
-        def results() -> Iterable:
-            try:
-                for fut in as_completed(futs):
-                    g = futs[fut]
-                    try:
-                        res = fut.result()
-                    except BrokenProcessPool as exc:  # a worker died (a crash in C)
-                        res = _lost(exc, len(g))
-                    yield from zip(g, res)
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
-        return results()
+        # BrokenProcessPool: a worker died (a crash in C).
+        return _collect(futs, as_completed, BrokenProcessPool,
+                        lambda: pool.shutdown(wait=True, cancel_futures=True))
     return local
 
+
+
+def _collect(futs: Dict[Any, List[int]], as_completed: Callable[[Any], Iterable], lost: Any,
+             finish: Callable[[], Any]) -> Iterable:
+    """(index, result) pairs of chunked futures as they complete (``futs``: future -> its
+    trials' indices), a chunk whose future raised ``lost`` becoming error rows; ``finish``
+    (cancel, shut down) runs however the iteration ends. Both engines collect this way."""
+    try:
+        for fut in as_completed(futs):
+            g = futs[fut]
+            try:
+                res = fut.result()
+            except lost as exc:  # noqa: BLE001 - the engine says what a lost worker raises
+                res = _lost(exc, len(g))
+            yield from zip(g, res)
+    finally:
+        finish()
 
 def run(trial: Trial, params: Sequence[Mapping[str, Any]], *, store: Any = None,
         workers: Optional[int] = None, client: Any = None, progress: bool = True,
