@@ -295,6 +295,7 @@ void bind_finger_drive(py::module_& m) {
              v.report = b.drive.report();
              v.truth = b.drive.truth();
              v.backend = record::kMujoco;
+             v.columns = record::backend_columns(record::kMujoco);
              return v;
            }, py::arg("t"), "The FingerState after the latest impedance tick (hand time t, s).")
       .def("start_recording", [](Bound& b, std::size_t capacity) {

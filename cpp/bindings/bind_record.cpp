@@ -40,9 +40,13 @@ py::object column_object(const ColumnInfo& c, const double v[2]) {
 }
 
 py::object state_column(const StateView& s, const ColumnInfo& c) {
-  if ((c.backends & s.backend) == 0)
-    throw py::attribute_error(std::string(c.name) + ": the " + backend_name(s.backend) +
-                              " backend does not produce this column (docs/state.md)");
+  if ((s.columns & record::column_bit(c.id)) == 0)
+    throw py::attribute_error(
+        std::string(c.name) + ": the " + backend_name(s.backend) + " backend " +
+        ((c.backends & s.backend) == 0
+             ? "does not produce this column (docs/state.md)"
+             : "does not carry this column in the telemetry it subscribed to: ask for it with "
+               "Hand.connect(..., telemetry=[...]) (docs/protocol.md, telemetry columns)"));
   double v[2];
   record::column_values(c.id, s.report, &s.truth, v);
   return column_object(c, v);
@@ -119,7 +123,7 @@ py::dict recording_dict(const record::FingerRecorder& left, const record::Finger
     if (own_time) d[(std::string(sides[s]) + ".t").c_str()] = column_array(recs[s]->time(), rows, 1);
     for (std::size_t k = 0; k < record::kColumnCount; ++k) {
       const ColumnInfo& c = record::columns()[k];
-      if ((c.backends & recs[s]->backend()) == 0) continue;
+      if (!recs[s]->has(c.id)) continue;
       d[(std::string(sides[s]) + "." + c.name).c_str()] = column_array(recs[s]->values(c.id), rows, c.width);
     }
   }
@@ -139,10 +143,21 @@ void bind_record(py::module_& m) {
     d["frame"] = c.frame;
     d["source"] = c.source == record::Source::kReport ? "report" : "truth";
     d["backends"] = backend_names(c.backends);
+    // Over serial: the telemetry columns it travels in or is rebuilt from.
+    d["telemetry"] = (c.backends & record::kSerial) ? telemetry_names(c.telemetry) : py::list();
     d["meaning"] = c.meaning;
     schema.append(d);
   }
   m.attr("SCHEMA") = py::tuple(schema);
+  m.def("serial_columns", [](const py::object& telemetry) {
+    py::list out;
+    const record::ColumnSet set = record::serial_columns(telemetry_mask(telemetry, "telemetry"));
+    for (std::size_t k = 0; k < record::kColumnCount; ++k)
+      if (set & record::column_bit(record::columns()[k].id)) out.append(record::columns()[k].name);
+    return out;
+  }, py::arg("telemetry") = py::none(),
+     "The state and recording columns a serial link produces with these telemetry columns "
+     "(None: the default set): those whose telemetry columns are all carried.");
 
   py::dict faults;
   for (const FaultName& f : kFaultNames) {
@@ -191,10 +206,10 @@ void bind_record(py::module_& m) {
     d["t"] = s.t;
     for (std::size_t k = 0; k < record::kColumnCount; ++k) {
       const ColumnInfo& c = record::columns()[k];
-      if (c.backends & s.backend) d[c.name] = state_column(s, c);
+      if (s.columns & record::column_bit(c.id)) d[c.name] = state_column(s, c);
     }
     return d;
-  }, "Every column this backend produces, as a dict (and 't').");
+  }, "Every column this state holds, as a dict (and 't').");
   cls.def("__repr__", [](const StateView& s) {
     return "<FingerState " + std::string(backend_name(s.backend)) + " t=" + std::to_string(s.t) +
            " mode=" + std::to_string(static_cast<int>(s.report.mode)) + ">";

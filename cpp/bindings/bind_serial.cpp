@@ -96,6 +96,7 @@ StateView view_of(const serial::FingerSample& s) {
   v.t = s.device_time;
   v.report = s.report;
   v.backend = record::kSerial;
+  v.columns = record::serial_columns(s.columns);
   v.age = serial::now_seconds() - s.host_time;
   return v;
 }
@@ -110,7 +111,7 @@ py::dict recorder_dict(const record::FingerRecorder& r) {
   d["t"] = t;
   for (std::size_t k = 0; k < record::kColumnCount; ++k) {
     const record::ColumnInfo& c = record::columns()[k];
-    if ((c.backends & r.backend()) == 0) continue;
+    if (!r.has(c.id)) continue;
     Array a = c.width == 1 ? Array(rows) : Array({rows, static_cast<py::ssize_t>(2)});
     const std::vector<double>& v = r.values(c.id);
     std::copy(v.begin(), v.end(), a.mutable_data());
@@ -123,7 +124,7 @@ class SerialFinger {
  public:
   SerialFinger(const std::string& port, double baud, double timeout, double heartbeat,
                const py::object& telemetry_rate, std::uint32_t session_id, int retries,
-               const py::object& config) {
+               const py::object& config, const py::object& telemetry) {
     if (retries < 0 || retries > 50)
       throw py::value_error("retries: expected 0..50, got " + std::to_string(retries));
     if (!(timeout > 0) || !(timeout <= kMaxTimeout))
@@ -140,6 +141,7 @@ class SerialFinger {
                               "and >= 0 (Hz)");
       o.telemetry_rate = r;
     }
+    o.telemetry_columns = telemetry_mask(telemetry, "telemetry");
     o.baud = baud;
     o.timeout = timeout;
     o.heartbeat = heartbeat;
@@ -282,10 +284,17 @@ void bind_serial(py::module_& m) {
     return p::config_hash(convert_config<float>(c));
   }, py::arg("config"), "The protocol's fingerprint of a hand description (HelloReply's "
      "config_hash; docs/protocol.md).");
-  m.def("telemetry_rate_for", &serial::telemetry_rate_for, py::arg("impedance_rate"),
-        py::arg("baud") = 921600.0,
-        "The telemetry rate (Hz) the client asks for by default: every impedance tick when the "
-        "line carries it, else every n-th tick for the smallest n that fits in 80 % of it.");
+  m.def("telemetry_rate_for", [](double impedance_rate, double baud, const py::object& columns) {
+    return serial::telemetry_rate_for(impedance_rate, baud, telemetry_mask(columns, "columns"));
+  }, py::arg("impedance_rate"), py::arg("baud") = 921600.0, py::arg("columns") = py::none(),
+        "The telemetry rate (Hz) 'every tick' asks for with these columns (None: the default "
+        "set): every impedance tick when the line carries it, else every n-th tick for the "
+        "smallest n that fits in 80 % of it.");
+  m.def("telemetry_capacity", [](double baud, const py::object& columns) {
+    return serial::telemetry_capacity(baud, telemetry_mask(columns, "columns"));
+  }, py::arg("baud") = 921600.0, py::arg("columns") = py::none(),
+        "Telemetry frames per second (Hz) 80 % of a line of this baud carries with these "
+        "columns (None: the default set).");
   m.def("protocol_encode", [](int type, int seq, const py::bytes& payload) {
     const std::string s = payload;
     if (type < 0 || type > 255) throw py::value_error("type: expected 0..255");
@@ -316,11 +325,9 @@ void bind_serial(py::module_& m) {
                           py::bytes(reinterpret_cast<const char*>(f.payload), f.length));
   }, py::arg("wire"), "(type, seq, payload) of one frame; ValueError on a bad frame or CRC.");
   py::dict sizes;
-  auto wire = [](std::size_t payload) {
-    // header + payload + CRC, COBS code byte (payloads < 254 B), two delimiters
-    return p::kHeaderSize + payload + p::kCrcSize + 1 + 2;
-  };
-  sizes["telemetry"] = wire(p::kTelemetrySize);
+  auto wire = [](std::size_t payload) { return p::wire_bytes(payload); };
+  sizes["telemetry"] = wire(p::kDefaultTelemetrySize);
+  sizes["telemetry_full"] = wire(p::kFullTelemetrySize);
   sizes["hello"] = wire(p::kHelloSize);
   sizes["set_param"] = wire(p::kParamSize);
   sizes["joint_impedance"] = wire(p::kJointSize);
@@ -336,12 +343,16 @@ void bind_serial(py::module_& m) {
       "the MCU, telemetry decoded into the finger's report in a reader thread, heartbeat for "
       "the MCU watchdog, the trajectory feeder (docs/protocol.md).")
       .def(py::init<const std::string&, double, double, double, const py::object&, std::uint32_t,
-                    int, const py::object&>(),
+                    int, const py::object&, const py::object&>(),
            py::arg("port"), py::arg("baud") = 921600.0, py::arg("timeout") = 0.5,
            py::arg("heartbeat") = 0.02, py::arg("telemetry_rate") = py::none(),
            py::arg("session_id") = 0, py::arg("retries") = 10, py::arg("config") = py::none(),
-           "telemetry_rate None: every impedance tick (follows control.impedance_rate). config: "
-           "the hand description telemetry is rebuilt with (default: the thesis hand).")
+           py::arg("telemetry") = py::none(),
+           "telemetry_rate None: every impedance tick when the line carries the columns (follows "
+           "control.impedance_rate), else every n-th tick; a rate the line cannot carry is "
+           "refused. telemetry: column names (qddhand.core.TELEMETRY_COLUMNS; None: the default "
+           "set). config: the hand description telemetry is rebuilt with (default: the thesis "
+           "hand).")
       .def_property_readonly("port", [](const SerialFinger& f) { return f.port_; })
       .def_property_readonly("connected", [](const SerialFinger& f) { return f.link_.connected(); })
       .def_property_readonly("device", [](const SerialFinger& f) {
@@ -432,11 +443,35 @@ void bind_serial(py::module_& m) {
         r.record.motor[1] = m.motors[1];
         return calibration_dict(r);
       }, "The finger's calibration report (GetCalibration, docs/protocol.md).")
-      .def("set_telemetry", [](SerialFinger& f, double rate) {
-        p::SetTelemetryMsg m;
-        m.rate_hz = static_cast<float>(rate);
-        return f.command(p::MsgType::kSetTelemetry, m, "set_telemetry");
-      }, py::arg("rate_hz"))
+      .def("set_telemetry", [](SerialFinger& f, const py::object& rate, const py::object& columns) {
+        double r = serial::kTelemetryEveryTick;
+        if (!rate.is_none()) {
+          r = rate.cast<double>();
+          if (!(r >= 0) || !std::isfinite(r))
+            throw py::value_error("rate_hz: must be None (every impedance tick) or finite and "
+                                  ">= 0 (Hz), got " + number_text(r));
+        }
+        const std::uint32_t mask =
+            columns.is_none() ? f.link_.telemetry_columns() : telemetry_mask(columns, "columns");
+        Status st = Status::kOk;
+        std::string error;
+        LinkStatus s;
+        {
+          py::gil_scoped_release release;
+          s = f.link_.set_telemetry(r, mask, &st, &error);
+        }
+        if (s != LinkStatus::kOk) f.fail(s, st, "set_telemetry", error);
+      }, py::arg("rate_hz") = py::none(), py::arg("columns") = py::none(),
+         "Asks for telemetry at rate_hz (None: every tick the line carries) with these columns "
+         "(None: the ones in use). A rate the line cannot carry is refused (DeviceRefusedError "
+         "naming the largest rate it carries).")
+      .def_property_readonly("telemetry_rate", [](const SerialFinger& f) {
+        return f.link_.telemetry_rate();
+      }, "The telemetry rate the device was asked for (Hz; 0: off)")
+      .def_property_readonly("telemetry_columns", [](const SerialFinger& f) {
+        return telemetry_names(f.link_.telemetry_columns());
+      }, "The telemetry columns this link carries (docs/protocol.md)")
+
       .def("get_param", [](SerialFinger& f, const py::object& name) {
         return f.param(false, name, 0.0);
       }, py::arg("name"), "Reads a parameter by dotted name or register id.")

@@ -110,6 +110,13 @@ void bind_serial(py::module_& m);   //!< serial client (issue 4)
 void bind_virtual(py::module_& m);  //!< virtual hand (issue 4)
 
 void bind_record(py::module_& m);   //!< the state and recording schema
+void bind_interface(py::module_& m);  //!< the interface table (MESSAGES, TELEMETRY_COLUMNS)
+
+//! Telemetry column names (None: the default set) as a mask; errors name `name` and list the
+//! columns.
+std::uint32_t telemetry_mask(const py::object& columns, const char* name);
+//! The names of the columns in a mask, in table order.
+py::list telemetry_names(std::uint32_t mask);
 void bind_calibration(py::module_& m);  //!< HandTruth, calibration texts (docs/calibration.md)
 
 //! qddhand.CommandRefusedError (a ValueError): the firmware application refused a command, on
@@ -131,6 +138,8 @@ struct StateView {
   record::PlantTruth truth{};         //!< simulator truth (valid when the backend has it)
   std::uint8_t backend = record::kInternal;  //!< record::Backend bit
   double age = 0;                     //!< s since the report was received (serial); 0 otherwise
+  //! The columns it holds: a simulator's all; over serial those its telemetry carries.
+  record::ColumnSet columns = record::backend_columns(record::kInternal);
 };
 
 //! A hand recording as a dict of numpy arrays: "t" (N,) and "<side>.<column>" ((N,) or (N, 2))

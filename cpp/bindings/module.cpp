@@ -14,6 +14,7 @@ PYBIND11_MODULE(_core, m) {
   bind_config(m);
   bind_controller(m);
   bind_record(m);
+  bind_interface(m);
   bind_calibration(m);
   bind_plant(m);
   bind_bench(m);

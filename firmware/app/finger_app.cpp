@@ -44,6 +44,8 @@ Status FingerApp::init(Hal* hal, const HandConfig<float>& config, std::uint8_t f
   safe_state_ = false;
   handshaken_ = false;
   telemetry_rate_ = 0.0f;
+  telemetry_columns_ = p::kDefaultTelemetryColumns;
+  telemetry_layout_ = 0;
   telemetry_divider_ = 0;
   telemetry_count_ = 0;
   telemetry_due_ = false;
@@ -220,10 +222,17 @@ Status FingerApp::set_param(std::uint16_t reg, float* value) {
 }
 
 Status FingerApp::set_telemetry_rate(float hz) {
+  return set_telemetry(hz, telemetry_columns_, telemetry_layout_);
+}
+
+Status FingerApp::set_telemetry(float hz, std::uint32_t columns, std::uint8_t layout) {
   if (!std::isfinite(hz)) return Status::kNotFinite;
   if (hz < 0.0f) return Status::kNegative;
   if (hz > controller_.config().control.impedance_rate) return Status::kOutOfRange;
+  if ((columns & ~p::kAllTelemetryColumns) != 0) return Status::kOutOfRange;
   telemetry_rate_ = hz;
+  telemetry_columns_ = columns;
+  telemetry_layout_ = layout;
   update_telemetry_divider();
   return accepted();
 }
@@ -381,9 +390,12 @@ void FingerApp::poll() {
 
 void FingerApp::fill_telemetry(p::Telemetry* t) const {
   p::telemetry_from_report(report_, ack_seq_, t);
-  t->rx_ok = static_cast<std::uint16_t>(counters_.rx_ok);
-  t->rx_bad = static_cast<std::uint16_t>(counters_.rx_bad_crc + counters_.rx_bad_frame +
-                                         counters_.rx_bad_payload);
+  t->columns = telemetry_columns_;
+  t->layout = telemetry_layout_;
+  float* link = t->at(p::TelemetryColumn::kLink);
+  link[0] = static_cast<float>(static_cast<std::uint16_t>(counters_.rx_ok));
+  link[1] = static_cast<float>(static_cast<std::uint16_t>(
+      counters_.rx_bad_crc + counters_.rx_bad_frame + counters_.rx_bad_payload));
 }
 
 // ---- The protocol server ------------------------------------------------------------------
@@ -408,72 +420,65 @@ void FingerApp::receive(const std::uint8_t* data, std::size_t n) {
   }
 }
 
-//! A row of the dispatch table: the message type, the payload length it must have (-1: the
-//! handler checks), whether it needs a session (a served Hello), and the handler.
+//! A row of the dispatch table: the message type and its handler. Length, session and
+//! re-send rules are the interface table's (p::message_info).
 struct FingerApp::Handler {
   p::MsgType type;
-  int length;
-  bool needs_session;
   void (FingerApp::*serve)(const p::Frame&);
 };
 
 namespace {
 using T = p::MsgType;
-constexpr int kAny = -1;
 }  // namespace
 
 void FingerApp::handle_frame(const p::Frame& frame) {
   static constexpr Handler kTable[] = {
-      {T::kHello, static_cast<int>(p::kHelloSize), false, &FingerApp::on_hello},
-      {T::kPing, kAny, false, &FingerApp::on_ping},
-      {T::kSetIdle, 0, true, &FingerApp::on_set_idle},
-      {T::kJointImpedance, static_cast<int>(p::kJointSize), true, &FingerApp::on_joint},
-      {T::kCartesianImpedance, static_cast<int>(p::kCartesianSize), true,
-       &FingerApp::on_cartesian},
-      {T::kMotorCurrents, static_cast<int>(p::kMotorCurrentsSize), true,
-       &FingerApp::on_motor_currents},
-      {T::kArmTrigger, static_cast<int>(p::kArmTriggerSize), true, &FingerApp::on_arm_trigger},
-      {T::kDisarmTrigger, 0, true, &FingerApp::on_disarm_trigger},
-      {T::kClearFaults, 0, true, &FingerApp::on_clear_faults},
-      {T::kSetTelemetry, static_cast<int>(p::kSetTelemetrySize), true,
-       &FingerApp::on_set_telemetry},
-      {T::kGetParam, static_cast<int>(p::kGetParamSize), true, &FingerApp::on_param},
-      {T::kSetParam, static_cast<int>(p::kParamSize), true, &FingerApp::on_param},
-      {T::kTrajAppend, static_cast<int>(p::kSegmentSize), true, &FingerApp::on_traj_append},
-      {T::kTrajStart, static_cast<int>(p::kTrajStartSize), true, &FingerApp::on_traj_start},
-      {T::kTrajClear, 0, true, &FingerApp::on_traj_clear},
-      {T::kGetStats, 0, true, &FingerApp::on_get_stats},
-      {T::kCalibrate, static_cast<int>(p::kCalibrateSize), true, &FingerApp::on_calibrate},
-      {T::kGetCalibration, 0, true, &FingerApp::on_get_calibration},
+      {T::kHello, &FingerApp::on_hello},
+      {T::kPing, &FingerApp::on_ping},
+      {T::kSetIdle, &FingerApp::on_set_idle},
+      {T::kJointImpedance, &FingerApp::on_joint},
+      {T::kCartesianImpedance, &FingerApp::on_cartesian},
+      {T::kMotorCurrents, &FingerApp::on_motor_currents},
+      {T::kArmTrigger, &FingerApp::on_arm_trigger},
+      {T::kDisarmTrigger, &FingerApp::on_disarm_trigger},
+      {T::kClearFaults, &FingerApp::on_clear_faults},
+      {T::kSetTelemetry, &FingerApp::on_set_telemetry},
+      {T::kGetParam, &FingerApp::on_param},
+      {T::kSetParam, &FingerApp::on_param},
+      {T::kTrajAppend, &FingerApp::on_traj_append},
+      {T::kTrajStart, &FingerApp::on_traj_start},
+      {T::kTrajClear, &FingerApp::on_traj_clear},
+      {T::kGetStats, &FingerApp::on_get_stats},
+      {T::kCalibrate, &FingerApp::on_calibrate},
+      {T::kGetCalibration, &FingerApp::on_get_calibration},
   };
-  for (const Handler& h : kTable) {
-    if (h.type != frame.type) continue;
-    if (h.length != kAny && frame.length != h.length) return error(frame, Status::kBadFrame);
-    if (h.needs_session && !handshaken_) return error(frame, Status::kWrongMode);
-    heartbeat();  // any well-formed frame of a session shows the host is alive
-    if (h.needs_session && frame.type != T::kGetParam && frame.type != T::kGetStats &&
-        frame.type != T::kGetCalibration && applied_before(frame.seq)) {
-      // The host re-sent a command whose answer it lost: answer again, apply nothing. So
-      // every command is safe to re-send, a trajectory segment or a trigger included.
-      ++counters_.rx_duplicate;
-      if (frame.type != T::kSetParam) {
-        p::AckMsg a;
-        a.command = static_cast<std::uint8_t>(frame.type);
-        reply_msg(p::MsgType::kAck, frame.seq, a);
-        return;
-      }
-      p::ParamMsg m;
-      p::Reader r(frame.payload, frame.length);
-      if (!m.decode(r, true) || get_param(m.reg, &m.value) != Status::kOk) return;
-      std::uint8_t payload[p::kParamSize];
-      p::Writer w(payload, sizeof(payload));
-      m.encode(w, true);
-      reply(T::kParamValue, frame.seq, payload, w.size());
+  const p::MessageInfo* info = p::message_info(frame.type);
+  const Handler* handler = nullptr;
+  for (const Handler& h : kTable)
+    if (h.type == frame.type) handler = &h;
+  // An unknown type or a device -> host type.
+  if (info == nullptr || handler == nullptr) return error(frame, Status::kBadFrame);
+  if ((info->rules & p::kVariable) == 0 && frame.length != info->size)
+    return error(frame, Status::kBadFrame);
+  const bool session = (info->rules & p::kNeedsSession) != 0;
+  if (session && !handshaken_) return error(frame, Status::kWrongMode);
+  heartbeat();  // any well-formed frame of a session shows the host is alive
+  if (session && (info->rules & p::kReadOnly) == 0 && applied_before(frame.seq)) {
+    // The host re-sent a command whose answer it lost: answer again, apply nothing. So
+    // every command is safe to re-send, a trajectory segment or a trigger included.
+    ++counters_.rx_duplicate;
+    if (info->answer == T::kAck) {
+      p::AckMsg a;
+      a.command = static_cast<std::uint8_t>(frame.type);
+      reply_msg(T::kAck, frame.seq, a);
       return;
     }
-    return (this->*h.serve)(frame);
+    p::ParamMsg m;  // SetParam: the value the device holds
+    if (!p::unpack(frame, &m) || get_param(m.reg, &m.value) != Status::kOk) return;
+    reply_msg(T::kParamValue, frame.seq, m);
+    return;
   }
-  error(frame, Status::kBadFrame);  // unknown type (or a device -> host type)
+  (this->*handler->serve)(frame);
 }
 
 void FingerApp::reply(p::MsgType type, std::uint16_t seq, const std::uint8_t* payload,
@@ -557,7 +562,8 @@ void FingerApp::on_hello(const p::Frame& frame) {
   heartbeat();
   if (h.protocol_version != p::kProtocolVersion) {
     handshaken_ = false;
-    return error(frame, Status::kVersionMismatch);
+    // The detail names this device's version, so the host can say which side is older.
+    return error(frame, Status::kVersionMismatch, static_cast<std::uint8_t>(p::kProtocolVersion));
   }
   session_id_ = h.session_id;
   handshaken_ = true;
@@ -579,7 +585,7 @@ void FingerApp::on_hello(const p::Frame& frame) {
 }
 
 void FingerApp::on_ping(const p::Frame& frame) {
-  if (frame.length > 16) return error(frame, Status::kBadFrame);
+  if (frame.length > p::kMaxPingPayload) return error(frame, Status::kBadFrame);
   heartbeat();
   reply(T::kPong, frame.seq, frame.payload, frame.length);
 }
@@ -624,7 +630,7 @@ void FingerApp::on_clear_faults(const p::Frame& f) { ack(f, clear_faults()); }
 void FingerApp::on_set_telemetry(const p::Frame& frame) {
   p::SetTelemetryMsg m;
   if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
-  ack(frame, set_telemetry_rate(m.rate_hz));
+  ack(frame, set_telemetry(m.rate_hz, m.columns, m.layout));
 }
 
 // GetParam and SetParam answer with ParamValue (the value the device holds) or, when refused,
@@ -632,17 +638,18 @@ void FingerApp::on_set_telemetry(const p::Frame& frame) {
 void FingerApp::on_param(const p::Frame& frame) {
   const bool set = frame.type == T::kSetParam;
   p::ParamMsg m;
-  p::Reader r(frame.payload, frame.length);
-  if (!m.decode(r, set) || !r.done()) return error(frame, Status::kBadFrame);
-  heartbeat();
+  if (set) {
+    if (!p::unpack(frame, &m)) return error(frame, Status::kBadFrame);
+  } else {
+    p::GetParamMsg g;
+    if (!p::unpack(frame, &g)) return error(frame, Status::kBadFrame);
+    m.reg = g.reg;
+  }
   const auto detail = static_cast<std::uint8_t>(m.reg & 0xFF);
   const Status s = set ? set_param(m.reg, &m.value) : get_param(m.reg, &m.value);
   if (s != Status::kOk) return error(frame, s, detail);
   if (set) mark_applied(frame.seq);
-  std::uint8_t payload[p::kParamSize];
-  p::Writer w(payload, sizeof(payload));
-  m.encode(w, true);
-  reply(T::kParamValue, frame.seq, payload, w.size());
+  reply_msg(T::kParamValue, frame.seq, m);
 }
 
 void FingerApp::on_traj_append(const p::Frame& frame) {

@@ -125,6 +125,11 @@ class FingerApp {
   //! Telemetry rate (Hz, 0 = off; at most the impedance rate): the stream runs every
   //! round(impedance_rate / hz) impedance ticks, recomputed when the rate changes.
   Status set_telemetry_rate(float hz);
+  //! Telemetry rate and columns (protocol::TelemetryColumn bits; kOutOfRange for bits beyond
+  //! the table), under the client's layout tag every frame then carries.
+  Status set_telemetry(float hz, std::uint32_t columns, std::uint8_t layout);
+  //! The telemetry columns the stream carries.
+  std::uint32_t telemetry_columns() const { return telemetry_columns_; }
   //! Feeds the watchdog without a command (the host's heartbeat).
   void heartbeat();
 
@@ -238,6 +243,8 @@ class FingerApp {
   std::uint32_t last_rx_us_ = 0;
   std::uint32_t session_id_ = 0;
   float telemetry_rate_ = 0.0f;  // requested (Hz)
+  std::uint32_t telemetry_columns_ = protocol::kDefaultTelemetryColumns;
+  std::uint8_t telemetry_layout_ = 0;
   std::uint32_t telemetry_divider_ = 0;
   std::uint32_t telemetry_count_ = 0;
   protocol::Telemetry pending_telemetry_{};  // snapshot taken at the impedance tick

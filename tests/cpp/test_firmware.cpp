@@ -9,6 +9,10 @@
 #include "finger_app.hpp"
 
 namespace p = qdd::protocol;
+using TC = qdd::protocol::TelemetryColumn;
+[[maybe_unused]] float scale_of(TC c) {
+  return qdd::protocol::kTelemetryColumns[static_cast<std::size_t>(c)].scale;
+}
 using qdd::Status;
 using qdd::firmware::FingerApp;
 
@@ -334,7 +338,7 @@ TEST_F(FirmwareTest, ParameterRegistersFollowTheFieldTable) {
   {
     p::Frame fr;
     p::Writer w(fr.payload, p::kMaxPayload);
-    m.encode(w, true);
+    m.encode(w);
     fr.type = p::MsgType::kSetParam;
     fr.seq = 4;
     fr.length = static_cast<std::uint8_t>(w.size());
@@ -350,7 +354,7 @@ TEST_F(FirmwareTest, ParameterRegistersFollowTheFieldTable) {
   ASSERT_EQ(frames[0].type, p::MsgType::kParamValue);
   p::ParamMsg back;
   p::Reader r(frames[0].payload, frames[0].length);
-  ASSERT_TRUE(back.decode(r, true));
+  ASSERT_TRUE(back.decode(r));
   EXPECT_EQ(back.reg, reg);
   EXPECT_FLOAT_EQ(back.value, 0.05f);
   EXPECT_FLOAT_EQ(app.controller().config().control.safe_damping, 0.05f);
@@ -362,7 +366,7 @@ TEST_F(FirmwareTest, ParameterRegistersFollowTheFieldTable) {
     p::ParamMsg pm;
     pm.reg = rg;
     pm.value = v;
-    pm.encode(w, true);
+    pm.encode(w);
     fr.type = p::MsgType::kSetParam;
     fr.seq = 5;
     fr.length = static_cast<std::uint8_t>(w.size());
@@ -457,7 +461,7 @@ TEST_F(FirmwareTest, OverTemperatureIsReportedAndBlocksMotion) {
   p::Telemetry t;
   app.fill_telemetry(&t);
   EXPECT_EQ(t.faults & qdd::kFaultOverTemperature, qdd::kFaultOverTemperature);
-  EXPECT_NEAR(t.temperature[0], app.controller().state().temperature[0], 0.01f);
+  EXPECT_NEAR(t.at(TC::kTemperature)[0], app.controller().state().temperature[0], 0.01f);
   replies();
   send(wire(p::MsgType::kJointImpedance, 4, joint_cmd()));
   EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kFault));
@@ -480,9 +484,14 @@ std::vector<std::uint8_t> param_wire(bool set, std::uint16_t seq, std::uint16_t 
   p::ParamMsg m;
   m.reg = reg;
   m.value = v;
+  p::GetParamMsg g;
+  g.reg = reg;
   std::vector<std::uint8_t> payload(p::kParamSize);
   p::Writer w(payload.data(), payload.size());
-  m.encode(w, set);
+  if (set)
+    m.encode(w);
+  else
+    g.encode(w);
   payload.resize(w.size());
   return wire_raw(set ? p::MsgType::kSetParam : p::MsgType::kGetParam, seq, payload);
 }
@@ -611,8 +620,8 @@ TEST_F(FirmwareTest, ImpedanceRateChangeRepacesTicksTelemetryAndVelocity) {
   ASSERT_GT(times.size(), 90u);
   for (std::size_t i = 1; i < times.size(); ++i) EXPECT_NEAR(times[i] - times[i - 1], 2000.0, 1.0);
   // One count (0.38 mrad) per 2 ms is 0.19 rad/s of quantisation, filtered.
-  EXPECT_NEAR(last.q_dot[0], omega, 0.1);
-  EXPECT_NEAR(last.q_dot[1], omega, 0.1);
+  EXPECT_NEAR(last.at(TC::kQDot)[0], omega, 0.1);
+  EXPECT_NEAR(last.at(TC::kQDot)[1], omega, 0.1);
 }
 
 // A path of 20 segments through the 8-slot ring over the protocol: the host appends while

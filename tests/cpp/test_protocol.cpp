@@ -10,6 +10,10 @@
 #include "qdd/trajectory.hpp"
 
 namespace p = qdd::protocol;
+using TC = qdd::protocol::TelemetryColumn;
+[[maybe_unused]] float scale_of(TC c) {
+  return qdd::protocol::kTelemetryColumns[static_cast<std::size_t>(c)].scale;
+}
 using qdd::Status;
 
 TEST(Protocol, Crc16CheckValue) {
@@ -65,7 +69,7 @@ TEST(Protocol, PayloadSizesMatchTheDocumentedLayouts) {
   EXPECT_TRUE(p::pack(p::MsgType::kStats, 0, p::StatsMsg{}, &f));
   EXPECT_EQ(f.length, p::kStatsSize);
   EXPECT_TRUE(p::pack(p::MsgType::kTelemetry, 0, p::Telemetry{}, &f));
-  EXPECT_EQ(f.length, p::kTelemetrySize);
+  EXPECT_EQ(f.length, p::kDefaultTelemetrySize);
   // 1 kHz telemetry must fit 921600 baud (10 bits per byte) with room for replies.
   std::uint8_t wire[p::kMaxWire];
   std::size_t n = 0;
@@ -77,17 +81,17 @@ TEST(Protocol, TelemetryRoundTripWithinQuantisation) {
   p::Telemetry t;
   t.time_us = 123456789u;
   t.ack_seq = 65535;
-  t.q[0] = 12.5f; t.q[1] = -3.25f;
-  t.q_dot[0] = 400.0f; t.q_dot[1] = -0.001f;
+  t.at(TC::kQ)[0] = 12.5f; t.at(TC::kQ)[1] = -3.25f;
+  t.at(TC::kQDot)[0] = 400.0f; t.at(TC::kQDot)[1] = -0.001f;
   t.mode = 2;
-  t.desired[0] = 0.031f; t.desired[1] = 0.072f;
-  t.force_command[0] = 1.2345f; t.force_command[1] = -70.0f;  // beyond int16 range: saturates
-  t.i_q[0] = 7.9994f; t.i_q[1] = -1.2f;
-  t.i_d[0] = 0.0004f; t.i_d[1] = NAN;
-  t.tau_joint[0] = 0.5f; t.tau_joint[1] = -9.0f;  // beyond int16 range: saturates
-  t.tau_motor[0] = 0.21f; t.tau_motor[1] = -0.0001f;
-  t.temperature[0] = 25.0f; t.temperature[1] = 79.99f;
-  t.faults = 0x31; t.flags = 0xA2; t.rx_ok = 7; t.rx_bad = 9;
+  t.at(TC::kDesired)[0] = 0.031f; t.at(TC::kDesired)[1] = 0.072f;
+  t.at(TC::kForceCommand)[0] = 1.2345f; t.at(TC::kForceCommand)[1] = -70.0f;  // beyond int16 range: saturates
+  t.at(TC::kIQ)[0] = 7.9994f; t.at(TC::kIQ)[1] = -1.2f;
+  t.at(TC::kID)[0] = 0.0004f; t.at(TC::kID)[1] = NAN;
+  t.at(TC::kTauJoint)[0] = 0.5f; t.at(TC::kTauJoint)[1] = -9.0f;  // beyond int16 range: saturates
+  t.at(TC::kTauMotor)[0] = 0.21f; t.at(TC::kTauMotor)[1] = -0.0001f;
+  t.at(TC::kTemperature)[0] = 25.0f; t.at(TC::kTemperature)[1] = 79.99f;
+  t.faults = 0x31; t.flags = 0xA2; t.at(TC::kLink)[0] = 7; t.at(TC::kLink)[1] = 9;
   p::Frame f;
   ASSERT_TRUE(p::pack(p::MsgType::kTelemetry, 42, t, &f));
   std::uint8_t wire[p::kMaxWire];
@@ -104,23 +108,23 @@ TEST(Protocol, TelemetryRoundTripWithinQuantisation) {
   EXPECT_EQ(u.time_us, t.time_us);
   EXPECT_EQ(u.ack_seq, t.ack_seq);
   for (int k = 0; k < 2; ++k) {
-    EXPECT_EQ(u.q[k], t.q[k]);  // float32 travels exactly
-    EXPECT_EQ(u.q_dot[k], t.q_dot[k]);
-    EXPECT_EQ(u.desired[k], t.desired[k]);
-    EXPECT_NEAR(u.i_q[k], t.i_q[k], 0.5e-3);  // half a count
-    EXPECT_NEAR(u.tau_motor[k], t.tau_motor[k], 0.5e-4);
-    EXPECT_NEAR(u.temperature[k], t.temperature[k], 0.5e-2);
+    EXPECT_EQ(u.at(TC::kQ)[k], t.at(TC::kQ)[k]);  // float32 travels exactly
+    EXPECT_EQ(u.at(TC::kQDot)[k], t.at(TC::kQDot)[k]);
+    EXPECT_EQ(u.at(TC::kDesired)[k], t.at(TC::kDesired)[k]);
+    EXPECT_NEAR(u.at(TC::kIQ)[k], t.at(TC::kIQ)[k], 0.5e-3);  // half a count
+    EXPECT_NEAR(u.at(TC::kTauMotor)[k], t.at(TC::kTauMotor)[k], 0.5e-4);
+    EXPECT_NEAR(u.at(TC::kTemperature)[k], t.at(TC::kTemperature)[k], 0.5e-2);
   }
-  EXPECT_NEAR(u.i_d[0], t.i_d[0], 0.5e-3);
-  EXPECT_TRUE(std::isnan(u.i_d[1]));
-  EXPECT_NEAR(u.tau_joint[1], -32767 * p::kTorqueScale, 1e-6);
-  EXPECT_NEAR(u.force_command[0], t.force_command[0], 0.5 * p::kForceScale);
-  EXPECT_NEAR(u.force_command[1], -32767 * p::kForceScale, 1e-5);
+  EXPECT_NEAR(u.at(TC::kID)[0], t.at(TC::kID)[0], 0.5e-3);
+  EXPECT_TRUE(std::isnan(u.at(TC::kID)[1]));
+  EXPECT_NEAR(u.at(TC::kTauJoint)[1], -32767 * scale_of(TC::kTauJoint), 1e-6);
+  EXPECT_NEAR(u.at(TC::kForceCommand)[0], t.at(TC::kForceCommand)[0], 0.5 * scale_of(TC::kForceCommand));
+  EXPECT_NEAR(u.at(TC::kForceCommand)[1], -32767 * scale_of(TC::kForceCommand), 1e-5);
   EXPECT_EQ(u.mode, 2);
   EXPECT_EQ(u.faults, t.faults);
   EXPECT_EQ(u.flags, t.flags);
-  EXPECT_EQ(u.rx_ok, 7);
-  EXPECT_EQ(u.rx_bad, 9);
+  EXPECT_EQ(u.at(TC::kLink)[0], 7);
+  EXPECT_EQ(u.at(TC::kLink)[1], 9);
 }
 
 TEST(Protocol, UnpackRejectsWrongLength) {

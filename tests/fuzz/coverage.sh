@@ -12,17 +12,20 @@ OUT=build/fuzz/coverage
 mkdir -p "$OUT"
 EIGEN_INC=$(pkg-config --cflags-only-I eigen3 2>/dev/null || echo -I/usr/include/eigen3)
 FLAGS="-std=c++17 -O0 -g -fsanitize=fuzzer -fprofile-instr-generate -fcoverage-mapping -Icpp/include $EIGEN_INC"
-FIRMWARE="firmware/app/finger_app.cpp cpp/lib/protocol.cpp cpp/lib/trajectory.cpp"
+LIB=$(echo cpp/lib/*.cpp)
+FIRMWARE="$(echo firmware/app/*.cpp) $LIB"
+# The link protocol's sources (framing, message table, telemetry), for the reports.
+PROTOCOL="cpp/lib/framing.cpp cpp/lib/messages.cpp cpp/lib/telemetry.cpp"
 declare -A SOURCES EXTRA REPORT
 SOURCES[fuzz_protocol]="tests/fuzz/fuzz_protocol.cpp $FIRMWARE"
 SOURCES[fuzz_firmware_safety]="tests/fuzz/fuzz_firmware_safety.cpp $FIRMWARE"
 EXTRA[fuzz_protocol]="-fno-exceptions -fno-rtti -Ifirmware/app"
 EXTRA[fuzz_firmware_safety]="${EXTRA[fuzz_protocol]}"
-REPORT[fuzz_protocol]="firmware/app/finger_app.cpp cpp/lib/protocol.cpp"
-REPORT[fuzz_firmware_safety]="firmware/app/finger_app.cpp cpp/lib/protocol.cpp cpp/include/qdd/controller.hpp cpp/include/qdd/trajectory.hpp"
-SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp cpp/src/serial/finger_link.cpp cpp/src/record/recorder.cpp cpp/src/record/schema.cpp cpp/lib/protocol.cpp"
+REPORT[fuzz_protocol]="firmware/app/finger_app.cpp $PROTOCOL"
+REPORT[fuzz_firmware_safety]="firmware/app/finger_app.cpp $PROTOCOL cpp/include/qdd/controller.hpp cpp/include/qdd/trajectory.hpp"
+SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp cpp/src/serial/finger_link.cpp cpp/src/record/recorder.cpp cpp/src/record/schema.cpp $LIB"
 EXTRA[fuzz_client]="-Icpp/src -pthread"
-REPORT[fuzz_client]="cpp/src/serial/finger_link.cpp cpp/lib/protocol.cpp"
+REPORT[fuzz_client]="cpp/src/serial/finger_link.cpp $PROTOCOL"
 show=${2:-}
 for t in fuzz_protocol fuzz_firmware_safety fuzz_client; do
   bin=$OUT/$t

@@ -115,6 +115,20 @@ class FuzzHal : public qdd::firmware::Hal {
   p::FrameReader out_reader;
   unsigned long frames_out = 0;
   unsigned long telemetry_out = 0;
+  // The distinct telemetry column sets the app held at a tick (past kStreamed of them the
+  // frames' lengths are no longer checked).
+  static constexpr std::size_t kStreamed = 256;
+  std::uint32_t streamed[kStreamed] = {};
+  std::size_t streamed_n = 0;
+  bool streamed_full = false;
+  void streaming(std::uint32_t columns) {
+    for (std::size_t c = 0; c < streamed_n; ++c)
+      if (streamed[c] == columns) return;
+    if (streamed_n < kStreamed)
+      streamed[streamed_n++] = columns;
+    else
+      streamed_full = true;
+  }
 
   std::uint32_t micros() override { return static_cast<std::uint32_t>(now); }
   void read_sensors(qdd::FingerSensors<float>* s) override {
@@ -143,7 +157,18 @@ class FuzzHal : public qdd::firmware::Hal {
       CHECK(r != p::FrameReader::Result::kError);  // never a cut or corrupt frame
       if (r == p::FrameReader::Result::kFrame) {
         ++frames_out;
-        if (f.type == p::MsgType::kTelemetry) ++telemetry_out;
+        if (f.type == p::MsgType::kTelemetry) {
+          ++telemetry_out;
+          // A telemetry frame holds exactly the columns the app streamed at some tick, and
+          // decodes with them.
+          bool fits = streamed_full;
+          for (std::size_t c = 0; c < streamed_n && !fits; ++c) {
+            p::Telemetry t;
+            t.columns = streamed[c];
+            fits = f.length == p::telemetry_payload_size(streamed[c]) && p::unpack(f, &t);
+          }
+          CHECK(fits);
+        }
       }
     }
     return k;
@@ -263,6 +288,7 @@ class Program {
     hal_.cpr = static_cast<std::uint32_t>(app_.config().encoder.counts_per_rev);
     const std::uint32_t trips = app_.counters().watchdog_trips;
     const std::uint8_t fw_before = app_.firmware_faults();
+    hal_.streaming(app_.telemetry_columns());  // what a snapshot of this tick would carry
     app_.foc_tick();
     const auto& st = app_.controller().state();
     const auto& cfg = app_.config();
@@ -419,11 +445,18 @@ class Program {
         (void)app_.get_param(in_.u16(), &v);
         break;
       }
-      case 11: {  // telemetry rate
+      case 11: {  // telemetry rate and columns (any bits in the raw variant)
         const float hz = valid ? in_.range(0.0f, app_.config().control.impedance_rate) : in_.raw_f32();
+        const std::uint32_t bits = in_.u32();
+        const std::uint32_t columns = valid ? bits & p::kAllTelemetryColumns : bits;
+        const std::uint8_t layout = in_.u8();
+        const std::uint32_t before = app_.telemetry_columns();
         fed();
-        const Status s = app_.set_telemetry_rate(hz);
+        const Status s = app_.set_telemetry(hz, columns, layout);
         if (valid) CHECK(s == Status::kOk);
+        // Columns beyond the table are refused, and a refusal changes nothing.
+        if ((columns & ~p::kAllTelemetryColumns) != 0) CHECK(s != Status::kOk);
+        CHECK(app_.telemetry_columns() == (s == Status::kOk ? columns : before));
         break;
       }
       case 12:

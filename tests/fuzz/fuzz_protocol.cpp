@@ -4,7 +4,9 @@
 //         (framing, COBS, CRC, resynchronisation, then whatever frames survive);
 //   odd:  the rest is (type, seq_lo, seq_hi, payload...) wrapped into a valid frame, so that
 //         arbitrary payloads reach the command handler past the CRC.
-// Between chunks the control loop ticks, so commands also act on the controller.
+// Between chunks the control loop ticks, so commands also act on the controller. Everything
+// the app sends must be whole, valid frames; its telemetry frames must have the length of
+// the columns it streamed (SetTelemetry) and decode with them.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -34,11 +36,51 @@ class NullHal : public qdd::firmware::Hal {
         __builtin_trap();  // duties must stay finite and in [0, 1] whatever arrives
   }
   std::size_t serial_read(std::uint8_t*, std::size_t) override { return 0; }
-  std::size_t serial_write(const std::uint8_t*, std::size_t n) override {
-    // Every reply must itself be a well-formed stream: decode it.
+  std::size_t serial_write(const std::uint8_t* buf, std::size_t n) override {
+    // Every reply must itself be a well-formed stream: decode it. A telemetry frame holds
+    // exactly the columns the app streamed at some tick of this input and decodes with them.
+    p::Frame f;
+    qdd::Status e = qdd::Status::kOk;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto r = out.push(buf[i], &f, &e);
+      if (r == p::FrameReader::Result::kError) __builtin_trap();
+      if (r != p::FrameReader::Result::kFrame || f.type != p::MsgType::kTelemetry) continue;
+      bool fits = streamed_full;
+      for (std::size_t c = 0; c < streamed_n && !fits; ++c) {
+        p::Telemetry t;
+        t.columns = streamed[c];
+        fits = f.length == p::telemetry_payload_size(streamed[c]) && p::unpack(f, &t) &&
+               t.layout == f.payload[10];
+      }
+      if (!fits) __builtin_trap();
+    }
     return n;
   }
+  // The distinct column sets the app held at a tick (past 64 of them nothing is checked).
+  void streaming(std::uint32_t columns) {
+    for (std::size_t c = 0; c < streamed_n; ++c)
+      if (streamed[c] == columns) return;
+    if (streamed_n < 64)
+      streamed[streamed_n++] = columns;
+    else
+      streamed_full = true;
+  }
+  void reset() {
+    out.reset();
+    streamed_n = 0;
+    streamed_full = false;
+  }
+  p::FrameReader out;
+  std::uint32_t streamed[64] = {};
+  std::size_t streamed_n = 0;
+  bool streamed_full = false;
 };
+
+void tick(NullHal& hal, qdd::firmware::FingerApp& app) {
+  hal.now += 200;
+  hal.streaming(app.telemetry_columns());
+  app.foc_tick();
+}
 
 void feed_frame(qdd::firmware::FingerApp& app, p::MsgType type, std::uint16_t seq,
                 const std::uint8_t* payload, std::size_t n) {
@@ -64,6 +106,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static qdd::firmware::FingerApp app;
   if (size == 0) return 0;
   hal.now = 0;
+  hal.reset();
   if (app.init(&hal, qdd::HandConfig<float>{}, 0) != qdd::Status::kOk) __builtin_trap();
   p::Hello hello;
   std::uint8_t payload[p::kMaxPayload];
@@ -81,8 +124,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const std::size_t chunk = size - i < 17 ? size - i : 17;
       app.receive(data + i, chunk);
       i += chunk;
-      hal.now += 200;
-      app.foc_tick();
+      tick(hal, app);
       app.poll();
     }
     // Standalone decoder on the whole input.
@@ -99,10 +141,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (n > size - i) n = size - i;
       feed_frame(app, type, seq, data + i, n);
       i += n;
-      for (int t = 0; t < 5; ++t) {
-        hal.now += 200;
-        app.foc_tick();
-      }
+      for (int t = 0; t < 5; ++t) tick(hal, app);
       app.poll();
     }
   }

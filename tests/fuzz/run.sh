@@ -22,7 +22,10 @@ OUT=build/fuzz
 mkdir -p "$OUT/artifacts"
 EIGEN_INC=$(pkg-config --cflags-only-I eigen3 2>/dev/null || echo -I/usr/include/eigen3)
 SAN="-std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all"
-FIRMWARE_SRC="firmware/app/finger_app.cpp firmware/app/finger_calibration.cpp firmware/app/motor_alignment.cpp cpp/lib/protocol.cpp cpp/lib/trajectory.cpp"
+# The portable library and the firmware app, every source of each (as the toolchain check
+# compiles them), so a split or a new file needs no edit here.
+LIB_SRC=$(echo cpp/lib/*.cpp)
+FIRMWARE_SRC="$(echo firmware/app/*.cpp) $LIB_SRC"
 TARGETS=(fuzz_protocol fuzz_firmware_safety fuzz_client)
 declare -A SOURCES FLAGS MAXLEN
 # The firmware side builds as the MCU does: no exceptions, no RTTI.
@@ -34,7 +37,7 @@ FLAGS[fuzz_firmware_safety]="${FLAGS[fuzz_protocol]}"
 MAXLEN[fuzz_firmware_safety]=1024
 # The client is host code: exceptions allowed, threads, the recorder.
 SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp cpp/src/serial/finger_link.cpp \
-  cpp/src/record/recorder.cpp cpp/src/record/schema.cpp cpp/lib/protocol.cpp"
+  cpp/src/record/recorder.cpp cpp/src/record/schema.cpp $LIB_SRC"
 FLAGS[fuzz_client]="-Icpp/src -pthread"
 MAXLEN[fuzz_client]=1024
 

@@ -16,6 +16,7 @@
 #include <cstdint>
 
 #include "qdd/hand_config.hpp"
+#include "qdd/interface.hpp"
 #include "qdd/kinematics.hpp"
 #include "qdd/report.hpp"
 #include "qdd/status.hpp"
@@ -23,7 +24,10 @@
 
 namespace qdd::protocol {
 
-constexpr std::uint16_t kProtocolVersion = 3;      //!< bumped on any incompatible change
+//! Bumped on any incompatible change. 4: telemetry columns chosen by the client (SetTelemetry
+//! carries a column mask and a layout tag each frame echoes); GetParam has its own 2-byte
+//! payload; a version mismatch names the device's version in the Error's detail.
+constexpr std::uint16_t kProtocolVersion = 4;
 constexpr std::size_t kHeaderSize = 3;             //!< type + seq
 constexpr std::size_t kCrcSize = 2;                //!< CRC-16
 constexpr std::size_t kMaxPayload = 96;            //!< largest payload of any message
@@ -32,34 +36,13 @@ constexpr std::size_t kMaxRaw = kHeaderSize + kMaxPayload + kCrcSize;  //!< befo
 //! two 0x00 delimiters.
 constexpr std::size_t kMaxWire = kMaxRaw + kMaxRaw / 254 + 3;
 
-//! Message types. Host -> device below 0x80, device -> host from 0x80.
+//! Message types (the interface table's QDD_MESSAGES). Host -> device below 0x80, device ->
+//! host from 0x80. kNone is no message: the answer of messages nobody answers.
 enum class MsgType : std::uint8_t {
-  kHello = 0x01,               //!< handshake request: protocol version, session id
-  kPing = 0x02,                //!< keep-alive / latency probe, answered by kPong
-  kSetIdle = 0x10,             //!< mode idle (zero current)
-  kJointImpedance = 0x11,      //!< mode joint impedance with setpoint and gains
-  kCartesianImpedance = 0x12,  //!< mode Cartesian impedance with setpoint, gains, force limit
-  kArmTrigger = 0x13,          //!< stiffness trigger: displacement + Cartesian command
-  kDisarmTrigger = 0x14,       //!< disarm a waiting trigger
-  kClearFaults = 0x15,         //!< clear latched faults (controller and firmware)
-  kSetTelemetry = 0x16,        //!< telemetry rate (Hz, 0 = off)
-  kMotorCurrents = 0x17,       //!< mode current: both motors' i_q references
-  kGetParam = 0x20,            //!< read one parameter register
-  kSetParam = 0x21,            //!< write one parameter register (idle mode only)
-  kGetStats = 0x22,            //!< achieved loop rates and link counters, answered by kStats
-  kTrajAppend = 0x30,          //!< append a segment to the MCU's trajectory ring
-  kTrajStart = 0x31,           //!< start the ring with Cartesian gains
-  kTrajClear = 0x32,           //!< stop and empty the ring
-  kCalibrate = 0x40,           //!< start a calibration run (docs/calibration.md), acked
-  kGetCalibration = 0x41,      //!< the calibration's state and findings, answered by kCalibrationResult
-  kHelloReply = 0x81,          //!< handshake answer
-  kPong = 0x82,                //!< answer to kPing (echoes its payload)
-  kAck = 0x83,                 //!< a command was applied (or refused: status != ok)
-  kParamValue = 0xA0,          //!< answer to kGetParam / kSetParam
-  kStats = 0xA1,               //!< answer to kGetStats
-  kCalibrationResult = 0xA2,   //!< answer to kGetCalibration
-  kTelemetry = 0xC0,           //!< the streamed state
-  kError = 0xE0,               //!< a frame could not be served
+  kNone = 0x00,
+#define QDD_MSG_ENUM(name, id, payload, answer, rules, meaning) k##name = id,
+  QDD_MESSAGES(QDD_MSG_ENUM)
+#undef QDD_MSG_ENUM
 };
 
 //! One decoded frame (header fields + payload bytes).
@@ -155,217 +138,321 @@ class Reader {
   bool ok_ = true;
 };
 
-// ---- Messages. Each has encode(Writer&) and decode(Reader&) -> bool (exact length). ----------
+// ---- Messages, generated from the interface table (qdd/interface.hpp) -------------------------
+// Each payload struct has its fields as members (a pair is a float[2]), visit(), encode(Writer&),
+// decode(Reader&) -> bool (everything read; unpack() also wants the exact length), kSize (its
+// payload bytes) and kName.
 
-//! kHello (6 B): the host's protocol version and a session id the device echoes.
-struct Hello {
-  std::uint16_t protocol_version = kProtocolVersion;  //!< host's version
-  std::uint32_t session_id = 0;                       //!< chosen by the host per connection
-  void encode(Writer& w) const;                       //!< serialise
-  bool decode(Reader& r);                             //!< parse; false if malformed
+namespace detail {
+template <class T, int N>
+struct Storage {
+  using Type = T[N];
 };
+template <class T>
+struct Storage<T, 1> {
+  using Type = T;
+};
+template <class T, int N>
+using Field = typename Storage<T, N>::Type;
+
+// Wire sizes: primitives by their width, structs by their kSize, arrays by their count.
+template <class T>
+constexpr std::size_t wire_size() {
+  return T::kSize;
+}
+template <>
+constexpr std::size_t wire_size<std::uint8_t>() { return 1; }
+template <>
+constexpr std::size_t wire_size<std::int8_t>() { return 1; }
+template <>
+constexpr std::size_t wire_size<std::uint16_t>() { return 2; }
+template <>
+constexpr std::size_t wire_size<std::uint32_t>() { return 4; }
+template <>
+constexpr std::size_t wire_size<float>() { return 4; }
+
+// Wire type names, for the interface's documentation.
+template <class T>
+constexpr const char* wire_name() {
+  return T::kName;
+}
+template <>
+constexpr const char* wire_name<std::uint8_t>() { return "u8"; }
+template <>
+constexpr const char* wire_name<std::int8_t>() { return "i8"; }
+template <>
+constexpr const char* wire_name<std::uint16_t>() { return "u16"; }
+template <>
+constexpr const char* wire_name<std::uint32_t>() { return "u32"; }
+template <>
+constexpr const char* wire_name<float>() { return "f32"; }
+
+// One field to the wire and back: primitives, nested messages and arrays of either.
+inline void put(Writer& w, std::uint8_t v) { w.u8(v); }
+inline void put(Writer& w, std::int8_t v) { w.u8(static_cast<std::uint8_t>(v)); }
+inline void put(Writer& w, std::uint16_t v) { w.u16(v); }
+inline void put(Writer& w, std::uint32_t v) { w.u32(v); }
+inline void put(Writer& w, float v) { w.f32(v); }
+template <class M>
+void put(Writer& w, const M& m) {
+  m.encode(w);
+}
+template <class T, std::size_t N>
+void put(Writer& w, const T (&a)[N]) {
+  for (const T& v : a) put(w, v);
+}
+inline void get(Reader& r, std::uint8_t& v) { v = r.u8(); }
+inline void get(Reader& r, std::int8_t& v) { v = static_cast<std::int8_t>(r.u8()); }
+inline void get(Reader& r, std::uint16_t& v) { v = r.u16(); }
+inline void get(Reader& r, std::uint32_t& v) { v = r.u32(); }
+inline void get(Reader& r, float& v) { v = r.f32(); }
+template <class M>
+void get(Reader& r, M& m) {
+  m.decode(r);
+}
+template <class T, std::size_t N>
+void get(Reader& r, T (&a)[N]) {
+  for (T& v : a) get(r, v);
+}
+
+struct Put {
+  Writer& w;
+  template <class T>
+  void operator()(const T& v) const { put(w, v); }
+};
+struct Get {
+  Reader& r;
+  template <class T>
+  void operator()(T& v) const { get(r, v); }
+};
+}  // namespace detail
+
+struct FieldInfo;
+namespace detail {
+// A nested struct's fields (null for a primitive), for the interface's documentation.
+template <class T>
+const FieldInfo* nested_fields() {
+  return T::fields();
+}
+template <class T>
+constexpr std::uint8_t nested_count() {
+  return static_cast<std::uint8_t>(T::kFieldCount);
+}
+#define QDD_PRIMITIVE_FIELDS(T)                    \
+  template <>                                      \
+  inline const FieldInfo* nested_fields<T>() {     \
+    return nullptr;                                \
+  }                                                \
+  template <>                                      \
+  constexpr std::uint8_t nested_count<T>() {       \
+    return 0;                                      \
+  }
+QDD_PRIMITIVE_FIELDS(std::uint8_t)
+QDD_PRIMITIVE_FIELDS(std::int8_t)
+QDD_PRIMITIVE_FIELDS(std::uint16_t)
+QDD_PRIMITIVE_FIELDS(std::uint32_t)
+QDD_PRIMITIVE_FIELDS(float)
+#undef QDD_PRIMITIVE_FIELDS
+}  // namespace detail
+
+//! One field of a payload as the interface table defines it (docs and tests read these).
+struct FieldInfo {
+  const char* name;     //!< member name
+  const char* type;     //!< wire type (u8, u16, u32, i8, f32) or a struct's name
+  std::uint8_t count;   //!< 1 scalar, 2 pair
+  std::uint16_t bytes;  //!< bytes on the wire, count included
+  const char* unit;     //!< SI unit ("" for codes)
+  Bound bound;          //!< the rule the firmware enforces
+  const char* meaning;  //!< one sentence
+  const FieldInfo* nested;    //!< a struct's own fields (null for a wire type)
+  std::uint8_t nested_count;  //!< rows of nested
+};
+
+#define QDD_FIELD_MEMBER(type, name, count, init, unit, bound, meaning) \
+  detail::Field<type, count> name = {init};  //!< meaning
+#define QDD_FIELD_VISIT(type, name, count, init, unit, bound, meaning) v(name);
+#define QDD_FIELD_BYTES(type, name, count, init, unit, bound, meaning) \
+  +detail::wire_size<type>() * count
+#define QDD_FIELD_COUNT(type, name, count, init, unit, bound, meaning) +1
+#define QDD_FIELD_INFO(type, name, count, init, unit, bound, meaning)                            \
+  FieldInfo{#name, detail::wire_name<type>(), count,                                             \
+            static_cast<std::uint16_t>(detail::wire_size<type>() * count), unit, Bound::bound, \
+            meaning, detail::nested_fields<type>(), detail::nested_count<type>()},
+//! A payload struct from its field list QDD_FIELDS_<Struct>.
+#define QDD_MESSAGE_STRUCT(Struct)                                                     \
+  struct Struct {                                                                      \
+    QDD_FIELDS_##Struct(QDD_FIELD_MEMBER)                                              \
+    static constexpr const char* kName = #Struct;                                      \
+    static constexpr std::size_t kSize = 0 QDD_FIELDS_##Struct(QDD_FIELD_BYTES);      \
+    static constexpr std::size_t kFieldCount = 0 QDD_FIELDS_##Struct(QDD_FIELD_COUNT); \
+    template <class V>                                                                 \
+    void visit(V&& v) {                                                                \
+      (void)v;                                                                         \
+      QDD_FIELDS_##Struct(QDD_FIELD_VISIT)                                             \
+    }                                                                                  \
+    template <class V>                                                                 \
+    void visit(V&& v) const {                                                          \
+      (void)v;                                                                         \
+      QDD_FIELDS_##Struct(QDD_FIELD_VISIT)                                             \
+    }                                                                                  \
+    void encode(Writer& w) const { visit(detail::Put{w}); } /*!< serialise */         \
+    bool decode(Reader& r) { /*!< parse; false if short */                            \
+      visit(detail::Get{r});                                                           \
+      return r.ok();                                                                   \
+    }                                                                                  \
+    static const FieldInfo* fields() { /*!< kFieldCount rows */                       \
+      static const FieldInfo kFields[kFieldCount + 1] = {                              \
+          QDD_FIELDS_##Struct(QDD_FIELD_INFO) FieldInfo{}};                            \
+      return kFields;                                                                  \
+    }                                                                                  \
+  };
+
+QDD_MESSAGE_STRUCT(EmptyMsg)
+QDD_MESSAGE_STRUCT(Hello)
+QDD_MESSAGE_STRUCT(HelloReply)
+QDD_MESSAGE_STRUCT(JointImpedanceMsg)
+QDD_MESSAGE_STRUCT(CartesianImpedanceMsg)
+QDD_MESSAGE_STRUCT(MotorCurrentsMsg)
+QDD_MESSAGE_STRUCT(ArmTriggerMsg)
+QDD_MESSAGE_STRUCT(SetTelemetryMsg)
+QDD_MESSAGE_STRUCT(GetParamMsg)
+QDD_MESSAGE_STRUCT(ParamMsg)
+QDD_MESSAGE_STRUCT(TrajSegmentMsg)
+QDD_MESSAGE_STRUCT(TrajStartMsg)
+QDD_MESSAGE_STRUCT(AckMsg)
+QDD_MESSAGE_STRUCT(StatsMsg)
+QDD_MESSAGE_STRUCT(CalibrateMsg)
+//! One motor's calibration (docs/calibration.md): what a run found, what the firmware's record
+//! stores (firmware/app/calibration.hpp) and what kCalibrationResult carries.
+QDD_MESSAGE_STRUCT(MotorCalibration)
+QDD_MESSAGE_STRUCT(CalibrationResultMsg)
+
+//! Trajectory segment kinds (see trajectory.hpp).
+enum class SegmentKind : std::uint8_t { kHold = 0, kLine = 1, kCircle = 2 };
 
 //! A fingerprint of a hand description: FNV-1a (32 bit) over every register's float32 value,
 //! little-endian, in register order. Equal descriptions give equal hashes on the MCU and the
 //! host, so a client whose description matches the device's skips reading every register.
 std::uint32_t config_hash(const HandConfig<float>& config);
 
-//! kHelloReply (21 B): who answers.
-struct HelloReply {
-  std::uint16_t protocol_version = kProtocolVersion;  //!< device's version
-  std::uint32_t firmware_version = 0;                 //!< major << 16 | minor << 8 | patch
-  std::uint8_t finger_id = 0;                         //!< 0 left, 1 right
-  std::uint32_t session_id = 0;                       //!< echoed from Hello
-  std::uint16_t register_count = 0;                   //!< parameter registers served
-  float impedance_rate = 0;                           //!< Hz; telemetry rates divide it
-  std::uint32_t config_hash = 0;                      //!< config_hash() of its description
-  void encode(Writer& w) const;                       //!< serialise
-  bool decode(Reader& r);                             //!< parse; false if malformed
-};
-
-//! kJointImpedance (24 B): theta_d (rad), stiffness (N m/rad), damping (N m s/rad).
-struct JointImpedanceMsg {
-  float theta_d[2]{}, stiffness[2]{}, damping[2]{};  //!< per joint
-  void encode(Writer& w) const;                      //!< serialise
-  bool decode(Reader& r);                            //!< parse; false if malformed
-};
-
-//! kCartesianImpedance (32 B): x_d (m), stiffness (N/m), damping (N s/m), force limit (N; inf
-//! = none).
-struct CartesianImpedanceMsg {
-  float x_d[2]{}, stiffness[2]{}, damping[2]{}, force_limit[2]{};  //!< per axis
-  void encode(Writer& w) const;                                     //!< serialise
-  bool decode(Reader& r);                                           //!< parse; false if malformed
-};
-
-//! kMotorCurrents (8 B): i_q references (A) of motors 0 and 1, each within motor.max_current.
-struct MotorCurrentsMsg {
-  float i_q[2]{};                //!< per motor
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! kArmTrigger (36 B): displacement (m) then the Cartesian command to switch to.
-struct ArmTriggerMsg {
-  float displacement = 0;      //!< threshold (m), > 0
-  CartesianImpedanceMsg then;  //!< applied when the fingertip moved farther than that
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! kSetTelemetry (4 B): rate (Hz); the device rounds to a divisor of its impedance rate.
-struct SetTelemetryMsg {
-  float rate_hz = 0;             //!< 0 stops the stream
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! kGetParam (2 B), kSetParam (6 B), kParamValue (6 B). Register id = index into
-//! config_fields<T>() of hand_config.hpp, so names, units and rules are shared.
-struct ParamMsg {
-  std::uint16_t reg = 0;  //!< register id
-  float value = 0;        //!< SI value (unused by kGetParam)
-  void encode(Writer& w, bool with_value) const;  //!< serialise
-  bool decode(Reader& r, bool with_value);        //!< parse; false if malformed
-};
-
-//! Trajectory segment kinds (see trajectory.hpp).
-enum class SegmentKind : std::uint8_t { kHold = 0, kLine = 1, kCircle = 2 };
-
-//! kTrajAppend (25 B): one segment of the fingertip path (finger frame).
-struct TrajSegmentMsg {
-  std::uint8_t kind = 0;    //!< SegmentKind
-  float duration = 0;       //!< s, > 0
-  float point[2]{};         //!< hold: the point; line: end point; circle: centre (m)
-  float radius = 0;         //!< circle radius (m)
-  float angle0 = 0;         //!< circle start angle (rad)
-  float angle1 = 0;         //!< circle end angle (rad); > angle0 is counter-clockwise
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! kTrajStart (25 B): Cartesian gains for the run and whether to loop the ring.
-struct TrajStartMsg {
-  float stiffness[2]{}, damping[2]{}, force_limit[2]{};  //!< as in CartesianImpedanceMsg
-  std::uint8_t loop = 0;                                 //!< 1: restart when done
-  void encode(Writer& w) const;                          //!< serialise
-  bool decode(Reader& r);                                //!< parse; false if malformed
-};
-
-//! kAck (3 B) and kError (3 B): which message (by the frame's seq) and the status code.
-struct AckMsg {
-  std::uint8_t command = 0;  //!< MsgType of the command answered
-  std::uint8_t status = 0;   //!< Status (0 = ok)
-  std::uint8_t detail = 0;   //!< error detail (e.g. offending register low byte), else 0
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! kStats (40 B): the loop rates the MCU achieved, measured on its own clock over the last
-//! second (0 until a second has passed), and its link and safety counters (wrapping u32).
-struct StatsMsg {
-  float foc_rate = 0;              //!< FOC ticks per second achieved (Hz)
-  float impedance_rate = 0;        //!< impedance ticks per second achieved (Hz)
-  std::uint32_t rx_ok = 0;         //!< frames with good framing and CRC
-  std::uint32_t rx_bad = 0;        //!< frames rejected: CRC, framing, payload length or type
-  std::uint32_t rx_rejected = 0;   //!< well-formed commands refused
-  std::uint32_t rx_duplicate = 0;  //!< repeats of an applied seq, answered but not applied
-  std::uint32_t commands_applied = 0;  //!< commands that changed the application's state
-  std::uint32_t tx_dropped = 0;    //!< outgoing frames dropped because the link was full
-  std::uint32_t telemetry_sent = 0;    //!< telemetry frames queued
-  std::uint32_t watchdog_trips = 0;    //!< times the watchdog fired
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-constexpr float kCurrentScale = 1e-3f;      //!< A per count (i_q, i_d)
-constexpr float kTorqueScale = 1e-4f;       //!< N m per count (tau_joint, tau_motor)
-constexpr float kTemperatureScale = 1e-2f;  //!< deg C per count
-
-constexpr float kForceScale = 2e-3f;        //!< N per count (force_command; +-65 N)
-
-//! kTelemetry (62 B): the finger's report (qdd/report.hpp), packed to fit 1 kHz in 921600 baud
-//! beside the replies. Motor angles and velocities and the setpoint travel as float32;
-//! currents, torques, temperatures and the commanded force as scaled int16 (1 mA, 0.1 mN m,
-//! 0.01 deg C, 2 mN; saturating). What is an exact map of these is not sent and the client
-//! rebuilds it with the same core functions (report_from_telemetry): theta = G q,
-//! theta_dot = G q_dot, x = fk(theta), x_dot = J theta_dot, force = J^-T tau_joint.
+//! kTelemetry: the finger's report (qdd/report.hpp) as the subscribed columns carry it. On the
+//! wire: time_us u32, ack_seq u16, mode, flags, faults, trajectory_free, layout (u8 each), then
+//! each subscribed column of the telemetry table in table order. What is an exact map of the
+//! columns is not sent and the client rebuilds it with the same core functions
+//! (report_from_telemetry): theta = G q, theta_dot = G q_dot, x = fk(theta),
+//! x_dot = J theta_dot, force = J^-T tau_joint, thermal_budget from the temperature.
 struct Telemetry {
-  std::uint32_t time_us = 0;     //!< device clock at the tick (us)
-  std::uint16_t ack_seq = 0;     //!< seq of the last command applied
-  std::uint8_t mode = 0;         //!< ControlMode
-  std::uint8_t flags = 0;        //!< ReportFlagBits
-  std::uint8_t faults = 0;       //!< FaultBits | FirmwareFaultBits
+  static constexpr const char* kName = "Telemetry";
+  std::uint32_t time_us = 0;         //!< device clock at the tick (us)
+  std::uint16_t ack_seq = 0;         //!< seq of the last command applied
+  std::uint8_t mode = 0;             //!< ControlMode
+  std::uint8_t flags = 0;            //!< ReportFlagBits
+  std::uint8_t faults = 0;           //!< FaultBits | FirmwareFaultBits
   std::uint8_t trajectory_free = 0;  //!< free slots of the trajectory ring (streaming)
-  float q[2]{};                  //!< motor angles (rad, multi-turn)
-  float q_dot[2]{};              //!< motor velocities (rad/s)
-  float desired[2]{};            //!< theta_d (rad) in joint mode, x_d (m) in Cartesian, else NaN
-  float i_q[2]{};                //!< measured i_q (A)
-  float i_d[2]{};                //!< measured i_d (A)
-  float tau_joint[2]{};          //!< applied joint torques (N m)
-  float tau_motor[2]{};          //!< motor torque references (N m)
-  float temperature[2]{};        //!< winding temperature estimates (deg C)
-  float force_command[2]{};      //!< Cartesian law's force after the limit (N)
-  std::uint16_t rx_ok = 0;       //!< valid frames received (wraps)
-  std::uint16_t rx_bad = 0;      //!< frames rejected for framing/CRC/length (wraps)
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
+  std::uint8_t layout = 0;           //!< the subscription's tag (SetTelemetryMsg::layout)
+  //! Which columns this frame holds (not on the wire: the subscription the layout stands for).
+  std::uint32_t columns = kDefaultTelemetryColumns;
+  //! Each column's pair, by TelemetryColumn (NaN where not carried).
+  float value[kTelemetryColumnCount][2]{};
+  //! One column's pair.
+  float* at(TelemetryColumn c) { return value[static_cast<std::size_t>(c)]; }
+  const float* at(TelemetryColumn c) const { return value[static_cast<std::size_t>(c)]; }
+  void encode(Writer& w) const;  //!< serialise the header and the columns in `columns`
+  bool decode(Reader& r);        //!< parse with `columns` set first; false if malformed
 };
 
-//! kCalibrate (1 B): which steps to run (bits: 1 sense offsets, 2 alignment, 4 homing,
-//! 8 cogging).
-struct CalibrateMsg {
-  std::uint8_t steps = 15;
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! One motor's calibration (docs/calibration.md): what a run found, what the firmware's record
-//! stores (firmware/app/calibration.hpp) and what kCalibrationResult carries; 40 B either way.
-struct MotorCalibration {
-  float direction = 1.0f;         //!< +1/-1: encoder counts vs the phase order
-  float electrical_offset = 0.0f; //!< rad: theta_e = p angle(directed count) - offset
-  float pole_pairs = 0.0f;        //!< measured by the alignment sweep
-  float spread = 0.0f;            //!< the sweep's largest sample deviation (electrical rad)
-  float current_offset_a = 0.0f;  //!< sense offset of phase a (A), subtracted
-  float current_offset_b = 0.0f;  //!< sense offset of phase b (A), subtracted
-  float current = 0.0f;           //!< mean |i| during the sweep (A)
-  std::uint32_t zero_count = 0;   //!< directed encoder count at motor angle 0 (joint zero)
-  //! Cogging as the i_q (A) that cancels it: cog_sin sin(P a) + cog_cos cos(P a), a the
-  //! directed encoder angle, P = motor.cogging_periods (the feedforward's two coefficients).
-  float cog_sin = 0.0f;
-  float cog_cos = 0.0f;  //!< see cog_sin
-  void encode(Writer& w) const;  //!< serialise (40 B)
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! kCalibrationResult (94 B): state (0 none, 1 running, 2 done, 3 failed, 4 loaded at boot),
-//! phase, error code with the motor it concerns (-1: the finger) and the value seen against
-//! the reference expected, whether the record was stored, the steps the record holds, and
-//! each motor's findings (firmware/app/calibration.hpp).
-struct CalibrationResultMsg {
-  std::uint8_t state = 0, phase = 0, error = 0;
-  std::int8_t motor = -1;
-  std::uint8_t stored = 0, steps = 0;
-  float value = 0, reference = 0;
-  MotorCalibration motors[2]{};
-  void encode(Writer& w) const;  //!< serialise
-  bool decode(Reader& r);        //!< parse; false if malformed
-};
-
-//! Packs a report (the device side).
+//! Packs a report (the device side): every column's value (the link counters left as they are).
 void telemetry_from_report(const FingerReport& report, std::uint16_t ack_seq, Telemetry* t);
 //! Rebuilds the report a telemetry frame stands for (the host side), with the finger's own
-//! transmission and kinematics. Not carried, left NaN: iq_ref, u_q, u_d, tau_joint_desired;
+//! transmission and kinematics. A column not carried leaves its fields NaN, and so does every
+//! field rebuilt from it (record::serial_columns() says which schema columns remain).
 void report_from_telemetry(const Telemetry& t, const Transmission<float>& transmission,
                            const Finger2R<float>& finger, FingerReport* report);
 
-//! Payload sizes (bytes), checked against the encoders by the tests.
-constexpr std::size_t kHelloSize = 6, kHelloReplySize = 21, kJointSize = 24, kCartesianSize = 32,
-                      kArmTriggerSize = 36, kSetTelemetrySize = 4, kGetParamSize = 2,
-                      kParamSize = 6, kSegmentSize = 25, kTrajStartSize = 25, kAckSize = 3,
-                      kTelemetrySize = 62, kStatsSize = 40, kCalibrateSize = 1,
-                      kCalibrationResultSize = 94, kMotorCurrentsSize = 8;
+//! One message as the interface table defines it.
+struct MessageInfo {
+  MsgType type;             //!< its type byte
+  const char* name;         //!< e.g. "JointImpedance"
+  const char* payload;      //!< the payload struct's name
+  std::size_t size;         //!< payload bytes (the largest, for kVariable)
+  MsgType answer;           //!< what the device answers with (kNone: nothing)
+  std::uint8_t rules;       //!< MessageRule bits
+  const char* meaning;      //!< one sentence
+  const FieldInfo* fields;  //!< the payload's fields (field_count rows)
+  std::size_t field_count;  //!< fields
+};
+
+//! Largest payload of a Ping (echoed by Pong).
+constexpr std::size_t kMaxPingPayload = 16;
+
+namespace detail {
+template <class S>
+constexpr std::size_t payload_size() {
+  return S::kSize;
+}
+template <>
+constexpr std::size_t payload_size<Telemetry>() {
+  return telemetry_payload_size(kAllTelemetryColumns);
+}
+template <class S>
+inline const FieldInfo* payload_fields() {
+  return S::fields();
+}
+template <>
+inline const FieldInfo* payload_fields<Telemetry>() {
+  return nullptr;
+}
+template <class S>
+constexpr std::size_t payload_field_count() {
+  return S::kFieldCount;
+}
+template <>
+constexpr std::size_t payload_field_count<Telemetry>() {
+  return 0;
+}
+}  // namespace detail
+
+//! The message table, one row per QDD_MESSAGES row, in table order.
+const MessageInfo* messages(std::size_t* count);
+//! The row of one type; null for a type not in the table.
+const MessageInfo* message_info(MsgType type);
+//! The rule bits of a type (0 for an unknown type).
+inline std::uint8_t message_rules(MsgType type) {
+  const MessageInfo* m = message_info(type);
+  return m == nullptr ? 0 : m->rules;
+}
+//! True when a running trajectory is over once this command is applied.
+inline bool ends_trajectory(MsgType type) { return (message_rules(type) & kEndsTrajectory) != 0; }
+//! True when the device answers this command with a plain Ack: telemetry's ack_seq showing
+//! it then proves it applied (the others answer with data the client needs).
+inline bool answered_by_ack(MsgType type) {
+  const MessageInfo* m = message_info(type);
+  return m != nullptr && m->answer == MsgType::kAck;
+}
+//! True for a command that changes nothing (never moves ack_seq; a re-send is served again).
+inline bool read_only(MsgType type) { return (message_rules(type) & kReadOnly) != 0; }
+
+//! Payload sizes (bytes), from the table (protocol version 4).
+constexpr std::size_t kHelloSize = Hello::kSize, kHelloReplySize = HelloReply::kSize,
+                      kJointSize = JointImpedanceMsg::kSize,
+                      kCartesianSize = CartesianImpedanceMsg::kSize,
+                      kArmTriggerSize = ArmTriggerMsg::kSize,
+                      kSetTelemetrySize = SetTelemetryMsg::kSize, kGetParamSize = GetParamMsg::kSize,
+                      kParamSize = ParamMsg::kSize, kSegmentSize = TrajSegmentMsg::kSize,
+                      kTrajStartSize = TrajStartMsg::kSize, kAckSize = AckMsg::kSize,
+                      kStatsSize = StatsMsg::kSize, kCalibrateSize = CalibrateMsg::kSize,
+                      kCalibrationResultSize = CalibrationResultMsg::kSize,
+                      kMotorCurrentsSize = MotorCurrentsMsg::kSize,
+                      kDefaultTelemetrySize = telemetry_payload_size(kDefaultTelemetryColumns),
+                      kFullTelemetrySize = telemetry_payload_size(kAllTelemetryColumns);
+static_assert(kFullTelemetrySize <= kMaxPayload, "every telemetry column fits one frame");
+static_assert(CalibrationResultMsg::kSize <= kMaxPayload, "the largest reply fits one frame");
+
+//! Bytes one frame of n payload bytes takes on the wire at most: COBS(header | payload | CRC),
+//! its code byte and the two delimiters.
+constexpr std::size_t wire_bytes(std::size_t payload) {
+  return kHeaderSize + payload + kCrcSize + (kHeaderSize + payload + kCrcSize) / 254 + 3;
+}
 
 //! Builds a frame from a message: frame->length set, ok false if the payload overflowed.
 template <class Msg>

@@ -8,7 +8,7 @@ void FingerRecorder::start(std::size_t capacity) {
   for (std::size_t k = 0; k < kColumnCount; ++k) {
     columns_[k].clear();
     const ColumnInfo& info = columns()[k];
-    if (info.backends & backend_) columns_[k].reserve(capacity * info.width);
+    if (has(info.id)) columns_[k].reserve(capacity * info.width);
   }
   recording_ = true;
 }
@@ -19,7 +19,7 @@ void FingerRecorder::add(double t, const FingerReport& report, const PlantTruth*
   double v[2];
   for (std::size_t k = 0; k < kColumnCount; ++k) {
     const ColumnInfo& info = columns()[k];
-    if ((info.backends & backend_) == 0) continue;
+    if (!has(info.id)) continue;
     column_values(info.id, report, truth, v);
     columns_[k].push_back(v[0]);
     if (info.width == 2) columns_[k].push_back(v[1]);
@@ -38,11 +38,11 @@ void move_front(std::vector<double>& from, std::vector<double>& to, std::size_t 
 void FingerRecorder::take(FingerRecorder* out, std::size_t max_rows) {
   const std::size_t n = max_rows < rows() ? max_rows : rows();
   out->backend_ = backend_;
+  out->set_ = set_;
   out->recording_ = false;
   move_front(t_, out->t_, n);
-  for (std::size_t k = 0; k < kColumnCount; ++k) {  // a column this backend lacks stays empty
-    const bool produced = (columns()[k].backends & backend_) != 0;
-    move_front(columns_[k], out->columns_[k], produced ? n * columns()[k].width : 0);
+  for (std::size_t k = 0; k < kColumnCount; ++k) {  // a column not recorded stays empty
+    move_front(columns_[k], out->columns_[k], has(columns()[k].id) ? n * columns()[k].width : 0);
   }
 }
 

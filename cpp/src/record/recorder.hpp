@@ -13,8 +13,11 @@ namespace qdd::record {
 
 class FingerRecorder {
  public:
-  //! Records the columns `backend` (one Backend bit) produces.
-  explicit FingerRecorder(std::uint8_t backend = kInternal) : backend_(backend) {}
+  //! Records the columns `backend` (one Backend bit) produces: a simulator's all, a serial
+  //! link's those its telemetry carries (serial_columns()).
+  explicit FingerRecorder(std::uint8_t backend = kInternal)
+      : FingerRecorder(backend, backend_columns(backend)) {}
+  FingerRecorder(std::uint8_t backend, ColumnSet columns) : backend_(backend), set_(columns) {}
 
   //! Clears and starts; reserves room for `capacity` rows.
   void start(std::size_t capacity);
@@ -30,14 +33,17 @@ class FingerRecorder {
   void take(FingerRecorder* out, std::size_t max_rows = SIZE_MAX);
   std::size_t rows() const { return t_.size(); }        //!< rows recorded
   std::uint8_t backend() const { return backend_; }     //!< which backend's columns
+  ColumnSet column_set() const { return set_; }          //!< the columns it records
+  bool has(Column c) const { return (set_ & column_bit(c)) != 0; }  //!< records c
   const std::vector<double>& time() const { return t_; }  //!< s, rows() values
-  //! A column, row-major (rows(), width); empty when this backend does not produce it.
+  //! A column, row-major (rows(), width); empty when it is not recorded (has(c) false).
   const std::vector<double>& values(Column c) const {
     return columns_[static_cast<std::size_t>(c)];
   }
 
  private:
   std::uint8_t backend_;
+  ColumnSet set_;
   bool recording_ = false;
   std::vector<double> t_;
   std::vector<double> columns_[kColumnCount];

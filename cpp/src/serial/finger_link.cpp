@@ -8,9 +8,11 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <chrono>
+#include <iterator>
 #include <cstdio>
 #include <cstring>
 #include <thread>
@@ -63,26 +65,16 @@ bool reached(std::uint16_t now, std::uint16_t s) {
   return static_cast<std::uint16_t>(now - s) < 0x8000u;
 }
 
-// Commands after which a running trajectory is over on the device (the feeder stops too).
-bool ends_trajectory(p::MsgType t) {
-  return t == p::MsgType::kSetIdle || t == p::MsgType::kJointImpedance ||
-         t == p::MsgType::kCartesianImpedance || t == p::MsgType::kMotorCurrents ||
-         t == p::MsgType::kTrajClear;
-}
+// Which commands end a running trajectory (the feeder stops too) and which are answered by a
+// plain Ack: the interface table's rules (p::ends_trajectory, p::answered_by_ack).
+using p::answered_by_ack;
+using p::ends_trajectory;
 
 constexpr int kHandshakeSends = 8;                // Hello and SetTelemetry at connect
 constexpr double kLivenessPoll = 0.01;            // s between liveness checks in a wait
 constexpr std::size_t kAppliedSeenMax = 32;       // waited-for seqs remembered as applied
 constexpr double kFeedResend = 0.02;              // s before the feeder re-sends its append
 constexpr double kMinResend = 0.01;               // s: the shortest re-send interval
-
-// Commands whose answer is a plain Ack: telemetry's ack_seq showing them proves them applied
-// (the others answer with data the client needs: HelloReply, Pong, ParamValue).
-bool answered_by_ack(p::MsgType t) {
-  return t != p::MsgType::kHello && t != p::MsgType::kPing && t != p::MsgType::kGetParam &&
-         t != p::MsgType::kSetParam && t != p::MsgType::kGetStats &&
-         t != p::MsgType::kGetCalibration;
-}
 
 std::string seconds_text(double s) {
   char buf[32];
@@ -107,12 +99,14 @@ const char* supported_bauds() {
 }
 
 
-double telemetry_rate_for(double impedance_rate, double baud) {
-  // A frame on the wire: COBS(header | payload | CRC), its code byte and the two delimiters,
-  // at 10 bits per byte (8N1).
-  constexpr double wire_bytes = static_cast<double>(p::kHeaderSize + p::kTelemetrySize +
-                                                    p::kCrcSize + 3);
-  const double carried = 0.8 * baud / 10.0 / wire_bytes;  // frames per second
+double telemetry_capacity(double baud, std::uint32_t columns) {
+  // A frame on the wire at 10 bits per byte (8N1).
+  const double bytes = static_cast<double>(p::wire_bytes(p::telemetry_payload_size(columns)));
+  return baud > 0 ? 0.8 * baud / 10.0 / bytes : 0.0;
+}
+
+double telemetry_rate_for(double impedance_rate, double baud, std::uint32_t columns) {
+  const double carried = telemetry_capacity(baud, columns);
   if (!(impedance_rate > 0) || !(carried > 0)) return 0.0;
   const double n = std::ceil(impedance_rate / carried - 1e-9);
   return impedance_rate / (n < 1.0 ? 1.0 : n);
@@ -177,7 +171,11 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
     telemetry_hz_ = 0;
     opened_at_ = now_seconds();
     have_latest_ = false;
-    recorder_ = record::FingerRecorder(record::kSerial);
+    telemetry_asked_ = options.telemetry_rate;
+    layout_ = 0;
+    std::fill(std::begin(layout_known_), std::end(layout_known_), false);
+    telemetry_columns_ = options.telemetry_columns;
+    recorder_ = record::FingerRecorder(record::kSerial, record::serial_columns(telemetry_columns_));
     stats_ = LinkStats{};
     applied_any_ = false;
     time_wraps_ = 0;
@@ -216,8 +214,15 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
                       nullptr, 2.0 * options_.timeout, kHandshakeSends);
   }
   if (s == LinkStatus::kRefused && device_status == Status::kVersionMismatch) {
-    *error = port + ": the device does not speak protocol version " +
-             std::to_string(p::kProtocolVersion);
+    // A device of protocol 4 or later names its version in the Error's detail; one before
+    // leaves it 0.
+    p::AckMsg why;
+    const bool named = p::unpack(reply, &why) && why.detail != 0;
+    *error = port + ": the device's firmware speaks protocol version " +
+             (named ? std::to_string(why.detail) : std::string("3 or older")) +
+             ", this client speaks " + std::to_string(p::kProtocolVersion) +
+             ": flash the firmware of this qddhand release (firmware/esp32/README.md) or use "
+             "the qddhand release that matches the device";
     close();
     return LinkStatus::kVersionMismatch;
   }
@@ -242,28 +247,16 @@ LinkStatus FingerLink::open(const std::string& port, const LinkOptions& options,
     close();
     return LinkStatus::kBadReply;
   }
-  p::SetTelemetryMsg tel;
-  tel.rate_hz = static_cast<float>(options.telemetry_rate < 0
-                                       ? telemetry_rate_for(device_.impedance_rate, options.baud)
-                                       : options.telemetry_rate);
-  {
-    std::uint8_t payload[p::kSetTelemetrySize];
-    p::Writer w(payload, sizeof(payload));
-    tel.encode(w);
-    s = request_sends(p::MsgType::kSetTelemetry, payload, w.size(), nullptr, &device_status,
-                      error, nullptr, 2.0 * options_.timeout, kHandshakeSends);
-  }
-  if (s == LinkStatus::kOk) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    telemetry_hz_ = tel.rate_hz;
-    opened_at_ = now_seconds();  // liveness counts from here
-  }
+  s = subscribe(options.telemetry_rate, options.telemetry_columns, kHandshakeSends,
+                &device_status, error);
   if (s != LinkStatus::kOk) {
-    *error = port + ": telemetry rate " + std::to_string(tel.rate_hz) + " Hz refused (" +
-             *error + "; at most the device's impedance rate, " +
-             std::to_string(device_.impedance_rate) + " Hz)";
+    *error = port + ": " + *error;
     close();
     return s;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    opened_at_ = now_seconds();  // liveness counts from here
   }
   return LinkStatus::kOk;
 }
@@ -571,20 +564,21 @@ LinkStatus FingerLink::request_sends(p::MsgType type, const std::uint8_t* payloa
 
 LinkStatus FingerLink::param(bool set, std::uint16_t reg, float* value, Status* device_status,
                              std::string* error) {
-  std::uint8_t payload[p::kParamSize];
-  p::Writer w(payload, sizeof(payload));
-  p::ParamMsg m;
-  m.reg = reg;
-  m.value = *value;
-  m.encode(w, set);
   p::Frame reply;
-  const LinkStatus s = request(set ? p::MsgType::kSetParam : p::MsgType::kGetParam, payload,
-                               w.size(), &reply, device_status, error);
+  LinkStatus s = LinkStatus::kOk;
+  if (set) {
+    p::ParamMsg m;
+    m.reg = reg;
+    m.value = *value;
+    s = request_msg(p::MsgType::kSetParam, m, &reply, device_status, error);
+  } else {
+    p::GetParamMsg m;
+    m.reg = reg;
+    s = request_msg(p::MsgType::kGetParam, m, &reply, device_status, error);
+  }
   if (s != LinkStatus::kOk) return s;
   p::ParamMsg back;
-  p::Reader r(reply.payload, reply.length);
-  if (reply.type != p::MsgType::kParamValue || !back.decode(r, true) || !r.done() ||
-      back.reg != reg) {
+  if (reply.type != p::MsgType::kParamValue || !p::unpack(reply, &back) || back.reg != reg) {
     *error = "malformed parameter reply";
     return LinkStatus::kBadReply;
   }
@@ -596,16 +590,13 @@ LinkStatus FingerLink::param(bool set, std::uint16_t reg, float* value, Status* 
   HandConfig<float> cfg = config();
   fields[reg].ref(cfg) = back.value;
   set_config(cfg);  // the device validated the whole description
-  if (std::strcmp(fields[reg].name, "control.impedance_rate") == 0 && options_.telemetry_rate < 0) {
+  if (std::strcmp(fields[reg].name, "control.impedance_rate") == 0)
+    device_.impedance_rate = back.value;  // what telemetry rates now divide
+  if (std::strcmp(fields[reg].name, "control.impedance_rate") == 0 &&
+      telemetry_asked_ == kTelemetryEveryTick) {
     // "Every tick" follows the new impedance rate (the device keeps a rate in Hz).
-    p::SetTelemetryMsg tel;
-    tel.rate_hz = static_cast<float>(telemetry_rate_for(back.value, options_.baud));
     Status st = Status::kOk;
-    const LinkStatus t = request_msg(p::MsgType::kSetTelemetry, tel, nullptr, &st, error);
-    if (t == LinkStatus::kOk) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      telemetry_hz_ = tel.rate_hz;
-    }
+    const LinkStatus t = subscribe(kTelemetryEveryTick, telemetry_columns(), 1, &st, error);
     if (t != LinkStatus::kOk) {
       *device_status = st;
       *error = "telemetry rate after the new impedance rate: " + *error;
@@ -694,6 +685,75 @@ double FingerLink::telemetry_rate() const {
   return telemetry_hz_;
 }
 
+std::uint32_t FingerLink::telemetry_columns() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return telemetry_columns_;
+}
+
+LinkStatus FingerLink::set_telemetry(double rate, std::uint32_t columns, Status* device_status,
+                                     std::string* error) {
+  const LinkStatus s = subscribe(rate, columns, 1, device_status, error);
+  if (s == LinkStatus::kOk) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    telemetry_asked_ = rate;
+  }
+  return s;
+}
+
+// Asks for a rate and columns under a new layout tag. The tag's columns are known before the
+// request leaves, so the first frame of the new layout decodes; frames of the old one still in
+// flight decode with theirs.
+LinkStatus FingerLink::subscribe(double rate, std::uint32_t columns, int sends,
+                                 Status* device_status, std::string* error) {
+  if ((columns & ~p::kAllTelemetryColumns) != 0) {
+    *device_status = Status::kOutOfRange;
+    *error = "telemetry columns: bits beyond the table's " +
+             std::to_string(p::kTelemetryColumnCount) + " columns";
+    return LinkStatus::kRefused;
+  }
+  const double impedance_rate = static_cast<double>(device_.impedance_rate);
+  const double capacity = telemetry_capacity(options_.baud, columns);
+  p::SetTelemetryMsg tel;
+  tel.columns = columns;
+  if (rate == kTelemetryEveryTick) {
+    tel.rate_hz = static_cast<float>(telemetry_rate_for(impedance_rate, options_.baud, columns));
+  } else if (!(rate >= 0) || rate > capacity * (1.0 + 1e-9)) {
+    char buf[256];
+    std::snprintf(buf, sizeof(buf),
+                  "telemetry rate %.6g Hz: %zu-byte frames of these columns fit at most %.6g Hz "
+                  "at %.6g baud; ask a lower rate, fewer columns or a higher baud",
+                  rate, p::wire_bytes(p::telemetry_payload_size(columns)), capacity,
+                  options_.baud);
+    *device_status = Status::kOutOfRange;
+    *error = buf;
+    return LinkStatus::kRefused;
+  } else {
+    tel.rate_hz = static_cast<float>(rate);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    tel.layout = ++layout_;
+    layout_columns_[tel.layout] = columns;
+    layout_known_[tel.layout] = true;
+  }
+  std::uint8_t payload[p::kSetTelemetrySize];
+  p::Writer w(payload, sizeof(payload));
+  tel.encode(w);
+  const LinkStatus s = request_sends(p::MsgType::kSetTelemetry, payload, w.size(), nullptr,
+                                     device_status, error, nullptr, 2.0 * options_.timeout, sends);
+  if (s != LinkStatus::kOk) {
+    *error = "telemetry at " + std::to_string(tel.rate_hz) + " Hz refused (" + *error +
+             "; at most the device's impedance rate, " + std::to_string(impedance_rate) + " Hz)";
+    return s;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  telemetry_hz_ = tel.rate_hz;
+  telemetry_columns_ = columns;
+  if (!recorder_.recording())
+    recorder_ = record::FingerRecorder(record::kSerial, record::serial_columns(columns));
+  return LinkStatus::kOk;
+}
+
 LinkStatus FingerLink::alive(std::string* why) const {
   std::lock_guard<std::mutex> lock(mutex_);
   return alive_locked(why);
@@ -765,6 +825,7 @@ LinkStatus FingerLink::wait_applied(double timeout, FingerSample* out) {
 
 void FingerLink::start_recording() {
   std::lock_guard<std::mutex> lock(mutex_);
+  recorder_ = record::FingerRecorder(record::kSerial, record::serial_columns(telemetry_columns_));
   recorder_.start(kRecordReserve);
 }
 
@@ -772,13 +833,13 @@ record::FingerRecorder FingerLink::stop_recording() {
   std::lock_guard<std::mutex> lock(mutex_);
   recorder_.stop();
   record::FingerRecorder out = std::move(recorder_);
-  recorder_ = record::FingerRecorder(record::kSerial);
+  recorder_ = record::FingerRecorder(record::kSerial, record::serial_columns(telemetry_columns_));
   return out;
 }
 
 record::FingerRecorder FingerLink::take_recording(std::size_t max_rows) {
   std::lock_guard<std::mutex> lock(mutex_);
-  record::FingerRecorder out(record::kSerial);
+  record::FingerRecorder out(record::kSerial, recorder_.column_set());
   recorder_.take(&out, max_rows);
   return out;
 }
@@ -805,6 +866,13 @@ LinkStats FingerLink::stats() const {
 
 void FingerLink::on_telemetry(const p::Frame& f, bool can_feed, std::vector<p::Frame>* out) {
   p::Telemetry t;
+  // The frame's layout tag says which columns it holds (offset 10 of the payload).
+  const std::uint8_t layout = f.length > 10 ? f.payload[10] : 0;
+  if (!layout_known_[layout]) {
+    ++stats_.telemetry_unknown_layout;
+    return;
+  }
+  t.columns = layout_columns_[layout];
   if (!p::unpack(f, &t)) {
     ++stats_.bad_frames;
     return;
@@ -830,16 +898,21 @@ void FingerLink::on_telemetry(const p::Frame& f, bool can_feed, std::vector<p::F
     }
   FingerSample& s = latest_;
   p::report_from_telemetry(t, transmission_, finger_, &s.report);
-  // Not carried: the thermal budget, a function of the temperature and the description.
+  // Not carried: the thermal budget, a function of the temperature and the description (NaN
+  // when the temperature column is not subscribed: no budget stands for an unknown winding).
   for (int m = 0; m < 2; ++m)
-    s.report.thermal_budget[m] = thermal_budget(config_, s.report.temperature[m]);
+    s.report.thermal_budget[m] = std::isnan(s.report.temperature[m])
+                                     ? s.report.temperature[m]
+                                     : thermal_budget(config_, s.report.temperature[m]);
   s.report.tick = telemetry_count_;  // telemetry has no tick: the frame count stands for it
   s.device_time = (static_cast<double>(time_wraps_) * 4294967296.0 + t.time_us) * 1e-6;
   s.host_time = now_seconds();
   s.seq = f.seq;
   s.ack_seq = t.ack_seq;
-  s.rx_ok = t.rx_ok;
-  s.rx_bad = t.rx_bad;
+  const float* link = t.at(p::TelemetryColumn::kLink);
+  s.rx_ok = std::isnan(link[0]) ? 0 : static_cast<std::uint16_t>(link[0]);
+  s.rx_bad = std::isnan(link[1]) ? 0 : static_cast<std::uint16_t>(link[1]);
+  s.columns = t.columns;
   have_latest_ = true;
   if (recorder_.recording() && recorder_.rows() < kRecordMaxRows)
     recorder_.add(s.device_time, s.report, nullptr);

@@ -63,11 +63,16 @@ const char* link_status_name(LinkStatus s);
 //! Telemetry rate meaning "every impedance tick" (follows control.impedance_rate).
 constexpr double kTelemetryEveryTick = -1.0;
 
+//! Telemetry frames per second a line of baud bits/s carries with these columns: the frames
+//! may take at most 80 % of the line (the rest is for replies). 921600 baud carries 1038 Hz of
+//! the default columns' 71-byte frames, 933 Hz with iq_ref and u_q added.
+double telemetry_capacity(double baud, std::uint32_t columns = protocol::kDefaultTelemetryColumns);
 //! The telemetry rate (Hz) "every tick" asks for at an impedance rate (Hz) over a line of baud
-//! bits/s: the impedance rate divided by the smallest whole n for which the telemetry frames
-//! take at most 80 % of the line (the rest is for replies). 921600 baud carries 1053 Hz of
-//! 70-byte frames: every tick at 1 kHz, every second tick at 2 kHz or at 460800 baud.
-double telemetry_rate_for(double impedance_rate, double baud);
+//! bits/s with these columns: the impedance rate divided by the smallest whole n for which the
+//! frames fit telemetry_capacity(): every tick at 1 kHz and 921600 baud with the default
+//! columns, every second tick at 2 kHz or at 460800 baud.
+double telemetry_rate_for(double impedance_rate, double baud,
+                          std::uint32_t columns = protocol::kDefaultTelemetryColumns);
 
 //! True for the bit rates the port can be set to (termios): 9600, 19200, 38400, 57600,
 //! 115200, 230400, 460800, 500000, 921600, 1000000, 2000000.
@@ -84,6 +89,8 @@ struct LinkOptions {
   //! every n-th tick for the smallest n that fits (telemetry_rate_for), re-requested after an
   //! applied SetParam of control.impedance_rate; 0: off.
   double telemetry_rate = kTelemetryEveryTick;
+  //! Telemetry columns (protocol::TelemetryColumn bits); the rest are absent over this link.
+  std::uint32_t telemetry_columns = protocol::kDefaultTelemetryColumns;
   int retries = 10;                //!< re-sends of a command within the timeout (0..50)
   std::uint32_t session_id = 0;    //!< 0: derived from the clock
 };
@@ -97,6 +104,7 @@ struct FingerSample {
   std::uint16_t ack_seq = 0;  //!< seq of the last command the device applied
   std::uint16_t rx_ok = 0;    //!< device's count of valid frames received (wraps)
   std::uint16_t rx_bad = 0;   //!< device's count of rejected frames (wraps)
+  std::uint32_t columns = 0;  //!< telemetry columns the frame carried (its layout's)
 };
 
 //! Link statistics (host side).
@@ -113,6 +121,7 @@ struct LinkStats {
   std::uint64_t feed_sent = 0;          //!< TrajAppend frames the feeder streamed
   std::uint64_t feed_refused = 0;       //!< of which the device refused
   std::uint64_t feed_underruns = 0;     //!< the ring stopped with segments still queued
+  std::uint64_t telemetry_unknown_layout = 0;  //!< frames of a layout this client never asked for
 };
 
 //! The client of one finger.
@@ -143,6 +152,14 @@ class FingerLink {
   double stale_after() const;
   //! The telemetry rate the device was asked for (Hz; 0: off).
   double telemetry_rate() const;
+  //! The telemetry columns the device was asked for.
+  std::uint32_t telemetry_columns() const;
+  //! Asks the device for telemetry at rate Hz (kTelemetryEveryTick: every tick if the line
+  //! carries it, else every n-th tick; 0: off) with these columns. An explicit rate the line
+  //! cannot carry is refused here (kRefused, kOutOfRange, nothing sent), and so are columns
+  //! that do not exist. Recordings started after it hold the columns these carry.
+  LinkStatus set_telemetry(double rate, std::uint32_t columns, Status* device_status,
+                           std::string* error);
 
   //! The device's handshake answer.
   const protocol::HelloReply& device() const { return device_; }
@@ -237,6 +254,8 @@ class FingerLink {
   LinkStatus wait_for(std::unique_lock<std::mutex>& lock, double timeout, Pred pred);
   LinkStatus alive_locked(std::string* why) const;  // mutex_ held
   std::uint16_t take_seq();  // mutex_ held
+  LinkStatus subscribe(double rate, std::uint32_t columns, int sends, Status* device_status,
+                       std::string* error);
 
   int fd_ = -1;
   int wake_[2] = {-1, -1};  // self-pipe that stops the reader
@@ -256,6 +275,11 @@ class FingerLink {
   std::vector<std::uint16_t> waiting_;
   std::vector<std::uint16_t> applied_seen_;  // waited-for seqs telemetry showed applied
   double telemetry_hz_ = 0;                  // the rate the device was asked for
+  double telemetry_asked_ = kTelemetryEveryTick;  // what the caller asked for (Hz or every tick)
+  std::uint32_t telemetry_columns_ = protocol::kDefaultTelemetryColumns;  // asked for
+  std::uint8_t layout_ = 0;                  // tag of the latest subscription
+  std::uint32_t layout_columns_[256] = {};   // columns by layout tag (frames still in flight)
+  bool layout_known_[256] = {};
   double srtt_ = 0, rttvar_ = 0;             // request round trip estimate (s)
   bool have_rtt_ = false;
   double opened_at_ = 0;                     // steady clock at open (s)

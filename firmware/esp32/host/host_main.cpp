@@ -379,7 +379,7 @@ int scenario_register() {
   m.value = 6.0f;
   std::uint8_t payload[p::kMaxPayload];
   p::Writer w(payload, sizeof(payload));
-  m.encode(w, true);
+  m.encode(w);  // SetParam: {reg, value}
   p::Frame f;
   p::make_frame(p::MsgType::kSetParam, tx_seq++, payload, w.size(), &f);
   std::uint8_t wire[p::kMaxWire];
