@@ -24,6 +24,7 @@ nav:
       - State and recording schema: state.md
       - The hand (frames, units, parameters, results): hand.md
       - The serial protocol: protocol.md
+      - The interface table: interface.md
       - Hardware notes (ESP32 firmware): hardware.md
       - Python API: api.md
   # "Notebooks" is appended by docs/hooks/notebooks.py from examples/notebooks/*.ipynb.

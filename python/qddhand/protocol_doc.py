@@ -1,7 +1,9 @@
-"""The generated parts of docs/protocol.md, from the C++ tables: the parameter registers
-(``config_fields<T>()`` in cpp/include/qdd/hand_config.hpp, via ``HandConfig.fields()``), the
-fault bits (``kFaultNames`` in cpp/include/qdd/report.hpp, via ``_core.FAULTS``) and the
-telemetry flag bits (``ReportFlagBits``, via ``_core.REPORT_FLAGS``).
+"""The generated parts of docs/protocol.md, from the C++ tables: the messages and the telemetry
+columns (the interface table, cpp/include/qdd/interface.hpp, via ``_core.MESSAGES`` and
+``_core.TELEMETRY_COLUMNS``), the parameter registers (``config_fields<T>()`` in
+cpp/include/qdd/hand_config.hpp, via ``HandConfig.fields()``), the fault bits (``kFaultNames``
+in cpp/include/qdd/report.hpp, via ``_core.FAULTS``) and the telemetry flag bits
+(``ReportFlagBits``, via ``_core.REPORT_FLAGS``).
 
     python -m qddhand.protocol_doc            # prints the tables
     python -m qddhand.protocol_doc --write    # rewrites them in docs/protocol.md
@@ -19,7 +21,8 @@ from typing import Optional, Sequence
 from . import _core
 from .config import HandConfig
 
-__all__ = ["register_table", "fault_table", "flag_table", "TABLES", "replace_tables", "main"]
+__all__ = ["message_table", "telemetry_table", "register_table", "fault_table", "flag_table",
+           "state_stub", "TABLES", "STUB_BLOCKS", "replace_tables", "replace_stub_blocks", "main"]
 
 #: How each FieldRule (the C++ rule names HandConfig.fields() reports) reads in the table.
 _RULE_TEXT = {
@@ -29,6 +32,58 @@ _RULE_TEXT = {
     "count": "whole number >= 1",
     "switch": "0 or 1",
 }
+
+
+def _field_text(f: dict) -> str:
+    pair = "[2]" if f["count"] == 2 else ""
+    if f["fields"]:  # a nested struct: its own fields
+        return f"{f['name']}{pair} {{{', '.join(_field_text(g) for g in f['fields'])}}}"
+    unit = f" {f['unit']}" if f["unit"] else ""
+    bound = "" if f["bound"] == "any" else f" ({f['bound'].replace('_', ' ')})"
+    return f"{f['name']}{pair} {f['type']}{unit}{bound}"
+
+
+def message_table() -> str:
+    """The markdown table of every message: type, name, payload fields with units and bounds,
+    payload and wire sizes, the answer and the request rules."""
+    rows = ["| type | name | payload | bytes (payload / wire) | answer | rules | meaning |",
+            "|---|---|---|---|---|---|---|"]
+    for m in _core.MESSAGES:
+        if m["name"] == "Telemetry":
+            fields = "header and the subscribed columns (below)"
+            size = (f"{_core.TELEMETRY_HEADER_SIZE}–{m['size']} / "
+                    f"{_core.wire_bytes(_core.TELEMETRY_HEADER_SIZE)}–{_core.wire_bytes(m['size'])}")
+        elif "variable_length" in m["rules"]:
+            fields = "0–16 opaque bytes"
+            size = f"0–16 / {_core.wire_bytes(0)}–{_core.wire_bytes(16)}"
+        else:
+            fields = ", ".join(_field_text(f) for f in m["fields"]) or "—"
+            size = f"{m['size']} / {_core.wire_bytes(m['size'])}"
+        rules = ", ".join(r for r in m["rules"] if r != "from_device") or "—"
+        rows.append(f"| 0x{m['id']:02X} | {m['name']} | {fields} | {size} | "
+                    f"{m['answer'] or '—'} | {rules} | {m['meaning']} |")
+    return "\n".join(rows) + "\n"
+
+
+def telemetry_table() -> str:
+    """The markdown table of the telemetry columns: bit, name, wire type and scale, unit,
+    frame, whether the default set has it, and bytes per frame."""
+    rows = ["| bit | column | wire | scale | unit | frame | bytes | default | carries |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for c in _core.TELEMETRY_COLUMNS:
+        scale = "—" if c["wire"] != "i16" else f"{c['scale']:g}"
+        rows.append(f"| {c['bit']} | `{c['name']}` | {c['wire']} ×2 | {scale} | "
+                    f"{c['unit'] or '—'} | {c['frame'] or '—'} | {c['bytes']} | "
+                    f"{'yes' if c['default'] else '—'} | {c['meaning']} |")
+    default = _core.telemetry_payload_size(None)
+    full = _core.telemetry_payload_size([c["name"] for c in _core.TELEMETRY_COLUMNS])
+    rows.append("")
+    rows.append(f"Default set: {default} B payload, {_core.wire_bytes(default)} B on the wire, "
+                f"{_core.telemetry_capacity(921600.0, None):.0f} frames/s in 80 % of 921600 "
+                f"baud; every column: {full} B / {_core.wire_bytes(full)} B, "
+                f"{_core.telemetry_capacity(921600.0, [c['name'] for c in _core.TELEMETRY_COLUMNS]):.0f}"
+                " frames/s.")
+    return "\n".join(rows) + "\n"
 
 
 def register_table() -> str:
@@ -58,7 +113,40 @@ def flag_table() -> str:
 
 
 #: Each generated table by its marker name.
-TABLES = {"registers": register_table, "faults": fault_table, "flags": flag_table}
+TABLES = {"messages": message_table, "telemetry": telemetry_table, "registers": register_table,
+          "faults": fault_table, "flags": flag_table}
+
+
+def state_stub() -> str:
+    """The FingerState attributes of python/qddhand/_core.pyi: one property per schema column,
+    typed by its width, documented by its meaning, unit and backends."""
+    lines = []
+    for c in _core.SCHEMA:
+        kind = "float" if c["width"] == 1 else "_FloatArray"
+        unit = f" ({c['unit']})" if c["unit"] else ""
+        serial = f" (serial with {', '.join(c['telemetry'])})" if c["telemetry"] else ""
+        backends = ", ".join(c["backends"])
+        lines += ["    @property", f"    def {c['name']}(self) -> {kind}:",
+                  f'        """{c["meaning"]}{unit}; backends: {backends}{serial}."""']
+    return "\n".join(lines) + "\n"
+
+
+#: The generated blocks of the typed stub, by marker name.
+STUB_BLOCKS = {"FingerState columns": state_stub}
+
+
+def replace_stub_blocks(text: str) -> str:
+    """The stub's ``text`` with every generated block between its markers rewritten."""
+    for name, make in STUB_BLOCKS.items():
+        begin = f"    # {name}: generated by `python -m qddhand.protocol_doc --write`; do not edit"
+        end = f"    # end of {name}"
+        try:
+            head, rest = text.split(begin + "\n", 1)
+            _, tail = rest.split(end, 1)
+        except ValueError:
+            raise ValueError(f"text: the markers of the stub's {name} are missing") from None
+        text = head + begin + "\n" + make() + end + tail
+    return text
 
 
 def _markers(name: str) -> tuple:
@@ -86,12 +174,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--write", action="store_true", help="rewrite the tables in the file")
     parser.add_argument("--file", default=str(Path(__file__).resolve().parents[2] / "docs" /
                                               "protocol.md"), help="docs/protocol.md")
+    parser.add_argument("--stub", default=None,
+                        help="the typed stub whose generated blocks --write rewrites (default: "
+                             "python/qddhand/_core.pyi of the repository --file is in)")
     args = parser.parse_args(list(argv) if argv is not None else None)
     if not args.write:
         sys.stdout.write("\n".join(make() for make in TABLES.values()))
         return 0
     path = Path(args.file)
     path.write_text(replace_tables(path.read_text()))
+    stub = Path(args.stub) if args.stub else path.resolve().parents[1] / "python" / "qddhand" / "_core.pyi"
+    stub.write_text(replace_stub_blocks(stub.read_text()))
     return 0
 
 

@@ -31,7 +31,7 @@ telemetry shows every command applied before the call, so the state after a step
 from __future__ import annotations
 
 import warnings
-from typing import Any, Dict, FrozenSet, List, Optional
+from typing import Any, Dict, FrozenSet, List, Optional, Sequence
 
 import numpy as np
 
@@ -41,7 +41,8 @@ from .hand import NotSupportedError
 
 __all__ = [
     "SerialBackend", "LinkError", "FingerLostError", "DisconnectedError", "LinkTimeoutError",
-    "VersionMismatchError", "DeviceRefusedError", "LatchedFaultWarning", "FAULT_WATCHDOG",
+    "VersionMismatchError", "DeviceRefusedError", "LatchedFaultWarning", "TelemetryRateWarning",
+    "FAULT_WATCHDOG",
     "FAULT_JOINT_LIMIT",
 ]
 
@@ -63,6 +64,12 @@ class LatchedFaultWarning(UserWarning):
     ``clear_faults=True``."""
 
 
+class TelemetryRateWarning(UserWarning):
+    """The telemetry columns asked for do not fit every impedance tick at this baud: the link
+    streams every n-th tick, so recordings hold fewer rows than the hand has ticks. Raise the
+    baud, ask fewer columns, or pass an explicit ``telemetry_rate`` to say you want that."""
+
+
 class SerialBackend:
     """Two fingers, one serial port each (see ``Hand.connect``); implements hand.Backend.
 
@@ -74,10 +81,15 @@ class SerialBackend:
     * ``heartbeat`` (0.02 s): ping period that feeds the MCU watchdog, at most half the
       watchdog period; 0 disables it (the watchdog then trips after
       ``control.watchdog_timeout`` without commands).
+    * ``telemetry`` (None): the telemetry columns each finger streams, by name
+      (``qddhand.core.TELEMETRY_COLUMNS``; None: ``qddhand.core.DEFAULT_TELEMETRY``, which fits
+      1 kHz at 921600 baud). The state and recording columns follow: e.g. ``iq_ref`` and
+      ``u_q`` are there only when asked for (docs/protocol.md, telemetry columns).
     * ``telemetry_rate`` (None): telemetry per finger (Hz); None = every impedance tick when
-      the line carries it, else every n-th tick for the smallest n that fits
-      (``_core.telemetry_rate_for``: every second tick at 2 kHz or at 460800 baud), following
-      ``control.impedance_rate``.
+      the line carries the columns, else every n-th tick for the smallest n that fits
+      (``qddhand.core.telemetry_rate_for``: every second tick at 2 kHz or at 460800 baud), with
+      a :class:`TelemetryRateWarning`; follows ``control.impedance_rate``. An explicit rate
+      the line cannot carry is refused (:class:`DeviceRefusedError` naming the largest).
     * ``retries`` (10, at most 50): re-sends of a command within ``timeout`` while no answer
       came, after a re-send interval estimated from the round trips (at least 10 ms), with
       the same seq: the device applies a repeat only once, so any command
@@ -97,7 +109,8 @@ class SerialBackend:
     def __init__(self, port_left: str, port_right: str, config: HandConfig, *,
                  baud: float = 921600.0, timeout: float = 0.5, heartbeat: float = 0.02,
                  telemetry_rate: Optional[float] = None, retries: int = 10,
-                 upload_config: bool = True, clear_faults: bool = False):
+                 upload_config: bool = True, clear_faults: bool = False,
+                 telemetry: Optional[Sequence[str]] = None):
         if not isinstance(config, _core.HandConfigBase):
             raise TypeError(f"config: expected a qddhand.HandConfig, got {type(config).__name__}")
         for name, port in (("port_left", port_left), ("port_right", port_right)):
@@ -119,7 +132,8 @@ class SerialBackend:
             for port in (port_left, port_right):
                 self._fingers.append(_core.SerialFinger(
                     port, baud=float(baud), timeout=float(timeout), heartbeat=float(heartbeat),
-                    telemetry_rate=rate, retries=int(retries), config=config))
+                    telemetry_rate=rate, retries=int(retries), config=config,
+                    telemetry=None if telemetry is None else list(telemetry)))
             ids = [f.device["finger_id"] for f in self._fingers]
             if ids != [0, 1]:
                 raise LinkError(f"finger ids {ids}: expected the left finger (id 0) on "
@@ -130,9 +144,45 @@ class SerialBackend:
                 if rate != 0.0:
                     f.wait_device_time(0.0, self._timeout)  # the first telemetry (bounded)
             self._latched_at_connect(bool(clear_faults), rate != 0.0)
+            if rate is None:
+                self._warn_if_decimated()
         except BaseException:
             self.close()
             raise
+
+    @property
+    def telemetry(self) -> Dict[str, Any]:
+        """What each finger streams: ``columns`` (telemetry column names), ``rate_hz`` (the
+        rate asked of the device) and ``state_columns`` (what state and recordings hold)."""
+        f = self._fingers[0]
+        return {"columns": list(f.telemetry_columns), "rate_hz": float(f.telemetry_rate),
+                "state_columns": list(_core.serial_columns(list(f.telemetry_columns)))}
+
+    def set_telemetry(self, columns: Optional[Sequence[str]] = None,
+                      rate_hz: Optional[float] = None) -> None:
+        """Streams these telemetry columns (None: the ones in use) at ``rate_hz`` (None: every
+        impedance tick the line carries, with a :class:`TelemetryRateWarning` if that is not
+        every tick). A rate the line cannot carry is refused; recordings started after it hold
+        the new columns."""
+        if rate_hz is not None and type(rate_hz) not in (int, float):
+            raise TypeError(f"rate_hz: expected None or a number (Hz), got {rate_hz!r}")
+        cols = None if columns is None else list(columns)
+        for f in self._fingers:
+            f.set_telemetry(None if rate_hz is None else float(rate_hz), cols)
+        if rate_hz is None:
+            self._warn_if_decimated()
+
+    def _warn_if_decimated(self) -> None:
+        f = self._fingers[0]
+        every = float(self.config.control.impedance_rate)
+        if 0.0 < f.telemetry_rate < every * (1.0 - 1e-6):
+            warnings.warn(TelemetryRateWarning(
+                f"telemetry {', '.join(f.telemetry_columns)}: "
+                f"{_core.wire_bytes(_core.telemetry_payload_size(list(f.telemetry_columns)))}-byte "
+                f"frames do not fit every impedance tick ({every:g} Hz) in this line; streaming "
+                f"{f.telemetry_rate:g} Hz (every {round(every / f.telemetry_rate)} ticks), so "
+                "recordings hold that many rows per second: raise the baud, ask fewer columns, "
+                "or pass telemetry_rate to choose the rate"), stacklevel=4)
 
     def _latched_at_connect(self, clear: bool, have_telemetry: bool) -> None:
         if not have_telemetry:

@@ -6,7 +6,7 @@ fails when the file drifts)."""
 from __future__ import annotations
 
 import sys
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from . import _core
 
@@ -18,10 +18,14 @@ BACKENDS = ("internal", "mujoco", "serial")  #: backend names, as Hand.kind repo
 fault_names = _core.fault_names
 
 
-def columns(backend: str) -> Tuple[str, ...]:
-    """Per-finger column names a backend produces, in schema order."""
+def columns(backend: str, telemetry: Optional[Sequence[str]] = None) -> Tuple[str, ...]:
+    """Per-finger column names a backend produces, in schema order. Over serial they depend on
+    the telemetry columns the link carries (``telemetry``; None: the default set,
+    ``qddhand.core.DEFAULT_TELEMETRY``; docs/protocol.md)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+    if backend == "serial":
+        return tuple(_core.serial_columns(None if telemetry is None else list(telemetry)))
     return tuple(c["name"] for c in SCHEMA if backend in c["backends"])
 
 
@@ -44,14 +48,24 @@ def markdown() -> str:
         "Columns a backend cannot produce are absent there, never filled with something else;",
         "reading one from `finger.state` raises AttributeError. Over the serial link the report",
         "travels as telemetry (docs/protocol.md): theta, theta_dot, x, x_dot and force are rebuilt",
-        "by the client with the same core functions the firmware uses; iq_ref, u_q, u_d and",
-        "tau_joint_desired do not travel. Serial recordings add `<side>.t`, each finger's clock.",
+        "by the client with the same core functions the firmware uses. Which columns travel is",
+        "the client's choice (`Hand.connect(..., telemetry=[...])`, docs/protocol.md): the serial",
+        "column below says `yes` for the default set and names the telemetry columns a column",
+        "needs otherwise; a column whose telemetry is not carried is absent, never a zero.",
+        "Serial recordings add `<side>.t`, each finger's clock.",
         "",
         "| column | unit | frame | internal | mujoco | serial | source | meaning |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    default = set(_core.DEFAULT_TELEMETRY)
     for c in SCHEMA:
-        marks = ["yes" if b in c["backends"] else "-" for b in BACKENDS]
+        marks = ["yes" if b in c["backends"] else "-" for b in BACKENDS[:2]]
+        if "serial" not in c["backends"]:
+            marks.append("-")
+        elif set(c["telemetry"]) <= default:
+            marks.append("yes")
+        else:
+            marks.append("with " + ", ".join(f"`{t}`" for t in c["telemetry"]))
         out.append(f"| `{c['name']}` | {c['unit'] or '-'} | {c['frame'] or '-'} | "
                    + " | ".join(marks) + f" | {c['source']} | {c['meaning']} |")
     out += ["", "## Faults", "",

@@ -282,7 +282,7 @@ def test_status_reports_and_clears_faults():
         assert proc.returncode == 1, proc.stderr
         assert "fault watchdog: no command or heartbeat" in proc.stdout
         assert "faults latched on left" in proc.stdout
-        assert "right: " in proc.stdout and "protocol 3" in proc.stdout
+        assert "right: " in proc.stdout and f"protocol {qh.core.PROTOCOL_VERSION}" in proc.stdout
         time.sleep(1.2)  # the firmware measures its rates over a second of its clock
         proc = _run("status", left, right, "--json", "--clear-faults", "--baud", "921600")
         assert proc.returncode == 0, proc.stderr

@@ -32,7 +32,9 @@ def hand(request):
 
 
 def _columns(kind: str) -> set:
-    return {c["name"] for c in SCHEMA if kind in c["backends"]}
+    """What the backend produces: a simulator's every column, a serial link's those its default
+    telemetry columns carry."""
+    return set(Recording.columns(kind))
 
 
 def _kind(hand) -> str:

@@ -1,6 +1,6 @@
-"""docs/protocol.md agrees with the code: its generated tables (registers, fault bits, flag
-bits) are what qddhand.protocol_doc makes from the C++ tables now, and the sizes it states
-are the protocol header's."""
+"""docs/protocol.md agrees with the code: its generated tables (messages, telemetry columns,
+registers, fault bits, flag bits) are what qddhand.protocol_doc makes from the C++ tables now,
+and the sizes it states are the interface table's."""
 
 from pathlib import Path
 
@@ -16,15 +16,12 @@ def test_generated_tables_match_the_code():
 
 
 def test_stated_sizes_are_the_protocol_headers():
+    """The version in the title and the bytes-per-cycle row are the code's (the message and
+    telemetry tables themselves are generated and checked above)."""
     text = DOC.read_text()
     s = _core.PROTOCOL_WIRE_SIZES
     assert f"protocol version {_core.PROTOCOL_VERSION}" in text.lower()
-    tel = s["telemetry"]
-    assert f"| 0xC0 | Telemetry | see below | {tel - 8} / {tel} |" in text
-    assert f"{tel - 8} B payload, {tel} B on the wire" in text
-    for row, key in (("JointImpedance", "joint_impedance"), ("CartesianImpedance",
-                                                            "cartesian_impedance"),
-                     ("Ack", "ack"), ("TrajAppend", "trajectory_segment"), ("Hello", "hello"),
-                     ("SetParam", "set_param")):
-        line = next(l for l in text.splitlines() if l.startswith("| 0x") and f"| {row} |" in l)
-        assert line.rstrip().endswith(f"| {s[key] - 8} / {s[key]} |"), line
+    cycle = s["joint_impedance"] + s["ack"] + s["telemetry"]
+    hz = 921600 / 10 / s["telemetry"]
+    assert (f"| this protocol (binary) | {s['joint_impedance']} B | {s['ack']} B (Ack) | "
+            f"{s['telemetry']} B | **{cycle} B** | {hz:.0f} Hz |") in text

@@ -87,3 +87,12 @@ def test_stub_declares_nothing_that_is_not_bound() -> None:
     # Private names (the stub's own type aliases such as _FloatArray) are not bindings.
     extra = sorted(n for n in top if not n.startswith("_") and not hasattr(_core, n))
     assert not extra, f"python/qddhand/_core.pyi declares names qddhand._core lacks: {', '.join(extra)}"
+
+
+def test_generated_blocks_match_the_schema() -> None:
+    """The stub's generated blocks (FingerState's columns) are what the C++ schema makes now."""
+    from qddhand import protocol_doc
+
+    text = STUB.read_text()
+    assert protocol_doc.replace_stub_blocks(text) == text, (
+        "_core.pyi drifted from the C++ schema: run `python -m qddhand.protocol_doc --write`")
