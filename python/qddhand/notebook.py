@@ -26,7 +26,7 @@ def quick() -> bool:
     return os.environ.get(QUICK_ENV, "") == "1"
 
 
-def open_hand(target: str = "sim", **sim_options: Any) -> Hand:
+def open_hand(target: str = "sim", *, telemetry: Any = None, **sim_options: Any) -> Hand:
     """The hand a notebook drives, named as the pytest plugin names it (``--qddhand``):
 
     * ``"sim"``: ``Hand.simulated(**sim_options)`` (options of :class:`qddhand.sim.SimBackend`,
@@ -35,7 +35,9 @@ def open_hand(target: str = "sim", **sim_options: Any) -> Hand:
       two pseudo-terminals), connected over serial; ``hand.close()`` stops it too;
     * ``"PORT_LEFT,PORT_RIGHT"``: real fingers, ``Hand.connect``.
 
-    ``sim_options`` apply to the simulated hand only (a real rotor is locked by hand)."""
+    ``sim_options`` apply to the simulated hand only (a real rotor is locked by hand);
+    ``telemetry`` (column names, docs/protocol.md) to a serial hand only: a simulated hand
+    has every column."""
     if not isinstance(target, str):
         raise TypeError(f"target: expected 'sim', 'virtual' or 'PORT_LEFT,PORT_RIGHT', "
                         f"got {target!r}")
@@ -46,7 +48,7 @@ def open_hand(target: str = "sim", **sim_options: Any) -> Hand:
         from .virtual import VirtualHand
 
         vh = VirtualHand().start()
-        hand = vh.connect()
+        hand = vh.connect(telemetry=telemetry)
         close = hand.close
 
         def close_both() -> None:  # the virtual fingers live as long as the hand
@@ -59,7 +61,7 @@ def open_hand(target: str = "sim", **sim_options: Any) -> Hand:
         hand.virtual = vh  # type: ignore[attr-defined]
         return hand
     assert ports is not None
-    return Hand.connect(*ports)
+    return Hand.connect(*ports, telemetry=telemetry)
 
 
 def run_realtime(hand: Hand, seconds: float, chunk: float = 0.01) -> None:

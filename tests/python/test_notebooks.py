@@ -112,6 +112,27 @@ assert rms["on"][0] <= 0.5 * rms["off"][0], rms
     _run("current_loop_tuning", checks, tmp_path, monkeypatch)
 
 
+def test_current_loop_tuning_on_the_virtual_hand(tmp_path, monkeypatch):
+    """The one-line switch on the current-loop notebook: over serial it asks for the current
+    loop's telemetry columns, so the firmware's i_q reference and its PI's U_q are recorded at
+    the impedance rate (1 kHz fits 921600 baud with those columns) and plotted."""
+    checks = """
+assert bench.kind == "serial" and "iq_ref" in bench.backend.telemetry["columns"], bench.backend.telemetry
+assert abs(TS - 1e-3) < 1e-12, TS   # every impedance tick travels with these columns
+r = last_iq
+step = r["iq_ref"][:, 0] > 0
+# The reference the firmware applied is the step asked for: AMP within the column's 1 mA count.
+assert step.sum() >= 0.9 * STEP_S / TS, step.sum()
+assert abs(r["iq_ref"][step, 0] - AMP).max() <= 1e-3, r["iq_ref"][step, 0]
+assert np.isfinite(r["u_q"]).all()
+# Positive current into a rotor that starts from rest and turns forward takes U_q = R i_q plus
+# the back-EMF, both positive, and never more than the bus (the PI's output is bounded by it).
+assert r["u_q"][step, 0].mean() > 0.5 * R * AMP, r["u_q"][step, 0].mean()
+assert abs(r["u_q"]).max() <= cfg.driver.bus_voltage, abs(r["u_q"]).max()
+"""
+    _run("current_loop_tuning", checks, tmp_path, monkeypatch, backend="virtual")
+
+
 def test_grasp_design(tmp_path, monkeypatch):
     checks = """
 # R8 (docs/hand.md section 6): with its limit each object is held unbroken; without, all break.
