@@ -27,8 +27,8 @@ from typing import Iterable, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .. import _core
-from ..config import HandConfig
+from ..api import core
+from ..api.config import HandConfig
 from .objects import WorldObject
 
 __all__ = ["Table", "HandPose", "hand_to_world", "world_to_hand", "build_mjcf", "TIP_RADIUS",
@@ -106,14 +106,14 @@ def _inertial(link: dict) -> str:
 
 def _finger(cfg: HandConfig, side: str, armature: np.ndarray) -> str:
     f = cfg.finger
-    frame = _core.HandFrame.from_config(cfg)
+    frame = core.HandFrame.from_config(cfg)
     bx, bz = frame.base(side)
     base = (bx, 0.0, bz)
     quat = "1 0 0 0" if frame.mirror(side) > 0 else "0 0 0 1"  # finger X = -hand X: half turn
     r1, r2 = LINK_RADII
     # Masses, centres of mass and inertias: the internal plant's own (_core.link_inertials), as
     # explicit <inertial> elements; the geoms (mass 0) only give the links their contact shapes.
-    inertials = [_inertial(li) for li in _core.link_inertials(cfg)]
+    inertials = [_inertial(li) for li in core.link_inertials(cfg)]
     joint = 'type="hinge" axis="0 -1 0" damping="{d:.9g}" armature="{a:.9g}" range="{lo:.9g} {hi:.9g}"'
     j1 = joint.format(d=f.joint_friction, a=armature[0], lo=f.theta1_min, hi=f.theta1_max)
     j2 = joint.format(d=f.joint_friction, a=armature[1], lo=f.theta2_min, hi=f.theta2_max)
@@ -213,7 +213,7 @@ def _motor_tendons(cfg: HandConfig, motors: Sequence[Sequence[dict]], friction: 
     motor.static_friction is 1.2x it). Where a finger's two rotors differ in inertia
     (``tendon_inertia[side]``, a hidden truth), each tendon also carries its rotor's inertia as
     armature: G^-T diag(J0, J1) G^-1 then has off-diagonal terms no joint armature can hold."""
-    tr = _core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
+    tr = core.Transmission(cfg.transmission.n1, cfg.transmission.n2)
     g_inv = np.asarray(tr.G_inv)
     out = []
     for s, sd in enumerate(_SIDES):
@@ -233,6 +233,7 @@ def _motor_tendons(cfg: HandConfig, motors: Sequence[Sequence[dict]], friction: 
 
 
 
+# long: the MJCF document's parts in document order
 def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
                hand_pose: HandPose = (0.0, 0.2, math.pi), table: Optional[Table] = None,
                timestep: float = 1e-3, gravity: float = 9.81, motor_friction: bool = False,
@@ -248,7 +249,7 @@ def build_mjcf(config: HandConfig, objects: Iterable[WorldObject] = (), *,
         raise ValueError(f"objects: names must be unique, got {names}")
     if not (math.isfinite(timestep) and timestep > 0):
         raise ValueError(f"timestep: must be finite and > 0 (s), got {timestep!r}")
-    tr = _core.Transmission(config.transmission.n1, config.transmission.n2)
+    tr = core.Transmission(config.transmission.n1, config.transmission.n2)
     if motors is None:
         nominal = {"rotor_inertia": config.motor.rotor_inertia,
                    "coulomb_friction": config.motor.coulomb_friction}

@@ -1,0 +1,156 @@
+"""The protocol every backend serves (:class:`Backend`), what a backend may offer beyond it
+(:data:`CAPABILITIES`) and the bus that shares a backend's rows among their readers
+(:class:`RowBus`: a Hand owns one, its run loop pumps it; a Recording and a live plot read
+from it). The backends (qddhand/backends/) implement the protocol; the Hand
+(:mod:`.hand`) drives it.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, FrozenSet, Protocol
+
+import numpy as np
+
+from .config import HandConfig
+from .core import FingerState
+
+__all__ = ["Backend", "CAPABILITIES", "RowBus"]
+
+#: What a backend may offer beyond the common contract:
+#: ``place`` -- put a finger at rest at a pose (simulators);
+#: ``truth`` -- simulator-only columns (``*_true``, ``contact_force``);
+#: ``world`` -- objects, a table, a moving hand (MuJoCo);
+#: ``external_force`` -- push a fingertip with a known force (the internal plant);
+#: ``calibrate`` -- the firmware's calibration run (docs/calibration.md).
+CAPABILITIES = frozenset({"place", "truth", "world", "external_force", "calibrate"})
+
+
+class Backend(Protocol):
+    """What a backend provides. Sides are 0 (left) and 1 (right); arrays are float64 numpy.
+
+    Commands go to the firmware application unchanged: each raises
+    :data:`CommandRefusedError` when the application refuses it and nothing reaches a motor.
+    Arguments arrive already checked by :class:`Finger` (shapes, finiteness, signs).
+    """
+
+    kind: str  #: "internal", "mujoco" or "serial" (the schema's backend names)
+    capabilities: FrozenSet[str]  #: a subset of CAPABILITIES
+    config: HandConfig  #: the hand description in use
+
+    @property
+    def period(self) -> float:
+        """The impedance period now (s): follows ``control.impedance_rate``."""
+
+    def set_idle(self, side: int) -> None: ...
+
+    def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
+                            damping: np.ndarray) -> None: ...
+
+    def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
+                                damping: np.ndarray, force_limit: np.ndarray) -> None: ...
+
+    def set_motor_currents(self, side: int, i_q: np.ndarray) -> None: ...
+
+    # With the ``calibrate`` capability (docs/calibration.md): start the firmware's run
+    # (steps: bits of qddhand.calibration.STEPS) and read its report (a dict).
+    def start_calibration(self, side: int, steps: int) -> None: ...
+
+    def calibration(self, side: int) -> Dict[str, Any]: ...
+
+    def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
+                    damping: np.ndarray, force_limit: np.ndarray) -> None: ...
+
+    def disarm_trigger(self, side: int) -> None: ...
+
+    def clear_faults(self, side: int) -> None: ...
+
+    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+               force_limit: np.ndarray, loop: bool) -> None:
+        """Plays ``path`` ((N, 7) segments, :mod:`qddhand.paths`) on the firmware's ring from
+        the fingertip's position, keeping the ring topped up as it plays (a looping path must
+        fit the ring)."""
+
+    def stop_trajectory(self, side: int) -> None: ...
+
+    def get_param(self, side: int, name: str) -> float: ...
+
+    def set_param(self, side: int, name: str, value: float) -> float:
+        """Writes one register (idle only); returns the value the finger holds."""
+
+    def set_heartbeat(self, on: bool) -> None:
+        """Feeds (True, the default) or starves the firmware's watchdog."""
+
+    def place(self, side: int, theta: np.ndarray) -> None:
+        """Puts a finger at rest at joint angles theta (rad), encoders re-homed there
+        ('place' capability; NotSupportedError otherwise)."""
+
+    def step(self, periods: int) -> None:
+        """Advance ``periods`` impedance periods (simulation: compute; hardware: wait)."""
+
+    def state(self, side: int) -> "FingerState": ...
+
+    def faults(self, side: int) -> int:
+        """The latched fault bits now (``FingerState.faults``), cheaply: Hand.run() reads them
+        after every chunk."""
+
+    def start_recording(self) -> None: ...
+
+    def stop_recording(self) -> Dict[str, np.ndarray]:
+        """Rows since start_recording: ``t`` and ``<side>.<column>`` for every schema column
+        this backend produces, one row per impedance period (per telemetry frame)."""
+
+    def take_recording(self) -> Dict[str, np.ndarray]:
+        """Rows since the last take (or start_recording), as stop_recording gives them; the
+        recording goes on and no row falls between two takes (streaming to disk)."""
+
+    def time(self) -> float: ...
+
+    def close(self) -> None: ...
+
+
+class RowBus:
+    """The hand's rows, shared: the backend has one recorder per finger, and every consumer
+    of rows (a :class:`Recording`, a live plot, :mod:`qddhand.live`) reads the same rows from
+    it, so none misses a row another took. A consumer has ``_wants(t)`` (rows are due now, at
+    hand time t), ``_feed(rows)`` and ``chunk`` (the longest run() chunk it tolerates, s, or
+    None). The backend records while any consumer is attached; when one is due, after a
+    chunk of :meth:`Hand.run`, the bus takes the rows since the last take and feeds them to
+    every consumer in attach order."""
+
+    def __init__(self, backend: "Backend"):
+        self._backend = backend
+        self.consumers: list = []
+
+    def attach(self, consumer: Any) -> None:
+        if consumer in self.consumers:
+            raise RuntimeError(f"{consumer!r} already reads this hand's rows")
+        if not self.consumers:
+            self._backend.start_recording()
+        else:  # the rows so far belong to those already reading, not to the newcomer
+            self._share(self._backend.take_recording())
+        self.consumers.append(consumer)
+
+    def _share(self, rows: Dict[str, np.ndarray]) -> None:
+        for c in list(self.consumers):
+            c._feed(rows)
+
+    def detach(self, consumer: Any) -> None:
+        """Feeds every consumer the rows so far, then lets ``consumer`` go (the last one
+        stops the backend's recording)."""
+        if consumer not in self.consumers:
+            return
+        last = len(self.consumers) == 1
+        self._share(self._backend.stop_recording() if last else self._backend.take_recording())
+        self.consumers.remove(consumer)
+
+    def pump(self, t: float) -> None:
+        """After a chunk of run(): takes and shares the rows when a consumer wants them."""
+        for c in self.consumers:
+            if c._wants(t):
+                self._share(self._backend.take_recording())
+                return
+
+    def chunk(self, default: float) -> float:
+        """The run() chunk (s of hand time) every consumer tolerates."""
+        wishes = [c.chunk for c in self.consumers if c.chunk is not None]
+        return min([default] + wishes)

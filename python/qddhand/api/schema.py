@@ -1,0 +1,71 @@
+"""The state and recording schema, defined once in C++ (cpp/src/record/schema.cpp) and read
+here: which columns exist, their units and frames, and which backends produce them.
+``docs/state.md`` is generated from it (``python -m qddhand.schema > docs/state.md``; a test
+fails when the file drifts)."""
+
+from __future__ import annotations
+
+import sys
+from typing import Dict, List, Tuple
+
+from .. import _core
+
+__all__ = ["SCHEMA", "FAULTS", "REPORT_FLAGS", "BACKENDS", "columns", "fault_names", "markdown"]
+
+SCHEMA: Tuple[dict, ...] = _core.SCHEMA  #: one dict per per-finger column
+FAULTS: Dict[str, dict] = _core.FAULTS  #: fault name -> {bit, what}
+#: telemetry flag name -> {bit, what} (ReportFlagBits, cpp/include/qdd/report.hpp)
+REPORT_FLAGS: Dict[str, dict] = _core.REPORT_FLAGS
+BACKENDS = ("internal", "mujoco", "serial")  #: backend names, as Hand.kind reports them
+fault_names = _core.fault_names
+
+
+def columns(backend: str) -> Tuple[str, ...]:
+    """Per-finger column names a backend produces, in schema order."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+    return tuple(c["name"] for c in SCHEMA if backend in c["backends"])
+
+
+def markdown() -> str:
+    """docs/state.md: the schema as tables a user reads."""
+    out: List[str] = [
+        "# Finger state and recordings",
+        "",
+        "Generated from the C++ schema (`cpp/src/record/schema.cpp`) by `python -m qddhand.schema`;",
+        "a test fails when this file and the code disagree.",
+        "",
+        "Every backend runs the finger firmware application (`firmware/app`), which publishes one",
+        "report per impedance period (`qdd::FingerReport`, `cpp/include/qdd/report.hpp`).",
+        "`finger.state` is the latest report and a recording holds one row per period, under the",
+        "same names on every backend: `t` (s) and `<side>.<column>` with side `left` or `right`.",
+        "Vectors are (2,) per row: one value per joint (frame `joint`), per motor (`motor`) or per",
+        "axis of the finger frame (`finger`: X away from the other finger with the default",
+        "`hand.elbows_out = 1`, Y away from the palm; docs/hand_frame.png). Flags are 0/1.",
+        "",
+        "Columns a backend cannot produce are absent there, never filled with something else;",
+        "reading one from `finger.state` raises AttributeError. Over the serial link the report",
+        "travels as telemetry (docs/protocol.md): theta, theta_dot, x, x_dot and force are rebuilt",
+        "by the client with the same core functions the firmware uses; iq_ref, u_q, u_d and",
+        "tau_joint_desired do not travel. Serial recordings add `<side>.t`, each finger's clock.",
+        "",
+        "| column | unit | frame | internal | mujoco | serial | source | meaning |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in SCHEMA:
+        marks = ["yes" if b in c["backends"] else "-" for b in BACKENDS]
+        out.append(f"| `{c['name']}` | {c['unit'] or '-'} | {c['frame'] or '-'} | "
+                   + " | ".join(marks) + f" | {c['source']} | {c['meaning']} |")
+    out += ["", "## Faults", "",
+            "`faults` is a byte of latched fault bits; `finger.faults` names them and",
+            "`finger.clear_faults()` clears them. A latched fault refuses every motion command",
+            "(CommandRefusedError `fault`).", "",
+            "| name | bit | what trips it |", "|---|---|---|"]
+    for name, f in FAULTS.items():
+        out.append(f"| `{name}` | 0x{f['bit']:02X} | {f['what']} |")
+    out.append("")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.stdout.write(markdown())
