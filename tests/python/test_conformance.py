@@ -320,3 +320,15 @@ def test_a_path_longer_than_the_ring_plays_through(hand):
     assert np.nanmax(d["left.x_desired"][:, 0]) == pytest.approx(x0[0] + 0.03, abs=1e-5)
     assert d["left.x"][-1, 0] == pytest.approx(x0[0] + 0.03, abs=1.5e-3)
     assert d["left.trajectory_running"][-1] == 0
+
+
+def test_the_description_follows_set_param_and_a_recording_says_so(hand):
+    # hand.config is the description in use: a parameter set by name shows in it at once, and a
+    # recording made afterwards describes the hand that ran (its metadata's "hand").
+    held = hand.left.set_param("control.safe_damping", 0.002)
+    assert held == pytest.approx(0.002, rel=1e-6)
+    assert hand.config.get("control.safe_damping") == held
+    with hand.record() as rec:
+        hand.run(0.01)
+    assert rec.metadata["backend"] == hand.kind
+    assert rec.metadata["hand"]["control"]["safe_damping"] == held

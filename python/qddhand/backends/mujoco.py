@@ -128,7 +128,7 @@ class MujocoBackend:
                  gravity: float = 9.81, motor_friction: str = "regularised", truth: Any = None):
         objects = list(objects)
         table, pose = _checked(config, objects, table, hand_pose, seed, motor_friction)
-        self.config = config
+        self.config = config = config.copy()  # it follows set_param; the caller's stays as given
         self.objects = {o.name: o for o in objects}
         self.table = table
         period = 1.0 / config.control.impedance_rate
@@ -294,7 +294,9 @@ class MujocoBackend:
         return self._drives[side].get_param(HandConfig.field_names().index(name))
 
     def set_param(self, side: int, name: str, value: float) -> float:
-        return self._drives[side].set_param(HandConfig.field_names().index(name), value)
+        held = self._drives[side].set_param(HandConfig.field_names().index(name), value)
+        self.config.set(name, held)  # the hand's description follows what the finger holds
+        return held
 
     def set_heartbeat(self, on: bool) -> None:
         for d in self._drives:
