@@ -74,9 +74,9 @@ __all__ = ["core", "HandConfig", "Hand", "Finger", "FingerState", "Recording", "
 
 
 def __getattr__(name: str):
-    # qh.world (objects, Table, MujocoBackend) is imported on first use: it loads MuJoCo;
-    # qh.live (the Jupyter live plot) and qh.notebook on first use too; the former module
-    # paths (qh.sim, qh.hand, qh.virtual, ...) as well.
+    # qh.world (objects, Table, MujocoBackend: MuJoCo loads with the backend), qh.live (the
+    # Jupyter live plot) and qh.notebook are imported on first use; the former module paths
+    # (qh.sim, qh.hand, qh.virtual, ...) as well.
     import importlib
 
     if name == "world" or _moved.new_name(f"{__name__}.{name}") is not None:

@@ -60,11 +60,19 @@ MOVED = {
 }
 
 
+#: A former submodule that left its moved package (qddhand.ident.report), also under the
+#: package's new name: ``from qddhand.ident import report`` imports ``<ident's new name>.report``.
+_BESIDE = {f"{MOVED[parent]}.{child}": new for old, new in MOVED.items()
+           for parent, _, child in [old.rpartition(".")] if parent in MOVED}
+
+
 def new_name(old: str) -> Optional[str]:
     """The new dotted name of a former one (a moved module or a submodule of a moved
     package), or None when ``old`` did not move."""
     if old in MOVED:
         return MOVED[old]
+    if old in _BESIDE:
+        return _BESIDE[old]
     parent, _, child = old.rpartition(".")
     moved_parent = new_name(parent) if parent else None
     return f"{moved_parent}.{child}" if moved_parent else None

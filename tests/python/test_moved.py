@@ -50,6 +50,10 @@ def test_names_through_former_paths():
     from qddhand.hand import Recording, load_recording, SCHEMA, CommandRefusedError, SIDES
     from qddhand.world import MujocoBackend, CALIBRATION_POSE  # noqa: F401
     from qddhand.calibration import as_truth, HandTruth, FingerCalibration  # noqa: F401
+    from qddhand.ident import excite, report  # report left the package ident moved to
+
+    assert report is importlib.import_module("qddhand.thesis.ident_report")
+    assert excite is importlib.import_module("qddhand.studies.ident.excite")
 
     assert Recording is qh.Recording and load_recording is qh.load_recording
     assert SCHEMA is qh.schema.SCHEMA and CommandRefusedError is qh.CommandRefusedError

@@ -283,7 +283,7 @@ def form_closure_grasp(hand: Hand, theta_d: Any, *, obj: Optional[str] = None,
     return res
 
 
-# long: the thesis's sequence (section 4.4) in order: the wait, the stroke, the triggered grasp, the lift, the judgement
+# long: the thesis's sequence (section 4.4) in order: wait, stroke, triggered grasp, lift, verdict
 def smack_and_snatch(hand: Hand, *, spread: float = 0.034, reach: float = 0.12, close: float = 0.03,
                      rise: float = 0.01, displacement: float = 0.004, stiffness: Any = (400.0, 400.0),
                      damping: Any = (6.0, 6.0), force_limit: Any = None, speed: float = 0.3,

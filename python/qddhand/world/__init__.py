@@ -3,9 +3,9 @@
 ``qh.Hand.simulated(world="mujoco", objects=[qh.world.ball()])`` builds a
 :class:`MujocoBackend`: MuJoCo integrates links, palm, table and objects with friction; the C++
 ``_core.FingerDrive`` (the finger firmware application over the motors, driver and sensors)
-supplies the joint torques every physics step (:mod:`qddhand.backends.mujoco`). The model is generated from the HandConfig
-(:func:`build_mjcf`; link masses and inertias from the internal plant's own computation), never
-edited by hand.
+supplies the joint torques every physics step (:mod:`qddhand.backends.mujoco`). The model is
+generated from the HandConfig (:func:`build_mjcf`; link masses and inertias from the internal
+plant's own computation), never edited by hand.
 
 The world (the model builder, objects, table) sits at the backends layer: the MuJoCo backend
 builds its model from it. ``MujocoBackend`` and ``CALIBRATION_POSE`` are the backend's, named
