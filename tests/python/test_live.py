@@ -163,4 +163,4 @@ def test_the_lazy_submodules_are_themselves() -> None:
     code = ("import qddhand as qh; print(qh.live.__name__, qh.notebook.__name__, qh.world.__name__, "
             "hasattr(qh.live, 'LivePlot'), hasattr(qh.notebook, 'open_hand'))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["qddhand.live", "qddhand.notebook", "qddhand.world", "True", "True"]
+    assert out.stdout.split() == ["qddhand.library.live", "qddhand.tools.notebook", "qddhand.world", "True", "True"]
