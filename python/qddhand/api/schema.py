@@ -10,7 +10,9 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from .. import _core
 
-__all__ = ["SCHEMA", "FAULTS", "REPORT_FLAGS", "BACKENDS", "columns", "fault_names", "markdown"]
+__all__ = ["SCHEMA", "FAULTS", "REPORT_FLAGS", "BACKENDS", "MESSAGES", "TELEMETRY_COLUMNS",
+           "TELEMETRY_HEADER_SIZE", "DEFAULT_TELEMETRY", "telemetry_payload_size", "wire_bytes",
+           "telemetry_capacity", "columns", "fault_names", "markdown"]
 
 SCHEMA: Tuple[dict, ...] = _core.SCHEMA  #: one dict per per-finger column
 FAULTS: Dict[str, dict] = _core.FAULTS  #: fault name -> {bit, what}
@@ -19,11 +21,21 @@ REPORT_FLAGS: Dict[str, dict] = _core.REPORT_FLAGS
 BACKENDS = ("internal", "mujoco", "serial")  #: backend names, as Hand.kind reports them
 fault_names = _core.fault_names
 
+# The interface table (cpp/include/qdd/interface.hpp; docs/interface.md): every message with
+# its fields and rules, every telemetry column, and the sizes they give.
+MESSAGES: Tuple[dict, ...] = _core.MESSAGES  #: one dict per message
+TELEMETRY_COLUMNS: Tuple[dict, ...] = _core.TELEMETRY_COLUMNS  #: one dict per telemetry column
+TELEMETRY_HEADER_SIZE: int = _core.TELEMETRY_HEADER_SIZE  #: bytes of a telemetry frame's header
+DEFAULT_TELEMETRY: List[str] = list(_core.DEFAULT_TELEMETRY)  #: what connect asks for
+telemetry_payload_size = _core.telemetry_payload_size
+wire_bytes = _core.wire_bytes
+telemetry_capacity = _core.telemetry_capacity
+
 
 def columns(backend: str, telemetry: Optional[Sequence[str]] = None) -> Tuple[str, ...]:
     """Per-finger column names a backend produces, in schema order. Over serial they depend on
     the telemetry columns the link carries (``telemetry``; None: the default set,
-    ``qddhand.core.DEFAULT_TELEMETRY``; docs/protocol.md)."""
+    ``DEFAULT_TELEMETRY``; docs/protocol.md)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
     if backend == "serial":

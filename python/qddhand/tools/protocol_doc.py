@@ -1,6 +1,6 @@
 """The generated parts of docs/protocol.md, from the C++ tables: the messages and the telemetry
-columns (the interface table, cpp/include/qdd/interface.hpp, via ``_core.MESSAGES`` and
-``_core.TELEMETRY_COLUMNS``), the parameter registers (``config_fields<T>()`` in
+columns (the interface table, cpp/include/qdd/interface.hpp, via ``schema.MESSAGES`` and
+``schema.TELEMETRY_COLUMNS``), the parameter registers (``config_fields<T>()`` in
 cpp/include/qdd/hand_config.hpp, via ``HandConfig.fields()``), the fault bits (``kFaultNames``
 in cpp/include/qdd/report.hpp, via ``_core.FAULTS``) and the telemetry flag bits
 (``ReportFlagBits``, via ``_core.REPORT_FLAGS``).
@@ -48,17 +48,17 @@ def message_table() -> str:
     payload and wire sizes, the answer and the request rules."""
     rows = ["| type | name | payload | bytes (payload / wire) | answer | rules | meaning |",
             "|---|---|---|---|---|---|---|"]
-    for m in _core.MESSAGES:
+    for m in schema.MESSAGES:
         if m["name"] == "Telemetry":
             fields = "header and the subscribed columns (below)"
-            size = (f"{_core.TELEMETRY_HEADER_SIZE}–{m['size']} / "
-                    f"{_core.wire_bytes(_core.TELEMETRY_HEADER_SIZE)}–{_core.wire_bytes(m['size'])}")
+            size = (f"{schema.TELEMETRY_HEADER_SIZE}–{m['size']} / "
+                    f"{schema.wire_bytes(schema.TELEMETRY_HEADER_SIZE)}–{schema.wire_bytes(m['size'])}")
         elif "variable_length" in m["rules"]:
             fields = "0–16 opaque bytes"
-            size = f"0–16 / {_core.wire_bytes(0)}–{_core.wire_bytes(16)}"
+            size = f"0–16 / {schema.wire_bytes(0)}–{schema.wire_bytes(16)}"
         else:
             fields = ", ".join(_field_text(f) for f in m["fields"]) or "—"
-            size = f"{m['size']} / {_core.wire_bytes(m['size'])}"
+            size = f"{m['size']} / {schema.wire_bytes(m['size'])}"
         rules = ", ".join(r for r in m["rules"] if r != "from_device") or "—"
         rows.append(f"| 0x{m['id']:02X} | {m['name']} | {fields} | {size} | "
                     f"{m['answer'] or '—'} | {rules} | {m['meaning']} |")
@@ -70,18 +70,18 @@ def telemetry_table() -> str:
     frame, whether the default set has it, and bytes per frame."""
     rows = ["| bit | column | wire | scale | unit | frame | bytes | default | carries |",
             "|---|---|---|---|---|---|---|---|---|"]
-    for c in _core.TELEMETRY_COLUMNS:
+    for c in schema.TELEMETRY_COLUMNS:
         scale = "—" if c["wire"] != "i16" else f"{c['scale']:g}"
         rows.append(f"| {c['bit']} | `{c['name']}` | {c['wire']} ×2 | {scale} | "
                     f"{c['unit'] or '—'} | {c['frame'] or '—'} | {c['bytes']} | "
                     f"{'yes' if c['default'] else '—'} | {c['meaning']} |")
-    default = _core.telemetry_payload_size(None)
-    full = _core.telemetry_payload_size([c["name"] for c in _core.TELEMETRY_COLUMNS])
+    default = schema.telemetry_payload_size(None)
+    full = schema.telemetry_payload_size([c["name"] for c in schema.TELEMETRY_COLUMNS])
     rows.append("")
-    rows.append(f"Default set: {default} B payload, {_core.wire_bytes(default)} B on the wire, "
-                f"{_core.telemetry_capacity(921600.0, None):.0f} frames/s in 80 % of 921600 "
-                f"baud; every column: {full} B / {_core.wire_bytes(full)} B, "
-                f"{_core.telemetry_capacity(921600.0, [c['name'] for c in _core.TELEMETRY_COLUMNS]):.0f}"
+    rows.append(f"Default set: {default} B payload, {schema.wire_bytes(default)} B on the wire, "
+                f"{schema.telemetry_capacity(921600.0, None):.0f} frames/s in 80 % of 921600 "
+                f"baud; every column: {full} B / {schema.wire_bytes(full)} B, "
+                f"{schema.telemetry_capacity(921600.0, [c['name'] for c in schema.TELEMETRY_COLUMNS]):.0f}"
                 " frames/s.")
     return "\n".join(rows) + "\n"
 
@@ -121,7 +121,7 @@ def state_stub() -> str:
     """The FingerState attributes of python/qddhand/_core.pyi: one property per schema column,
     typed by its width, documented by its meaning, unit and backends."""
     lines = []
-    for c in _core.SCHEMA:
+    for c in schema.SCHEMA:
         kind = "float" if c["width"] == 1 else "_FloatArray"
         unit = f" ({c['unit']})" if c["unit"] else ""
         serial = f" (serial with {', '.join(c['telemetry'])})" if c["telemetry"] else ""
