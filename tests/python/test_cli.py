@@ -338,15 +338,17 @@ def test_record_ports_and_virtual(tmp_path):
         proc = _run("record", *vh.ports, "-o", str(tmp_path / "p.parquet"), "--duration", "0.3")
     assert proc.returncode == 0, proc.stderr
     assert len(qh.load_recording(tmp_path / "p.parquet").data["t"]) >= 150
-    # At 460800 baud a 1 kHz telemetry stream does not fit (70 B x 10 bits x 1000 per second):
-    # told the speed, the client asks for every second frame and loses none.
+    # At 460800 baud a 1 kHz telemetry stream does not fit (71 B x 10 bits x 1000 per second):
+    # told the speed, the client asks for every second frame and loses none. The rows' spacing
+    # on the device's clock says so; their count is not bounded above, since the rows that
+    # arrive between the end of the run and the stop depend on the host's scheduling.
     with VirtualHand(baud=460800) as vh:
         proc = _run("record", *vh.ports, "-o", str(tmp_path / "s.parquet"), "--duration", "0.4",
                     "--baud", "460800")
     assert proc.returncode == 0, proc.stderr
     assert "lost samples left 0 right 0" in proc.stdout, proc.stdout
     slow = qh.load_recording(tmp_path / "s.parquet").data
-    assert 120 <= len(slow["t"]) <= 201 and np.allclose(np.diff(slow["left.t"]), 2e-3)
+    assert len(slow["t"]) >= 120 and np.allclose(np.diff(slow["left.t"]), 2e-3)
     for bad, why in ((["-o", "x.parquet", "--duration", "1"], "LEFT RIGHT, or --virtual"),
                      (["-o", "x.parquet", "--duration", "0", "--virtual"], "--duration"),
                      (["-o", "no/such/x.parquet", "--duration", "1", "--virtual"], "path: folder")):

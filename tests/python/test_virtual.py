@@ -228,6 +228,23 @@ def test_version_mismatch_raises():
         dev.close()
 
 
+@pytest.mark.parametrize("detail, named", [(0, "version 3 or older"), (3, "version 3,")])
+def test_an_older_firmware_is_named(detail, named):
+    """A device of another protocol refuses the Hello with Error version_mismatch; from version
+    4 on its detail byte carries the device's version (a version-3 device sends 0), and connect
+    says which side is older and what to do."""
+    error, version_mismatch = 0xE0, 11  # Status::kVersionMismatch
+    dev = FakeDevice(lambda t, seq, p: [_core.protocol_encode(error, seq, bytes(
+        [HELLO, version_mismatch, detail]))] if t == HELLO else [])
+    try:
+        with pytest.raises(VersionMismatchError, match=f"protocol {named}") as e:
+            _core.SerialFinger(dev.path, timeout=0.3)
+        assert f"this client speaks {_core.PROTOCOL_VERSION}" in str(e.value)
+        assert "flash the firmware" in str(e.value)
+    finally:
+        dev.close()
+
+
 def test_silent_device_times_out_within_its_bound():
     dev = FakeDevice(lambda t, seq, p: [])
     try:

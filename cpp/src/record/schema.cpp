@@ -56,12 +56,23 @@ ColumnSet serial_columns(std::uint32_t telemetry) {
   return out;
 }
 
-ColumnSet backend_columns(std::uint8_t backend) {
-  if (backend == kSerial) return serial_columns(protocol::kAllTelemetryColumns);
+namespace {
+constexpr ColumnSet columns_of(std::uint8_t backend) {
   ColumnSet out = 0;
   for (const ColumnInfo& c : kColumns)
     if ((c.backends & backend) != 0) out |= column_bit(c.id);
   return out;
+}
+// Every state view and recorder asks for these: computed once, at compile time.
+constexpr ColumnSet kInternalColumns = columns_of(kInternal);
+constexpr ColumnSet kMujocoColumns = columns_of(kMujoco);
+}  // namespace
+
+ColumnSet backend_columns(std::uint8_t backend) {
+  if (backend == kInternal) return kInternalColumns;
+  if (backend == kMujoco) return kMujocoColumns;
+  if (backend == kSerial) return serial_columns(protocol::kAllTelemetryColumns);
+  return columns_of(backend);
 }
 
 // One row's value, by its source.

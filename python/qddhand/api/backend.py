@@ -7,7 +7,7 @@ from it). The backends (qddhand/backends/) implement the protocol; the Hand
 
 from __future__ import annotations
 
-from typing import Any, Dict, FrozenSet, Protocol
+from typing import Any, Dict, FrozenSet, Optional, Protocol
 
 import numpy as np
 
@@ -35,6 +35,9 @@ class Backend(Protocol):
 
     kind: str  #: "internal", "mujoco" or "serial" (the schema's backend names)
     capabilities: FrozenSet[str]  #: a subset of CAPABILITIES
+    #: What a serial link streams (columns, rate_hz, state_columns; docs/protocol.md); None on
+    #: a simulator, whose every column is there every tick.
+    telemetry: Optional[Dict[str, Any]]
     config: HandConfig  #: the hand description in use
 
     @property

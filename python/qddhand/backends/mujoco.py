@@ -121,6 +121,7 @@ class MujocoBackend:
 
     kind = "mujoco"
     capabilities = frozenset({"place", "truth", "world", "calibrate"})
+    telemetry = None  #: no link: every column every tick
 
     def __init__(self, config: HandConfig, objects: Sequence[WorldObject] = (), seed: int = 0, *,
                  hand_pose: HandPose = (0.0, 0.2, math.pi), table: Any = None,

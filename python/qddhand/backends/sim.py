@@ -81,6 +81,7 @@ class SimBackend:
 
     kind = "internal"
     capabilities: FrozenSet[str] = frozenset({"place", "truth", "external_force", "calibrate"})
+    telemetry = None  #: no link: every column every tick
 
     def __init__(self, config: HandConfig, seed: int = 0, *, finger_attached: bool = True,
                  gravity: bool = True, gravity_vector: Sequence[float] = (0.0, -9.81),

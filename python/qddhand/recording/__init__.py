@@ -184,6 +184,9 @@ def _metadata(hand: "Hand") -> Dict[str, Any]:
         "hand": hand.config.to_dict(),
         "impedance_period_s": hand.period,
         "hand_time_at_start_s": hand.t,
+        # Over serial: the columns and the rate the link streamed (fewer rows than ticks when
+        # the rate is below the impedance rate); None on a simulator.
+        "telemetry": hand.backend.telemetry,
         "start_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
     }
 
