@@ -23,9 +23,10 @@ EXTRA[fuzz_protocol]="-fno-exceptions -fno-rtti -Ifirmware/app"
 EXTRA[fuzz_firmware_safety]="${EXTRA[fuzz_protocol]}"
 REPORT[fuzz_protocol]="firmware/app/finger_app.cpp $PROTOCOL"
 REPORT[fuzz_firmware_safety]="firmware/app/finger_app.cpp $PROTOCOL cpp/include/qdd/controller.hpp cpp/include/qdd/trajectory.hpp"
-SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp cpp/src/serial/finger_link.cpp cpp/src/record/recorder.cpp cpp/src/record/schema.cpp $LIB"
+SERIAL="$(echo cpp/src/serial/*.cpp)"
+SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp $SERIAL $(echo cpp/src/record/*.cpp) $LIB"
 EXTRA[fuzz_client]="-Icpp/src -pthread"
-REPORT[fuzz_client]="cpp/src/serial/finger_link.cpp $PROTOCOL"
+REPORT[fuzz_client]="$SERIAL $PROTOCOL"
 show=${2:-}
 for t in fuzz_protocol fuzz_firmware_safety fuzz_client; do
   bin=$OUT/$t

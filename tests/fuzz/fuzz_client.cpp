@@ -69,7 +69,7 @@ struct Reach {
   unsigned long clock_wraps = 0, rows_recorded = 0, telemetry_malformed = 0;
 };
 Reach g_reach;
-// FINDING (reported to the lead, cpp/src/serial/finger_link.cpp): the client rebuilds
+// FINDING (reported to the lead, cpp/src/serial/telemetry.cpp): the client rebuilds
 // thermal_budget with qdd::thermal_budget(config, temperature), which returns +inf (not NaN)
 // for a NaN temperature, so a link without the temperature column shows an "unlimited"
 // thermal budget instead of NaN. Counted here, not trapped; make it a CHECK once the client

@@ -36,8 +36,9 @@ SOURCES[fuzz_firmware_safety]="tests/fuzz/fuzz_firmware_safety.cpp $FIRMWARE_SRC
 FLAGS[fuzz_firmware_safety]="${FLAGS[fuzz_protocol]}"
 MAXLEN[fuzz_firmware_safety]=1024
 # The client is host code: exceptions allowed, threads, the recorder.
-SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp cpp/src/serial/finger_link.cpp \
-  cpp/src/record/recorder.cpp cpp/src/record/schema.cpp $LIB_SRC"
+# The serial client and the recorder, every source of each (cpp/src/serial is split by idea).
+SERIAL_SRC="$(echo cpp/src/serial/*.cpp) $(echo cpp/src/record/*.cpp)"
+SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp $SERIAL_SRC $LIB_SRC"
 FLAGS[fuzz_client]="-Icpp/src -pthread"
 MAXLEN[fuzz_client]=1024
 

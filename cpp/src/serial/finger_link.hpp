@@ -238,6 +238,12 @@ class FingerLink {
   void set_heartbeat(bool on) { heartbeat_on_.store(on); }
 
  private:
+  // open() in steps: the port (termios, lock, self-pipe), the session's state, the reader
+  // thread, the handshake.
+  LinkStatus open_port(const std::string& port, std::string* error);
+  void reset_session();
+  bool start_reader(const std::string& port, std::string* error);
+  LinkStatus handshake(const std::string& port, std::string* error);
   void reader_loop();
   void on_frame(const protocol::Frame& f, bool can_feed, std::vector<protocol::Frame>* out);
   void on_telemetry(const protocol::Frame& f, bool can_feed, std::vector<protocol::Frame>* out);
@@ -248,6 +254,23 @@ class FingerLink {
   LinkStatus request_sends(protocol::MsgType type, const std::uint8_t* payload, std::size_t n,
                            protocol::Frame* reply, Status* device_status, std::string* error,
                            std::uint16_t* seq, double timeout, int sends);
+  // One request on its way (request_sends): its frame, its seq once taken, what came back.
+  struct Exchange {
+    protocol::Frame frame{};
+    std::vector<std::uint16_t> seqs;  // the request's seq once it is taken
+    protocol::Frame got{};
+    bool answered = false, applied = false;
+    std::uint16_t applied_seq = 0;
+  };
+  void exchange(protocol::MsgType type, double timeout, int sends,
+                std::unique_lock<std::mutex>& lock, Exchange* x);
+  void forget_seqs(const std::vector<std::uint16_t>& seqs);                    // mutex_ held
+  bool take_reply(const std::vector<std::uint16_t>& seqs, protocol::Frame* out);  // mutex_ held
+  bool seen_applied(protocol::MsgType type, const std::vector<std::uint16_t>& seqs,
+                    std::uint16_t* which) const;  // mutex_ held
+  void add_rtt_sample(double rtt);                // mutex_ held
+  LinkStatus read_answer(protocol::MsgType type, const protocol::Frame& got,
+                         Status* device_status, std::string* error);
   // Waits on cv_ until pred() or the deadline; kSilent/kDisconnected when the finger is lost
   // meanwhile (mutex_ held through lock).
   template <class Pred>
