@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "common.hpp"
-#include "plant/finger_plant.hpp"
+#include "drive/finger_drive.hpp"
 #include "plant/hand_truth.hpp"
 
 namespace qdd::py_bind {

@@ -8,7 +8,7 @@
 
 #include "common.hpp"
 #include "plant/finger_plant.hpp"
-#include "plant/hand_sim.hpp"
+#include "drive/hand_sim.hpp"
 
 namespace qdd::py_bind {
 

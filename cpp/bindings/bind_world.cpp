@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "plant/finger_plant.hpp"
+#include "drive/finger_drive.hpp"
 #endif
 
 namespace qdd::py_bind {

@@ -4,7 +4,7 @@ Each finger is the finger firmware application -- the very code the ESP32 runs, 
 modes, the trajectory ring, the trigger, limits, faults, the watchdog -- on a C++ plant: two
 BLDC motors in the d-q frame with back-EMF, cogging and friction, a 12 V PWM driver, noisy
 quantised current sensing, 16384-count encoders, the belt and bevel differential and the 2R
-finger's rigid-body dynamics with hard stops (cpp/src/plant/hand_sim.hpp). Commands go to the
+finger's rigid-body dynamics with hard stops (cpp/src/drive/hand_sim.hpp). Commands go to the
 application's command API directly; ``step(n)`` runs ``n`` impedance periods in one C++ call,
 feeding the watchdog and the trajectory ring as the host does over serial, and recordings are
 written in C++ (one row per impedance period, the internal backend's columns of the schema,

@@ -7,7 +7,7 @@
 
 #include "calibration.hpp"
 #include "motor_alignment.hpp"
-#include "plant/hand_sim.hpp"
+#include "drive/hand_sim.hpp"
 
 namespace {
 

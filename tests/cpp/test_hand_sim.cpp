@@ -8,7 +8,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "plant/hand_sim.hpp"
+#include "drive/hand_sim.hpp"
 
 namespace qdd::sim {
 namespace {

@@ -9,7 +9,8 @@
 #include <cmath>
 
 #include "plant/finger_plant.hpp"
-#include "plant/hand_sim.hpp"
+#include "drive/finger_drive.hpp"
+#include "drive/hand_sim.hpp"
 
 namespace qdd::sim {
 namespace {

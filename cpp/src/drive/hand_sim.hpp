@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "finger_app.hpp"
-#include "plant/direct_host.hpp"
+#include "drive/direct_host.hpp"
 #include "plant/finger_plant.hpp"
 #include "plant/hand_truth.hpp"
 #include "record/recorder.hpp"

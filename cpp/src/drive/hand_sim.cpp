@@ -1,4 +1,4 @@
-#include "plant/hand_sim.hpp"
+#include "drive/hand_sim.hpp"
 
 #include <algorithm>
 

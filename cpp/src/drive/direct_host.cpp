@@ -1,4 +1,4 @@
-#include "plant/direct_host.hpp"
+#include "drive/direct_host.hpp"
 
 namespace qdd::sim {
 
