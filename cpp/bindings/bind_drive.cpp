@@ -96,6 +96,7 @@ Bound* bound_from(py::handle drive) {
 
 void bind_world_stepper(py::module_& m);  // bind_world.cpp (when built with MuJoCo's headers)
 
+// long: one pybind11 registration, a .def (with its docstring) per bound method
 void bind_finger_drive(py::module_& m) {
   m.def("link_inertials", [](const HandConfig<double>& cfg) {
           check_config(cfg);

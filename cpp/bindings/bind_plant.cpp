@@ -72,6 +72,7 @@ void check_app(const char* command, const HandSim& h, int side, Status s) {
   if (s != Status::kOk) check_command(command, s, h.app(side).faults());
 }
 
+// long: one pybind11 registration, a .def (with its docstring) per bound method
 void bind_hand_sim(py::module_& m) {
   py::class_<HandSim>(m, "HandSim",
       "The simulated two-finger hand: the finger firmware application (FingerApp, float, the "
@@ -279,6 +280,7 @@ void bind_hand_sim(py::module_& m) {
 
 }  // namespace
 
+// long: one pybind11 registration, a .def (with its docstring) per bound method
 void bind_plant(py::module_& m) {
   bind_finger_drive(m);  // FingerDrive, the MuJoCo world's finger: bind_drive.cpp
 

@@ -257,6 +257,7 @@ class SerialFinger {
 
 }  // namespace
 
+// long: one pybind11 registration, a .def (with its docstring) per bound method
 void bind_serial(py::module_& m) {
   static py::exception<std::runtime_error> link_error(m, "LinkError", PyExc_ConnectionError);
   g_link_error = link_error.ptr();

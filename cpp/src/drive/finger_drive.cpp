@@ -126,6 +126,23 @@ Status FingerDrive::follow(const TrajectorySegment<float>* segments, std::size_t
 
 Status FingerDrive::stop_trajectory() { return host_.stop(app_); }
 
+void FingerDrive::record_tick(const Vec2<double>& theta, const Vec2<double>& theta_dot,
+                              double tick_start) {
+  truth_.theta = theta;
+  truth_.theta_dot = theta_dot;
+  truth_.x = finger_.forward(truth_.theta);
+  for (int m = 0; m < 2; ++m) {
+    truth_.i_q[m] = motors_.motor(m).i_q();
+    truth_.i_d[m] = motors_.motor(m).i_d();
+    truth_.temperature[m] = motors_.motor(m).temperature();
+  }
+  // A row per impedance tick, stamped with the end of its period: with one tick per world
+  // step (the default) that is the end of the step, where the world samples its own
+  // columns (objects); with several, each gets that step's world sample.
+  if (recorder_.recording())
+    recorder_.add(tick_start + impedance_period(), app_.report(), &truth_);
+}
+
 Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>& theta_dot,
                                   double dt) {
   const Vec2<double> q0 = transmission_.motor_angles(theta);
@@ -158,19 +175,7 @@ Vec2<double> FingerDrive::advance(const Vec2<double>& theta, const Vec2<double>&
     }
     if (impedance) {
       ++impedance_ticks_run_;
-      truth_.theta = theta + t_local * theta_dot;
-      truth_.theta_dot = theta_dot;
-      truth_.x = finger_.forward(truth_.theta);
-      for (int m = 0; m < 2; ++m) {
-        truth_.i_q[m] = motors_.motor(m).i_q();
-        truth_.i_d[m] = motors_.motor(m).i_d();
-        truth_.temperature[m] = motors_.motor(m).temperature();
-      }
-      // A row per impedance tick, stamped with the end of its period: with one tick per world
-      // step (the default) that is the end of the step, where the world samples its own
-      // columns (objects); with several, each gets that step's world sample.
-      if (recorder_.recording())
-        recorder_.add(tick_start + impedance_period(), app_.report(), &truth_);
+      record_tick(theta + t_local * theta_dot, theta_dot, tick_start);
     }
   }
   if (n == 0) return tau_last_;

@@ -129,6 +129,9 @@ class FingerDrive {
   };
 
   void retime();  // motors' sub-step after a change of the FOC period
+  // After an impedance tick that started at tick_start, the world's joint state then: the
+  // truth updated and, when recording, one row.
+  void record_tick(const Vec2<double>& theta, const Vec2<double>& theta_dot, double tick_start);
 
   HandConfig<double> config_;  // told to the app
   HandConfig<double> plant_;   // the motors', driver's and encoders' description (the truth's)

@@ -308,6 +308,7 @@ void FingerPlant::substep_once() {
   }
 }
 
+// long: one semi-implicit step; M, C, g, stops and contact share its sines and implicit terms
 void FingerPlant::mechanical_step() {
   const double hm = mech_elapsed_;  // the electrical sub-steps since the last one
   const Vec2<double> em = em_sum_ / static_cast<double>(em_count_);
