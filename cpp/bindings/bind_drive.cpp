@@ -1,5 +1,5 @@
 // FingerDrive: the finger firmware application on a world simulator's mechanism (the MuJoCo
-// backend, python/qddhand/world/backend.py). Commands go to the app's command API and a refusal
+// backend, python/qddhand/backends/mujoco.py). Commands go to the app's command API and a refusal
 // raises CommandRefusedError; state is the schema's FingerState (backend "mujoco", with truth).
 #include <pybind11/stl.h>
 

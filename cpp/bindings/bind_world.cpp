@@ -169,7 +169,7 @@ void bind_world_stepper(py::module_& m) {
 #ifdef QDD_WITH_MUJOCO
   py::class_<WorldStepper>(m, "WorldStepper",
       "The MuJoCo world's per-step work in C++ (both FingerDrives, mj_step, the hand pose, the "
-      "contact scan): see python/qddhand/world/backend.py. Refuses a MuJoCo library of another "
+      "contact scan): see python/qddhand/backends/mujoco.py. Refuses a MuJoCo library of another "
       "version than the headers it was built with (WORLD_STEPPER_MUJOCO_VERSION).")
       .def(py::init<py::object, py::object, std::uintptr_t, std::uintptr_t, std::uintptr_t,
                     std::uintptr_t, std::vector<int>, int, std::vector<int>, std::vector<double>,

@@ -5,7 +5,7 @@
 //! mounted at electrical zero and turning with the rotor, both motors identical.
 //!
 //! Per motor, the deviations are factors on the plant description's value (1 = as described)
-//! or offsets (0 = none); one field table serves validation, TOML (python/qddhand/truth.py) and
+//! or offsets (0 = none); one field table serves validation, TOML (python/qddhand/backends/truth.py) and
 //! the docs, as HandConfig's does.
 
 #include <cstddef>

@@ -136,7 +136,7 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
             }
             out["goals"] = {
                 # The goal is command -> telemetry <= 1 ms median; the acknowledgement
-                # alone is reported too. At 921600 baud a 70-byte telemetry frame alone takes
+                # alone is reported too. At 921600 baud a 71-byte telemetry frame (the default columns) takes
                 # 0.76 ms on the wire, so command -> telemetry cannot reach 1 ms here.
                 "command_ack_median_le_1ms": out["command_ack_round_trip"]["median_ms"] <= 1.0,
                 "command_to_telemetry_median_le_1ms":
