@@ -1,0 +1,45 @@
+"""Shared by tests/python and tests/hil: a test that runs past its timeout is named.
+
+pytest-timeout (the ``timeout`` settings in pyproject.toml) stops a hung run with its "thread"
+method, which works whatever the test's threads are doing (a SIGALRM handler would wait for
+the main thread to get back to Python bytecode, which a blocked C++ call never does): it dumps
+every thread's stack and ends the process. Its dump does not say which test it was; this
+timer says so first, then hands over to pytest-timeout's own."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+
+try:
+    from pytest_timeout import timeout_timer as _dump_and_exit
+except ImportError:  # pytest-timeout absent or reorganised: its own timer (or none) applies
+    _dump_and_exit = None
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_timeout_set_timer(item, settings):
+    if _dump_and_exit is None or settings.method != "thread":
+        return None
+
+    def expire() -> None:
+        capman = item.config.pluginmanager.getplugin("capturemanager")
+        if capman:  # to the terminal, not into the test's captured output
+            capman.suspend_global_capture(item)
+        terminal = item.config.get_terminal_writer()
+        terminal.line()
+        terminal.sep("+", f"TIMEOUT: {item.nodeid} still running after {settings.timeout:g} s")
+        _dump_and_exit(item, settings)
+
+    timer = threading.Timer(settings.timeout, expire)
+    timer.name = f"pytest-timeout {item.nodeid}"
+    timer.daemon = True
+
+    def cancel() -> None:
+        timer.cancel()
+        timer.join()
+
+    item.cancel_timeout = cancel  # what pytest-timeout's pytest_timeout_cancel_timer calls
+    timer.start()
+    return True
