@@ -103,19 +103,26 @@ def test_force_command_and_force_for_a_known_offset(hand):
     force (J^-T tau_joint, what the motors push with) equals it while no limit acts."""
     k, dx = 250.0, 0.004
     x0 = np.asarray(hand.left.state.x)
-    hand.left.cartesian_impedance(x0 + [dx, 0.0], stiffness=k, damping=0.0)
-    hand.step()
-    hand.step()
+    with hand.record() as rec:
+        hand.left.cartesian_impedance(x0 + [dx, 0.0], stiffness=k, damping=0.0)
+        hand.step()
+        hand.step()
     st = hand.left.state
     assert st.mode == 2
-    # The tip has barely moved in two periods: the spring's force is k (x_d - x).
+    # Whenever it is read, the spring's force is k (x_d - x).
     np.testing.assert_allclose(st.force_command, k * (x0 + [dx, 0.0] - np.asarray(st.x)), atol=0.02)
-    assert st.force_command[0] == pytest.approx(k * dx, abs=0.05)
-    assert st.force_limited == 0 and st.current_limited == 0
-    # Telemetry carries torques to 0.1 mN m: over serial the rebuilt force is that close.
-    np.testing.assert_allclose(st.force, st.force_command, atol=0.01)
     np.testing.assert_allclose(st.x_desired, x0 + [dx, 0.0], atol=1e-6)
     assert np.isnan(st.theta_desired).all()
+    # In the first period the firmware ran the spring (its first row in Cartesian mode, on the
+    # device's clock) the resting tip is still at x0: force_command = k dx. Read there, not from
+    # the latest state: over serial on a loaded host that can be many device periods later, and
+    # 1 N moves the tip the 0.2 mm that the 0.05 N tolerance stands for in 6 ms (internal plant).
+    row = np.flatnonzero(rec.data["left.mode"] == 2)[0]
+    fc = rec.data["left.force_command"][row]
+    assert fc[0] == pytest.approx(k * dx, abs=0.05)
+    assert rec.data["left.force_limited"][row] == 0 and rec.data["left.current_limited"][row] == 0
+    # Telemetry carries torques to 0.1 mN m: over serial the rebuilt force is that close.
+    np.testing.assert_allclose(rec.data["left.force"][row], fc, atol=0.01)
 
 
 def test_joint_mode_reports_zero_force_command_and_the_joint_torques_force(hand):
