@@ -182,7 +182,12 @@ def test_virtual_hand_recovers_the_truth_and_boots_calibrated(tmp_path):
         with vh.connect() as hand:
             check_found(hand.calibrate(), truth)
     assert (tmp_path / "cal.left").stat().st_size == 93
-    with VirtualHand(truth=truth, calibration_file=store, realtime_factor=5) as vh:
+    # The next boot holds a pose, which the watchdog guards (a calibration is exempt from it):
+    # in real time, as every other virtual-hand hold. Five times faster its 0.2 s of device time
+    # would be 40 ms of wall time against the host's 20 ms heartbeat: one heartbeat more than
+    # 20 ms late on a loaded host trips it (it did once at load average 10-20); in real time
+    # the hold has the virtual hand's usual margin (README, "Known limitations").
+    with VirtualHand(truth=truth, calibration_file=store) as vh:
         with vh.connect() as hand:
             assert hand.backend.calibration(0)["state"] == "loaded"
             hand.left.joint_impedance([1.2, 0.6], stiffness=0.5, damping=0.01)
