@@ -346,7 +346,11 @@ def test_record_ports_and_virtual(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "lost samples left 0 right 0" in proc.stdout, proc.stdout
     slow = qh.load_recording(tmp_path / "s.parquet").data
-    assert 120 <= len(slow["t"]) <= 201 and np.allclose(np.diff(slow["left.t"]), 2e-3)
+    # Every second frame on the device's clock, none lost: that is the claim. The rows span the
+    # 0.4 s run plus what arrived between the start of the recording and the start of run() and
+    # what was in flight after it, which grows on a loaded host (209 rows, 0.416 s, beside two
+    # CPU-bound processes), so the count has a floor (more than half the run) and no ceiling.
+    assert len(slow["t"]) >= 120 and np.allclose(np.diff(slow["left.t"]), 2e-3)
     for bad, why in ((["-o", "x.parquet", "--duration", "1"], "LEFT RIGHT, or --virtual"),
                      (["-o", "x.parquet", "--duration", "0", "--virtual"], "--duration"),
                      (["-o", "no/such/x.parquet", "--duration", "1", "--virtual"], "path: folder")):
