@@ -84,11 +84,17 @@ def test_a_noisy_line_never_applies_damage_and_recovers(rate):
             if rate <= 0.01:
                 # Every command and every step went through (re-sends with the same seq).
                 assert (timeouts, refusals, lost, faults) == (0, 0, 0, 0)
-                # A path longer than the ring streams through the noise, in order.
+                # A path longer than the ring streams through the noise, in order. The feeder
+                # is stop-and-wait: a segment per round trip through both proxies, and at 1 %
+                # per byte about a third of them need a re-send 20 ms later (a 32-byte append
+                # or its 10-byte Ack damaged), some 7 ms a segment on average. Segments of
+                # 10 ms left no margin for a loaded host's longer round trips (the ring ran
+                # dry at load average 8, the path half played); at 30 ms a segment, the ring
+                # (8 of them) holds 240 ms, and the host has about 20 ms to spare per segment.
                 f = hand.left
                 x0 = f.state.x
                 pts = x0 + np.c_[np.linspace(0, 0.004, 24), np.zeros(24)]
-                path = paths.polyline(pts, 0.01)  # 24 segments of 10 ms; the ring holds 8
+                path = paths.polyline(pts, 0.03)  # 24 segments of 30 ms; the ring holds 8
                 duration = f.follow(path, 300.0, 3.0)
                 hand.run(duration + 0.05)
                 st = f.state
@@ -97,19 +103,27 @@ def test_a_noisy_line_never_applies_damage_and_recovers(rate):
             stats = {s: p.stats() for s, p in (("left", pl), ("right", pr))}
             assert all(s["to_device"].damaged() > 0 and s["to_host"].damaged() > 0
                        for s in stats.values())
-            # Quiet line again: everything works at once, with no re-send.
+            # Quiet line again: everything works at once, with no re-send needed. A re-send
+            # that a loaded host makes anyway (a reply later than the adaptive re-send interval,
+            # srtt + 4 rttvar: seen once at load average 9-10) reaches a device that applied the
+            # original, which counts it as a duplicate and applies nothing: so the re-sends on
+            # the quiet line are exactly the device's duplicates, and none made up for a loss.
             pl.rate = pr.rate = 0.0
             time.sleep(0.05)
             hand.clear_faults()
+            hand.run(0.05)  # a re-send still in flight lands before the counts are taken
             resends = [f.stats()["resends"] for f in hand.backend.fingers]
+            duplicates = [vh.stats(side)["rx_duplicate"] for side in (0, 1)]
             for k in range(10):
                 for finger in hand.fingers:
                     finger.joint_impedance(HOME, K, B)
                 hand.run(0.01)
-            assert [f.stats()["resends"] for f in hand.backend.fingers] == resends
             lost_before = [f.stats()["telemetry_lost"] for f in hand.backend.fingers]
             hand.run(0.3)
             assert [f.stats()["telemetry_lost"] for f in hand.backend.fingers] == lost_before
+            resent = [f.stats()["resends"] - r for f, r in zip(hand.backend.fingers, resends)]
+            assert resent == [vh.stats(side)["rx_duplicate"] - d
+                              for side, d in zip((0, 1), duplicates)], resent
             _quiet(hand)
             _check_counters(vh, (pl, pr), hand)
             print(f"rate {rate:.3f}: {sent} commands applied, {timeouts} timeouts, "
