@@ -32,8 +32,15 @@ grep -h '^BOOT' "$LOGS/left.log" "$LOGS/right.log"
 [ -n "$PL" ] && [ -n "$PR" ] || { cat "$LOGS"/*.log; exit 1; }
 cd "$ROOT"
 if [ $# -eq 0 ]; then set -- tests/hil; fi
+# Bounded as a whole, each test also by pytest-timeout (pyproject.toml): HIL_LIMIT s is 25 times
+# the suite's 24 s here (load average 10); a hang fails it, named, with the fingers' logs.
+# --foreground: pytest keeps the terminal, so a Ctrl-C reaches it (the fingers are ours to stop).
+HIL_LIMIT=${QDD_HIL_LIMIT:-600}
 rc=0
-"$PYTHON" -m pytest -q --qddhand="$PL,$PR" "$@" || rc=$?
+timeout --foreground --kill-after=20 "$HIL_LIMIT" "$PYTHON" -m pytest -q --qddhand="$PL,$PR" "$@" || rc=$?
+if [ $rc -eq 124 ] || [ $rc -eq 137 ]; then
+  echo "FAIL: the HIL suite against the virtual ESP32 fingers did not finish within $HIL_LIMIT s (a hang?)"
+fi
 if [ $rc -ne 0 ]; then
   echo "---- left finger log"; cat "$LOGS/left.log"; echo "---- right finger log"; cat "$LOGS/right.log"
 fi

@@ -36,12 +36,23 @@ if grep -E "warning:" "$OUT.build.log" >/dev/null; then
   echo "FAIL: warnings in the build:"; grep -E "warning:" "$OUT.build.log" | head -20; exit 1
 fi
 echo "built in $((SECONDS - t0)) s"
+# Each scenario is bounded: a hung one fails, named, instead of holding the test command.
+# SCENARIO_LIMIT s is far above any scenario's time: all fifteen take about 1 s here.
+SCENARIO_LIMIT=${QDD_ESP32_SCENARIO_LIMIT:-120}
+scenario() {
+  local rc=0
+  timeout --foreground --kill-after=10 "$SCENARIO_LIMIT" "$OUT/esp32_host_check" "$@" || rc=$?
+  if [ "$rc" -eq 124 ] || [ "$rc" -eq 137 ]; then
+    echo "FAIL: ESP32 host check scenario '$1' did not finish within $SCENARIO_LIMIT s (a hang?)"
+  fi
+  return "$rc"
+}
 t1=$SECONDS
-for scenario in boot_hold reversed dead_amplifiers locked_rotor nfault hang overrun register duty_cap alignment; do
-  "$OUT/esp32_host_check" "$scenario"
+for name in boot_hold reversed dead_amplifiers locked_rotor nfault hang overrun register duty_cap alignment; do
+  scenario "$name"
 done
 # One board, three power-ups: its flash (NVS) is a file that outlives each process.
-for scenario in calibrate_store stored_boot remounted remounted_180 corrupt_store; do
-  "$OUT/esp32_host_check" "$scenario" "$OUT/nvs.bin"
+for name in calibrate_store stored_boot remounted remounted_180 corrupt_store; do
+  scenario "$name" "$OUT/nvs.bin"
 done
 echo "scenarios ran in $((SECONDS - t1)) s; whole step $((SECONDS - t0)) s"
