@@ -143,6 +143,9 @@ def test_connect_succeeds_at_one_percent_byte_errors():
                 hand.left.joint_impedance(HOME, K, B)
                 hand.run(0.02)
                 assert hand.left.state.mode == 1
+            # Wall time (how long a user waits for connect): at 1 % per byte a Hello or its
+            # reply is damaged now and then and sent again after the 0.5 s timeout: 5 s is ten
+            # such re-sends, beyond what a loaded scheduler adds (tens of ms at load 10).
             assert time.monotonic() - t0 < 5.0, f"connect {attempt} took too long"
 
 
@@ -162,7 +165,10 @@ def test_a_silent_finger_is_reported_by_name_within_its_watchdog_period(watchdog
             with pytest.raises(FingerLostError, match=r"^right finger \(.*no telemetry for"):
                 hand.run(5.0)
             detect = time.monotonic() - t0
-            # Within one watchdog period of the last frame, plus the 10 ms liveness poll.
+            # Wall time, as the claim is: the client judges silence on the host's clock. Within
+            # one watchdog period of the last frame, plus the 10 ms liveness poll, plus the
+            # scheduling noise of the poll's thread and the main thread's wake-up: 4-10 ms over
+            # the watchdog measured here at load average 10 on the 2 cores, so 50 ms in all.
             assert detect <= watchdog + 0.05, detect
             with pytest.raises(FingerLostError, match="right finger"):
                 hand.right.state

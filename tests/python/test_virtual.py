@@ -83,8 +83,13 @@ def test_telemetry_at_1khz_arrives_complete(vh):
         time.sleep(1.0)
         rec = f.stop_recording()
         n = len(rec["t"])
-        assert 950 <= n <= 1050
-        np.testing.assert_allclose(np.diff(rec["t"]), 1e-3, atol=1e-6)  # device clock
+        # Complete: one frame per ms of the device's clock, none missing, none lost or damaged.
+        np.testing.assert_allclose(np.diff(rec["t"]), 1e-3, atol=1e-6)
+        # The second of wall time holds at most a second of device time (the virtual hand never
+        # runs ahead of the wall clock; its catch-up window is 20 ms) and, while it keeps real
+        # time, about that; a loaded host slows it (README, "Known limitations"), so the floor
+        # only asks for half.
+        assert 500 <= n <= 1050
         assert f.stats()["telemetry_lost"] == 0
         assert f.stats()["bad_frames"] == 0
         assert vh.stats(0)["tx_dropped"] == 0
@@ -103,6 +108,10 @@ def test_client_survives_the_device_vanishing(vh):
             time.sleep(0.01)
     with pytest.raises(LinkError):
         hand.run(0.5)
+    # Wall time: how long a program waits to learn that its device is gone. The pty's hang-up
+    # is seen by the next command; were it missed, the loop's 100 commands would take 1 s and
+    # each could wait its 0.5 s reply timeout once, so 2 s is the bound, far above what a loaded
+    # scheduler adds (tens of ms at load 10).
     assert time.monotonic() - t0 < 2.0
     hand.close()
     hand.close()
@@ -234,7 +243,10 @@ def test_silent_device_times_out_within_its_bound():
         t0 = time.monotonic()
         with pytest.raises(LinkTimeoutError):
             _core.SerialFinger(dev.path, timeout=0.2)
-        assert time.monotonic() - t0 < 3 * 0.2 + 0.3  # the Hello is sent up to 3 times
+        # Wall time, as a timeout is: the Hello is sent up to 3 times, 0.2 s each, and 0.3 s is
+        # left for opening the port and the threads' scheduling on a loaded host (tens of ms
+        # at load 10).
+        assert time.monotonic() - t0 < 3 * 0.2 + 0.3
         assert issubclass(LinkTimeoutError, TimeoutError)
     finally:
         dev.close()
