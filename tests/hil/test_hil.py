@@ -166,6 +166,11 @@ def test_watchdog_trips_within_its_timeout(hand):
         hand.set_heartbeat(False)
         with pytest.raises(qh.FingerFaultError, match="left finger .*watchdog"):
             hand.run(timeout + 0.1)
+        # One period more in the recording: over serial its rows pair the two fingers' frames
+        # in arrival order, so the left finger's last rows (the trip among them) wait for the
+        # right finger's, which a loaded host may deliver a few ms later (at load 11 the trip
+        # row was missing once). The step waits on both fingers' clocks past the trip.
+        hand.step()
     t = rec.data.get("left.t", rec.data["t"])
     # The device applied the command at the first row in joint mode; the watchdog counts from
     # the last frame it got, which is that command or, over serial, a heartbeat sent before
