@@ -43,7 +43,15 @@ def _check_counters(vh, proxies, hand):
         line = proxy.stats()
         dev = vh.stats(side)
         down, up = line["to_device"], line["to_host"]
-        assert down.forged == 0 and up.forged == 0  # nothing damaged passed as a frame
+        # Nothing damaged passed as a frame, but for CRC-16's residual: a damaged frame decodes
+        # with probability 2^-16. At 5 % per byte the host gets ~9000 damaged frames in a run
+        # (more on a loaded host, whose run lasts longer), so expects 0.14 forged ones: one was
+        # seen at load 11. With that expectation below 0.2, three or more have a probability
+        # under 2e-3 (Poisson): the bound is 2, and a guard keeps the expectation that small.
+        # Towards the device (~250 damaged commands, 0.004 expected) the bound is the same.
+        for d in (down, up):
+            assert d.bad_out < 0.2 * 65536, d  # the bound below holds while 0.2 are expected
+            assert d.forged <= 2, d
         assert dev["rx_ok"] == down.valid_out
         assert dev["rx_bad_crc"] + dev["rx_bad_frame"] == down.bad_out
         cl = link.stats()
