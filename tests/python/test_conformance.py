@@ -304,7 +304,13 @@ def test_circle_path_is_followed_by_the_firmware_ring(hand, k):
     hand.run(0.05)
     d = rec.data
     running = d["left.trajectory_running"] > 0.5
-    assert running.mean() > 0.9
+    # On the device's clock, the ring plays the path in its 1 s, and the recording (started once
+    # follow() returned) holds all of it but its first few ms. Not as a share of the rows: over
+    # serial run(1.0) spans more than 1 s of device time on a loaded host (a 50 ms chunk whose
+    # wait ends late starts the next from the latest telemetry), so the rows after the path's
+    # end grow with the load (15 % of them at load average 7).
+    t_run = d.get("left.t", d["t"])[running]
+    assert 0.9 * period <= t_run[-1] - t_run[0] <= period + 2e-3, (t_run[0], t_run[-1])
     xd = d["left.x_desired"][running]
     np.testing.assert_allclose(np.linalg.norm(xd - center, axis=1), r, atol=2e-5)
     err = np.linalg.norm(d["left.x"][running] - xd, axis=1)
