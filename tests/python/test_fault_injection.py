@@ -10,6 +10,7 @@ command succeed. A finger that goes silent is reported, by name, within its watc
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -37,6 +38,19 @@ def _quiet(hand):
     time.sleep(0.15)
 
 
+def _crc_residual_bound(damaged: int, p: float = 1e-3) -> int:
+    """Smallest n that more than n of `damaged` frames pass CRC-16 (2^-16 each) has a
+    probability below p (Poisson)."""
+    lam = damaged / 65536.0
+    n, term = 0, math.exp(-lam)
+    cdf = term
+    while 1.0 - cdf >= p:
+        n += 1
+        term *= lam / n
+        cdf += term
+    return n
+
+
 def _check_counters(vh, proxies, hand):
     """The firmware's and the client's frame counters equal what the proxy delivered."""
     for side, (proxy, link) in enumerate(zip(proxies, hand.backend.fingers)):
@@ -44,14 +58,13 @@ def _check_counters(vh, proxies, hand):
         dev = vh.stats(side)
         down, up = line["to_device"], line["to_host"]
         # Nothing damaged passed as a frame, but for CRC-16's residual: a damaged frame decodes
-        # with probability 2^-16. At 5 % per byte the host gets ~9000 damaged frames in a run
-        # (more on a loaded host, whose run lasts longer), so expects 0.14 forged ones: one was
-        # seen at load 11. With that expectation below 0.2, three or more have a probability
-        # under 2e-3 (Poisson): the bound is 2, and a guard keeps the expectation that small.
-        # Towards the device (~250 damaged commands, 0.004 expected) the bound is the same.
+        # with probability 2^-16. At 5 % per byte the host gets 9000-15000 damaged frames in a
+        # run (more on a loaded host, whose run lasts longer): 0.14-0.23 forged ones expected,
+        # and one was seen at load 11. So the count is bounded by the Poisson tail of that
+        # expectation (exceeded with probability under 1e-3): 2 or 3 there, 1 towards the
+        # device (~250 damaged commands).
         for d in (down, up):
-            assert d.bad_out < 0.2 * 65536, d  # the bound below holds while 0.2 are expected
-            assert d.forged <= 2, d
+            assert d.forged <= _crc_residual_bound(d.bad_out), d
         assert dev["rx_ok"] == down.valid_out
         assert dev["rx_bad_crc"] + dev["rx_bad_frame"] == down.bad_out
         cl = link.stats()
