@@ -94,21 +94,34 @@ def test_torque_sign_per_motor(hand, joint):
     for finger in hand.fingers:
         _hold_here(finger)
     hand.run(0.1)
-    for finger in hand.fingers:
-        target = finger.state.theta.copy()
-        target[joint] += 0.2
-        finger.joint_impedance(target, 0.4, 0.0)  # 0.08 N m demand, 0.6 A per motor
-    assert _run_device_time(hand, hand.fingers, 0.01), "telemetry stopped advancing"
+    targets = {}
+    with hand.record() as rec:
+        for finger in hand.fingers:
+            target = finger.state.theta.copy()
+            target[joint] += 0.2
+            finger.joint_impedance(target, 0.4, 0.0)  # 0.08 N m demand, 0.6 A per motor
+            targets[finger.side] = target
+        assert _run_device_time(hand, hand.fingers, 0.01), "telemetry stopped advancing"
     kt = cfg.torque_constant
+    d = rec.data
     for finger in hand.fingers:
-        st = finger.state
+        side = finger.side
+        # The row 10 ms of device time after the step was applied, while the undamped spring
+        # has barely moved: not the latest state, which over serial on a loaded host can be read
+        # long after, the joint swung near its target and the torque small (0.04 A seen).
+        t = d.get(f"{side}.t", d["t"])
+        applied = np.flatnonzero(np.abs(d[f"{side}.theta_desired"][:, joint]
+                                        - targets[side][joint]) < 1e-3)
+        assert applied.size, (side, "the step never showed in the recording")
+        row = np.flatnonzero(t <= t[applied[0]] + 0.01)[-1]
+        tau_motor, i_q = d[f"{side}.tau_motor"][row], d[f"{side}.i_q"][row]
         g = np.array([[1 / (2 * n1), -1 / (2 * n1)], [1 / (2 * n1 * n2), 1 / (2 * n1 * n2)]])
         expected_sign = np.sign(g.T @ np.eye(2)[joint])
-        assert np.all(np.sign(st.tau_motor) == expected_sign), (finger.side, st.tau_motor)
+        assert np.all(np.sign(tau_motor) == expected_sign), (side, tau_motor)
         # i_q follows its reference within the sense noise (0.05 A rms) and loop lag
-        iq_ref = st.tau_motor / kt
-        assert np.all(np.abs(iq_ref) > 0.3)
-        assert np.all(np.sign(st.i_q) == np.sign(iq_ref)), (finger.side, st.i_q, iq_ref)
+        iq_ref = tau_motor / kt
+        assert np.all(np.abs(iq_ref) > 0.3), (side, iq_ref)
+        assert np.all(np.sign(i_q) == np.sign(iq_ref)), (side, i_q, iq_ref)
         finger.idle()
 
 
