@@ -28,8 +28,8 @@ LONG_RUN = {"internal": 600.0, "mujoco": 600.0, "virtual": 30.0}
 # 0.1 s (README, Hand.run): run() calls the backend in 50 ms chunks of hand time and sees the
 # interrupt between two (at most one chunk: 50 ms of real time on the virtual hand, a few ms of
 # computing on a simulator), then sends both fingers idle (over serial a request/reply each).
-# Measured here in 13 runs started as background jobs (SIGINT inherited ignored) beside two
-# CPU-bound processes, load average 8-10 on the 2 cores: 5-48 ms on the virtual hand, 0-20 ms on
+# Measured here in 17 runs started as background jobs (SIGINT inherited ignored) beside two
+# CPU-bound processes, load average 6-12 on the 2 cores: 3-57 ms on the virtual hand, 0-20 ms on
 # the simulators. What a loaded scheduler adds is the main thread waiting for a core after the
 # chunk, a few of its 24 ms scheduling periods at worst, so the bound is the claim plus 0.1 s.
 # It is counted from the signal, not from the timer's start: how late a starved timer thread
