@@ -9,6 +9,29 @@ ROOT=$PWD
 JOBS=${JOBS:-$(nproc)}
 VENV=${QDD_VENV:-$ROOT/.venv}
 step() { printf '\n==== %s ====\n' "$*"; }
+# bounded SECONDS NAME CMD...: runs CMD; if it has not finished after SECONDS it is stopped
+# (SIGTERM, SIGKILL 20 s later, its children too) and the step fails naming NAME, so that a hang
+# costs a bounded time wherever the command runs. Each bound is several times the step's
+# measured duration (comments at the calls). timeout(1) runs CMD in a process group of its own,
+# which a terminal's Ctrl-C does not reach: the trap forwards it (where SIGINT was inherited
+# ignored, as in a background job, bash installs no trap and there is no Ctrl-C to forward).
+bounded() {
+  local limit=$1 name=$2 pid rc=0
+  shift 2
+  timeout --kill-after=20 "$limit" "$@" &
+  pid=$!
+  trap 'kill -INT "$pid" 2>/dev/null || true' INT
+  while :; do
+    rc=0
+    wait "$pid" || rc=$?
+    kill -0 "$pid" 2>/dev/null || break  # still running: wait was interrupted by the trap
+  done
+  trap - INT
+  if [ "$rc" -eq 124 ] || [ "$rc" -eq 137 ]; then
+    echo "FAIL: step '$name' did not finish within $limit s (stopped; a hang?)"
+  fi
+  return "$rc"
+}
 
 step "system packages"
 APT_PACKAGES="libgtest-dev libeigen3-dev libbenchmark-dev gcc-arm-none-eabi libnewlib-arm-none-eabi clang-14 libclang-rt-14-dev"
@@ -88,28 +111,40 @@ step "python package for the tests (the wheel above, into $VENV)"
 step "C++ tests (GoogleTest, ctest)"
 cmake -S . -B build/tests -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQDD_BUILD_TESTS=ON -DQDD_BUILD_BENCH=ON >/dev/null
 cmake --build build/tests -j "$JOBS"
-ctest --test-dir build/tests --output-on-failure -j "$JOBS"
+# --timeout: per test. The slowest of the 196 takes 0.4 s here (1.7 s in all, load average 10),
+# so 300 s is only ever reached by a hang, even under the sanitizers (run several times slower).
+CTEST_TIMEOUT=${QDD_CTEST_TIMEOUT:-300}
+ctest --test-dir build/tests --output-on-failure -j "$JOBS" --timeout "$CTEST_TIMEOUT"
 
 step "C++ tests under AddressSanitizer + UndefinedBehaviorSanitizer"
 cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DQDD_BUILD_TESTS=ON -DQDD_SANITIZE=ON >/dev/null
 cmake --build build/asan -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --test-dir build/asan --output-on-failure -j "$JOBS"
+  ctest --test-dir build/asan --output-on-failure -j "$JOBS" --timeout "$CTEST_TIMEOUT"
 
 step "bare-metal cross-compile of the core and firmware app (Cortex-M4F)"
-bash firmware/toolchain/check.sh
+# A compile only, of fewer files than the ESP32 step below: the same bound.
+bounded 900 "bare-metal cross-compile" bash firmware/toolchain/check.sh
 
 step "ESP32 layer on the host with SimpleFOC"
-JOBS=$(( JOBS < 2 ? JOBS : 2 )) bash firmware/esp32/host/run.sh
+# Its build takes about 2 min here (115 s at load average 9); each scenario is bounded in run.sh.
+JOBS=$(( JOBS < 2 ? JOBS : 2 )) bounded 900 "ESP32 layer on the host" bash firmware/esp32/host/run.sh
 if [ -x "${QDD_ESP32_HOST_OUT:-build/esp32-host}/esp32_host_check" ]; then
   step "HIL suite against two virtual ESP32 fingers (the code a user flashes, behind ptys)"
-  PYTHON="$VENV/bin/python" bash firmware/esp32/host/hil.sh tests/hil -q -p no:cacheprovider
+  # hil.sh bounds its pytest (600 s); this bounds the finger build and start around it too.
+  PYTHON="$VENV/bin/python" bounded 900 "HIL suite on the virtual ESP32 fingers" \
+    bash firmware/esp32/host/hil.sh tests/hil -q -p no:cacheprovider
 fi
 
 if [ -x tests/fuzz/run.sh ]; then
   step "fuzzing (bounded time)"
-  bash tests/fuzz/run.sh
+  # The fuzzing time (QDD_FUZZ_SECONDS, 90 s by default) plus building the three targets with
+  # clang and the sanitizers (skipped when up to date): 1110 s (18 min) are left for the builds.
+  bounded $((${QDD_FUZZ_SECONDS:-90} + 1110)) "fuzzing" bash tests/fuzz/run.sh
 fi
 
 step "pytest"
-"$VENV/bin/python" -m pytest -q
+# Each test is bounded by pytest-timeout (pyproject.toml); this bounds the session as a whole
+# (collection, fixtures, the interpreter's exit): the suite takes about 9.5 min here (560 s at
+# load average 9-10 on the 2 cores).
+bounded 1800 "pytest" "$VENV/bin/python" -m pytest -q
