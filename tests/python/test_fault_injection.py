@@ -69,7 +69,9 @@ def _check_counters(vh, proxies, hand):
         assert dev["rx_bad_crc"] + dev["rx_bad_frame"] == down.bad_out
         cl = link.stats()
         assert cl["frames_rx"] == up.valid_out
-        assert cl["bad_frames"] == up.bad_out
+        # A forged frame (CRC passed) may still fail the client's payload check and count as
+        # bad there too (12559 against the proxy's 12558 with one forged, at load 11).
+        assert up.bad_out <= cl["bad_frames"] <= up.bad_out + up.forged
         # Commands the firmware applied: never more than the valid command frames it got.
         commands = sum(n for t, n in down.valid_types.items() if 0x10 <= t < 0x80)
         assert dev["commands_applied"] <= commands
