@@ -111,8 +111,9 @@ step "python package for the tests (the wheel above, into $VENV)"
 step "C++ tests (GoogleTest, ctest)"
 cmake -S . -B build/tests -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQDD_BUILD_TESTS=ON -DQDD_BUILD_BENCH=ON >/dev/null
 cmake --build build/tests -j "$JOBS"
-# --timeout: per test. The slowest of the 196 takes 0.4 s here (1.7 s in all, load average 10),
-# so 300 s is only ever reached by a hang, even under the sanitizers (run several times slower).
+# --timeout: per test. The slowest of the 196 takes 0.4 s here (1.7 s in all, load average 10);
+# under the sanitizers below 70 s (CalibrationRun.FindsAHiddenTruthOnThePlant; 97 s in all), so
+# those get 600 s, this build 300 s: only a hang reaches either.
 CTEST_TIMEOUT=${QDD_CTEST_TIMEOUT:-300}
 ctest --test-dir build/tests --output-on-failure -j "$JOBS" --timeout "$CTEST_TIMEOUT"
 
@@ -120,7 +121,7 @@ step "C++ tests under AddressSanitizer + UndefinedBehaviorSanitizer"
 cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DQDD_BUILD_TESTS=ON -DQDD_SANITIZE=ON >/dev/null
 cmake --build build/asan -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --test-dir build/asan --output-on-failure -j "$JOBS" --timeout "$CTEST_TIMEOUT"
+  ctest --test-dir build/asan --output-on-failure -j "$JOBS" --timeout "$((2 * CTEST_TIMEOUT))"
 
 step "bare-metal cross-compile of the core and firmware app (Cortex-M4F)"
 # A compile only, of fewer files than the ESP32 step below: the same bound.
