@@ -310,7 +310,11 @@ def test_monitor_shows_live_telemetry():
     last = blocks[-1]
     assert last.startswith("left") and "\nright" in last and "faults: none" in last
     rates = [float(r) for r in re.findall(r"telemetry\s+(\d+) Hz", last)]
-    assert len(rates) == 2 and all(800 <= r <= 1100 for r in rates), last  # 1 kHz telemetry
+    # 1 kHz telemetry, counted per second of wall time since the last refresh: at most the
+    # 1 kHz (and a little for the refresh's own timing), and at least half of it, as a loaded
+    # host slows the virtual hand below real time (755 Hz with the fingers' clocks 0.2 s apart,
+    # at load average 11; README, "Known limitations").
+    assert len(rates) == 2 and all(500 <= r <= 1100 for r in rates), last
     assert "theta (rad)" in last and "x (mm)" in last and "state age" in last
     from qddhand.virtual import VirtualHand
 
@@ -339,15 +343,17 @@ def test_record_ports_and_virtual(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert len(qh.load_recording(tmp_path / "p.parquet").data["t"]) >= 150
     # At 460800 baud a 1 kHz telemetry stream does not fit (71 B x 10 bits x 1000 per second):
-    # told the speed, the client asks for every second frame and loses none. The rows' spacing
-    # on the device's clock says so; their count is not bounded above, since the rows that
-    # arrive between the end of the run and the stop depend on the host's scheduling.
+    # told the speed, the client asks for every second frame and loses none.
     with VirtualHand(baud=460800) as vh:
         proc = _run("record", *vh.ports, "-o", str(tmp_path / "s.parquet"), "--duration", "0.4",
                     "--baud", "460800")
     assert proc.returncode == 0, proc.stderr
     assert "lost samples left 0 right 0" in proc.stdout, proc.stdout
     slow = qh.load_recording(tmp_path / "s.parquet").data
+    # Every second frame on the device's clock, none lost: that is the claim. The rows span the
+    # 0.4 s run plus what arrived between the start of the recording and the start of run() and
+    # what was in flight after it, which grows on a loaded host (209 rows, 0.416 s, beside two
+    # CPU-bound processes), so the count has a floor (more than half the run) and no ceiling.
     assert len(slow["t"]) >= 120 and np.allclose(np.diff(slow["left.t"]), 2e-3)
     for bad, why in ((["-o", "x.parquet", "--duration", "1"], "LEFT RIGHT, or --virtual"),
                      (["-o", "x.parquet", "--duration", "0", "--virtual"], "--duration"),

@@ -10,6 +10,7 @@ command succeed. A finger that goes silent is reported, by name, within its watc
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -37,18 +38,40 @@ def _quiet(hand):
     time.sleep(0.15)
 
 
+def _crc_residual_bound(damaged: int, p: float = 1e-3) -> int:
+    """Smallest n that more than n of `damaged` frames pass CRC-16 (2^-16 each) has a
+    probability below p (Poisson)."""
+    lam = damaged / 65536.0
+    n, term = 0, math.exp(-lam)
+    cdf = term
+    while 1.0 - cdf >= p:
+        n += 1
+        term *= lam / n
+        cdf += term
+    return n
+
+
 def _check_counters(vh, proxies, hand):
     """The firmware's and the client's frame counters equal what the proxy delivered."""
     for side, (proxy, link) in enumerate(zip(proxies, hand.backend.fingers)):
         line = proxy.stats()
         dev = vh.stats(side)
         down, up = line["to_device"], line["to_host"]
-        assert down.forged == 0 and up.forged == 0  # nothing damaged passed as a frame
+        # Nothing damaged passed as a frame, but for CRC-16's residual: a damaged frame decodes
+        # with probability 2^-16. At 5 % per byte the host gets 9000-15000 damaged frames in a
+        # run (more on a loaded host, whose run lasts longer): 0.14-0.23 forged ones expected,
+        # and one was seen at load 11. So the count is bounded by the Poisson tail of that
+        # expectation (exceeded with probability under 1e-3): 2 or 3 there, 1 towards the
+        # device (~250 damaged commands).
+        for d in (down, up):
+            assert d.forged <= _crc_residual_bound(d.bad_out), d
         assert dev["rx_ok"] == down.valid_out
         assert dev["rx_bad_crc"] + dev["rx_bad_frame"] == down.bad_out
         cl = link.stats()
         assert cl["frames_rx"] == up.valid_out
-        assert cl["bad_frames"] == up.bad_out
+        # A forged frame (CRC passed) may still fail the client's payload check and count as
+        # bad there too (12559 against the proxy's 12558 with one forged, at load 11).
+        assert up.bad_out <= cl["bad_frames"] <= up.bad_out + up.forged
         # Commands the firmware applied: never more than the valid command frames it got.
         commands = sum(n for t, n in down.valid_types.items() if 0x10 <= t < 0x80)
         assert dev["commands_applied"] <= commands
@@ -84,11 +107,17 @@ def test_a_noisy_line_never_applies_damage_and_recovers(rate):
             if rate <= 0.01:
                 # Every command and every step went through (re-sends with the same seq).
                 assert (timeouts, refusals, lost, faults) == (0, 0, 0, 0)
-                # A path longer than the ring streams through the noise, in order.
+                # A path longer than the ring streams through the noise, in order. The feeder
+                # is stop-and-wait: a segment per round trip through both proxies, and at 1 %
+                # per byte about a third of them need a re-send 20 ms later (a 32-byte append
+                # or its 10-byte Ack damaged), some 7 ms a segment on average. Segments of
+                # 10 ms left no margin for a loaded host's longer round trips (the ring ran
+                # dry at load average 8, the path half played); at 30 ms a segment, the ring
+                # (8 of them) holds 240 ms, and the host has about 20 ms to spare per segment.
                 f = hand.left
                 x0 = f.state.x
                 pts = x0 + np.c_[np.linspace(0, 0.004, 24), np.zeros(24)]
-                path = paths.polyline(pts, 0.01)  # 24 segments of 10 ms; the ring holds 8
+                path = paths.polyline(pts, 0.03)  # 24 segments of 30 ms; the ring holds 8
                 duration = f.follow(path, 300.0, 3.0)
                 hand.run(duration + 0.05)
                 st = f.state
@@ -97,19 +126,27 @@ def test_a_noisy_line_never_applies_damage_and_recovers(rate):
             stats = {s: p.stats() for s, p in (("left", pl), ("right", pr))}
             assert all(s["to_device"].damaged() > 0 and s["to_host"].damaged() > 0
                        for s in stats.values())
-            # Quiet line again: everything works at once, with no re-send.
+            # Quiet line again: everything works at once, with no re-send needed. A re-send
+            # that a loaded host makes anyway (a reply later than the adaptive re-send interval,
+            # srtt + 4 rttvar: seen once at load average 9-10) reaches a device that applied the
+            # original, which counts it as a duplicate and applies nothing: so the re-sends on
+            # the quiet line are exactly the device's duplicates, and none made up for a loss.
             pl.rate = pr.rate = 0.0
             time.sleep(0.05)
             hand.clear_faults()
+            hand.run(0.05)  # a re-send still in flight lands before the counts are taken
             resends = [f.stats()["resends"] for f in hand.backend.fingers]
+            duplicates = [vh.stats(side)["rx_duplicate"] for side in (0, 1)]
             for k in range(10):
                 for finger in hand.fingers:
                     finger.joint_impedance(HOME, K, B)
                 hand.run(0.01)
-            assert [f.stats()["resends"] for f in hand.backend.fingers] == resends
             lost_before = [f.stats()["telemetry_lost"] for f in hand.backend.fingers]
             hand.run(0.3)
             assert [f.stats()["telemetry_lost"] for f in hand.backend.fingers] == lost_before
+            resent = [f.stats()["resends"] - r for f, r in zip(hand.backend.fingers, resends)]
+            assert resent == [vh.stats(side)["rx_duplicate"] - d
+                              for side, d in zip((0, 1), duplicates)], resent
             _quiet(hand)
             _check_counters(vh, (pl, pr), hand)
             print(f"rate {rate:.3f}: {sent} commands applied, {timeouts} timeouts, "
@@ -129,6 +166,9 @@ def test_connect_succeeds_at_one_percent_byte_errors():
                 hand.left.joint_impedance(HOME, K, B)
                 hand.run(0.02)
                 assert hand.left.state.mode == 1
+            # Wall time (how long a user waits for connect): at 1 % per byte a Hello or its
+            # reply is damaged now and then and sent again after the 0.5 s timeout: 5 s is ten
+            # such re-sends, beyond what a loaded scheduler adds (tens of ms at load 10).
             assert time.monotonic() - t0 < 5.0, f"connect {attempt} took too long"
 
 
@@ -148,7 +188,10 @@ def test_a_silent_finger_is_reported_by_name_within_its_watchdog_period(watchdog
             with pytest.raises(FingerLostError, match=r"^right finger \(.*no telemetry for"):
                 hand.run(5.0)
             detect = time.monotonic() - t0
-            # Within one watchdog period of the last frame, plus the 10 ms liveness poll.
+            # Wall time, as the claim is: the client judges silence on the host's clock. Within
+            # one watchdog period of the last frame, plus the 10 ms liveness poll, plus the
+            # scheduling noise of the poll's thread and the main thread's wake-up: 4-10 ms over
+            # the watchdog measured here at load average 10 on the 2 cores, so 50 ms in all.
             assert detect <= watchdog + 0.05, detect
             with pytest.raises(FingerLostError, match="right finger"):
                 hand.right.state
