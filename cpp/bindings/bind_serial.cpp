@@ -164,6 +164,7 @@ class SerialFinger {
       s = link_.open(port, o, convert_config<float>(cfg), &error);
     }
     port_ = port;
+    if (s == LinkStatus::kRefused) fail_telemetry(s, Status::kOk, "connect", error);
     if (s != LinkStatus::kOk) fail(s, Status::kOk, "connect", error);
     handshaken_ = true;
   }
@@ -195,6 +196,16 @@ class SerialFinger {
     }
     const std::string msg = who() + ": " + command + ": " + error;
     PyErr_SetString(type, msg.c_str());
+    throw py::error_already_set();
+  }
+
+  // A telemetry request refused: the link's sentence says why (a rate the line cannot carry
+  // names the largest it carries), not only the status.
+  [[noreturn]] void fail_telemetry(LinkStatus s, Status st, const std::string& command,
+                                   const std::string& error) const {
+    if (s != LinkStatus::kRefused) fail(s, st, command, error);
+    const std::string msg = command + ": refused: " + error + " [" + who() + "]";
+    PyErr_SetString(g_refused, msg.c_str());
     throw py::error_already_set();
   }
 
@@ -461,7 +472,7 @@ void bind_serial(py::module_& m) {
           py::gil_scoped_release release;
           s = f.link_.set_telemetry(r, mask, &st, &error);
         }
-        if (s != LinkStatus::kOk) f.fail(s, st, "set_telemetry", error);
+        if (s != LinkStatus::kOk) f.fail_telemetry(s, st, "set_telemetry", error);
       }, py::arg("rate_hz") = py::none(), py::arg("columns") = py::none(),
          "Asks for telemetry at rate_hz (None: every tick the line carries) with these columns "
          "(None: the ones in use). A rate the line cannot carry is refused (DeviceRefusedError "

@@ -17,6 +17,7 @@ class IdealFingers:
 
     kind = "serial"
     capabilities = frozenset()
+    telemetry = None
 
     def __init__(self):
         self.config = qh.HandConfig.thesis()

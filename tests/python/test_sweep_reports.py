@@ -64,8 +64,18 @@ def test_uart_exchange_time() -> None:
     # 26 bytes (18 up in SimpleFOC's monitor format, 8 down as a Commander line), 10 bits each
     # at 115200 baud: 2.26 ms.
     assert stability.uart_cycle_s() == pytest.approx(26 * 10 / 115200.0)
-    # This project's link: MotorCurrents (16 B) down, telemetry (70 B) up at 921600 baud.
-    assert stability.binary_cycle_s() == pytest.approx(86 * 10 / 921600.0)
+    # This project's link: MotorCurrents (16 B) down, a telemetry frame of the default columns
+    # (71 B) up at 921600 baud; docs/sweeps.md states the figure.
+    from pathlib import Path
+
+    from qddhand import core
+
+    n = core.PROTOCOL_WIRE_SIZES["motor_currents"] + core.PROTOCOL_WIRE_SIZES["telemetry"]
+    assert n == 16 + 71
+    assert stability.binary_cycle_s() == pytest.approx(n * 10 / 921600.0)
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "sweeps.md").read_text()
+    assert (f"{n} bytes at 921600 baud, {stability.binary_cycle_s() * 1e3:.2f} ms"
+            in " ".join(doc.split()))
 
 
 def test_host_loop_goes_unstable_where_the_mcu_loop_does_not() -> None:

@@ -57,8 +57,9 @@ def test_the_current_loop_columns_travel_when_asked_for(vh):
         for gone in ("left.tau_joint", "left.force", "left.temperature", "left.thermal_budget"):
             assert gone not in d, gone
         assert "left.x" in d and "left.theta_desired" in d  # rebuilt from q and desired
-        # One row per tick: 50 ticks, the last frames possibly still in flight.
-        assert 45 <= len(d["t"]) <= 51, len(d["t"])
+        # One row per tick on the device's clock (the row count depends on the host's
+        # scheduling around the run: no ceiling), 50 ticks at least most of them.
+        assert len(d["t"]) >= 45 and np.allclose(np.diff(d["left.t"]), 1e-3), len(d["t"])
 
 
 def test_more_columns_than_fit_every_tick_warn_and_stream_every_second_tick(vh):
@@ -70,7 +71,7 @@ def test_more_columns_than_fit_every_tick_warn_and_stream_every_second_tick(vh):
         with hand.record() as rec:
             hand.run(0.1)
         n = len(rec.data["t"])
-        assert 45 <= n <= 51, n  # 100 ticks, every second one
+        assert n >= 45 and np.allclose(np.diff(rec.data["left.t"]), 2e-3), n  # every second tick
         assert {"left.iq_ref", "left.tau_joint_desired", "left.force"} <= set(rec.data)
         assert rec.metadata["telemetry"]["rate_hz"] == pytest.approx(500.0)
 
