@@ -9,16 +9,13 @@
 #include "common.hpp"
 #include "plant/finger_plant.hpp"
 #include "plant/hand_truth.hpp"
+#include "port/finger_port.hpp"
 
 namespace qdd::py_bind {
 
 namespace {
 
 using sim::FingerDrive;
-
-void check(FingerDrive& d, const char* command, Status s) {
-  check_command(command, s, d.app().faults());
-}
 
 // The world's arrays a drive reads and writes each physics step (MjData views; kept alive).
 struct Coupling {
@@ -43,6 +40,13 @@ struct Bound {
   FingerDrive drive;
   Coupling world;
   int qadr = -1, dadr = -1;
+  //! The finger's command port: the app's command API, paths through the drive's feeder.
+  port::AppPort port{&drive.app(),
+                     [this](const TrajectorySegment<float>* seg, std::size_t n,
+                            const firmware::TrajectoryGains& g, bool loop) {
+                       return drive.follow(seg, n, g, loop);
+                     },
+                     [this] { return drive.stop_trajectory(); }};
   Bound(const HandConfig<double>& c, Side s, std::uint64_t seed, bool world_friction,
         const sim::HandTruth* truth)
       : drive(c, s, seed, world_friction, truth) {}
@@ -163,9 +167,6 @@ void bind_finger_drive(py::module_& m) {
            "as armature, coulomb_friction N m as dry friction, viscous_friction N m s/rad), "
            "truth included: ({...}, {...}) for motor 0 and 1.")
       // -- calibration (docs/calibration.md) --
-      .def("start_calibration", [](Bound& b, int steps) {
-             check(b.drive, "calibrate", b.drive.app().start_calibration(calibration_settings(steps)));
-           }, py::arg("steps") = 15, "Starts the firmware's calibration run (bits of STEPS).")
       .def("calibration", [](const Bound& b) { return app_calibration_dict(b.drive.app()); },
            "The finger's last calibration report (a dict; applied_steps: the record in use).")
       .def("reboot", [](Bound& b, const py::object& theta) {
@@ -183,67 +184,12 @@ void bind_finger_drive(py::module_& m) {
              const std::string s = data;
              b.drive.store().assign(s.begin(), s.end());
            }, py::arg("data"), "Replaces the store's bytes (read at reboot).")
-      .def("set_idle", [](Bound& b) { check(b.drive, "set_idle", b.drive.app().set_idle()); },
-           "Zero current (limp); also ends the safe state.")
-      .def("set_joint_impedance", [](Bound& b, const py::object& theta_d, const py::object& k,
-                                     const py::object& d) {
-             check(b.drive, "joint_impedance",
-                   b.drive.app().set_joint_impedance(joint_command_f(theta_d, k, d)));
-           }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
-           "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
-      .def("set_motor_currents", [](Bound& b, const py::object& iq) {
-             check(b.drive, "motor_currents", b.drive.app().set_motor_currents(vec2f(iq, "i_q")));
-           }, py::arg("i_q"),
-           "Motor current mode: i_q references (A) of both motors, each within motor.max_current.")
-      .def("set_cartesian_impedance", [](Bound& b, const py::object& x_d, const py::object& k,
-                                         const py::object& d, const py::object& fl) {
-             check(b.drive, "cartesian_impedance",
-                   b.drive.app().set_cartesian_impedance(cartesian_command_f(x_d, k, d, fl)));
-           }, py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none(),
-           "Cartesian impedance in the finger frame: x_d (m), stiffness (N/m), damping (N s/m), "
-           "force_limit (N; None or inf for none).")
-      .def("arm_trigger", [](Bound& b, double displacement, const py::object& x_d,
-                             const py::object& k, const py::object& d, const py::object& fl) {
-             throw_if_error(check_positive(displacement), "displacement");
-             StiffnessTrigger<float> t;
-             t.displacement = to_float32(displacement, "displacement");
-             t.then = cartesian_command_f(x_d, k, d, fl);
-             check(b.drive, "arm_trigger", b.drive.app().arm_trigger(t));
-           }, py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none(),
-           "Smack-and-snatch, run by the app: once the tip moved more than displacement (m), "
-           "switch to this Cartesian command.")
-      .def("disarm_trigger", [](Bound& b) {
-             check(b.drive, "disarm_trigger", b.drive.app().disarm_trigger()); })
-      .def("clear_faults", [](Bound& b) {
-             check(b.drive, "clear_faults", b.drive.app().clear_faults()); },
-           "Clears latched controller and firmware faults (the mode stays).")
-      .def("follow", [](Bound& b, const py::object& path, const py::object& k, const py::object& d,
-                        const py::object& fl, bool loop) {
-             const std::vector<TrajectorySegment<float>> seg = path_segments(path);
-             check(b.drive, "follow",
-                   b.drive.follow(seg.data(), seg.size(), trajectory_gains_f(k, d, fl), loop));
-           }, py::arg("path"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none(), py::arg("loop") = false,
-           "Plays (N, 7) segments on the app's ring from the fingertip's position; a host-side "
-           "feeder tops the ring up each impedance period (a looping path must fit its 8 slots).")
-      .def("stop_trajectory", [](Bound& b) {
-             check(b.drive, "stop_trajectory", b.drive.stop_trajectory()); },
-           "Stops and empties the ring and the feeder; the last setpoint stays.")
+      .def_property_readonly("finger_port", [](Bound& b) -> port::FingerPort& { return b.port; },
+                             py::return_value_policy::reference_internal,
+                             "The finger's command port (_core.FingerPort): the app's command "
+                             "API, paths through a host-side feeder topping the ring up.")
       .def_property_readonly("feeder_pending", [](const Bound& b) { return b.drive.feeder_pending(); },
                              "Segments queued on the host side, not yet in the ring.")
-      .def("get_param", [](Bound& b, int reg) {
-             float v = 0.0f;
-             check(b.drive, "get_param", b.drive.app().get_param(register_id(reg), &v));
-             return static_cast<double>(v);
-           }, py::arg("reg"), "Reads register reg (index into HandConfig.field_names()).")
-      .def("set_param", [](Bound& b, int reg, double value) {
-             float v = to_float32(value, "value");
-             check(b.drive, "set_param", b.drive.app().set_param(register_id(reg), &v));
-             return static_cast<double>(v);
-           }, py::arg("reg"), py::arg("value"),
-           "Writes register reg (idle only); returns the value the app holds.")
       .def_property("heartbeat", [](const Bound& b) { return b.drive.heartbeat(); },
                     [](Bound& b, bool on) { b.drive.set_heartbeat(on); },
                     "True (default): each impedance tick feeds the app's watchdog, like a host.")

@@ -3,12 +3,14 @@
 #include <pybind11/stl.h>
 
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common.hpp"
 #include "plant/finger_plant.hpp"
 #include "plant/hand_sim.hpp"
+#include "port/finger_port.hpp"
 
 namespace qdd::py_bind {
 
@@ -68,10 +70,6 @@ int finger_index(int side) {
   return side;
 }
 
-void check_app(const char* command, const HandSim& h, int side, Status s) {
-  if (s != Status::kOk) check_command(command, s, h.app(side).faults());
-}
-
 void bind_hand_sim(py::module_& m) {
   py::class_<HandSim>(m, "HandSim",
       "The simulated two-finger hand: the finger firmware application (FingerApp, float, the "
@@ -100,10 +98,6 @@ void bind_hand_sim(py::module_& m) {
            py::arg("sensor_noise") = true, py::arg("mechanical_ratio") = 1,
            py::arg("truth") = py::none())
       // -- calibration (docs/calibration.md) --
-      .def("start_calibration", [](HandSim& h, int side, int steps) {
-             const int s = finger_index(side);
-             check_app("calibrate", h, s, h.app(s).start_calibration(calibration_settings(steps)));
-           }, py::arg("side"), py::arg("steps") = 15, "Starts a calibration run of one finger.")
       .def("calibration", [](const HandSim& h, int side) {
              return app_calibration_dict(h.app(finger_index(side)));
            }, py::arg("side"),
@@ -122,82 +116,21 @@ void bind_hand_sim(py::module_& m) {
       .def("true_motor_angles", [](const HandSim& h, int side) {
              return from_vec2(h.plant(finger_index(side)).q()); }, py::arg("side"),
            "True motor angles (rad) of a finger's plant.")
-      // -- commands (the app's command API) --
-      .def("set_idle", [](HandSim& h, int side) {
+      // -- commands: the app's command API through the finger's port --
+      .def("finger_port", [](HandSim& h, int side) {
              const int s = finger_index(side);
-             check_app("set_idle", h, s, h.app(s).set_idle());
-           }, py::arg("side"), "Zero current (also ends the safe state).")
-      .def("set_joint_impedance", [](HandSim& h, int side, const py::handle& theta_d,
-                                     const py::handle& k, const py::handle& b) {
-             const int s = finger_index(side);
-             check_app("joint_impedance", h, s,
-                       h.app(s).set_joint_impedance(joint_command_f(theta_d, k, b)));
-           }, py::arg("side"), py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
-           "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
-      .def("set_motor_currents", [](HandSim& h, int side, const py::handle& iq) {
-             const int s = finger_index(side);
-             check_app("motor_currents", h, s, h.app(s).set_motor_currents(vec2f(iq, "i_q")));
-           }, py::arg("side"), py::arg("i_q"),
-           "Motor current mode: i_q references (A) of both motors, each within motor.max_current.")
-      .def("set_cartesian_impedance", [](HandSim& h, int side, const py::handle& x_d,
-                                         const py::handle& k, const py::handle& b,
-                                         const py::handle& fl) {
-             const int s = finger_index(side);
-             check_app("cartesian_impedance", h, s,
-                       h.app(s).set_cartesian_impedance(cartesian_command_f(x_d, k, b, fl)));
-           }, py::arg("side"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none(),
-           "Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m), "
-           "force_limit (N, None or inf for none).")
-      .def("arm_trigger", [](HandSim& h, int side, double displacement, const py::handle& x_d,
-                             const py::handle& k, const py::handle& b, const py::handle& fl) {
-             const int s = finger_index(side);
-             StiffnessTrigger<float> t;
-             t.displacement = to_float32(displacement, "displacement");
-             t.then = cartesian_command_f(x_d, k, b, fl);
-             check_app("arm_trigger", h, s, h.app(s).arm_trigger(t));
-           }, py::arg("side"), py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"),
-           py::arg("damping"), py::arg("force_limit") = py::none(),
-           "Smack-and-snatch: once the tip moved more than displacement (m), switch to this "
-           "Cartesian command.")
-      .def("disarm_trigger", [](HandSim& h, int side) {
-             const int s = finger_index(side);
-             check_app("disarm_trigger", h, s, h.app(s).disarm_trigger());
-           }, py::arg("side"))
-      .def("clear_faults", [](HandSim& h, int side) {
-             const int s = finger_index(side);
-             check_app("clear_faults", h, s, h.app(s).clear_faults());
-           }, py::arg("side"), "Clears latched controller and firmware faults (mode stays).")
-      .def("follow", [](HandSim& h, int side, const py::object& path, const py::handle& k,
-                        const py::handle& b, const py::handle& fl, bool loop) {
-             const int s = finger_index(side);
-             const std::vector<TrajectorySegment<float>> seg = path_segments(path);
-             check_app("follow", h, s,
-                       h.follow(s, seg.data(), seg.size(), trajectory_gains_f(k, b, fl), loop));
-           }, py::arg("side"), py::arg("path"), py::arg("stiffness"), py::arg("damping"),
-           py::arg("force_limit") = py::none(), py::arg("loop") = false,
-           "Plays an (N, 7) path (qddhand.paths) on the app's ring from the fingertip, topping "
-           "the ring up from C++ each impedance period; a looping path must fit the ring.")
-      .def("stop_trajectory", [](HandSim& h, int side) {
-             const int s = finger_index(side);
-             check_app("stop_trajectory", h, s, h.stop_trajectory(s));
-           }, py::arg("side"), "Stops the ring where it is; the rest of the path is dropped.")
+             return std::unique_ptr<port::FingerPort>(new port::AppPort(
+                 &h.app(s),
+                 [&h, s](const TrajectorySegment<float>* seg, std::size_t n,
+                         const firmware::TrajectoryGains& g, bool loop) {
+                   return h.follow(s, seg, n, g, loop);
+                 },
+                 [&h, s] { return h.stop_trajectory(s); }));
+           }, py::arg("side"), py::keep_alive<0, 1>(),
+           "The finger's command port (_core.FingerPort): the app's command API, paths fed "
+           "from C++ each impedance period.")
       .def("path_pending", [](const HandSim& h, int side) { return h.path_pending(finger_index(side)); },
            py::arg("side"), "Segments of the path not yet handed to the ring.")
-      .def("get_param", [](const HandSim& h, int side, int reg) {
-             const int s = finger_index(side);
-             float v = 0.0f;
-             check_app("get_param", h, s, h.app(s).get_param(register_id(reg), &v));
-             return static_cast<double>(v);
-           }, py::arg("side"), py::arg("register"),
-           "Reads a register (index into HandConfig.field_names()) from the app.")
-      .def("set_param", [](HandSim& h, int side, int reg, double value) {
-             const int s = finger_index(side);
-             float v = to_float32(value, "value");
-             check_app("set_param", h, s, h.app(s).set_param(register_id(reg), &v));
-             return static_cast<double>(v);
-           }, py::arg("side"), py::arg("register"), py::arg("value"),
-           "Writes a register (idle only); returns the value the app holds.")
       .def("set_heartbeat", &HandSim::set_heartbeat, py::arg("on"),
            "Feeds (True, default) or starves both watchdogs each impedance period.")
       .def_property_readonly("heartbeat", &HandSim::heartbeat, "Heartbeat on.")

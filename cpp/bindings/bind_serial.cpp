@@ -11,6 +11,7 @@
 
 #include "common.hpp"
 #include "qdd/protocol.hpp"
+#include "port/link_port.hpp"
 #include "serial/finger_link.hpp"
 
 namespace qdd::py_bind {
@@ -27,69 +28,6 @@ PyObject* g_disconnected = nullptr;
 PyObject* g_timeout = nullptr;
 PyObject* g_version = nullptr;
 PyObject* g_refused = nullptr;
-
-void put2(const Vec2d& v, float* out, const char* name) {
-  out[0] = to_float32(v[0], name);
-  out[1] = to_float32(v[1], name);
-}
-
-void put_gains(const py::object& k, const py::object& b, const py::object& f, float* ks,
-               float* bs, float* fs) {
-  put2(pair_from(k, "stiffness"), ks, "stiffness");
-  put2(pair_from(b, "damping"), bs, "damping");
-  if (f.is_none()) {
-    fs[0] = fs[1] = std::numeric_limits<float>::infinity();
-  } else {
-    put2(pair_from(f, "force_limit"), fs, "force_limit");
-  }
-}
-
-p::CartesianImpedanceMsg cartesian_msg(const py::object& x_d, const py::object& k,
-                                       const py::object& b, const py::object& f) {
-  p::CartesianImpedanceMsg m;
-  put2(to_vec2(x_d, "x_d"), m.x_d, "x_d");
-  put_gains(k, b, f, m.stiffness, m.damping, m.force_limit);
-  return m;
-}
-
-std::vector<p::TrajSegmentMsg> segments_from(const py::object& path) {
-  const std::vector<TrajectorySegment<float>> segs = path_segments(path);
-  std::vector<p::TrajSegmentMsg> out(segs.size());
-  for (std::size_t i = 0; i < segs.size(); ++i) {
-    p::TrajSegmentMsg& m = out[i];
-    m.kind = static_cast<std::uint8_t>(segs[i].kind);
-    m.duration = segs[i].duration;
-    m.point[0] = segs[i].point[0];
-    m.point[1] = segs[i].point[1];
-    m.radius = segs[i].radius;
-    m.angle0 = segs[i].angle0;
-    m.angle1 = segs[i].angle1;
-  }
-  return out;
-}
-
-std::string register_name(int reg) {
-  std::size_t count = 0;
-  const ConfigField<float>* fields = config_fields<float>(&count);
-  if (reg >= 0 && static_cast<std::size_t>(reg) < count) return fields[reg].name;
-  return "register " + std::to_string(reg);
-}
-
-int register_of(const py::object& name) {
-  if (py::isinstance<py::int_>(name)) {
-    const int reg = name.cast<int>();
-    if (reg < 0 || reg > 0xFFFF) throw py::value_error("name: register id out of range 0..65535");
-    return reg;
-  }
-  if (!py::isinstance<py::str>(name))
-    throw py::type_error("name: expected a dotted parameter name or a register id");
-  const std::string n = name.cast<std::string>();
-  std::size_t count = 0;
-  const ConfigField<float>* fields = config_fields<float>(&count);
-  for (std::size_t i = 0; i < count; ++i)
-    if (n == fields[i].name) return static_cast<int>(i);
-  throw py::value_error("name: unknown parameter '" + n + "'; see HandConfig.field_names()");
-}
 
 StateView view_of(const serial::FingerSample& s) {
   StateView v;
@@ -226,36 +164,27 @@ class SerialFinger {
     return seq;
   }
 
-  template <class Msg>
-  int command(p::MsgType type, const Msg& msg, const char* what) {
-    std::uint8_t payload[p::kMaxPayload];
-    p::Writer w(payload, sizeof(payload));
-    msg.encode(w);
-    return send(type, payload, w.size(), what);
-  }
-
-  float param(bool set, const py::object& name, double value) {
-    const int reg = register_of(name);
-    float v = to_float32(value, "value");
-    Status st = Status::kOk;
-    std::string error;
-    LinkStatus s;
-    {
-      py::gil_scoped_release release;
-      s = link_.param(set, static_cast<std::uint16_t>(reg), &v, &st, &error);
-    }
-    if (s != LinkStatus::kOk)
-      fail(s, st, std::string(set ? "set_param " : "get_param ") + register_name(reg), error);
-    return v;
-  }
-
   FingerLink link_;
   std::string port_;
   bool handshaken_ = false;
+  port::LinkPort port{&link_, [this] { return who(); }};  //!< the finger's command port
   record::FingerRecorder last_recording_{record::kSerial};
 };
 
 }  // namespace
+
+PyObject* device_refused_error() { return g_refused; }
+
+PyObject* link_error_type(int failure) {
+  switch (static_cast<port::Failure>(failure)) {
+    case port::Failure::kLost: return g_lost;
+    case port::Failure::kDisconnected: return g_disconnected;
+    case port::Failure::kTimeout: return g_timeout;
+    case port::Failure::kVersion: return g_version;
+    case port::Failure::kRefused: return g_refused;
+    default: return g_link_error;
+  }
+}
 
 void bind_serial(py::module_& m) {
   static py::exception<std::runtime_error> link_error(m, "LinkError", PyExc_ConnectionError);
@@ -354,6 +283,11 @@ void bind_serial(py::module_& m) {
            "set). config: the hand description telemetry is rebuilt with (default: the thesis "
            "hand).")
       .def_property_readonly("port", [](const SerialFinger& f) { return f.port_; })
+      .def_property_readonly("finger_port", [](SerialFinger& f) -> port::FingerPort& {
+             return f.port; }, py::return_value_policy::reference_internal,
+           "The finger's command port (_core.FingerPort): every command goes through it.")
+      .def_property_readonly("last_seq", [](const SerialFinger& f) { return f.port.last_seq(); },
+                             "The seq of the last command sent through finger_port (wait_ack).")
       .def_property_readonly("connected", [](const SerialFinger& f) { return f.link_.connected(); })
       .def_property_readonly("device", [](const SerialFinger& f) {
         const p::HelloReply& r = f.link_.device();
@@ -374,49 +308,6 @@ void bind_serial(py::module_& m) {
       .def_property_readonly("config", [](const SerialFinger& f) {
         return convert_config<double>(f.link_.config());
       }, "The description in use here (follows every applied set_param).")
-      .def("joint_impedance", [](SerialFinger& f, const py::object& theta_d, const py::object& k,
-                                 const py::object& b) {
-        p::JointImpedanceMsg m;
-        put2(to_vec2(theta_d, "theta_d"), m.theta_d, "theta_d");
-        put2(pair_from(k, "stiffness"), m.stiffness, "stiffness");
-        put2(pair_from(b, "damping"), m.damping, "damping");
-        return f.command(p::MsgType::kJointImpedance, m, "joint_impedance");
-      }, py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
-         "Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq.")
-      .def("motor_currents", [](SerialFinger& f, const py::object& iq) {
-        p::MotorCurrentsMsg m;
-        put2(to_vec2(iq, "i_q"), m.i_q, "i_q");
-        return f.command(p::MsgType::kMotorCurrents, m, "motor_currents");
-      }, py::arg("i_q"),
-         "Motor current mode: i_q references (A), each within motor.max_current; returns the seq.")
-      .def("cartesian_impedance", [](SerialFinger& f, const py::object& x_d, const py::object& k,
-                                     const py::object& b, const py::object& fl) {
-        return f.command(p::MsgType::kCartesianImpedance, cartesian_msg(x_d, k, b, fl),
-                         "cartesian_impedance");
-      }, py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-         py::arg("force_limit") = py::none(),
-         "Cartesian impedance (m, N/m, N s/m, N; None = no limit); returns the command's seq.")
-      .def("idle", [](SerialFinger& f) { return f.send(p::MsgType::kSetIdle, nullptr, 0, "idle"); })
-      .def("arm_trigger", [](SerialFinger& f, double displacement, const py::object& x_d,
-                             const py::object& k, const py::object& b, const py::object& fl) {
-        p::ArmTriggerMsg m;
-        m.displacement = to_float32(displacement, "displacement");
-        m.then = cartesian_msg(x_d, k, b, fl);
-        return f.command(p::MsgType::kArmTrigger, m, "arm_trigger");
-      }, py::arg("displacement"), py::arg("x_d"), py::arg("stiffness"), py::arg("damping"),
-         py::arg("force_limit") = py::none())
-      .def("disarm_trigger", [](SerialFinger& f) {
-        return f.send(p::MsgType::kDisarmTrigger, nullptr, 0, "disarm_trigger");
-      })
-      .def("clear_faults", [](SerialFinger& f) {
-        return f.send(p::MsgType::kClearFaults, nullptr, 0, "clear_faults");
-      })
-      .def("start_calibration", [](SerialFinger& f, int steps) {
-        if (steps < 1 || steps > 15)
-          throw py::value_error("steps: expected 1..15 (1 sense offsets, 2 alignment, 4 homing, 8 cogging)");
-        const std::uint8_t b = static_cast<std::uint8_t>(steps);
-        return f.send(p::MsgType::kCalibrate, &b, 1, "calibrate");
-      }, py::arg("steps") = 15, "Starts a calibration run (docs/calibration.md).")
       .def("calibration", [](SerialFinger& f) {
         Status st = Status::kOk;
         std::string error;
@@ -472,40 +363,6 @@ void bind_serial(py::module_& m) {
         return telemetry_names(f.link_.telemetry_columns());
       }, "The telemetry columns this link carries (docs/protocol.md)")
 
-      .def("get_param", [](SerialFinger& f, const py::object& name) {
-        return f.param(false, name, 0.0);
-      }, py::arg("name"), "Reads a parameter by dotted name or register id.")
-      .def("set_param", [](SerialFinger& f, const py::object& name, double value) {
-        return f.param(true, name, value);
-      }, py::arg("name"), py::arg("value"),
-         "Writes a parameter (idle only); returns the value the device holds.")
-      .def("follow", [](SerialFinger& f, const py::object& path, const py::object& k,
-                        const py::object& b, const py::object& fl, bool loop) {
-        const std::vector<p::TrajSegmentMsg> segs = segments_from(path);
-        p::TrajStartMsg start;
-        put_gains(k, b, fl, start.stiffness, start.damping, start.force_limit);
-        start.loop = loop ? 1 : 0;
-        Status st = Status::kOk;
-        std::string error;
-        int failed = -1;
-        LinkStatus s;
-        {
-          py::gil_scoped_release release;
-          s = f.link_.follow(segs, start, &st, &error, &failed);
-        }
-        if (s != LinkStatus::kOk) {
-          std::string what = "follow";
-          if (failed >= 0) what += " (segment " + std::to_string(failed) + ")";
-          if (s == LinkStatus::kRefused && st == Status::kBufferTooSmall && loop)
-            what += ": " + error;
-          f.fail(s, st, what, error);
-        }
-      }, py::arg("path"), py::arg("stiffness"), py::arg("damping"),
-         py::arg("force_limit") = py::none(), py::arg("loop") = false,
-         "Plays an (N, 7) path on the MCU's ring, streaming what does not fit (feeder).")
-      .def("stop_trajectory", [](SerialFinger& f) {
-        return f.send(p::MsgType::kTrajClear, nullptr, 0, "stop_trajectory");
-      }, "Stops and empties the ring (the finger holds its last target).")
       .def_property_readonly("feed_queued", [](const SerialFinger& f) { return f.link_.feed_queued(); },
                              "Path segments the feeder has not sent yet.")
       .def("device_stats", [](SerialFinger& f) {

@@ -103,6 +103,7 @@ void bind_kinematics(py::module_& m);
 void bind_foc(py::module_& m);
 void bind_config(py::module_& m);
 void bind_controller(py::module_& m);
+void bind_port(py::module_& m);     //!< FingerPort, every backend's command port (bind_port.cpp)
 void bind_plant(py::module_& m);
 void bind_finger_drive(py::module_& m);  //!< FingerDrive (called by bind_plant)
 void bind_bench(py::module_& m);    //!< core step timings (bench_core_steps)
@@ -125,6 +126,11 @@ PyObject* command_refused_error();
 //! What a refusal means for a command, with the remedy, e.g. "refused: fault (a latched fault
 //! blocks motion: watchdog; call clear_faults())". faults: the finger's latched fault byte.
 std::string refusal_message(const std::string& command, Status s, std::uint8_t faults);
+//! The serial link's exceptions (bind_serial): DeviceRefusedError, and the LinkError subtype of
+//! a port::Failure (kLost FingerLostError, kDisconnected DisconnectedError, kTimeout
+//! LinkTimeoutError, kVersion VersionMismatchError, else LinkError).
+PyObject* device_refused_error();
+PyObject* link_error_type(int failure);
 //! Raises CommandRefusedError with refusal_message() when s is not kOk.
 void check_command(const std::string& command, Status s, std::uint8_t faults);
 

@@ -16,6 +16,7 @@ PYBIND11_MODULE(_core, m) {
   bind_record(m);
   bind_interface(m);
   bind_calibration(m);
+  bind_port(m);
   bind_plant(m);
   bind_bench(m);
   bind_serial(m);

@@ -354,6 +354,60 @@ class FingerController:
 # Simulated plant (bind_plant.cpp)
 # --------------------------------------------------------------------------------------------
 
+class FingerPort:
+    """One finger's command port, the same on every backend (HandSim.finger_port(side),
+    FingerDrive.finger_port, SerialFinger.finger_port): each command goes to the firmware
+    application and raises CommandRefusedError when it refuses (over serial
+    DeviceRefusedError naming the finger, and the LinkError subtypes when the link fails)."""
+
+    def set_idle(self) -> None:
+        """Zero current (also ends the safe state)."""
+    def set_joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
+        """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
+    def set_cartesian_impedance(
+        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains] = None
+    ) -> None:
+        """Cartesian impedance (finger frame): x_d (m), stiffness (N/m), damping (N s/m),
+        force_limit (N; None or inf for none)."""
+    def set_motor_currents(self, i_q: ArrayLike) -> None:
+        """Motor current mode: i_q references (A) of both motors, each within motor.max_current."""
+    def arm_trigger(
+        self,
+        displacement: float,
+        x_d: ArrayLike,
+        stiffness: _Gains,
+        damping: _Gains,
+        force_limit: Optional[_Gains] = None,
+    ) -> None:
+        """Smack-and-snatch: past displacement (m), switch to this Cartesian command."""
+    def disarm_trigger(self) -> None:
+        """Disarms a waiting trigger."""
+    def clear_faults(self) -> None:
+        """Clears latched controller and firmware faults (the mode stays)."""
+    def follow(
+        self, path: ArrayLike, stiffness: _Gains, damping: _Gains,
+        force_limit: Optional[_Gains] = None, loop: bool = False
+    ) -> None:
+        """Plays an (N, 7) path (qddhand.paths) on the firmware's ring from the tip, the host
+        topping it up (a looping path must fit the ring)."""
+    def stop_trajectory(self) -> None:
+        """Stops and empties the ring (the finger holds its last target)."""
+    def get_param(self, name: Union[str, int]) -> float:
+        """Reads a register by dotted name or id (index into HandConfig.field_names())."""
+    def set_param(self, name: Union[str, int], value: float) -> float:
+        """Writes a register (idle only); returns the value the finger holds."""
+    def start_calibration(self, steps: int = 15) -> None:
+        """Starts a calibration run (bits of qddhand.calibration.STEPS)."""
+    @property
+    def faults(self) -> int:
+        """Latched fault bits as last known."""
+    @property
+    def remote(self) -> bool:
+        """True over a serial link."""
+    @property
+    def who(self) -> str:
+        """'left finger (port)' over a link; '' in process."""
+
 class FingerDrive:
     """The finger firmware application (FingerApp, float: the code the ESP32 runs) with its
     motors, drivers and sensors, on a mechanism a world simulator integrates: advance(theta,
@@ -379,8 +433,6 @@ class FingerDrive:
     def true_motors(self) -> Tuple[Dict[str, float], Dict[str, float]]:
         """Both true motors' rotor_inertia (kg m^2), coulomb_friction (N m), viscous_friction
         (N m s/rad), truth included: what the world carries as armature and dry friction."""
-    def start_calibration(self, steps: int = 15) -> None:
-        """Starts the firmware's calibration run (bits of qddhand.calibration.STEPS)."""
     def calibration(self) -> Dict[str, Any]:
         """The finger's last calibration report (applied_steps: the record in use)."""
     def reboot(self, theta: ArrayLike) -> None:
@@ -390,46 +442,9 @@ class FingerDrive:
         """The bytes the finger's store holds (empty: none)."""
     def set_calibration_store(self, data: bytes) -> None:
         """Replaces the store's bytes (read at reboot)."""
-    def set_idle(self) -> None:
-        """Zero current (limp); also ends the safe state."""
-    def set_joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
-        """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
-    def set_motor_currents(self, i_q: ArrayLike) -> None:
-        """Motor current mode: i_q references (A) of both motors, each within motor.max_current."""
-    def set_cartesian_impedance(
-        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains, force_limit: Optional[_Gains] = None
-    ) -> None:
-        """Cartesian impedance (finger frame): x_d (m), stiffness (N/m), damping (N s/m),
-        force_limit (N; None or inf for none)."""
-    def arm_trigger(
-        self,
-        displacement: float,
-        x_d: ArrayLike,
-        stiffness: _Gains,
-        damping: _Gains,
-        force_limit: Optional[_Gains] = None,
-    ) -> None:
-        """Smack-and-snatch, run by the app: once the tip moved more than displacement (m),
-        switch to this Cartesian command (m, N/m, N s/m, N)."""
-    def disarm_trigger(self) -> None: ...
-    def clear_faults(self) -> None:
-        """Clears latched controller and firmware faults (the mode stays)."""
-    def follow(
-        self, path: ArrayLike, stiffness: _Gains, damping: _Gains,
-        force_limit: Optional[_Gains] = None, loop: bool = False
-    ) -> None:
-        """Plays (N, 7) segments (qddhand.paths; m, s, rad) on the app's ring from the tip's
-        position; a host-side feeder tops the ring up each impedance period (a looping path
-        must fit its 8 slots)."""
-    def stop_trajectory(self) -> None:
-        """Stops and empties the ring and the feeder; the last setpoint stays."""
     @property
     def feeder_pending(self) -> int:
         """Segments queued on the host side, not yet in the ring."""
-    def get_param(self, reg: int) -> float:
-        """Reads register reg (index into HandConfig.field_names(); SI units)."""
-    def set_param(self, reg: int, value: float) -> float:
-        """Writes register reg (idle only); returns the value the app holds."""
     heartbeat: bool
     """True (default): each impedance tick feeds the app's watchdog, as a host would."""
     def place(self, theta: ArrayLike) -> None:
@@ -477,6 +492,9 @@ class FingerDrive:
     @property
     def impedance_period(self) -> float:
         """Impedance period now (s)."""
+    @property
+    def finger_port(self) -> FingerPort:
+        """The finger's command port: the app's command API, paths through the drive's feeder."""
 
 class WorldStepper:
     """The MuJoCo world's per-physics-step work in C++: both FingerDrives, mj_step (through the
@@ -624,8 +642,6 @@ class HandSim:
         """gravity_vector in m/s^2 (finger frame); substeps: electrical steps per FOC tick;
         mechanical_ratio: electrical steps per mechanical step (at most substeps); truth: the
         plants' hidden truth (docs/calibration.md), None: as config describes."""
-    def start_calibration(self, side: int, steps: int = 7) -> None:
-        """Starts a calibration run (steps: bits 1 sense offsets, 2 alignment, 4 homing)."""
     def calibration(self, side: int) -> Dict[str, Any]:
         """The finger's calibration report (angles in rad, currents in A) and applied_steps."""
     def reboot(self, side: int) -> None:
@@ -636,56 +652,8 @@ class HandSim:
         """Replaces the store's bytes (read at the next reboot)."""
     def true_motor_angles(self, side: int) -> _FloatArray:
         """True motor angles (rad) of a finger's plant."""
-    def set_idle(self, side: int) -> None:
-        """Zero current (also ends the safe state)."""
-    def set_joint_impedance(
-        self, side: int, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains
-    ) -> None:
-        """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
-    def set_motor_currents(self, side: int, i_q: ArrayLike) -> None:
-        """Motor current mode: i_q references (A) of both motors, each within motor.max_current."""
-    def set_cartesian_impedance(
-        self,
-        side: int,
-        x_d: ArrayLike,
-        stiffness: _Gains,
-        damping: _Gains,
-        force_limit: Optional[_Gains] = None,
-    ) -> None:
-        """Cartesian impedance: x_d (m, finger frame, |x_d| <= l1 + l2), stiffness (N/m),
-        damping (N s/m), force_limit (N, None or inf for none)."""
-    def arm_trigger(
-        self,
-        side: int,
-        displacement: float,
-        x_d: ArrayLike,
-        stiffness: _Gains,
-        damping: _Gains,
-        force_limit: Optional[_Gains] = None,
-    ) -> None:
-        """Smack-and-snatch trigger: past displacement (m), switch to this Cartesian command."""
-    def disarm_trigger(self, side: int) -> None:
-        """Disarms a waiting trigger."""
-    def clear_faults(self, side: int) -> None:
-        """Clears latched controller and firmware faults (the mode stays)."""
-    def follow(
-        self,
-        side: int,
-        path: ArrayLike,
-        stiffness: _Gains,
-        damping: _Gains,
-        force_limit: Optional[_Gains] = None,
-        loop: bool = False,
-    ) -> None:
-        """Plays an (N, 7) path (qddhand.paths) on the app's ring, topped up from C++."""
-    def stop_trajectory(self, side: int) -> None:
-        """Stops the ring where it is; the rest of the path is dropped."""
     def path_pending(self, side: int) -> int:
         """Segments of the path not yet handed to the ring."""
-    def get_param(self, side: int, register: int) -> float:
-        """Reads a register (index into HandConfig.field_names())."""
-    def set_param(self, side: int, register: int, value: float) -> float:
-        """Writes a register (idle only); returns the value the app holds."""
     def set_heartbeat(self, on: bool) -> None:
         """Feeds (True) or starves both watchdogs each impedance period."""
     @property
@@ -734,6 +702,8 @@ class HandSim:
     @property
     def torque_constant(self) -> float:
         """kt (N m/A)."""
+    def finger_port(self, side: int) -> FingerPort:
+        """The finger's command port: the app's command API, paths fed from C++."""
 
 # --------------------------------------------------------------------------------------------
 # The state and recording schema (bind_record.cpp; docs/state.md)
@@ -997,32 +967,6 @@ class SerialFinger:
         """The hand description telemetry is rebuilt with."""
     def ping(self) -> float:
         """Round trip of a ping (s)."""
-    def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> int:
-        """Joint impedance (rad, N m/rad, N m s/rad); returns the command's seq."""
-    def motor_currents(self, i_q: ArrayLike) -> int:
-        """Motor current mode: i_q references (A), each within motor.max_current; returns the seq."""
-    def cartesian_impedance(
-        self, x_d: ArrayLike, stiffness: _Gains, damping: _Gains,
-        force_limit: Optional[_Gains] = None,
-    ) -> int:
-        """Cartesian impedance (m, N/m, N s/m, N; None = no limit); returns the command's seq."""
-    def arm_trigger(
-        self,
-        displacement: float,
-        x_d: ArrayLike,
-        stiffness: _Gains,
-        damping: _Gains,
-        force_limit: Optional[_Gains] = None,
-    ) -> int:
-        """Smack-and-snatch trigger: past displacement (m), this Cartesian command; seq."""
-    def disarm_trigger(self) -> int:
-        """Disarms a waiting trigger; seq."""
-    def idle(self) -> int:
-        """Zero current; seq."""
-    def clear_faults(self) -> int:
-        """Clears latched faults (the mode stays); seq."""
-    def start_calibration(self, steps: int = 7) -> int:
-        """Calibrate (docs/calibration.md): starts the finger's calibration run."""
     def calibration(self) -> Dict[str, Any]:
         """GetCalibration: the finger's calibration report (rad, A)."""
     def set_telemetry(self, rate_hz: Optional[float] = None,
@@ -1037,17 +981,6 @@ class SerialFinger:
         """The telemetry columns this link carries."""
     def set_heartbeat(self, on: bool) -> None:
         """Turns the watchdog heartbeat on or off (off: fault-injection tests)."""
-    def get_param(self, name: Union[str, int]) -> float:
-        """Reads a parameter by dotted name or register id (index into HandConfig.fields())."""
-    def set_param(self, name: Union[str, int], value: float) -> float:
-        """Writes a parameter (idle mode only); returns the value the device holds."""
-    def follow(
-        self, path: ArrayLike, stiffness: _Gains, damping: _Gains,
-        force_limit: Optional[_Gains] = None, loop: bool = False,
-    ) -> None:
-        """Plays an (N, 7) path (qddhand.paths) on the MCU's ring, streaming what does not fit."""
-    def stop_trajectory(self) -> int:
-        """Stops and empties the ring; seq."""
     @property
     def feed_queued(self) -> int:
         """Path segments the feeder has not sent yet."""
@@ -1091,6 +1024,12 @@ class SerialFinger:
         """Link counters (bytes, frames, lost telemetry, re-sends, feeder)."""
     def send_raw(self, data: bytes) -> None:
         """Writes raw bytes (fault-injection tests)."""
+    @property
+    def finger_port(self) -> FingerPort:
+        """The finger's command port: each command its message, requested over the link."""
+    @property
+    def last_seq(self) -> int:
+        """The seq of the last command sent through finger_port (for wait_ack)."""
 
 def serial_recording(left: SerialFinger, right: SerialFinger) -> Dict[str, _FloatArray]:
     """Stops both fingers' recordings; {'t', '<side>.t', '<side>.<column>'}."""

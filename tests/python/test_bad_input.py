@@ -88,7 +88,7 @@ def test_backend_sides_are_checked(vh):
     with vh.connect() as hand:
         for side in (-1, 2, "left", True):
             with pytest.raises(ValueError, match="^side: expected 0 \\(left\\) or 1 \\(right\\)"):
-                hand.backend.get_param(side, "control.safe_damping")
+                hand.backend.port(side).get_param("control.safe_damping")
 
 
 @pytest.mark.parametrize("option, value, match", [

@@ -51,8 +51,8 @@ def test_the_default_truth_is_the_description_bit_for_bit():
     plain = _core.HandSim(cfg, 3)
     nominal = _core.HandSim(cfg, 3, truth=_core.HandTruth(cfg))
     for h in (plain, nominal):
-        h.set_joint_impedance(0, [1.2, 0.6], [0.5, 0.5], [0.01, 0.01])
-        h.set_cartesian_impedance(1, [0.0, 0.07], [300.0, 300.0], [3.0, 3.0])
+        h.finger_port(0).set_joint_impedance([1.2, 0.6], [0.5, 0.5], [0.01, 0.01])
+        h.finger_port(1).set_cartesian_impedance([0.0, 0.07], [300.0, 300.0], [3.0, 3.0])
         h.run(300)
     for s in (0, 1):
         a, b = plain.state(s), nominal.state(s)
@@ -334,7 +334,7 @@ def test_mujoco_world_offers_calibration_with_a_truth():
     nominal = _core.FingerDrive(cfg, "left", 3, truth=_core.HandTruth(cfg))
     assert not nominal.has_truth
     for d in (plain, nominal):
-        d.set_joint_impedance([1.2, 0.6], [0.5, 0.5], [0.01, 0.01])
+        d.finger_port.set_joint_impedance([1.2, 0.6], [0.5, 0.5], [0.01, 0.01])
         d.place([1.0, 0.5])
     for k in range(50):
         th, thd = [1.0 + 1e-3 * k, 0.5], [1.0, 0.0]
@@ -369,7 +369,7 @@ def finger_contacts_during_a_run(**options):
     hand = qh.Hand.simulated(world="mujoco", truth=mujoco_truth(2), **options)
     b = hand.backend
     for s in (0, 1):
-        b.start_calibration(s, 15)
+        b.port(s).start_calibration(15)
     most = 0
     while "running" in (b.calibration(0)["state"], b.calibration(1)["state"]):
         b.step(1)

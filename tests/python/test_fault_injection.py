@@ -30,7 +30,7 @@ def _quiet(hand):
     """Stops all traffic (idle, no heartbeat, no telemetry) and lets the line drain, so that
     both ends' counters are final."""
     for f in hand.backend.fingers:
-        f.idle()
+        f.finger_port.set_idle()
     hand.set_heartbeat(False)
     for f in hand.backend.fingers:
         f.set_telemetry(0.0)

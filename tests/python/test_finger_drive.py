@@ -22,7 +22,7 @@ def _run(d, theta, periods, theta_dot=(0.0, 0.0)):
 def test_delivers_the_impedance_torque_within_the_motor_losses():
     d = _core.FingerDrive(CFG, "right", 5)
     assert d.foc_period == pytest.approx(2e-4) and d.period == pytest.approx(1e-3)
-    d.set_joint_impedance([1.5, 0.8], 0.5, 0.0)
+    d.finger_port.set_joint_impedance([1.5, 0.8], 0.5, 0.0)
     tau = _run(d, [1.4, 0.9], 30)
     want = 0.5 * np.array([0.1, -0.1])
     # Cogging and Coulomb friction of both motors through G^-T (2 n1 per joint at most).
@@ -44,7 +44,7 @@ def test_rehomes_after_a_teleport_and_reports_the_pose_before_its_first_tick():
     d = _core.FingerDrive(CFG, "left", 0)
     d.place([1.0, 0.5])
     assert d.state(0.0).theta == pytest.approx([1.0, 0.5], abs=1e-3)  # the boot reading
-    d.set_joint_impedance([1.0, 0.5], 0.0, 0.0)
+    d.finger_port.set_joint_impedance([1.0, 0.5], 0.0, 0.0)
     _run(d, [1.0, 0.5], 1)
     d.place([2.5, -1.0])  # several motor turns away in one jump
     _run(d, [2.5, -1.0], 1)
@@ -54,17 +54,17 @@ def test_rehomes_after_a_teleport_and_reports_the_pose_before_its_first_tick():
 def test_refusals_raise_command_refused_error_naming_the_remedy():
     d = _core.FingerDrive(CFG, "left", 0)
     with pytest.raises(_core.CommandRefusedError, match="unreachable"):
-        d.set_cartesian_impedance([0.0, 0.2], 100.0, 1.0)  # beyond l1 + l2 = 0.1 m
-    d.set_joint_impedance([1.0, 0.5], 0.1, 0.01)
+        d.finger_port.set_cartesian_impedance([0.0, 0.2], 100.0, 1.0)  # beyond l1 + l2 = 0.1 m
+    d.finger_port.set_joint_impedance([1.0, 0.5], 0.1, 0.01)
     with pytest.raises(_core.CommandRefusedError, match="wrong_mode.*idle"):
-        d.set_param(qh.HandConfig.field_names().index("control.safe_damping"), 0.01)
+        d.finger_port.set_param(qh.HandConfig.field_names().index("control.safe_damping"), 0.01)
 
 
 def test_impedance_rate_change_re_times_the_ticks():
     d = _core.FingerDrive(CFG, "left", 0)
     d.place([1.0, 0.5])
     reg = qh.HandConfig.field_names().index("control.impedance_rate")
-    assert d.set_param(reg, 500.0) == pytest.approx(500.0)
+    assert d.finger_port.set_param(reg, 500.0) == pytest.approx(500.0)
     assert d.period == pytest.approx(2e-3) and d.foc_period == pytest.approx(4e-4)
     d.start_recording()
     for _ in range(100):  # 0.1 s of 1 ms world steps: 50 impedance ticks at 500 Hz
@@ -83,7 +83,7 @@ def test_feeder_plays_a_path_longer_than_the_ring():
     _run(d, th, 1)
     pts = [x0 + [0.001 * (k + 1), 0.0] for k in range(20)]
     path = np.array([[paths.LINE, 0.01, p[0], p[1], 0, 0, 0] for p in pts])  # 20 segments, 0.2 s
-    d.follow(path, 300.0, 3.0, None, False)
+    d.finger_port.follow(path, 300.0, 3.0, None, False)
     assert d.feeder_pending == 20 - 8
     reg_free = []
     for k in range(150):
@@ -97,13 +97,13 @@ def test_feeder_plays_a_path_longer_than_the_ring():
     assert d.state(0.21).trajectory_running == 0.0  # ... and it ends at the last one
     assert d.state(0.21).x_desired == pytest.approx(pts[-1], abs=1e-6)
     with pytest.raises(_core.CommandRefusedError, match="full"):
-        d.follow(np.repeat(path[:1], 9, axis=0), 300.0, 3.0, None, True)  # a loop must fit
+        d.finger_port.follow(np.repeat(path[:1], 9, axis=0), 300.0, 3.0, None, True)  # a loop must fit
 
 
 def test_heartbeat_off_trips_the_watchdog():
     d = _core.FingerDrive(CFG, "left", 0)
     d.place([1.0, 0.5])
-    d.set_joint_impedance([1.0, 0.5], 0.2, 0.01)
+    d.finger_port.set_joint_impedance([1.0, 0.5], 0.2, 0.01)
     _run(d, [1.0, 0.5], int(2 * CFG.control.watchdog_timeout / 1e-3))
     assert d.faults == 0
     d.heartbeat = False
@@ -111,7 +111,7 @@ def test_heartbeat_off_trips_the_watchdog():
     st = d.state(0.0)
     assert "watchdog" in st.fault_names and st.safe_state == 1.0
     with pytest.raises(_core.CommandRefusedError, match="watchdog.*clear_faults"):
-        d.set_joint_impedance([1.0, 0.5], 0.2, 0.01)
-    d.clear_faults()
+        d.finger_port.set_joint_impedance([1.0, 0.5], 0.2, 0.01)
+    d.finger_port.clear_faults()
     d.heartbeat = True
-    d.set_joint_impedance([1.0, 0.5], 0.2, 0.01)
+    d.finger_port.set_joint_impedance([1.0, 0.5], 0.2, 0.01)

@@ -82,9 +82,9 @@ def test_bad_input_raises_naming_the_argument() -> None:
     with pytest.raises(ValueError, match="side"):
         be.place("middle", [1.0, 0.5])
     with pytest.raises(ValueError, match="path"):
-        be.follow(0, np.zeros((10, 3)), pair(100), pair(1), INF2, False)
+        be.port(0).follow(np.zeros((10, 3)), pair(100), pair(1), INF2, False)
     with pytest.raises(ValueError, match="ring"):
-        be.follow(0, paths.polyline(np.full((9, 2), 0.05), 0.1), pair(100), pair(1), INF2, True)
+        be.port(0).follow(paths.polyline(np.full((9, 2), 0.05), 0.1), pair(100), pair(1), INF2, True)
     with pytest.raises(ValueError, match="normal"):
         be.set_surface(0, [0.0, 0.07], [0.0, 0.0])
     with pytest.raises(ValueError, match="theta"):
@@ -103,7 +103,7 @@ def test_divergence_stops_the_run_and_names_the_cause() -> None:
     cfg.motor.static_friction = 0.0
     be = SimBackend(cfg, 0, surface={"left": ((0.0, 0.075), (0.0, -1.0))})
     be.place(0, _core.Finger2R().inverse([0.0, 0.074]))
-    be.set_cartesian_impedance(0, np.array([0.0, 0.09]), pair(300), pair(2), INF2)
+    be.port(0).set_cartesian_impedance(np.array([0.0, 0.09]), pair(300), pair(2), INF2)
     with pytest.raises(SimulationDiverged, match="contact.stiffness"):
         be.step(3000)
 
@@ -114,7 +114,7 @@ def test_contact_force_balances_the_commanded_force_at_rest() -> None:
     cfg = qh.HandConfig.thesis()
     be = SimBackend(cfg, 1, gravity=False, surface={"left": ((0.0, 0.075), (0.0, -1.0))})
     be.place(0, _core.Finger2R().inverse([0.0, 0.073]))
-    be.set_cartesian_impedance(0, np.array([0.0, 0.095]), pair(200), pair(2), INF2)
+    be.port(0).set_cartesian_impedance(np.array([0.0, 0.095]), pair(200), pair(2), INF2)
     be.step(800)
     be.start_recording(200)
     be.step(200)
@@ -141,7 +141,7 @@ def test_motors_only_feel_no_gravity_and_an_attached_finger_does() -> None:
     on = SimBackend(cfg, 0, sensor_noise=False)
     off = SimBackend(cfg, 0, finger_attached=False, sensor_noise=False)
     for be in (on, off):
-        be.set_idle(0)
+        be.port(0).set_idle()
         be.step(200)
     assert np.linalg.norm(off.state(0).theta_true - qh.sim.DEFAULT_POSE) < 1e-6
     assert np.linalg.norm(on.state(0).theta_true - qh.sim.DEFAULT_POSE) > 1e-3
@@ -151,7 +151,7 @@ def test_locked_rotors_hold_still_under_current() -> None:
     be = SimBackend(qh.HandConfig.thesis(), 0, hold="locked", finger_attached=False)
     be.step(1)
     th = be.state(0).theta_true.copy()
-    be.set_joint_impedance(0, th + [0.0, 0.5], pair(1.0), pair(0.0))
+    be.port(0).set_joint_impedance(th + [0.0, 0.5], pair(1.0), pair(0.0))
     be.step(100)
     s = be.state(0)
     np.testing.assert_array_equal(s.theta_true, th)
@@ -172,8 +172,8 @@ def test_sub_step_is_converged() -> None:
                         sensor_noise=False)
         start = np.array([0.02, 0.06])
         be.place(0, _core.Finger2R().inverse(start))
-        be.set_cartesian_impedance(0, start, pair(500), pair(2), INF2)
-        be.follow(0, paths.circle((0.0, 0.06), 0.02, 0.0, 3.0, 1.5), pair(500), pair(2), INF2, False)
+        be.port(0).set_cartesian_impedance(start, pair(500), pair(2), INF2)
+        be.port(0).follow(paths.circle((0.0, 0.06), 0.02, 0.0, 3.0, 1.5), pair(500), pair(2), INF2, False)
         be.start_recording(1500)
         be.step(1500)
         runs[sub] = be.stop_recording()
@@ -198,7 +198,7 @@ def _locked_at(current: float) -> SimBackend:
     kt = be.sim.torque_constant
     tr = _core.Transmission(be.config.transmission.n1, be.config.transmission.n2)
     tau = tr.joint_torques(np.array([kt * current, kt * current]))
-    be.set_joint_impedance(0, be.state(0).theta + tau, pair(1.0), pair(0.0))
+    be.port(0).set_joint_impedance(be.state(0).theta + tau, pair(1.0), pair(0.0))
     return be
 
 

@@ -38,7 +38,7 @@ def test_a_stall_at_max_current_bursts_then_derates_and_never_faults():
     assert I_HOLD < M.max_current  # 5.5 A continuous against the 8 A limit: bursts are real
     b0 = be.state(0).thermal_budget[0]
     assert math.isclose(b0, budget(M.ambient_temperature), rel_tol=1e-5)
-    be.set_motor_currents(0, np.array([M.max_current, M.max_current]))
+    be.port(0).set_motor_currents(np.array([M.max_current, M.max_current]))
     t, derate_at, peak = 0.0, None, 0.0
     while t < 600.0:  # 2.5 thermal time constants (R_th C = 240 s)
         be.step(5000)
@@ -67,12 +67,12 @@ def test_repeated_grasps_spend_and_recover_the_budget():
     grasp, rest = 10.0, 5.0  # s at 8 A, s at 0 A
     starts, ends, peaks, grasp_end = [], [], [], []
     for _ in range(16):
-        be.set_motor_currents(0, np.array([M.max_current, -M.max_current]))
+        be.port(0).set_motor_currents(np.array([M.max_current, -M.max_current]))
         starts.append(be.state(0).thermal_budget[0])
         be.step(int(grasp * 1000))
         peaks.append(abs(be.state(0).iq_ref[0]))
         grasp_end.append(be.state(0).thermal_budget[0])
-        be.set_motor_currents(0, np.array([0.0, 0.0]))
+        be.port(0).set_motor_currents(np.array([0.0, 0.0]))
         be.step(int(rest * 1000))
         ends.append(be.state(0).thermal_budget[0])
         assert be.state(0).faults == 0

@@ -70,8 +70,8 @@ def test_bad_frames_are_counted_and_never_applied(vh):
         assert after["commands_applied"] == before["commands_applied"]
         assert f.state().mode == 0  # still idle
         assert f.telemetry()["rx_bad"] >= sent_bad  # reported in telemetry too
-        seq = f.joint_impedance([1.6, 0.9], [0.5, 0.5], [0.01, 0.01])  # link still works
-        assert f.wait_ack(seq, 0.5).mode == 1
+        f.finger_port.set_joint_impedance([1.6, 0.9], [0.5, 0.5], [0.01, 0.01])  # link works
+        assert f.wait_ack(f.last_seq, 0.5).mode == 1
     finally:
         f.close()
 
@@ -132,8 +132,8 @@ def test_idempotent_commands_are_resent_over_a_noisy_line():
         f = _core.SerialFinger(v.ports[0], timeout=0.05, retries=3)
         try:
             for i in range(40):
-                f.joint_impedance([1.6, 0.9 + 1e-3 * i], [0.5, 0.5], [0.01, 0.01])
-            f.idle()
+                f.finger_port.set_joint_impedance([1.6, 0.9 + 1e-3 * i], [0.5, 0.5], [0.01, 0.01])
+            f.finger_port.set_idle()
             time.sleep(0.01)
             assert v.stats(0)["commands_applied"] >= 41
         finally:
@@ -143,17 +143,17 @@ def test_idempotent_commands_are_resent_over_a_noisy_line():
 def test_registers_follow_the_field_table(vh):
     with vh.connect() as hand:
         backend = hand.backend
-        assert backend.get_param(0, "control.safe_damping") == pytest.approx(0.02)
-        assert backend.set_param(0, "control.safe_damping", 0.03) == pytest.approx(0.03)
-        assert backend.get_param(0, "control.safe_damping") == pytest.approx(0.03)
+        assert backend.port(0).get_param("control.safe_damping") == pytest.approx(0.02)
+        assert backend.port(0).set_param("control.safe_damping", 0.03) == pytest.approx(0.03)
+        assert backend.port(0).get_param("control.safe_damping") == pytest.approx(0.03)
         with pytest.raises(DeviceRefusedError,
                            match=r"set_param control.safe_damping: refused: negative"):
-            backend.set_param(0, "control.safe_damping", -1.0)  # rule: >= 0
+            backend.port(0).set_param("control.safe_damping", -1.0)  # rule: >= 0
         with pytest.raises(ValueError):
-            backend.set_param(0, "no.such_field", 1.0)
+            backend.port(0).set_param("no.such_field", 1.0)
         hand.left.joint_impedance(hand.left.state.theta, 0.5, 0.01)
         with pytest.raises(DeviceRefusedError, match="refused: wrong_mode"):  # only while idle
-            backend.set_param(0, "control.safe_damping", 0.04)
+            backend.port(0).set_param("control.safe_damping", 0.04)
 
 
 def test_trajectory_runs_on_the_mcu(vh):
@@ -367,7 +367,7 @@ def test_impedance_rate_change_paces_telemetry_and_velocity(vh):
     hand once kept its 1 ms FOC clock: q_dot read 0.497x the truth)."""
     with vh.connect() as hand:
         finger = hand.left
-        assert hand.backend.set_param(0, "control.impedance_rate", 500.0) == 500.0
+        assert hand.backend.port(0).set_param("control.impedance_rate", 500.0) == 500.0
         assert hand.period == pytest.approx(0.002)
         finger.joint_impedance(finger.state.theta, 0.5, 0.01)
         hand.run(0.1)

@@ -28,9 +28,10 @@ CAPABILITIES = frozenset({"place", "truth", "world", "external_force", "calibrat
 class Backend(Protocol):
     """What a backend provides. Sides are 0 (left) and 1 (right); arrays are float64 numpy.
 
-    Commands go to the firmware application unchanged: each raises
-    :data:`CommandRefusedError` when the application refuses it and nothing reaches a motor.
-    Arguments arrive already checked by :class:`Finger` (shapes, finiteness, signs).
+    Commands go to the firmware application unchanged, through each finger's :meth:`port`:
+    each raises :data:`CommandRefusedError` when the application refuses it and nothing
+    reaches a motor. Arguments arrive already checked by :class:`Finger` (shapes,
+    finiteness, signs). ``config`` follows every register the Finger writes.
     """
 
     kind: str  #: "internal", "mujoco" or "serial" (the schema's backend names)
@@ -41,41 +42,17 @@ class Backend(Protocol):
     def period(self) -> float:
         """The impedance period now (s): follows ``control.impedance_rate``."""
 
-    def set_idle(self, side: int) -> None: ...
+    def port(self, side: int) -> Any:
+        """The finger's command port (a ``_core.FingerPort``, the one C++ interface every
+        backend implements): set_idle, set_joint_impedance, set_cartesian_impedance,
+        set_motor_currents, arm_trigger, disarm_trigger, clear_faults, follow,
+        stop_trajectory, get_param, set_param (by dotted name), start_calibration. Each goes
+        to the firmware application unchanged and raises :data:`CommandRefusedError` when it
+        refuses. The port is the backend's to hand out: the API never imports ``_core``."""
 
-    def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
-                            damping: np.ndarray) -> None: ...
-
-    def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
-                                damping: np.ndarray, force_limit: np.ndarray) -> None: ...
-
-    def set_motor_currents(self, side: int, i_q: np.ndarray) -> None: ...
-
-    # With the ``calibrate`` capability (docs/calibration.md): start the firmware's run
-    # (steps: bits of qddhand.calibration.STEPS) and read its report (a dict).
-    def start_calibration(self, side: int, steps: int) -> None: ...
-
+    # With the ``calibrate`` capability (docs/calibration.md): the report of the firmware's
+    # run (a dict; the port's start_calibration starts one).
     def calibration(self, side: int) -> Dict[str, Any]: ...
-
-    def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
-                    damping: np.ndarray, force_limit: np.ndarray) -> None: ...
-
-    def disarm_trigger(self, side: int) -> None: ...
-
-    def clear_faults(self, side: int) -> None: ...
-
-    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
-               force_limit: np.ndarray, loop: bool) -> None:
-        """Plays ``path`` ((N, 7) segments, :mod:`qddhand.paths`) on the firmware's ring from
-        the fingertip's position, keeping the ring topped up as it plays (a looping path must
-        fit the ring)."""
-
-    def stop_trajectory(self, side: int) -> None: ...
-
-    def get_param(self, side: int, name: str) -> float: ...
-
-    def set_param(self, side: int, name: str, value: float) -> float:
-        """Writes one register (idle only); returns the value the finger holds."""
 
     def set_heartbeat(self, on: bool) -> None:
         """Feeds (True, the default) or starves the firmware's watchdog."""

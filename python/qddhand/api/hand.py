@@ -149,6 +149,7 @@ class Finger:
         # closes its ports at once instead of at the next garbage collection.
         self._backend = hand._backend
         self._side = side
+        self._port = hand._backend.port(side)  # the finger's command port (_core.FingerPort)
         self._seen = hand._seen  # fault bits already reported, per side (shared with the Hand)
         self._recs = hand._recordings  # Recordings in progress: they log accepted commands
 
@@ -174,7 +175,7 @@ class Finger:
         """
         th, k, b = (_pair(theta_d, "theta_d"), _pair(stiffness, "stiffness", non_negative=True),
                     _pair(damping, "damping", non_negative=True))
-        self._backend.set_joint_impedance(self._side, th, k, b)
+        self._port.set_joint_impedance(th, k, b)
         if self._recs:
             self._log("joint_impedance", theta_d=th, stiffness=k, damping=b)
 
@@ -191,7 +192,7 @@ class Finger:
         """
         x, k, b, lim = (_pair(x_d, "x_d"), _pair(stiffness, "stiffness", non_negative=True),
                         _pair(damping, "damping", non_negative=True), _limit(force_limit))
-        self._backend.set_cartesian_impedance(self._side, x, k, b, lim)
+        self._port.set_cartesian_impedance(x, k, b, lim)
         if self._recs:
             self._log("cartesian_impedance", x_d=x, stiffness=k, damping=b, force_limit=lim)
 
@@ -206,13 +207,13 @@ class Finger:
         ``tau_motor`` = kt i_q). Stops a running trajectory.
         """
         iq = _pair(i_q, "i_q")
-        self._backend.set_motor_currents(self._side, iq)
+        self._port.set_motor_currents(iq)
         if self._recs:
             self._log("motor_currents", i_q=iq)
 
     def idle(self) -> None:
         """Zero current: the finger goes limp (also ends the safe state after a trip)."""
-        self._backend.set_idle(self._side)
+        self._port.set_idle()
         if self._recs:
             self._log("idle")
 
@@ -235,7 +236,7 @@ class Finger:
         seg = paths.check(arr)
         k, b, lim = (_pair(stiffness, "stiffness", non_negative=True),
                      _pair(damping, "damping", non_negative=True), _limit(force_limit))
-        self._backend.follow(self._side, seg, k, b, lim, bool(loop))
+        self._port.follow(seg, k, b, lim, bool(loop))
         duration = float(seg[:, 1].sum())
         if self._recs:
             self._log("follow", segments=seg, stiffness=k, damping=b, force_limit=lim,
@@ -244,7 +245,7 @@ class Finger:
 
     def stop(self) -> None:
         """Stops a trajectory where it is (the finger holds its last target)."""
-        self._backend.stop_trajectory(self._side)
+        self._port.stop_trajectory()
         if self._recs:
             self._log("stop")
 
@@ -259,14 +260,14 @@ class Finger:
             raise ValueError(f"displacement: must be finite and > 0 (m), got {displacement!r}")
         x, k, b, lim = (_pair(x_d, "x_d"), _pair(stiffness, "stiffness", non_negative=True),
                         _pair(damping, "damping", non_negative=True), _limit(force_limit))
-        self._backend.arm_trigger(self._side, d, x, k, b, lim)
+        self._port.arm_trigger(d, x, k, b, lim)
         if self._recs:
             self._log("arm_trigger", displacement=d, x_d=x, stiffness=k, damping=b,
                       force_limit=lim)
 
     def disarm_trigger(self) -> None:
         """Disarms a waiting trigger."""
-        self._backend.disarm_trigger(self._side)
+        self._port.disarm_trigger()
         if self._recs:
             self._log("disarm_trigger")
 
@@ -274,7 +275,7 @@ class Finger:
         """Clears latched faults (watchdog, joint limit, over-temperature, sensor); the mode
         stays, and a cause that persists latches its fault again on the next tick (and
         :meth:`Hand.run` then raises :class:`FingerFaultError` again)."""
-        self._backend.clear_faults(self._side)
+        self._port.clear_faults()
         self._seen[self._side] = 0
         if self._recs:
             self._log("clear_faults")
@@ -287,7 +288,7 @@ class Finger:
     def get_param(self, name: str) -> float:
         """Reads one parameter of the hand description by its dotted name, from the finger
         (e.g. ``"control.safe_damping"``; docs/protocol.md lists the registers)."""
-        return self._backend.get_param(self._side, _param_name(name))
+        return self._port.get_param(_param_name(name))
 
     def set_param(self, name: str, value: float) -> float:
         """Writes one parameter (the finger must be idle, else CommandRefusedError
@@ -298,7 +299,8 @@ class Finger:
         v = float(value)
         if not math.isfinite(v) or abs(v) > _FLOAT32_MAX:
             raise ValueError(f"value: must be finite and within float32 range, got {value!r}")
-        held = self._backend.set_param(self._side, _param_name(name), v)
+        held = self._port.set_param(_param_name(name), v)
+        self._backend.config.set(name, held)  # the hand's description follows the finger
         if self._recs:
             self._log("set_param", name=name, value=held)
         return held

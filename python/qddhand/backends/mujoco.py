@@ -259,52 +259,13 @@ class MujocoBackend:
         """The impedance period now (s): follows ``control.impedance_rate``."""
         return self._drives[0].period
 
-    def set_idle(self, side: int) -> None:
-        self._drives[side].set_idle()
-
-    def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
-                            damping: np.ndarray) -> None:
-        self._drives[side].set_joint_impedance(theta_d, stiffness, damping)
-
-    def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
-                                damping: np.ndarray, force_limit: np.ndarray) -> None:
-        self._drives[side].set_cartesian_impedance(x_d, stiffness, damping, force_limit)
-
-    def set_motor_currents(self, side: int, i_q: np.ndarray) -> None:
-        self._drives[side].set_motor_currents(i_q)
-
-    def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
-                    damping: np.ndarray, force_limit: np.ndarray) -> None:
-        self._drives[side].arm_trigger(displacement, x_d, stiffness, damping, force_limit)
-
-    def disarm_trigger(self, side: int) -> None:
-        self._drives[side].disarm_trigger()
-
-    def clear_faults(self, side: int) -> None:
-        self._drives[side].clear_faults()
-
-    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
-               force_limit: np.ndarray, loop: bool) -> None:
-        self._drives[side].follow(path, stiffness, damping, force_limit, loop)
-
-    def stop_trajectory(self, side: int) -> None:
-        self._drives[side].stop_trajectory()
-
-    def get_param(self, side: int, name: str) -> float:
-        return self._drives[side].get_param(HandConfig.field_names().index(name))
-
-    def set_param(self, side: int, name: str, value: float) -> float:
-        held = self._drives[side].set_param(HandConfig.field_names().index(name), value)
-        self.config.set(name, held)  # the hand's description follows what the finger holds
-        return held
+    def port(self, side: int) -> "_core.FingerPort":
+        """The finger's command port (the drive's app; its feeder tops a path's ring up)."""
+        return self._drives[side].finger_port
 
     def set_heartbeat(self, on: bool) -> None:
         for d in self._drives:
             d.heartbeat = bool(on)
-
-    def start_calibration(self, side: int, steps: int) -> None:
-        """Starts the firmware's calibration run (bits of qddhand.calibration.STEPS)."""
-        self._drives[side].start_calibration(int(steps))
 
     def calibration(self, side: int) -> Dict[str, Any]:
         """The finger's calibration report (a dict, docs/calibration.md)."""

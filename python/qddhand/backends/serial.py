@@ -192,7 +192,7 @@ class SerialBackend:
             if not names:
                 continue
             if clear:
-                f.clear_faults()
+                f.finger_port.clear_faults()
                 continue
             warnings.warn(LatchedFaultWarning(
                 f"{f.who}: faults latched before this session: {', '.join(names)}; commands "
@@ -214,10 +214,10 @@ class SerialBackend:
         out = config.copy()
         for name in names:
             for side, finger in enumerate(self._fingers):
-                have = finger.get_param(name)
+                have = finger.finger_port.get_param(name)
                 if upload and np.float32(have) != np.float32(config.get(name)):
-                    finger.idle()
-                    finger.set_param(name, float(config.get(name)))
+                    finger.finger_port.set_idle()
+                    finger.finger_port.set_param(name, float(config.get(name)))
                 elif not upload and side == 0:
                     out.set(name, have)
         return out
@@ -225,60 +225,20 @@ class SerialBackend:
     @property
     def period(self) -> float:
         """The impedance period now (s): follows ``control.impedance_rate`` (set_param)."""
-        return 1.0 / float(self.config.control.impedance_rate)
+        return 1.0 / float(self._fingers[0].config.control.impedance_rate)
 
     def _finger(self, side: int) -> "_core.SerialFinger":
         if type(side) is not int or side not in (0, 1):
             raise ValueError(f"side: expected 0 (left) or 1 (right), got {side!r}")
         return self._fingers[side]
 
-    def get_param(self, side: int, name: str) -> float:
-        return self._finger(side).get_param(name)
-
-    def set_param(self, side: int, name: str, value: float) -> float:
-        out = self._finger(side).set_param(name, float(value))
-        self.config.set(name, out)
-        return out
-
-    # -- commands -------------------------------------------------------------------
-    def set_idle(self, side: int) -> None:
-        self._finger(side).idle()
-
-    def set_joint_impedance(self, side: int, theta_d: np.ndarray, stiffness: np.ndarray,
-                            damping: np.ndarray) -> None:
-        self._finger(side).joint_impedance(theta_d, stiffness, damping)
-
-    def set_cartesian_impedance(self, side: int, x_d: np.ndarray, stiffness: np.ndarray,
-                                damping: np.ndarray, force_limit: np.ndarray) -> None:
-        self._finger(side).cartesian_impedance(x_d, stiffness, damping, force_limit)
-
-    def set_motor_currents(self, side: int, i_q: np.ndarray) -> None:
-        self._finger(side).motor_currents(i_q)
-
-    def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
-                    damping: np.ndarray, force_limit: np.ndarray) -> None:
-        self._finger(side).arm_trigger(float(displacement), x_d, stiffness, damping, force_limit)
-
-    def disarm_trigger(self, side: int) -> None:
-        self._finger(side).disarm_trigger()
-
-    def clear_faults(self, side: int) -> None:
-        self._finger(side).clear_faults()
-
-    def start_calibration(self, side: int, steps: int) -> None:
-        """Calibrate (docs/protocol.md): the finger runs its calibration (docs/calibration.md)."""
-        self._finger(side).start_calibration(int(steps))
+    def port(self, side: int) -> "_core.FingerPort":
+        """The finger's command port: each command its message, requested over the link."""
+        return self._finger(side).finger_port
 
     def calibration(self, side: int) -> Dict[str, Any]:
         """GetCalibration: the finger's calibration report (a dict)."""
         return self._finger(side).calibration()
-
-    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
-               force_limit: np.ndarray, loop: bool) -> None:
-        self._finger(side).follow(path, stiffness, damping, force_limit, bool(loop))
-
-    def stop_trajectory(self, side: int) -> None:
-        self._finger(side).stop_trajectory()
 
     def set_heartbeat(self, on: bool) -> None:
         for f in self._fingers:

@@ -115,7 +115,6 @@ class SimBackend:
                                   gravity_vector=_vec2(gravity_vector, "gravity_vector"),
                                   hold=str(hold), sensor_noise=bool(sensor_noise),
                                   truth=as_truth(truth, cfg))
-        self._fields = HandConfig.field_names()
         for s, name in enumerate(("left", "right")):
             pose = theta0.get(name) if isinstance(theta0, dict) else theta0
             home = (cfg.hand.home_theta1, cfg.hand.home_theta2)
@@ -129,49 +128,17 @@ class SimBackend:
         # The hot path of a Python control loop: bound C++ methods, no Python in between.
         self.state = self._sim.state
         self.faults = self._sim.faults
-        self.set_cartesian_impedance = self._sim.set_cartesian_impedance
-        self.set_joint_impedance = self._sim.set_joint_impedance
-        self.set_motor_currents = self._sim.set_motor_currents
+        self._ports = (self._sim.finger_port(0), self._sim.finger_port(1))
 
     # -- the Backend protocol (hand.py); every command is the firmware app's --------------
+    def port(self, side: int) -> "_core.FingerPort":
+        """The finger's command port (the app's command API; C++ feeds a path's ring)."""
+        return self._ports[side]
+
     @property
     def period(self) -> float:
         """The impedance period now (s): follows ``control.impedance_rate``."""
         return self._sim.period
-
-    def set_idle(self, side: int) -> None:
-        self._sim.set_idle(side)
-
-    def arm_trigger(self, side: int, displacement: float, x_d: np.ndarray, stiffness: np.ndarray,
-                    damping: np.ndarray, force_limit: np.ndarray) -> None:
-        self._sim.arm_trigger(side, float(displacement), x_d, stiffness, damping, force_limit)
-
-    def disarm_trigger(self, side: int) -> None:
-        self._sim.disarm_trigger(side)
-
-    def clear_faults(self, side: int) -> None:
-        self._sim.clear_faults(side)
-
-    def follow(self, side: int, path: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
-               force_limit: np.ndarray, loop: bool) -> None:
-        """Plays ``path`` ((N, 7), :mod:`qddhand.paths`) on the app's ring; C++ tops the ring
-        up each impedance period (a looping path must fit the ring)."""
-        self._sim.follow(side, path, stiffness, damping, force_limit, bool(loop))
-
-    def stop_trajectory(self, side: int) -> None:
-        self._sim.stop_trajectory(side)
-
-    def get_param(self, side: int, name: str) -> float:
-        return self._sim.get_param(side, self._fields.index(name))
-
-    def set_param(self, side: int, name: str, value: float) -> float:
-        held = self._sim.set_param(side, self._fields.index(name), float(value))
-        self.config.set(name, held)  # the hand's description follows what the finger holds
-        return held
-
-    def start_calibration(self, side: int, steps: int) -> None:
-        """Starts the firmware's calibration run (bits of qddhand.calibration.STEPS)."""
-        self._sim.start_calibration(side, int(steps))
 
     def calibration(self, side: int) -> Dict[str, Any]:
         """The finger's calibration report (a dict, docs/calibration.md)."""
@@ -259,4 +226,4 @@ class SimBackend:
         for name, value in (("control.special_case", 1.0 if enabled else 0.0),
                             ("control.theta2_threshold", theta2_threshold),
                             ("control.tau_star", tau_star)):
-            self.set_param(s, name, float(value))
+            self.config.set(name, self._ports[s].set_param(name, float(value)))

@@ -85,7 +85,7 @@ def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
     state_x_us = _per_call_us(lambda: finger.state.x, 20000, repeats)
     cmd_us = _per_call_us(lambda: finger.cartesian_impedance(x_d, 300.0, 2.0), 20000, repeats)
     backend = hand.backend
-    raw_cmd_us = _per_call_us(lambda: backend.set_cartesian_impedance(0, x_d, k, b, inf), 20000, repeats)
+    raw_cmd_us = _per_call_us(lambda: backend.port(0).set_cartesian_impedance(x_d, k, b, inf), 20000, repeats)
     out: Dict[str, Any] = {
         "realtime_factor": seconds / best,
         "realtime_factor_two_substeps": seconds / best_two,

@@ -86,12 +86,12 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
                 target = theta + (0.0, 0.002 * (i % 2))
                 t0 = time.perf_counter()
                 host0 = time.monotonic()
-                seq = f.joint_impedance(target, [0.5, 0.5], [0.01, 0.01])
+                f.finger_port.set_joint_impedance(target, [0.5, 0.5], [0.01, 0.01])
                 ack.append(time.perf_counter() - t0)
-                f.wait_ack(seq, 0.5)
+                f.wait_ack(f.last_seq, 0.5)
                 # what the client sees: the waiter wakes on the frame's arrival
                 to_tel.append(time.monotonic() - host0)
-            f.idle()
+            f.finger_port.set_idle()
             out["ping_round_trip"] = _stats(ping)
             out["command_ack_round_trip"] = _stats(ack)
             out["command_to_telemetry"] = _stats(to_tel)
@@ -102,7 +102,7 @@ def link_bench(samples: int = 300, stream_seconds: float = 2.0) -> Dict[str, Any
                 g.start_recording()
             t_end = time.monotonic() + stream_seconds
             while time.monotonic() < t_end:
-                fingers[1].joint_impedance(fingers[1].state().theta,
+                fingers[1].finger_port.set_joint_impedance(fingers[1].state().theta,
                                            [0.5, 0.5], [0.01, 0.01])
                 time.sleep(0.01)
             recs = [g.stop_recording() for g in fingers]

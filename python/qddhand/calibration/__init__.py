@@ -121,7 +121,7 @@ def calibrate(hand: Any, steps: Any = ("sense_offset", "align", "cogging", "home
     t0 = hand.t
     try:
         for side in (0, 1):
-            backend.start_calibration(side, bits)
+            backend.port(side).start_calibration(bits)
         reports = [backend.calibration(0), backend.calibration(1)]
         while any(r["state"] == "running" for r in reports):
             if hand.t - t0 > timeout:

@@ -61,7 +61,7 @@ def r1_torque_constant(plot: Optional[str] = None, quick: bool = False, seed: in
     currents, torques = [], []
     for i_ref in levels:
         tau_joint = tr.joint_torques(np.array([kt * i_ref, kt * i_ref]))
-        be.set_joint_impedance(0, theta + tau_joint / k_joint, _pair(k_joint), _pair(0.0))
+        be.port(0).set_joint_impedance(theta + tau_joint / k_joint, _pair(k_joint), _pair(0.0))
         be.step(50)  # current loop settles in a few ms
         m = _mean_state(be, 100 if quick else 200, ["i_q", "shaft_torque", "i_q_true"])
         currents.append(m["i_q"])
@@ -95,7 +95,7 @@ def _r2_run(id_control: bool, quick: bool, seed: int) -> Dict[str, np.ndarray]:
     be = SimBackend(cfg, seed, finger_attached=False, id_control=id_control)
     be.step(1)  # the controller has measured theta once
     theta = be.state(0).theta
-    be.set_joint_impedance(0, theta, _pair(0.3), _pair(0.004))
+    be.port(0).set_joint_impedance(theta, _pair(0.3), _pair(0.004))
     be.step(100)
     be.start_recording(4000)
     pulses = 2 if quick else 4
@@ -173,7 +173,7 @@ def _r3_press(stiffness: float, quick: bool, seed: int, calibrated: bool = False
     disp, force, y_meas = [], [], []
     for d in steps:
         x_d = np.array([0.0, y_s - d])
-        be.set_cartesian_impedance(0, x_d, k, b, _INF2)
+        be.port(0).set_cartesian_impedance(x_d, k, b, _INF2)
         be.step(300 if quick else 500)
         m = _mean_state(be, 200 if quick else 400, ["x", "contact_force", "x_desired"])
         disp.append(m["x"][1] - m["x_desired"][1])
@@ -299,9 +299,9 @@ def _track(segments: np.ndarray, start: np.ndarray, periods: int, stiffness: flo
     be = SimBackend(cfg, seed, finger_attached=finger_attached)
     fk = core.Finger2R.from_config(cfg)
     be.place(0, fk.inverse(start))
-    be.set_cartesian_impedance(0, np.asarray(start, dtype=float), _pair(stiffness), _pair(damping), _INF2)
+    be.port(0).set_cartesian_impedance(np.asarray(start, dtype=float), _pair(stiffness), _pair(damping), _INF2)
     be.step(1)  # the ring starts from the measured fingertip
-    be.follow(0, segments, _pair(stiffness), _pair(damping), _INF2, loop)
+    be.port(0).follow(segments, _pair(stiffness), _pair(damping), _INF2, loop)
     be.start_recording(periods)
     be.step(periods)
     return be.stop_recording()
@@ -405,7 +405,7 @@ def _r6_run(special: bool, seconds: float, seed: int) -> Dict[str, np.ndarray]:
     be = SimBackend(cfg, seed, special_case=special)
     fk = core.Finger2R.from_config(cfg)
     be.place(0, _wrong_branch(fk, _R6_START))
-    be.set_cartesian_impedance(0, _R6_TARGET, _pair(200.0), _pair(2.0), _INF2)
+    be.port(0).set_cartesian_impedance(_R6_TARGET, _pair(200.0), _pair(2.0), _INF2)
     n = int(round(seconds / be.period))
     be.start_recording(n)
     be.step(n)
@@ -540,10 +540,10 @@ def r4_cogging_compensation(truth: Any = None, quick: bool = False, seed: int = 
             hand.calibrate(tuple(steps))
             be = hand.backend
             be.place(0, fk.inverse(path[0]))
-            be.set_cartesian_impedance(0, np.asarray(path[0], dtype=float), _pair(stiffness),
+            be.port(0).set_cartesian_impedance(np.asarray(path[0], dtype=float), _pair(stiffness),
                                        _pair(damping), _INF2)
             be.step(1)
-            be.follow(0, seg, _pair(stiffness), _pair(damping), _INF2, False)
+            be.port(0).follow(seg, _pair(stiffness), _pair(damping), _INF2, False)
             be.start_recording(n)
             be.step(n)
             d = be.stop_recording()
