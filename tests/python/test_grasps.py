@@ -11,6 +11,23 @@ from qddhand import grasps
 from qddhand.world import Table, ball
 
 
+class _IdealPort:
+    """An ideal finger's command port (what _core.FingerPort offers, the commands used here)."""
+
+    def __init__(self, hand, side):
+        self._hand, self._side = hand, side
+
+    def set_cartesian_impedance(self, x_d, stiffness, damping, force_limit):
+        h, s = self._hand, self._side
+        h._f[s] = stiffness * (x_d - h._x[s])
+        h._x[s] = np.array(x_d, dtype=float)
+
+    def set_joint_impedance(self, *a):
+        pass
+
+    set_idle = arm_trigger = set_joint_impedance
+
+
 class IdealFingers:
     """A Backend with no world: each fingertip sits exactly at its last Cartesian set point and
     reports the spring force it would need (like real fingers in free air, only ideal)."""
@@ -25,14 +42,8 @@ class IdealFingers:
         self._x = [np.array([0.0, 0.085]), np.array([0.0, 0.085])]
         self._f = [np.zeros(2), np.zeros(2)]
 
-    def set_cartesian_impedance(self, side, x_d, stiffness, damping, force_limit):
-        self._f[side] = stiffness * (x_d - self._x[side])
-        self._x[side] = np.array(x_d, dtype=float)
-
-    def set_joint_impedance(self, *a):
-        pass
-
-    set_idle = arm_trigger = set_joint_impedance
+    def port(self, side):
+        return _IdealPort(self, side)
 
     def step(self, periods):
         self._t += periods * self.period
