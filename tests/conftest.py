@@ -18,7 +18,9 @@ except ImportError:  # pytest-timeout absent or reorganised: its own timer (or n
     _dump_and_exit = None
 
 
-@pytest.hookimpl(tryfirst=True)
+# optionalhook: without pytest-timeout (a user running pytest outside the test command) there is
+# no such hook to validate against, and nothing to name.
+@pytest.hookimpl(tryfirst=True, optionalhook=True)
 def pytest_timeout_set_timer(item, settings):
     if _dump_and_exit is None or settings.method != "thread":
         return None
