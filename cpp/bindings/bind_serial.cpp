@@ -142,7 +142,9 @@ class SerialFinger {
   [[noreturn]] void fail_telemetry(LinkStatus s, Status st, const std::string& command,
                                    const std::string& error) const {
     if (s != LinkStatus::kRefused) fail(s, st, command, error);
-    const std::string msg = command + ": refused: " + error + " [" + who() + "]";
+    // (at connect the link's sentence starts with the port already)
+    const bool named = !port_.empty() && error.rfind(port_, 0) == 0;
+    const std::string msg = command + ": refused: " + error + (named ? "" : " [" + who() + "]");
     PyErr_SetString(g_refused, msg.c_str());
     throw py::error_already_set();
   }

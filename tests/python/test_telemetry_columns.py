@@ -4,6 +4,7 @@ for them makes them travel; asking for more than the line carries every tick war
 every second tick (never a silent halving); an explicit rate the line cannot carry is refused
 naming the largest it carries; a column that is not carried is absent, never a zero."""
 
+import re
 import warnings
 
 import numpy as np
@@ -78,7 +79,7 @@ def test_more_columns_than_fit_every_tick_warn_and_stream_every_second_tick(vh):
 
 def test_an_explicit_rate_the_line_cannot_carry_is_refused(vh):
     cap = schema.telemetry_capacity(921600.0, ALL)
-    with pytest.raises(DeviceRefusedError, match=r"fit at most %.4g Hz" % cap):
+    with pytest.raises(DeviceRefusedError, match=re.escape("fit at most %.6g Hz" % cap)):
         vh.connect(telemetry=ALL, telemetry_rate=1000.0)
     with pytest.raises(ValueError, match="unknown telemetry column 'bogus'"):
         vh.connect(telemetry=["q", "bogus"])
