@@ -2,6 +2,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <deque>
 #include <string>
 
@@ -68,6 +69,13 @@ Array column_array(const std::vector<double>& v, std::size_t rows, int width) {
 
 PyObject* g_refused = nullptr;
 
+// A float32 constant as its 6 significant digits (0.15f reads "0.15", not its double expansion).
+std::string float_text(float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", static_cast<double>(v));
+  return buf;
+}
+
 }  // namespace
 
 PyObject* command_refused_error() { return g_refused; }
@@ -88,7 +96,8 @@ std::string refusal_message(const std::string& command, Status s, std::uint8_t f
       break;
     case Status::kUnreachable: why = "the target lies beyond the finger's reach l1 + l2"; break;
     case Status::kJointLimit:
-      why = "theta_d lies more than kJointLimitMargin (0.15 rad) outside the joint limits "
+      why = "theta_d lies more than kJointLimitMargin (" + float_text(kJointLimitMargin) +
+            " rad) outside the joint limits "
             "(finger.theta1_min..theta1_max, finger.theta2_min..theta2_max)";
       break;
     case Status::kBufferTooSmall:
