@@ -107,6 +107,7 @@ struct SectionView {
 
 }  // namespace
 
+// long: one pybind11 registration, a .def (with its docstring) per bound function or class
 void bind_config(py::module_& m) {
   py::class_<SectionView>(m, "HandConfigSection", "One section of a HandConfig (e.g. cfg.motor).")
       .def("__getattr__", [](const SectionView& s, const std::string& name) {

@@ -38,6 +38,7 @@ Angles angles_for(const py::object& theta, py::ssize_t rows, const char* name) {
 
 }  // namespace
 
+// long: one pybind11 registration, a .def (with its docstring) per bound function or class
 void bind_foc(py::module_& m) {
   m.def("clarke", [](const py::object& abc) {
         return map_rows<3, 2>(abc, "abc", [](const double* i, double* o, py::ssize_t) {

@@ -18,6 +18,7 @@ JointLimits<double> limits_from(const py::object& lower, const py::object& upper
 
 }  // namespace
 
+// long: one pybind11 registration, a .def (with its docstring) per bound function or class
 void bind_kinematics(py::module_& m) {
   py::class_<Transmission<double>>(m, "Transmission",
       "Belt + bevel differential of one finger: theta = G q, tau_q = G^T tau_theta (docs/hand.md 3).")

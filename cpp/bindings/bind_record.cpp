@@ -139,6 +139,7 @@ py::dict recording_dict(const record::FingerRecorder& left, const record::Finger
   return d;
 }
 
+// long: one pybind11 registration, a .def (with its docstring) per bound function or class
 void bind_record(py::module_& m) {
   g_refused = PyErr_NewException("qddhand._core.CommandRefusedError", PyExc_ValueError, nullptr);
   m.attr("CommandRefusedError") = py::handle(g_refused);

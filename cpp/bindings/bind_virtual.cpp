@@ -34,6 +34,7 @@ int side_index(const py::object& side) {
 
 }  // namespace
 
+// long: one pybind11 registration, a .def (with its docstring) per bound function or class
 void bind_virtual(py::module_& m) {
   py::class_<VirtualHand>(m, "VirtualHand",
       "Both fingers' firmware running here on the simulated plant, one pseudo-terminal per "

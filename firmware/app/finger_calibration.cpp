@@ -277,6 +277,8 @@ void FingerApp::calibration_impedance_tick() {
   }
 }
 
+// long: the calibration run's state machine, one case per phase (sense offsets, alignment
+// sweep, homing, cogging), each a few lines on the run's shared working state
 void FingerApp::calibration_foc_tick(const FingerSensors<float>& raw, FingerDuties<float>* duties) {
   CalibrationReport& rep = cal_report_;
   CalibrationRecord& rec = rep.record;
@@ -419,6 +421,7 @@ void FingerApp::after_alignment() {
   apply_record(rep.record);  // tentatively, for homing; restored if homing fails
 }
 
+// long: one sweep tick: field angle, sampling, the Fourier sums and the turn at each end
 // The cogging sweep of one motor: the d-axis field, started where the aligned rotor is,
 // turns slowly forward and back; the rotor lags it by the load, so i_q in the rotor's frame
 // (the alignment's angle) is the current whose torque balances cogging, friction and gravity.

@@ -347,6 +347,8 @@ class FingerController {
   std::uint32_t foc_ratio() const { return foc_ratio_; }  //!< FOC ticks per impedance tick
 
  private:
+  // long: one impedance tick in its order (estimate, trigger, law, limits, torque map, references),
+  // each step feeding the next; split, the parts would pass the tick's state between them
   void update_impedance(const Vec2<T>& q) {
     FingerControlState<T>& st = state_;
     for (int m = 0; m < 2; ++m) st.q_dot[m] = velocity_[m].update(q[m], impedance_dt_);

@@ -123,6 +123,7 @@ struct ConfigField {
     [](HandConfig<T>& c) -> T& { return c.section.field; } }
 
 //! The field table (its order is the protocol's register numbering: append, never reorder).
+// long: the table itself, one row per register
 template <class T>
 inline const ConfigField<T>* config_fields(std::size_t* count) {
   static const ConfigField<T> kFields[] = {

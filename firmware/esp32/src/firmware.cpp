@@ -85,6 +85,8 @@ bool Firmware::stored_record_holds(const qdd::firmware::CalibrationRecord& rec) 
   return read;
 }
 
+// long: the power-up sequence in its order (pins, SPI, driver, gates, current-sense offsets,
+// the stored record's check or the alignment, the timer), each step refusing to go on
 bool Firmware::setup(std::uint8_t finger_id, void (*timer_isr)()) {
   const qdd::HandConfig<float> defaults;  // the PC uploads its registers after the handshake
   bool ok = hal_.begin(defaults.driver.bus_voltage, defaults.driver.pwm_frequency);
