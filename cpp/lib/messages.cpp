@@ -18,10 +18,25 @@ constexpr std::size_t largest(unsigned rules) {
   MessageInfo{MsgType::k##name, #name, payload::kName, largest<payload>(rules),              \
               MsgType::k##answer, static_cast<std::uint8_t>(rules), meaning,                  \
               detail::payload_fields<payload>(), detail::payload_field_count<payload>()},
-const MessageInfo kMessages[] = {QDD_MESSAGES(QDD_MSG_INFO)};
+constexpr MessageInfo kMessages[] = {QDD_MESSAGES(QDD_MSG_INFO)};
 #undef QDD_MSG_INFO
 constexpr std::size_t kMessageCount = sizeof(kMessages) / sizeof(kMessages[0]);
+
+// The same rows without their text: what the app's dispatch and the client read (so the
+// descriptions above are linked only where messages() is, not into the MCU's flash).
+#define QDD_MSG_RULE(name, id, payload, answer, rules, meaning)                 \
+  MessageRow{MsgType::k##name, static_cast<std::uint8_t>(largest<payload>(rules)), \
+              MsgType::k##answer, static_cast<std::uint8_t>(rules)},
+constexpr MessageRow kRows[] = {QDD_MESSAGES(QDD_MSG_RULE)};
+#undef QDD_MSG_RULE
+static_assert(sizeof(kRows) / sizeof(kRows[0]) == kMessageCount, "one rule per message");
 }  // namespace
+
+const MessageRow* message_row(MsgType type) {
+  for (const MessageRow& m : kRows)
+    if (m.type == type) return &m;
+  return nullptr;
+}
 
 const MessageInfo* messages(std::size_t* count) {
   *count = kMessageCount;

@@ -48,7 +48,7 @@ void FingerApp::receive(const std::uint8_t* data, std::size_t n) {
 }
 
 //! A row of the dispatch table: the message type and its handler. Length, session and
-//! re-send rules are the interface table's (p::message_info).
+//! re-send rules are the interface table's (p::message_row).
 struct FingerApp::Handler {
   p::MsgType type;
   void (FingerApp::*serve)(const p::Frame&);
@@ -79,7 +79,7 @@ void FingerApp::handle_frame(const p::Frame& frame) {
       {T::kCalibrate, &FingerApp::on_calibrate},
       {T::kGetCalibration, &FingerApp::on_get_calibration},
   };
-  const p::MessageInfo* info = p::message_info(frame.type);
+  const p::MessageRow* info = p::message_row(frame.type);
   const Handler* handler = nullptr;
   for (const Handler& h : kTable)
     if (h.type == frame.type) handler = &h;

@@ -229,10 +229,11 @@ struct Get {
 
 struct FieldInfo;
 namespace detail {
-// A nested struct's fields (null for a primitive), for the interface's documentation.
+// A nested struct's fields (null for a primitive), for the interface's documentation. All of
+// it is constant data, so a firmware that never reads it links none of it.
 template <class T>
-const FieldInfo* nested_fields() {
-  return T::fields();
+constexpr const FieldInfo* nested_fields() {
+  return T::kFields;
 }
 template <class T>
 constexpr std::uint8_t nested_count() {
@@ -240,7 +241,7 @@ constexpr std::uint8_t nested_count() {
 }
 #define QDD_PRIMITIVE_FIELDS(T)                    \
   template <>                                      \
-  inline const FieldInfo* nested_fields<T>() {     \
+  constexpr const FieldInfo* nested_fields<T>() {  \
     return nullptr;                                \
   }                                                \
   template <>                                      \
@@ -300,11 +301,10 @@ struct FieldInfo {
       visit(detail::Get{r});                                                           \
       return r.ok();                                                                   \
     }                                                                                  \
-    static const FieldInfo* fields() { /*!< kFieldCount rows */                       \
-      static const FieldInfo kFields[kFieldCount + 1] = {                              \
-          QDD_FIELDS_##Struct(QDD_FIELD_INFO) FieldInfo{}};                            \
-      return kFields;                                                                  \
-    }                                                                                  \
+    /*! kFieldCount rows and an empty one */                                          \
+    static constexpr FieldInfo kFields[kFieldCount + 1] = {                            \
+        QDD_FIELDS_##Struct(QDD_FIELD_INFO) FieldInfo{}};                              \
+    static constexpr const FieldInfo* fields() { return kFields; } /*!< the rows */   \
   };
 
 QDD_MESSAGE_STRUCT(EmptyMsg)
@@ -395,11 +395,11 @@ constexpr std::size_t payload_size<Telemetry>() {
   return telemetry_payload_size(kAllTelemetryColumns);
 }
 template <class S>
-inline const FieldInfo* payload_fields() {
-  return S::fields();
+constexpr const FieldInfo* payload_fields() {
+  return S::kFields;
 }
 template <>
-inline const FieldInfo* payload_fields<Telemetry>() {
+constexpr const FieldInfo* payload_fields<Telemetry>() {
   return nullptr;
 }
 template <class S>
@@ -412,13 +412,26 @@ constexpr std::size_t payload_field_count<Telemetry>() {
 }
 }  // namespace detail
 
-//! The message table, one row per QDD_MESSAGES row, in table order.
+//! The message table with its documentation (names, meanings, fields), one row per
+//! QDD_MESSAGES row, in table order: for the bindings, the docs and the tests. The firmware
+//! reads message_row() instead, which carries no text, so the descriptions stay out of the
+//! MCU's flash.
 const MessageInfo* messages(std::size_t* count);
-//! The row of one type; null for a type not in the table.
+//! The documented row of one type; null for a type not in the table.
 const MessageInfo* message_info(MsgType type);
+
+//! What the app and the client need of a message: the same table's rules, without text.
+struct MessageRow {
+  MsgType type;        //!< its type byte
+  std::uint8_t size;   //!< payload bytes (the largest, for kVariable)
+  MsgType answer;      //!< what the device answers with (kNone: nothing)
+  std::uint8_t rules;  //!< MessageRule bits
+};
+//! The rule row of one type; null for a type not in the table.
+const MessageRow* message_row(MsgType type);
 //! The rule bits of a type (0 for an unknown type).
 inline std::uint8_t message_rules(MsgType type) {
-  const MessageInfo* m = message_info(type);
+  const MessageRow* m = message_row(type);
   return m == nullptr ? 0 : m->rules;
 }
 //! True when a running trajectory is over once this command is applied.
@@ -426,7 +439,7 @@ inline bool ends_trajectory(MsgType type) { return (message_rules(type) & kEndsT
 //! True when the device answers this command with a plain Ack: telemetry's ack_seq showing
 //! it then proves it applied (the others answer with data the client needs).
 inline bool answered_by_ack(MsgType type) {
-  const MessageInfo* m = message_info(type);
+  const MessageRow* m = message_row(type);
   return m != nullptr && m->answer == MsgType::kAck;
 }
 //! True for a command that changes nothing (never moves ack_seq; a re-send is served again).
