@@ -74,7 +74,8 @@ enum Backend : std::uint8_t {
     "motor torque references after the current limit")                                             \
   X(kTemperature, temperature, 2, "degC", "motor", report(temperature), kAll, T(kTemperature),     \
     "winding temperature estimates of the thermal model")                                          \
-  X(kThermalBudget, thermal_budget, 2, "s", "motor", report(thermal_budget), kAll, T(kTemperature), \
+  X(kThermalBudget, thermal_budget, 2, "s", "motor", report(thermal_budget), kAll,                 \
+    T(kTemperature),                                                                               \
     "seconds each motor may still carry motor.max_current before its current limit derates "       \
     "(docs/hand.md section 4); inf when that current is sustainable")                              \
   X(kForce, force, 2, "N", "finger", report(force), kAll, T(kQ) | T(kTauJoint),                    \
@@ -92,7 +93,8 @@ enum Backend : std::uint8_t {
     "commanded U_q")                                                                               \
   X(kUD, u_d, 2, "V", "motor", report(u_d), kAll, T(kUD),                                          \
     "commanded U_d")                                                                               \
-  X(kTauJointDesired, tau_joint_desired, 2, "N m", "joint", report(tau_joint_desired), kAll, T(kTauJointDesired), \
+  X(kTauJointDesired, tau_joint_desired, 2, "N m", "joint", report(tau_joint_desired), kAll,       \
+    T(kTauJointDesired),                                                                           \
     "the impedance law's joint torques before limits")                                             \
   X(kThetaTrue, theta_true, 2, "rad", "joint", truth(theta), kSim, 0,                              \
     "true joint angles")                                                                           \
