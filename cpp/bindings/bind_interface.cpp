@@ -21,22 +21,6 @@ const char* wire_name(p::Wire w) {
   return "?";
 }
 
-const char* bound_name(p::Bound b) {
-  switch (b) {
-    case p::Bound::kAny: return "any";
-    case p::Bound::kFinite: return "finite";
-    case p::Bound::kNonNegative: return "non_negative";
-    case p::Bound::kPositive: return "positive";
-    case p::Bound::kMaxCurrent: return "max_current";
-    case p::Bound::kSwitch: return "switch";
-    case p::Bound::kSegmentKind: return "segment_kind";
-    case p::Bound::kSteps: return "steps";
-    case p::Bound::kRegister: return "register";
-    case p::Bound::kFieldRule: return "field_rule";
-    case p::Bound::kColumns: return "columns";
-  }
-  return "?";
-}
 
 py::list field_list(const p::FieldInfo* fields, std::size_t count) {
   py::list out;
@@ -48,7 +32,7 @@ py::list field_list(const p::FieldInfo* fields, std::size_t count) {
     fd["count"] = static_cast<int>(fi.count);
     fd["bytes"] = static_cast<int>(fi.bytes);
     fd["unit"] = fi.unit;
-    fd["bound"] = bound_name(fi.bound);
+    fd["bound"] = p::bound_name(fi.bound);
     fd["meaning"] = fi.meaning;
     fd["fields"] = field_list(fi.nested, fi.nested_count);
     out.append(fd);

@@ -150,20 +150,4 @@ void put_value(std::uint8_t* at, const char* type, double v) {
   if (std::strcmp(type, "u32") == 0) w.u32(static_cast<std::uint32_t>(v));
 }
 
-const char* bound_name(p::Bound b) {
-  switch (b) {
-    case p::Bound::kAny: return "any";
-    case p::Bound::kFinite: return "finite";
-    case p::Bound::kNonNegative: return "non_negative";
-    case p::Bound::kPositive: return "positive";
-    case p::Bound::kMaxCurrent: return "max_current";
-    case p::Bound::kSwitch: return "switch";
-    case p::Bound::kSegmentKind: return "segment_kind";
-    case p::Bound::kSteps: return "steps";
-    case p::Bound::kRegister: return "register";
-    case p::Bound::kFieldRule: return "field_rule";
-    case p::Bound::kColumns: return "columns";
-  }
-  return "?";
-}
 

@@ -576,7 +576,7 @@ TEST(InterfaceBounds, AValueBreakingABoundIsRefusedAndChangesNothing) {
       for (double v : breaking(f.info->bound, cfg)) {
         for (const Sample& s : samples_of(*m)) {
           const std::string what = std::string(m->name) + " / " + s.label + ": " + f.path + " (" +
-                                   bound_name(f.info->bound) + ") = " + std::to_string(v);
+                                   p::bound_name(f.info->bound) + ") = " + std::to_string(v);
           SCOPED_TRACE(what);
           Device d;
           d.handshake();

@@ -238,6 +238,24 @@ enum class Bound : std::uint8_t {
   kColumns,      //!< bits of telemetry columns that exist
 };
 
+//! A bound's short name, e.g. "non_negative" (docs and test messages); never null.
+constexpr const char* bound_name(Bound b) {
+  switch (b) {
+    case Bound::kAny: return "any";
+    case Bound::kFinite: return "finite";
+    case Bound::kNonNegative: return "non_negative";
+    case Bound::kPositive: return "positive";
+    case Bound::kMaxCurrent: return "max_current";
+    case Bound::kSwitch: return "switch";
+    case Bound::kSegmentKind: return "segment_kind";
+    case Bound::kSteps: return "steps";
+    case Bound::kRegister: return "register";
+    case Bound::kFieldRule: return "field_rule";
+    case Bound::kColumns: return "columns";
+  }
+  return "?";
+}
+
 //! Telemetry columns, in table order (bit i of a subscription).
 enum class TelemetryColumn : std::uint8_t {
 #define QDD_TEL_ENUM(id, name, carries, wire, scale, unit, frame, dflt, meaning) id,
