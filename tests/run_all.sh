@@ -138,10 +138,12 @@ if [ -x "${QDD_ESP32_HOST_OUT:-build/esp32-host}/esp32_host_check" ]; then
 fi
 
 if [ -x tests/fuzz/run.sh ]; then
-  step "fuzzing (bounded time)"
-  # The fuzzing time (QDD_FUZZ_SECONDS, 90 s by default) plus building the three targets with
-  # clang and the sanitizers (skipped when up to date): 1110 s (18 min) are left for the builds.
-  bounded $((${QDD_FUZZ_SECONDS:-90} + 1110)) "fuzzing" bash tests/fuzz/run.sh
+  step "fuzzing (the same inputs every run)"
+  # Seed 1 and a fixed number of executions per target (about 90 s in all here, unloaded), so
+  # the test command checks the same inputs each time; exploring is `bash tests/fuzz/run.sh`.
+  # The bound leaves 18 min for building the three targets with clang and the sanitizers and
+  # the executions three times as slow as unloaded.
+  bounded 1380 "fuzzing" bash tests/fuzz/run.sh --fixed
 fi
 
 step "pytest"

@@ -460,5 +460,16 @@ TEST(Thermal, ANonFiniteEstimateAllowsNoCurrent) {
   }
 }
 
+TEST(Thermal, AnUnknownTemperatureHasNoBudget) {
+  // Found by fuzzing the client: a telemetry frame carrying the temperature column as NaN (the
+  // i16 "unknown" count) gave a budget of +inf, "sustainable forever", for an unknown winding.
+  const HandConfig<float> c{};
+  EXPECT_TRUE(std::isnan(thermal_budget(c, std::numeric_limits<float>::quiet_NaN())));
+  EXPECT_EQ(thermal_budget(c, c.motor.max_temperature), 0.0f);  // derating: none left
+  const float cool = thermal_budget(c, c.motor.ambient_temperature);
+  EXPECT_TRUE(std::isfinite(cool) && cool > 0.0f);  // the thesis motor cannot hold I_max
+  EXPECT_GT(cool, thermal_budget(c, c.motor.ambient_temperature + 20.0f));  // warmer: less
+}
+
 }  // namespace
 }  // namespace qdd

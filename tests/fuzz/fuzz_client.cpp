@@ -69,12 +69,6 @@ struct Reach {
   unsigned long clock_wraps = 0, rows_recorded = 0, telemetry_malformed = 0;
 };
 Reach g_reach;
-// FINDING (reported to the lead, cpp/src/serial/telemetry.cpp): the client rebuilds
-// thermal_budget with qdd::thermal_budget(config, temperature), which returns +inf (not NaN)
-// for a NaN temperature, so a link without the temperature column shows an "unlimited"
-// thermal budget instead of NaN. Counted here, not trapped; make it a CHECK once the client
-// leaves it NaN.
-unsigned long g_thermal_budget_not_nan = 0;
 
 void print_reach() {
   std::printf(
@@ -86,9 +80,6 @@ void print_reach() {
       g_reach.hello_replies_decoded, g_reach.params_decoded, g_reach.link_telemetry,
       g_reach.link_bad_frames, g_reach.unknown_layouts, g_reach.unmatched_replies,
       g_reach.clock_wraps, g_reach.rows_recorded, g_reach.telemetry_malformed);
-  if (g_thermal_budget_not_nan > 0)
-    std::printf("finding: thermal_budget not NaN without the temperature column: %lu samples\n",
-                g_thermal_budget_not_nan);
   std::fflush(stdout);
 }
 
@@ -166,11 +157,13 @@ void check_report(const p::Telemetry& t, const qdd::FingerReport& r,
   if (!has(cols, TC::kDesired)) CHECK(nan2(r.theta_desired) && nan2(r.x_desired));
   if (!from_link) {
     CHECK(nan2(r.thermal_budget));  // the host fills it from its description
-  } else if (!has(cols, TC::kTemperature)) {
-    if (!nan2(r.thermal_budget)) ++g_thermal_budget_not_nan;  // see the FINDING above
   } else {
-    for (int m = 0; m < 2; ++m)
+    // Rebuilt from the temperature: NaN where it is unknown (not carried, or sent as NaN;
+    // qdd::thermal_budget once gave +inf there, found by this target).
+    for (int m = 0; m < 2; ++m) {
+      CHECK(std::isnan(r.thermal_budget[m]) == std::isnan(r.temperature[m]));
       CHECK(same_or_nan(r.thermal_budget[m], qdd::thermal_budget(cfg, r.temperature[m])));
+    }
   }
   const float* desired = t.at(TC::kDesired);
   if (r.mode == qdd::ControlMode::kJoint) {

@@ -8,7 +8,8 @@ Frames follow docs/protocol.md: 0x00, COBS(type | seq LE | payload | CRC-16/CCIT
 frames_interface holds every host -> device message at its table size; the firmware-safety
 seeds are programs in the opcode format of
 fuzz_firmware_safety.cpp; each seed reaches one of the paths run.sh checks for. Seeds not
-written here are fuzzer findings kept as regressions (fuzz_firmware_safety/overflowing_law).
+written here are fuzzer findings kept as regressions (fuzz_firmware_safety/overflowing_law,
+fuzz_client/nan_temperature_budget).
 """
 
 from __future__ import annotations

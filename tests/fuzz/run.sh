@@ -9,6 +9,13 @@
 #                         telemetry -> report, recording) and the client's decoders
 #                         (device -> host).
 # Usage: bash tests/fuzz/run.sh [total seconds]   (default 90, or QDD_FUZZ_SECONDS)
+#        bash tests/fuzz/run.sh --fixed           (what the test command runs)
+# The first explores: a random seed, a time budget, new inputs kept in build/fuzz/corpus, so
+# every run may find something new (run it while changing a decoder, a handler or a law). The
+# second checks the same inputs every time: libFuzzer seed 1 and a fixed number of executions
+# per target (RUNS below, about 30 s each here unloaded), from the committed seeds alone, so a
+# landing never fails on an input no earlier run could have produced. An input exploration
+# finds goes into tests/fuzz/corpus/<target> with the fix, and from then on --fixed runs it.
 # Each target first runs its seed corpus (tests/fuzz/corpus/<target>, kept small, written by
 # make_corpus.py); fuzz_firmware_safety's seeds must reach every safety path it counts. Then it
 # fuzzes; new inputs go to build/fuzz/corpus/<target> (not committed), crashes to
@@ -16,6 +23,8 @@
 # Per-file source coverage of the corpora afterwards: bash tests/fuzz/coverage.sh.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+FIXED=0
+if [ "${1:-}" = "--fixed" ]; then FIXED=1; shift; fi
 TOTAL=${1:-${QDD_FUZZ_SECONDS:-90}}
 CXX=${QDD_FUZZ_CXX:-clang++-14}
 OUT=build/fuzz
@@ -41,6 +50,7 @@ SERIAL_SRC="$(echo cpp/src/serial/*.cpp) $(echo cpp/src/record/*.cpp)"
 SOURCES[fuzz_client]="tests/fuzz/fuzz_client.cpp $SERIAL_SRC $LIB_SRC"
 FLAGS[fuzz_client]="-Icpp/src -pthread"
 MAXLEN[fuzz_client]=1024
+declare -A RUNS=([fuzz_protocol]=80000 [fuzz_firmware_safety]=20000 [fuzz_client]=25000)
 
 build() {  # rebuilds when a source or header is newer than the binary
   local t=$1 bin=$OUT/$1
@@ -77,10 +87,20 @@ for t in "${TARGETS[@]}"; do
       failed+=("$t (reach)")
     fi
   fi
-  mkdir -p "$OUT/corpus/$t"
-  echo "$t: fuzzing ${per} s"
+  if [ "$FIXED" = 1 ]; then
+    # A fresh corpus directory each time: the inputs depend on the committed seeds alone.
+    corpus=$OUT/fixed/$t
+    rm -rf "$corpus"
+    budget=(-seed=1 -runs="${RUNS[$t]}")
+    echo "$t: fuzzing ${RUNS[$t]} executions from seed 1"
+  else
+    corpus=$OUT/corpus/$t
+    budget=(-max_total_time="$per")
+    echo "$t: fuzzing ${per} s"
+  fi
+  mkdir -p "$corpus"
   set +e
-  "$OUT/$t" "$OUT/corpus/$t" "$seeds" -max_total_time="$per" -max_len="${MAXLEN[$t]}" \
+  "$OUT/$t" "$corpus" "$seeds" "${budget[@]}" -max_len="${MAXLEN[$t]}" \
     -timeout=5 -rss_limit_mb=1024 -print_final_stats=1 -print_pcs=0 \
     -artifact_prefix="$OUT/artifacts/$t-" >"$log" 2>&1
   rc=$?
@@ -99,7 +119,8 @@ for t in "${TARGETS[@]}"; do
 done
 
 echo
-echo "fuzzing summary (${per} s per target):"
+if [ "$FIXED" = 1 ]; then echo "fuzzing summary (seed 1, fixed executions):"
+else echo "fuzzing summary (${per} s per target):"; fi
 for line in "${summary[@]}"; do echo "  $line"; done
 if [ "${#failed[@]}" -gt 0 ]; then
   echo "FAIL: ${failed[*]} (inputs in $OUT/artifacts)"

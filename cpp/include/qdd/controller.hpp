@@ -134,9 +134,10 @@ T thermal_current_limit(const HandConfig<T>& c, T temp) {
 //! Thermal budget (s) at winding estimate temp: how long motor.max_current can flow before
 //! derating starts, C (T_start - temp) / (3/2 R I_max^2 - (temp - T_amb) / R_th) with the
 //! loss held at its present value (a lower bound: the loss grows as it heats); 0 while
-//! derating, +inf when max_current is sustainable.
+//! derating, +inf when max_current is sustainable, NaN for an unknown (NaN) temperature.
 template <class T>
 T thermal_budget(const HandConfig<T>& c, T temp) {
+  if (temp != temp) return temp;  // unknown winding: no budget (a NaN, not +inf)
   const T t_start = c.motor.max_temperature - kThermalDerateBand<T>;
   if (temp >= t_start) return T(0);
   const T i = c.motor.max_current;

@@ -100,11 +100,9 @@ void FingerLink::on_telemetry(const p::Frame& f, bool can_feed, std::vector<p::F
   FingerSample& s = latest_;
   p::report_from_telemetry(t, transmission_, finger_, &s.report);
   // Not carried: the thermal budget, a function of the temperature and the description (NaN
-  // when the temperature column is not subscribed: no budget stands for an unknown winding).
+  // when the temperature is unknown: not subscribed, or sent as NaN).
   for (int m = 0; m < 2; ++m)
-    s.report.thermal_budget[m] = std::isnan(s.report.temperature[m])
-                                     ? s.report.temperature[m]
-                                     : thermal_budget(config_, s.report.temperature[m]);
+    s.report.thermal_budget[m] = thermal_budget(config_, s.report.temperature[m]);
   s.report.tick = telemetry_count_;  // telemetry has no tick: the frame count stands for it
   s.device_time = (static_cast<double>(time_wraps_) * 4294967296.0 + t.time_us) * 1e-6;
   s.host_time = now_seconds();
