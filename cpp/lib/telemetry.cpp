@@ -37,16 +37,6 @@ void get_pair(Reader& r, const TelemetryColumnInfo& info, float* v) {
   }
 }
 
-// The report field each column carries, by the table's `carries` (null: the column's own
-// meaning, handled below).
-#define QDD_TEL_FIELD_report(name) &FingerReport::name
-#define QDD_TEL_FIELD_own(name) nullptr
-#define QDD_TEL_FIELD(id, name, carries, wire, scale, unit, frame, dflt, meaning) \
-  QDD_TEL_FIELD_##carries(name),
-constexpr Vec2<float> FingerReport::*kReportFields[] = {QDD_TELEMETRY_COLUMNS(QDD_TEL_FIELD)};
-#undef QDD_TEL_FIELD
-static_assert(sizeof(kReportFields) / sizeof(kReportFields[0]) == kTelemetryColumnCount,
-              "one report field per column");
 
 void put_vec(const Vec2<float>& v, float* out) {
   out[0] = v[0];
@@ -95,7 +85,7 @@ void telemetry_from_report(const FingerReport& rep, std::uint16_t ack_seq, Telem
   t->faults = rep.faults;
   t->trajectory_free = rep.trajectory_free;
   for (std::size_t i = 0; i < kTelemetryColumnCount; ++i)
-    if (kReportFields[i] != nullptr) put_vec(rep.*kReportFields[i], t->value[i]);
+    if (const auto f = report_field(static_cast<TelemetryColumn>(i))) put_vec(rep.*f, t->value[i]);
   put_vec(rep.mode == ControlMode::kJoint ? rep.theta_desired : rep.x_desired,
           t->at(C::kDesired));
 }
@@ -111,7 +101,7 @@ void report_from_telemetry(const Telemetry& t, const Transmission<float>& tr,
   rep->trajectory_free = t.trajectory_free;
   // Every carried field as it came (NaN where the column is not subscribed: Telemetry::decode).
   for (std::size_t i = 0; i < kTelemetryColumnCount; ++i)
-    if (kReportFields[i] != nullptr) rep->*kReportFields[i] = get_vec(t.value[i]);
+    if (const auto f = report_field(static_cast<TelemetryColumn>(i))) rep->*f = get_vec(t.value[i]);
   // What is an exact map of them, with the same core functions the firmware uses. A NaN input
   // gives NaN outputs, so a field rebuilt from a column not carried is NaN, never a guess.
   rep->theta = tr.joint_angles(rep->q);

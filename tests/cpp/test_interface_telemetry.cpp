@@ -34,15 +34,6 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // ---- Telemetry helpers -----------------------------------------------------------------------
 
-// The report field each column carries (null: desired, link), from the table.
-#define QDD_TEST_FIELD_report(name) &qdd::FingerReport::name
-#define QDD_TEST_FIELD_own(name) nullptr
-#define QDD_TEST_FIELD(id, name, carries, wire, scale, unit, frame, dflt, meaning) \
-  QDD_TEST_FIELD_##carries(name),
-constexpr Vec2<float> qdd::FingerReport::*kReportFields[] = {QDD_TELEMETRY_COLUMNS(QDD_TEST_FIELD)};
-#undef QDD_TEST_FIELD
-static_assert(sizeof(kReportFields) / sizeof(kReportFields[0]) == p::kTelemetryColumnCount,
-              "one entry per column");
 
 // Column sets: default, all, each single column, and random masks (fixed seed).
 std::vector<std::uint32_t> column_sets() {
@@ -92,11 +83,11 @@ TEST(InterfaceTelemetry, EveryColumnSetRoundTripsWithinHalfACount) {
       // Distinct finite values, a fraction of a count off the grid of the scaled columns.
       qdd::FingerReport r = finite_report(mode);
       for (std::size_t c = 0; c < p::kTelemetryColumnCount; ++c) {
-        if (kReportFields[c] == nullptr) continue;
+        if (p::report_field(static_cast<TC>(c)) == nullptr) continue;
         const float scale = p::kTelemetryColumns[c].scale;
         for (int k = 0; k < 2; ++k) {
           const float counts = static_cast<float>(100 + 37 * static_cast<int>(c) + 13 * k) + 0.3f;
-          (r.*kReportFields[c])[k] =
+          (r.*p::report_field(static_cast<TC>(c)))[k] =
               p::kTelemetryColumns[c].wire == p::Wire::kF32 ? 0.25f * counts : counts * scale;
         }
       }

@@ -87,16 +87,6 @@ constexpr p::MsgType kDeviceTypes[] = {p::MsgType::kTelemetry,  p::MsgType::kAck
                                        p::MsgType::kError,      p::MsgType::kHelloReply,
                                        p::MsgType::kParamValue, p::MsgType::kPong};
 
-// The report field each telemetry column carries (null: the column's own meaning), from the
-// interface table as the library expands it.
-#define FUZZ_FIELD_report(name) &qdd::FingerReport::name
-#define FUZZ_FIELD_own(name) nullptr
-#define FUZZ_FIELD(id, name, carries, wire, scale, unit, frame, dflt, meaning) \
-  FUZZ_FIELD_##carries(name),
-constexpr Vec2<float> qdd::FingerReport::*kReportFields[] = {QDD_TELEMETRY_COLUMNS(FUZZ_FIELD)};
-#undef FUZZ_FIELD
-static_assert(sizeof(kReportFields) / sizeof(kReportFields[0]) == p::kTelemetryColumnCount,
-              "one entry per column");
 
 // The subscriptions the link is given: layout tag k (1..3) has kLayouts[k - 1].
 struct Layouts {
@@ -146,8 +136,8 @@ void check_report(const p::Telemetry& t, const qdd::FingerReport& r,
     // A column not carried decodes as NaN, never a stale or made-up value.
     if (!carried) CHECK(std::isnan(t.value[c][0]) && std::isnan(t.value[c][1]));
     if (carried) check_wire(p::kTelemetryColumns[c], t.value[c]);
-    if (kReportFields[c] == nullptr) continue;
-    const Vec2<float>& v = r.*kReportFields[c];
+    if (p::report_field(static_cast<TC>(c)) == nullptr) continue;
+    const Vec2<float>& v = r.*p::report_field(static_cast<TC>(c));
     CHECK(same_or_nan(v[0], t.value[c][0]) && same_or_nan(v[1], t.value[c][1]));
   }
   // Rebuilt from columns not carried: NaN.

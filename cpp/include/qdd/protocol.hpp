@@ -361,6 +361,28 @@ struct Telemetry {
   bool decode(Reader& r);        //!< parse with `columns` set first; false if malformed
 };
 
+namespace detail {
+// The report field each column carries, by the table's `carries` (null: the column's own
+// meaning, e.g. the setpoint of the mode or the link counters).
+#define QDD_REPORT_FIELD_report(name) &FingerReport::name
+#define QDD_REPORT_FIELD_own(name) nullptr
+#define QDD_REPORT_FIELD(id, name, carries, wire, scale, unit, frame, dflt, meaning) \
+  QDD_REPORT_FIELD_##carries(name),
+inline constexpr Vec2<float> FingerReport::*kReportFields[] = {
+    QDD_TELEMETRY_COLUMNS(QDD_REPORT_FIELD)};
+#undef QDD_REPORT_FIELD
+#undef QDD_REPORT_FIELD_report
+#undef QDD_REPORT_FIELD_own
+static_assert(sizeof(kReportFields) / sizeof(kReportFields[0]) == kTelemetryColumnCount,
+              "one report field per column");
+}  // namespace detail
+
+//! The FingerReport field a telemetry column carries as it is (interface.hpp's `carries` =
+//! report), or nullptr for a column with a meaning of its own (the setpoint, the link counters).
+constexpr Vec2<float> FingerReport::*report_field(TelemetryColumn c) {
+  return detail::kReportFields[static_cast<std::size_t>(c)];
+}
+
 //! Packs a report (the device side): every column's value (the link counters left as they are).
 void telemetry_from_report(const FingerReport& report, std::uint16_t ack_seq, Telemetry* t);
 //! Rebuilds the report a telemetry frame stands for (the host side), with the finger's own
