@@ -127,7 +127,11 @@ def test_grasps_run_on_the_virtual_hand():
         res = grasps.force_closure_grasp(hand, (0.0, 0.09), 0.02, lift=0.0)
         assert res.held is False and res.tips_blocked is False
         assert res.peak_force is None and res.object_shift is None and res.command_peak_force > 0.1
-        v.set_external_force(0, [-0.3, 0.0])  # N, on the left fingertip
+        # N, on the left fingertip. Enough to break the motors' detents when the trigger frees
+        # the finger: cogging (0.004 N m) + static friction (0.0024 N m) hold up to about
+        # 0.0064 N m per motor, which 0.3 N (0.004-0.006 N m on the motors here) does not always exceed once
+        # the finger has come to rest (then nothing moves and nothing fires: seen at load 11).
+        v.set_external_force(0, [-1.0, 0.0])
         res = grasps.smack_and_snatch(hand, reach=0.09, stroke=0.02, speed=0.2, lift=0.0)
         assert res.metrics["fired"] == [True, False]
         assert res.time_to_trigger is not None and 0.0 < res.time_to_trigger < 0.3
