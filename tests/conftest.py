@@ -1,4 +1,5 @@
-"""Shared by tests/python and tests/hil: a test that runs past its timeout is named.
+"""Shared by tests/python and tests/hil: a test that runs past its timeout is named, and the
+interpreter's garbage collector does not stall the real-time tests.
 
 pytest-timeout (the ``timeout`` settings in pyproject.toml) stops a hung run with its "thread"
 method, which works whatever the test's threads are doing (a SIGALRM handler would wait for
@@ -8,6 +9,7 @@ timer says so first, then hands over to pytest-timeout's own."""
 
 from __future__ import annotations
 
+import gc
 import threading
 
 import pytest
@@ -45,3 +47,12 @@ def pytest_timeout_set_timer(item, settings):
     item.cancel_timeout = cancel  # what pytest-timeout's pytest_timeout_cancel_timer calls
     timer.start()
     return True
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _collected_and_frozen():
+    """Each module: the garbage collected, the survivors frozen (see the docstring above)."""
+    gc.unfreeze()
+    gc.collect()
+    gc.freeze()
+    yield
