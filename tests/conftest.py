@@ -5,7 +5,18 @@ pytest-timeout (the ``timeout`` settings in pyproject.toml) stops a hung run wit
 method, which works whatever the test's threads are doing (a SIGALRM handler would wait for
 the main thread to get back to Python bytecode, which a blocked C++ call never does): it dumps
 every thread's stack and ends the process. Its dump does not say which test it was; this
-timer says so first, then hands over to pytest-timeout's own."""
+timer says so first, then hands over to pytest-timeout's own.
+
+The virtual hand runs in real time, and part of what its tests exercise runs in Python threads
+of the test process (qddhand.faultline's proxies, the recorders' writers). A full collection of
+the oldest generation stops every Python thread for as long as it takes to traverse every
+object the session has kept: up to 218 ms inside a test, measured at load 9-11 over four test
+files (test_recording, test_sweep, test_schema, test_fault_injection), which matches the 0.222 s
+gap that once starved a finger's telemetry past a 0.2 s watchdog. So each test module starts
+with the garbage collected and what survives frozen (gc.freeze: moved to a generation the
+collector never traverses): a collection then walks only what the module itself made (the
+longest pause inside a test over the same four files: 13 ms). What a module leaves behind is
+collected when the next one starts."""
 
 from __future__ import annotations
 
