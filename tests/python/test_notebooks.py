@@ -23,6 +23,7 @@ from qddhand.notebook import QUICK_ENV  # noqa: E402
 
 NB_DIR = Path(__file__).resolve().parents[2] / "examples" / "notebooks"
 NAMES = ("impedance_tuning", "current_loop_tuning", "grasp_design", "bring_up")
+CELL_TIMEOUT = 150  # s: one cell, far above the slowest (a whole notebook takes 10-60 s here)
 
 
 def _run(name, checks, tmp_path, monkeypatch, *, after="", backend=None):
@@ -40,11 +41,24 @@ def _run(name, checks, tmp_path, monkeypatch, *, after="", backend=None):
                  if c.cell_type == "code" and c.source.startswith("# Let go of the hand"))
     nb.cells.insert(close, nbformat.v4.new_code_cell(checks))
     nb.cells.append(nbformat.v4.new_code_cell(after or "pass"))
+    # A kernel that stops answering says where it is: its threads' stacks go to a file after
+    # CELL_TIMEOUT - 20 s (a notebook takes 10-60 s here, at load 10), and a cell still running
+    # at CELL_TIMEOUT fails the test with that file -- well inside pytest-timeout's 300 s, which
+    # would end the whole session.
+    stacks = tmp_path / "kernel_stacks.txt"
+    nb.cells.insert(0, nbformat.v4.new_code_cell(
+        "import faulthandler as _fh\n"
+        f"_fh.dump_traceback_later({CELL_TIMEOUT - 20}, repeat=True, file=open({str(stacks)!r}, 'w'))"))
     for i, c in enumerate(nb.cells):
         c["id"] = f"cell-{i}"
-    client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
+    client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
                                      resources={"metadata": {"path": str(tmp_path)}})
-    client.execute()
+    try:
+        client.execute()
+    except nbclient.exceptions.CellTimeoutError as e:
+        where = stacks.read_text() if stacks.exists() else "(no stacks written)"
+        raise AssertionError(f"{name}: a cell ran past {CELL_TIMEOUT} s; the kernel's threads "
+                             f"{CELL_TIMEOUT - 20} s into it:\n{where}") from e
     return nb
 
 
