@@ -23,8 +23,6 @@
 #include "finger_app.hpp"
 #include "qdd/controller.hpp"
 #include "qdd/protocol.hpp"
-#include "record/schema.hpp"
-#include "serial/finger_link.hpp"
 
 namespace p = qdd::protocol;
 using qdd::Status;

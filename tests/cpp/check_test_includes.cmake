@@ -1,0 +1,45 @@
+# Run at build time for each test (qdd_add_test): fails the build when the test's source, or a
+# test helper it includes (found beside it or in its HELPERS folders, checked in turn), includes
+# a header of a layer the test does not link. Linking only its own libraries catches a test
+# that calls above its layer; this catches one that includes a header from above (an inline
+# function or a struct would otherwise compile through another library's include path).
+# Usage: cmake -DROOT=<repo> -DSOURCE=<test.cpp> -DUSES=<layer,...> -DHELPERS=<dir,...>
+#              -DSTAMP=<file> -P tests/cpp/check_test_includes.cmake
+include(${CMAKE_CURRENT_LIST_DIR}/layers.cmake)
+string(REPLACE "," ";" uses "${USES}")
+string(REPLACE "," ";" helpers "${HELPERS}")
+get_filename_component(here ${SOURCE} DIRECTORY)
+set(todo ${SOURCE})
+set(seen "")
+set(bad "")
+while(todo)
+  list(POP_FRONT todo f)
+  if(f IN_LIST seen)
+    continue()
+  endif()
+  list(APPEND seen ${f})
+  qdd_includes(${f} headers)
+  foreach(h ${headers})
+    qdd_include_layer(${ROOT} "${h}" layer)
+    if(layer)
+      if(NOT layer IN_LIST uses)
+        file(RELATIVE_PATH rel ${ROOT} ${f})
+        list(APPEND bad "${rel}: includes \"${h}\" (layer ${layer})")
+      endif()
+      continue()
+    endif()
+    foreach(dir ${here} ${helpers})
+      if(EXISTS ${dir}/${h} AND NOT IS_DIRECTORY ${dir}/${h})
+        list(APPEND todo ${dir}/${h})
+        break()
+      endif()
+    endforeach()
+  endforeach()
+endwhile()
+if(bad)
+  list(JOIN bad "\n  " text)
+  list(JOIN uses ", " allowed)
+  message(FATAL_ERROR "a test reaches above its layers (it links ${allowed}):\n  ${text}\n"
+                      "Move it to the tests of the layer it needs (tests/cpp/<layer>/).")
+endif()
+file(WRITE ${STAMP} "${seen}\n")
