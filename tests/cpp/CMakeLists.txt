@@ -74,7 +74,7 @@ endif()
 # Lowest layer first. Without the host libraries (QDD_BUILD_HOST=OFF) the core's tests alone.
 add_subdirectory(core)
 if(QDD_BUILD_HOST)
-  foreach(folder firmware plant record serial drive)
+  foreach(folder firmware plant record serial drive port)
     add_subdirectory(${folder})
   endforeach()
 endif()
