@@ -18,7 +18,7 @@
 //! A field row: F(type, name, count, default, unit, bound, meaning). count 1 is a scalar,
 //! 2 a pair (per joint, motor or axis); type is a wire type (u8, u16, u32, i8, f32) or another
 //! message's struct. bound names the rule the firmware enforces (docs/protocol.md lists them;
-//! tests/cpp/test_interface.cpp sends a value breaking each rule and expects a refusal).
+//! tests/cpp/firmware/test_interface.cpp sends a value breaking each rule and expects a refusal).
 
 #include <cstdint>
 
