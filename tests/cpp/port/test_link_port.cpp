@@ -187,12 +187,16 @@ TEST_F(LinkPortTest, AClosedLinkIsDisconnectedAndNothingIsSent) {
   auto applied_count = [&] {
     return dev.with_app([](const FingerApp& app) { return app.counters().commands_applied; });
   };
+  // The close's two frames (SetIdle, then SetTelemetry at rate 0) applied: the count is still.
+  auto closed = [&] {
+    return dev.with_app([](const FingerApp& app) {
+      return app.controller().state().mode == ControlMode::kIdle && app.telemetry_divider() == 0;
+    });
+  };
   const auto t0 = std::chrono::steady_clock::now();
-  while (dev.mode() != ControlMode::kIdle &&
-         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1))
+  while (!closed() && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(2))
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  ASSERT_EQ(dev.mode(), ControlMode::kIdle);
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the close's last frames
+  ASSERT_TRUE(closed());
   const std::uint32_t before = applied_count();
   const Outcome o = port.set_joint_impedance(joint());
   EXPECT_FALSE(o.ok());
