@@ -171,6 +171,7 @@ TEST_F(FirmwareTest, FullTransmitBufferDropsWholeFramesWithoutBlocking) {
 
 // docs/protocol.md, "Replies": which refusals are an Ack with a status and which an Error, and
 // which frames move ack_seq.
+// (77 lines: one walk through that section in its order, each step on the state the last left.)
 TEST_F(FirmwareTest, DispatchAnswersAsTheProtocolDocumentSays) {
   handshake();
   auto only = [&](p::MsgType type, std::uint16_t seq) {

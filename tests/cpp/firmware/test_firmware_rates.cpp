@@ -33,6 +33,8 @@ TEST_F(FirmwareTest, TelemetryRateIsADivisorOfTheImpedanceRate) {
   EXPECT_EQ(last_ack().status, static_cast<std::uint8_t>(Status::kOutOfRange));
 }
 
+// (62 lines: a write, its read-back and its refusals on one register, in the order a host meets
+// them.)
 TEST_F(FirmwareTest, ParameterRegistersFollowTheFieldTable) {
   handshake();
   const qdd::ConfigField<float>* f = qdd::find_config_field<float>("control.safe_damping");
