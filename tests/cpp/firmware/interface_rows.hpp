@@ -1,7 +1,7 @@
 #pragma once
 // The interface table's rows as the generated structs see them: per message type, its payload
-// struct's name, a default payload and a decoder (tests/cpp/test_interface.cpp). Included by
-// that one test only, inside its anonymous namespace.
+// struct's name, a default payload and a decoder (tests/cpp/firmware/test_interface.cpp).
+// Included by that one test only, inside its anonymous namespace.
 
 // ---- The table's rows as the generated structs see them ------------------------------------
 

@@ -38,7 +38,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 
 #include "interface_rows.hpp"  // the rows as the generated structs see them
 
-// ---- A firmware app driven with bytes (the approach of test_firmware.cpp) ------------------
+// ---- A firmware app driven with bytes (the approach of test_firmware_*.cpp) ----------------
 
 // A motionless finger: fixed encoder counts, zero currents; the clock is set by the test.
 class ScriptedHal : public qdd::firmware::Hal {
