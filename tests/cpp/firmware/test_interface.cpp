@@ -23,8 +23,6 @@
 #include "finger_app.hpp"
 #include "qdd/controller.hpp"
 #include "qdd/protocol.hpp"
-#include "record/schema.hpp"
-#include "serial/finger_link.hpp"
 
 namespace p = qdd::protocol;
 using qdd::Status;
@@ -40,7 +38,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 
 #include "interface_rows.hpp"  // the rows as the generated structs see them
 
-// ---- A firmware app driven with bytes (the approach of test_firmware.cpp) ------------------
+// ---- A firmware app driven with bytes (the approach of test_firmware_*.cpp) ----------------
 
 // A motionless finger: fixed encoder counts, zero currents; the clock is set by the test.
 class ScriptedHal : public qdd::firmware::Hal {
