@@ -112,8 +112,8 @@ step "C++ tests (GoogleTest, ctest)"
 cmake -S . -B build/tests -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQDD_BUILD_TESTS=ON -DQDD_BUILD_BENCH=ON >/dev/null
 cmake --build build/tests -j "$JOBS"
 # --timeout: per test. The slowest of the 225 takes 0.8 s here (2.8 s in all, load average 8);
-# under the sanitizers below 70 s (CalibrationRun.FindsAHiddenTruthOnThePlant, 47 s; 65 s in all), so
-# those get 600 s, this build 300 s: only a hang reaches either.
+# under the sanitizers below 70 s (CalibrationRun.FindsAHiddenTruthOnThePlant, 47 s; 65 s in
+# all), so those get 600 s, this build 300 s: only a hang reaches either.
 CTEST_TIMEOUT=${QDD_CTEST_TIMEOUT:-300}
 ctest --test-dir build/tests --output-on-failure -j "$JOBS" --timeout "$CTEST_TIMEOUT"
 
