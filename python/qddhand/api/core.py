@@ -24,6 +24,10 @@ __all__ = ["Finger2R", "HandFrame", "Transmission", "cartesian_impedance_torque"
            "DisconnectedError", "DeviceRefusedError", "FingerLostError", "VersionMismatchError",
            "PROTOCOL_VERSION", "bench_core_steps", "__version__"]
 
+#: The compiled module itself, for the one tool that describes all of it: the typed stub's
+#: generator (tools/stubgen.py) introspects every binding. Nothing else should need it.
+compiled = _core
+
 #: The core's step benchmark (``qddhand bench``), None when it is not built in.
 bench_core_steps = getattr(_core, "bench_core_steps", None)
 
