@@ -108,14 +108,16 @@ void bind_calibration(py::module_& m) {
                     "The plant's hand description (a copy).")
       .def("get", [](HandTruth& t, int side, int motor, const std::string& name) {
              return motor_of(t, side, motor).*(field_of(name).member);
-           }, py::arg("side"), py::arg("motor"), py::arg("name"))
+           }, py::arg("side"), py::arg("motor"), py::arg("name"),
+           "One motor's field (its unit: fields()).")
       .def("set", [](HandTruth& t, int side, int motor, const std::string& name, double v) {
              const sim::TruthField& f = field_of(name);
              if (!sim::truth_value_ok(f, v))
                throw py::value_error(name + ": expected a " + f.rule + " value, got " +
                                      std::to_string(v));
              motor_of(t, side, motor).*(f.member) = v;
-           }, py::arg("side"), py::arg("motor"), py::arg("name"), py::arg("value"))
+           }, py::arg("side"), py::arg("motor"), py::arg("name"), py::arg("value"),
+           "Sets one motor's field; ValueError when its rule is broken.")
       .def("nominal", [](const HandTruth& t, int side, int motor) {
              return const_cast<HandTruth&>(t).motor[side & 1][motor & 1].nominal();
            }, py::arg("side"), py::arg("motor"), "True when that motor is as described.");

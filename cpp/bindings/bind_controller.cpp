@@ -42,7 +42,7 @@ py::dict controller_state_dict(const FingerControlState<double>& s) {
 }
 
 void bind_controller(py::module_& m) {
-  py::enum_<ControlMode>(m, "ControlMode")
+  py::enum_<ControlMode>(m, "ControlMode", "What the impedance loop does.")
       .value("IDLE", ControlMode::kIdle)
       .value("JOINT", ControlMode::kJoint)
       .value("CARTESIAN", ControlMode::kCartesian)
@@ -59,21 +59,25 @@ void bind_controller(py::module_& m) {
              const Status s = c.configure(cfg, &bad);
              if (s != Status::kOk) throw_if_error(s, std::string("config.") + (bad ? bad : "?"));
              return c;
-           }), py::arg("config"))
+           }), py::arg("config"), "ValueError naming the offending config field.")
       .def("set_encoder_reference", [](Controller& c, std::array<std::uint32_t, 2> raw, const py::object& q) {
         c.set_encoder_reference(raw.data(), to_vec2(q, "q")); }, py::arg("raw"), py::arg("q"),
         "Declares that raw encoder counts (2,) correspond to motor angles q (rad).")
       .def("joint_impedance", [](Controller& c, const py::object& theta_d, const py::object& k, const py::object& b) {
         const JointImpedanceCommand<double> cmd = joint_command(theta_d, k, b);
         throw_if_error(c.set_joint_impedance(cmd), "joint impedance command"); },
-        py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"))
+        py::arg("theta_d"), py::arg("stiffness"), py::arg("damping"),
+        "Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad).")
       .def("cartesian_impedance", [](Controller& c, const py::object& x_d, const py::object& k,
                                      const py::object& b, const py::object& force_limit) {
         const CartesianImpedanceCommand<double> cmd = cartesian_command(x_d, k, b, force_limit);
         throw_if_error(c.set_cartesian_impedance(cmd), "cartesian impedance command"); },
-        py::arg("x_d"), py::arg("stiffness"), py::arg("damping"), py::arg("force_limit") = py::none())
-      .def("idle", &Controller::set_idle)
-      .def("clear_faults", &Controller::clear_faults)
+        py::arg("x_d"), py::arg("stiffness"), py::arg("damping"), py::arg("force_limit") = py::none(),
+        "Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m), "
+        "force_limit (N per axis, None for none).")
+      .def("idle", &Controller::set_idle, "Zero current references (limp).")
+      .def("clear_faults", &Controller::clear_faults,
+           "Clears latched faults (a persisting cause latches them again).")
       .def("tick", [](Controller& c, std::array<std::uint32_t, 2> raw, const py::object& currents) {
         Array a = Array::ensure(currents);
         if (!a || a.size() != 6) throw py::value_error("currents: expected shape (2, 3) (A)");
@@ -92,10 +96,15 @@ void bind_controller(py::module_& m) {
         }
         return out; }, py::arg("encoder_raw"), py::arg("currents"),
         "One FOC tick; returns duties (2, 3) in [0, 1].")
-      .def_property_readonly("state", [](const Controller& c) { return controller_state_dict(c.state()); })
-      .def_property_readonly("torque_constant", &Controller::torque_constant)
-      .def_property_readonly("foc_period", &Controller::foc_period)
-      .def_property_readonly("impedance_period", &Controller::impedance_period);
+      .def_property_readonly("state", [](const Controller& c) { return controller_state_dict(c.state()); },
+          "Latest state (SI units): q, q_dot, theta, theta_dot, x, x_dot, force, "
+          "tau_joint_desired, tau_joint, tau_motor, iq_ref, i_q, i_d, u_q, u_d, temperature "
+          "(degC), faults, ticks, mode, special_case_active, force_limited, current_limited, "
+          "trigger_armed, trigger_fired.")
+      .def_property_readonly("torque_constant", &Controller::torque_constant, "kt (N m/A).")
+      .def_property_readonly("foc_period", &Controller::foc_period, "FOC tick (s).")
+      .def_property_readonly("impedance_period", &Controller::impedance_period,
+                             "Impedance tick (s).");
 }
 
 }  // namespace qdd::py_bind

@@ -149,7 +149,8 @@ void bind_finger_drive(py::module_& m) {
            "truth: None or a _core.HandTruth (docs/calibration.md): this side's motor truths and "
            "the plant's motor, driver and encoder sections build the motors; a plant that differs "
            "from config elsewhere is refused (ValueError naming the field).")
-      .def_property_readonly("world_friction", [](const Bound& b) { return b.drive.world_friction(); })
+      .def_property_readonly("world_friction", [](const Bound& b) { return b.drive.world_friction(); },
+                             "True when the world applies the motors' Coulomb friction.")
       .def_property_readonly("has_truth", [](const Bound& b) { return b.drive.has_truth(); },
                              "True when the motors deviate from the description (a hidden truth).")
       .def_property_readonly("true_motors", [](const Bound& b) {
@@ -249,7 +250,8 @@ void bind_finger_drive(py::module_& m) {
              if (capacity > (std::size_t(1) << 26)) throw py::value_error("capacity: too large");
              b.drive.recorder().start(capacity);
            }, py::arg("capacity") = 4096, "Starts recording (one row per impedance tick).")
-      .def("stop_recording", [](Bound& b) { b.drive.recorder().stop(); })
+      .def("stop_recording", [](Bound& b) { b.drive.recorder().stop(); },
+           "Stops recording (the rows stay for recording()).")
       .def_property_readonly("rows", [](const Bound& b) { return b.drive.recorder().rows(); },
                              "Rows recorded.")
       .def_static("recording", [](const Bound& left, const Bound& right) {

@@ -106,11 +106,15 @@ void bind_foc(py::module_& m) {
         throw_if_error(check_positive(dt), "dt");
         return pi_step(c.config, c.state, error, dt, c.config.limit); },
         py::arg("error"), py::arg("dt"), "One step; returns the limited output.")
-      .def("reset", [](PiController& c) { c.state = {}; })
-      .def_property_readonly("integral", [](const PiController& c) { return c.state.integral; })
-      .def_property_readonly("kp", [](const PiController& c) { return c.config.kp; })
-      .def_property_readonly("ki", [](const PiController& c) { return c.config.ki; })
-      .def_property_readonly("limit", [](const PiController& c) { return c.config.limit; })
+      .def("reset", [](PiController& c) { c.state = {}; }, "Zeroes the integrator.")
+      .def_property_readonly("integral", [](const PiController& c) { return c.state.integral; },
+                             "The integral term (output units).")
+      .def_property_readonly("kp", [](const PiController& c) { return c.config.kp; },
+                             "Proportional gain (output per unit error).")
+      .def_property_readonly("ki", [](const PiController& c) { return c.config.ki; },
+                             "Integral gain (output per unit error per s).")
+      .def_property_readonly("limit", [](const PiController& c) { return c.config.limit; },
+                             "Output limit: |output| <= limit.")
       .def(py::pickle(  // gains, limit and the integrator: a pickled loop resumes where it was
           [](const PiController& c) {
             return py::make_tuple(c.config.kp, c.config.ki, c.config.limit, c.state.integral);

@@ -33,8 +33,10 @@ void bind_kinematics(py::module_& m) {
            }),
            py::arg("n1") = 2.57, py::arg("n2") = 1.0,
            "n1: belt reduction (> 0), n2: bevel ratio into joint 2 (> 0).")
-      .def_property_readonly("n1", &Transmission<double>::n1)
-      .def_property_readonly("n2", &Transmission<double>::n2)
+      .def_property_readonly("n1", &Transmission<double>::n1,
+                             "Belt reduction motor -> differential input (dimensionless).")
+      .def_property_readonly("n2", &Transmission<double>::n2,
+                             "Bevel-pair ratio into joint 2 (dimensionless).")
       .def_property_readonly("G", [](const Transmission<double>& t) {
         return from_mat2(t.joint_from_motor()); }, "G (2x2): joint angles from motor angles.")
       .def_property_readonly("G_inv", [](const Transmission<double>& t) {
@@ -96,10 +98,12 @@ void bind_kinematics(py::module_& m) {
              return f;
            }, py::arg("config"), "The finger of a hand description (finger.l1, l2 and the "
            "joint limits).")
-      .def_property_readonly("l1", &Finger2R<double>::l1)
-      .def_property_readonly("l2", &Finger2R<double>::l2)
-      .def_property_readonly("theta_min", [](const Finger2R<double>& f) { return from_vec2(f.limits().lower); })
-      .def_property_readonly("theta_max", [](const Finger2R<double>& f) { return from_vec2(f.limits().upper); })
+      .def_property_readonly("l1", &Finger2R<double>::l1, "Proximal link length (m).")
+      .def_property_readonly("l2", &Finger2R<double>::l2, "Distal link length (m).")
+      .def_property_readonly("theta_min", [](const Finger2R<double>& f) { return from_vec2(f.limits().lower); },
+                             "Lower joint limits (rad, (2,)).")
+      .def_property_readonly("theta_max", [](const Finger2R<double>& f) { return from_vec2(f.limits().upper); },
+                             "Upper joint limits (rad, (2,)).")
       .def("forward", [](const Finger2R<double>& f, const py::object& th) {
         return map_rows2(th, "theta", [&](const Vec2d& v) { return f.forward(v); }); },
         py::arg("theta"), "Fingertip position (m) from joint angles (rad), (2,) or (N, 2).")
@@ -117,7 +121,8 @@ void bind_kinematics(py::module_& m) {
         "Joint angles (rad) reaching x (m) inside the limits, theta2 > 0 preferred. "
         "ValueError when x is unreachable or only reachable outside the joint limits.")
       .def("within_limits", [](const Finger2R<double>& f, const py::object& th) {
-        return f.limits().contains(to_vec2(th, "theta")); }, py::arg("theta"))
+        return f.limits().contains(to_vec2(th, "theta")); }, py::arg("theta"),
+        "True when theta (rad, (2,)) lies inside the joint limits (bounds included).")
       .def("sample_workspace", [](const Finger2R<double>& f, std::size_t n1, std::size_t n2) {
         if (n1 < 2 || n2 < 2) throw py::value_error("n1, n2: need at least 2 samples per joint");
         Array out({static_cast<py::ssize_t>(n1 * n2), py::ssize_t(2)});
@@ -166,14 +171,17 @@ void bind_kinematics(py::module_& m) {
                            "pickled HandFrame");
             return h;
           }))
-      .def_property_readonly("spacing", &HandFrame<double>::spacing)
-      .def_property_readonly("base_height", &HandFrame<double>::base_height)
-      .def_property_readonly("elbows_out", &HandFrame<double>::elbows_out)
+      .def_property_readonly("spacing", &HandFrame<double>::spacing, "Base spacing (m).")
+      .def_property_readonly("base_height", &HandFrame<double>::base_height,
+                             "Joint-1 height above the palm (m).")
+      .def_property_readonly("elbows_out", &HandFrame<double>::elbows_out,
+                             "True when each finger's X points away from the other finger.")
       .def("mirror", [](const HandFrame<double>& h, const std::string& side) {
         return h.mirror(side_from(side)); }, py::arg("side"),
         "The sign of finger X in hand X (-1 or +1).")
       .def("base", [](const HandFrame<double>& h, const std::string& side) {
-        return from_vec2(h.base(side_from(side))); }, py::arg("side"))
+        return from_vec2(h.base(side_from(side))); }, py::arg("side"),
+        "Joint-1 axis position (m, (2,)) of side \"left\"/\"right\" in the hand frame.")
       .def("to_hand", [](const HandFrame<double>& h, const std::string& side, const py::object& p) {
         const Side s = side_from(side);
         return map_rows2(p, "p_finger", [&](const Vec2d& v) { return h.to_hand(s, v); }); },

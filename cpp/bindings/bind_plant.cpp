@@ -174,8 +174,9 @@ void bind_hand_sim(py::module_& m) {
              h.start_recording(0);
              return d;
            }, "The rows since the last take (or start); recording goes on (streaming).")
-      .def_property_readonly("recording", &HandSim::recording)
-      .def_property_readonly("rows", [](const HandSim& h) { return h.recorder(0).rows(); })
+      .def_property_readonly("recording", &HandSim::recording, "True while recording.")
+      .def_property_readonly("rows", [](const HandSim& h) { return h.recorder(0).rows(); },
+                             "Rows recorded so far.")
       .def_property_readonly("time", &HandSim::time, "Hand time (s).")
       .def_property_readonly("period", &HandSim::period,
                              "Impedance period now (s), from the left app (follows impedance_rate).")
@@ -208,7 +209,8 @@ void bind_hand_sim(py::module_& m) {
            }, py::arg("side"), py::arg("point"), py::arg("normal"),
            "A fixed surface through point (m) with outward normal, finger frame.")
       .def("clear_surface", [](HandSim& h, int side) {
-             h.plant(finger_index(side)).set_surface(sim::Surface{}); }, py::arg("side"));
+             h.plant(finger_index(side)).set_surface(sim::Surface{}); }, py::arg("side"),
+           "Removes the surface.");
 }
 
 }  // namespace
@@ -278,7 +280,8 @@ void bind_plant(py::module_& m) {
       .def("set_surface", [](FingerPlant& p, const py::object& point, const py::object& normal) {
              p.set_surface(surface_from(point, normal)); }, py::arg("point"), py::arg("normal"),
            "A fixed surface through point (m) with outward normal, finger frame.")
-      .def("clear_surface", [](FingerPlant& p) { p.set_surface(sim::Surface{}); })
+      .def("clear_surface", [](FingerPlant& p) { p.set_surface(sim::Surface{}); },
+           "Removes the surface.")
       .def_property_readonly("theta", [](const FingerPlant& p) { return from_vec2(p.theta()); },
                              "True joint angles (rad).")
       .def_property_readonly("theta_dot", [](const FingerPlant& p) { return from_vec2(p.theta_dot()); },

@@ -109,7 +109,8 @@ void bind_port(py::module_& m) {
            "Smack-and-snatch: once the tip moved more than displacement (m), switch to this "
            "Cartesian command.")
       .def("disarm_trigger", [](FingerPort& p) {
-             run(p, "disarm_trigger", [&] { return p.disarm_trigger(); }); })
+             run(p, "disarm_trigger", [&] { return p.disarm_trigger(); }); },
+           "Disarms a waiting trigger.")
       .def("clear_faults", [](FingerPort& p) {
              run(p, "clear_faults", [&] { return p.clear_faults(); }); },
            "Clears latched controller and firmware faults (mode stays).")

@@ -202,23 +202,33 @@ PyObject* link_error_type(int failure) {
 // long: one pybind11 registration, a .def (with its docstring) per bound method
 void bind_serial(py::module_& m) {
   static py::exception<std::runtime_error> link_error(m, "LinkError", PyExc_ConnectionError);
+  link_error.attr("__doc__") = "A serial-link failure.";
   g_link_error = link_error.ptr();
   // A finger that vanished (hang-up) or went silent (no telemetry for a watchdog period).
   static py::exception<std::runtime_error> lost(m, "FingerLostError", g_link_error);
+  lost.attr("__doc__") = "A finger vanished (hang-up) or went silent: no telemetry for its "
+                         "watchdog period.";
   g_lost = lost.ptr();
   static py::exception<std::runtime_error> disconnected(m, "DisconnectedError", g_lost);
+  disconnected.attr("__doc__") = "The device went away (port closed or vanished).";
   g_disconnected = disconnected.ptr();
   {
     // A timeout is both a LinkError and a builtin TimeoutError.
     py::tuple bases = py::make_tuple(py::handle(g_link_error), py::handle(PyExc_TimeoutError));
-    g_timeout = PyErr_NewException("qddhand._core.LinkTimeoutError", bases.ptr(), nullptr);
+    g_timeout = PyErr_NewExceptionWithDoc("qddhand._core.LinkTimeoutError",
+                                          "No answer within the allowed time.", bases.ptr(),
+                                          nullptr);
     m.attr("LinkTimeoutError") = py::handle(g_timeout);
   }
   static py::exception<std::runtime_error> version(m, "VersionMismatchError", g_link_error);
+  version.attr("__doc__") = "The device speaks another protocol version.";
   g_version = version.ptr();
   {
     py::tuple bases = py::make_tuple(py::handle(g_link_error), py::handle(command_refused_error()));
-    g_refused = PyErr_NewException("qddhand._core.DeviceRefusedError", bases.ptr(), nullptr);
+    g_refused = PyErr_NewExceptionWithDoc(
+        "qddhand._core.DeviceRefusedError",
+        "The device refused a command (validation, mode or latched fault); the message names "
+        "the command, the register for parameters, and the remedy.", bases.ptr(), nullptr);
     m.attr("DeviceRefusedError") = py::handle(g_refused);
   }
 
@@ -296,13 +306,14 @@ void bind_serial(py::module_& m) {
            "refused. telemetry: column names (qddhand.core.TELEMETRY_COLUMNS; None: the default "
            "set). config: the hand description telemetry is rebuilt with (default: the thesis "
            "hand).")
-      .def_property_readonly("port", [](const SerialFinger& f) { return f.port_; })
+      .def_property_readonly("port", [](const SerialFinger& f) { return f.port_; }, "The port path.")
       .def_property_readonly("finger_port", [](SerialFinger& f) -> port::FingerPort& {
              return f.port; }, py::return_value_policy::reference_internal,
            "The finger's command port (_core.FingerPort): every command goes through it.")
       .def_property_readonly("last_seq", [](const SerialFinger& f) { return f.port.last_seq(); },
                              "The seq of the last command sent through finger_port (wait_ack).")
-      .def_property_readonly("connected", [](const SerialFinger& f) { return f.link_.connected(); })
+      .def_property_readonly("connected", [](const SerialFinger& f) { return f.link_.connected(); },
+                             "True while the link is up.")
       .def_property_readonly("device", [](const SerialFinger& f) {
         const p::HelloReply& r = f.link_.device();
         py::dict d;
@@ -314,7 +325,8 @@ void bind_serial(py::module_& m) {
         d["impedance_rate"] = r.impedance_rate;
         d["config_hash"] = r.config_hash;
         return d;
-      })
+      }, "What the device reported in the handshake (versions, finger_id, session_id, "
+         "register_count, impedance_rate, config_hash).")
       .def("set_config", [](SerialFinger& f, const HandConfig<double>& cfg) {
         check_config(cfg);
         throw_if_error(f.link_.set_config(convert_config<float>(cfg)), "config");
@@ -470,7 +482,7 @@ void bind_serial(py::module_& m) {
         }
         if (s != LinkStatus::kOk)
           f.fail_wait(s, "waiting for device time " + number_text(t) + " s");
-      }, py::arg("t"), py::arg("timeout"))
+      }, py::arg("t"), py::arg("timeout"), "Waits (timeout s) until the device clock passes t (s).")
       .def("wait_ack", [](SerialFinger& f, int seq, double timeout) {
         LinkStatus s;
         serial::FingerSample out;
@@ -493,13 +505,14 @@ void bind_serial(py::module_& m) {
       }, py::arg("timeout"),
          "Waits until telemetry reflects every command this client had applied (causality for "
          "step()).")
-      .def("start_recording", [](SerialFinger& f) { f.link_.start_recording(); })
+      .def("start_recording", [](SerialFinger& f) { f.link_.start_recording(); },
+           "Starts recording telemetry (the serial backend's columns).")
       .def("stop_recording", [](SerialFinger& f) {
         f.last_recording_ = f.link_.stop_recording();
         return recorder_dict(f.last_recording_);
       }, "Stops recording; {'t': device time, column: values} for the serial columns.")
       .def("set_heartbeat", [](SerialFinger& f, bool on) { f.link_.set_heartbeat(on); },
-           py::arg("on"))
+           py::arg("on"), "Turns the watchdog heartbeat on or off (off: fault-injection tests).")
       .def("stats", [](const SerialFinger& f) {
         const serial::LinkStats s = f.link_.stats();
         py::dict d;
@@ -516,11 +529,11 @@ void bind_serial(py::module_& m) {
         d["feed_refused"] = s.feed_refused;
         d["feed_underruns"] = s.feed_underruns;
         return d;
-      })
+      }, "Link counters (bytes, frames, lost telemetry, re-sends, feeder).")
       .def("close", [](SerialFinger& f) {
         py::gil_scoped_release release;
         f.link_.close();
-      });
+      }, "Sends idle (best effort) and closes the port.");
 
   m.def("serial_recording", [](SerialFinger& left, SerialFinger& right) {
     record::FingerRecorder rows[2];

@@ -73,13 +73,14 @@ void bind_virtual(py::module_& m) {
       .def("start", [](VirtualHand& h) {
         std::string error;
         if (!h.start(&error)) throw py::value_error("virtual hand: " + error);
-      })
+      }, "Starts both fingers.")
       .def("stop", [](VirtualHand& h) {
         py::gil_scoped_release release;
         h.stop();
       }, "Stops both fingers and closes the ptys (a client sees the device vanish).")
-      .def("ports", [](const VirtualHand& h) { return py::make_tuple(h.port(0), h.port(1)); })
-      .def_property_readonly("running", &VirtualHand::running)
+      .def("ports", [](const VirtualHand& h) { return py::make_tuple(h.port(0), h.port(1)); },
+           "(left, right) pseudo-terminal paths.")
+      .def_property_readonly("running", &VirtualHand::running, "True between start() and stop().")
       .def("set_external_force", [](VirtualHand& h, const py::object& side, const py::object& f) {
         h.set_external_force(side_index(side), to_vec2(f, "force"));
       }, py::arg("side"), py::arg("force"), "External fingertip force (N, finger frame).")

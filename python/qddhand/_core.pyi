@@ -80,8 +80,8 @@ def calibration_text(error: int, motor: int, value: float, reference: float) -> 
 def cartesian_impedance_torque(
     finger: Finger2R,
     x_d: ArrayLike,
-    stiffness: _Gains,
-    damping: _Gains,
+    stiffness: ArrayLike,
+    damping: ArrayLike,
     theta: ArrayLike,
     theta_dot: ArrayLike,
     force_limit: Optional[_Gains] = None,
@@ -114,8 +114,8 @@ def inverse_park(dq: ArrayLike, theta_e: ArrayLike) -> _FloatArray:
 
 def joint_impedance_torque(
     theta_d: ArrayLike,
-    stiffness: _Gains,
-    damping: _Gains,
+    stiffness: ArrayLike,
+    damping: ArrayLike,
     theta: ArrayLike,
     theta_dot: ArrayLike,
 ) -> _FloatArray:
@@ -202,10 +202,11 @@ def wire_bytes(payload: int) -> int:
 # ------------------------------------------------------------------------------------------
 
 class CommandRefusedError(ValueError):
-    ...
+    """The firmware application refused a command; the message names it and the remedy."""
 
 
 class ControlMode:
+    """What the impedance loop does."""
 
     IDLE: ClassVar["ControlMode"]
     JOINT: ClassVar["ControlMode"]
@@ -226,11 +227,14 @@ class ControlMode:
 
 
 class DeviceRefusedError(LinkError, CommandRefusedError):
-    ...
+    """The device refused a command (validation, mode or latched fault); the message names the
+    command,
+    the register for parameters, and the remedy.
+    """
 
 
 class DisconnectedError(FingerLostError):
-    ...
+    """The device went away (port closed or vanished)."""
 
 
 class Finger2R:
@@ -251,13 +255,17 @@ class Finger2R:
     def from_config(config: HandConfigBase) -> Finger2R:
         """The finger of a hand description (finger.l1, l2 and the joint limits)."""
     @property
-    def l1(self) -> float: ...
+    def l1(self) -> float:
+        """Proximal link length (m)."""
     @property
-    def l2(self) -> float: ...
+    def l2(self) -> float:
+        """Distal link length (m)."""
     @property
-    def theta_min(self) -> _FloatArray: ...
+    def theta_min(self) -> _FloatArray:
+        """Lower joint limits (rad, (2,))."""
     @property
-    def theta_max(self) -> _FloatArray: ...
+    def theta_max(self) -> _FloatArray:
+        """Upper joint limits (rad, (2,))."""
     def forward(self, theta: ArrayLike) -> _FloatArray:
         """Fingertip position (m) from joint angles (rad), (2,) or (N, 2)."""
     def elbow(self, theta: ArrayLike) -> _FloatArray:
@@ -269,7 +277,8 @@ class Finger2R:
         when x
         is unreachable or only reachable outside the joint limits.
         """
-    def within_limits(self, theta: ArrayLike) -> bool: ...
+    def within_limits(self, theta: ArrayLike) -> bool:
+        """True when theta (rad, (2,)) lies inside the joint limits (bounds included)."""
     def sample_workspace(self, n1: int = 60, n2: int = 60) -> _FloatArray:
         """Fingertip positions (m, (n1*n2, 2)) on a grid over the joint limits."""
     def __getstate__(self, /) -> Tuple[float, float, _FloatArray, _FloatArray]: ...
@@ -281,29 +290,44 @@ class FingerController:
     encoder counts and phase currents; apply the duties it returns.
     """
 
-    def __init__(self, config: HandConfigBase) -> None: ...
+    def __init__(self, config: HandConfigBase) -> None:
+        """ValueError naming the offending config field."""
     def set_encoder_reference(self, raw: Sequence[int], q: ArrayLike) -> None:
         """Declares that raw encoder counts (2,) correspond to motor angles q (rad)."""
-    def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None: ...
+    def joint_impedance(self, theta_d: ArrayLike, stiffness: _Gains, damping: _Gains) -> None:
+        """Joint impedance: theta_d (rad), stiffness (N m/rad), damping (N m s/rad)."""
     def cartesian_impedance(
         self,
         x_d: ArrayLike,
         stiffness: _Gains,
         damping: _Gains,
         force_limit: Optional[_Gains] = None,
-    ) -> None: ...
-    def idle(self) -> None: ...
-    def clear_faults(self) -> None: ...
+    ) -> None:
+        """Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m), force_limit
+        (N
+        per axis, None for none).
+        """
+    def idle(self) -> None:
+        """Zero current references (limp)."""
+    def clear_faults(self) -> None:
+        """Clears latched faults (a persisting cause latches them again)."""
     def tick(self, encoder_raw: Sequence[int], currents: ArrayLike) -> _FloatArray:
         """One FOC tick; returns duties (2, 3) in [0, 1]."""
     @property
-    def state(self) -> Dict[str, Any]: ...
+    def state(self) -> Dict[str, Any]:
+        """Latest state (SI units): q, q_dot, theta, theta_dot, x, x_dot, force, tau_joint_desired,
+        tau_joint, tau_motor, iq_ref, i_q, i_d, u_q, u_d, temperature (degC), faults, ticks, mode,
+        special_case_active, force_limited, current_limited, trigger_armed, trigger_fired.
+        """
     @property
-    def torque_constant(self) -> float: ...
+    def torque_constant(self) -> float:
+        """kt (N m/A)."""
     @property
-    def foc_period(self) -> float: ...
+    def foc_period(self) -> float:
+        """FOC tick (s)."""
     @property
-    def impedance_period(self) -> float: ...
+    def impedance_period(self) -> float:
+        """Impedance tick (s)."""
 
 
 class FingerDrive:
@@ -329,7 +353,8 @@ class FingerDrive:
         refused (ValueError naming the field).
         """
     @property
-    def world_friction(self) -> bool: ...
+    def world_friction(self) -> bool:
+        """True when the world applies the motors' Coulomb friction."""
     @property
     def has_truth(self) -> bool:
         """True when the motors deviate from the description (a hidden truth)."""
@@ -392,7 +417,8 @@ class FingerDrive:
         """The FingerState after the latest impedance tick (hand time t, s)."""
     def start_recording(self, capacity: int = 4096) -> None:
         """Starts recording (one row per impedance tick)."""
-    def stop_recording(self) -> None: ...
+    def stop_recording(self) -> None:
+        """Stops recording (the rows stay for recording())."""
     @property
     def rows(self) -> int:
         """Rows recorded."""
@@ -420,7 +446,7 @@ class FingerDrive:
 
 
 class FingerLostError(LinkError):
-    ...
+    """A finger vanished (hang-up) or went silent: no telemetry for its watchdog period."""
 
 
 class FingerPlant:
@@ -458,7 +484,8 @@ class FingerPlant:
         """Fingertip force (N, finger frame), held."""
     def set_surface(self, point: ArrayLike, normal: ArrayLike) -> None:
         """A fixed surface through point (m) with outward normal, finger frame."""
-    def clear_surface(self) -> None: ...
+    def clear_surface(self) -> None:
+        """Removes the surface."""
     @property
     def theta(self) -> _FloatArray:
         """True joint angles (rad)."""
@@ -522,7 +549,8 @@ class FingerPort:
         """Smack-and-snatch: once the tip moved more than displacement (m), switch to this Cartesian
         command.
         """
-    def disarm_trigger(self) -> None: ...
+    def disarm_trigger(self) -> None:
+        """Disarms a waiting trigger."""
     def clear_faults(self) -> None:
         """Clears latched controller and firmware faults (mode stays)."""
     def follow(
@@ -755,11 +783,12 @@ class HandConfigBase:
     def __init__(self) -> None: ...
     def get(self, name: str) -> float:
         """Value of a dotted field, e.g. get('motor.kv')."""
-    def set(self, name: str, value: ArrayLike) -> None:
+    def set(self, name: str, value: float) -> None:
         """Sets a dotted field after checking its rule; ValueError naming the field otherwise."""
     def validate(self) -> None:
         """Checks every field and the relations between them; ValueError naming the field."""
-    def copy(self) -> HandConfigBase: ...
+    def copy(self) -> HandConfigBase:
+        """An independent copy."""
     @property
     def torque_constant(self) -> float:
         """kt = 60 / (2 pi KV) (N m/A)."""
@@ -770,24 +799,49 @@ class HandConfigBase:
     def sections() -> List[str]:
         """Section names in order."""
     def __eq__(self, arg0: object) -> bool: ...
-    def __getstate__(self, /) -> Dict[str, Any]: ...
+    def __getstate__(self, /) -> Dict[str, float]: ...
     def __setstate__(self, arg0: Dict[str, Any]) -> None: ...
     @property
-    def finger(self) -> _FingerSection: ...
+    def finger(self) -> _FingerSection:
+        """The finger section: l1 (m), l2 (m), theta1_min (rad), theta1_max (rad), theta2_min (rad),
+        theta2_max (rad), link1_mass (kg), link2_mass (kg), joint_friction (N m s/rad).
+        """
     @property
-    def hand(self) -> _HandSection: ...
+    def hand(self) -> _HandSection:
+        """The hand section: base_spacing (m), base_height (m), elbows_out, home_theta1 (rad),
+        home_theta2 (rad).
+        """
     @property
-    def transmission(self) -> _TransmissionSection: ...
+    def transmission(self) -> _TransmissionSection:
+        """The transmission section: n1, n2."""
     @property
-    def motor(self) -> _MotorSection: ...
+    def motor(self) -> _MotorSection:
+        """The motor section: kv (rpm/V), pole_pairs, phase_resistance (ohm), phase_inductance (H),
+        rotor_inertia (kg m^2), viscous_friction (N m s/rad), coulomb_friction (N m),
+        cogging_amplitude (N m), cogging_periods, max_current (A), thermal_resistance (K/W),
+        thermal_capacitance (J/K), max_temperature (degC), ambient_temperature (degC),
+        static_friction (N m).
+        """
     @property
-    def driver(self) -> _DriverSection: ...
+    def driver(self) -> _DriverSection:
+        """The driver section: bus_voltage (V), pwm_frequency (Hz), current_sense_gain (V/A),
+        current_offset (A), current_noise (A), adc_bits, adc_range (V).
+        """
     @property
-    def encoder(self) -> _EncoderSection: ...
+    def encoder(self) -> _EncoderSection:
+        """The encoder section: counts_per_rev."""
     @property
-    def control(self) -> _ControlSection: ...
+    def control(self) -> _ControlSection:
+        """The control section: impedance_rate (Hz), foc_ratio, current_kp (V/A), current_ki (V/(A
+        s)),
+        id_control, velocity_filter (s), special_case, theta2_threshold (rad), tau_star (N m),
+        watchdog_timeout (s), safe_damping (N m s/rad).
+        """
     @property
-    def contact(self) -> _ContactSection: ...
+    def contact(self) -> _ContactSection:
+        """The contact section: stiffness (N/m), damping (N s/m), friction, static_friction,
+        tangential_stiffness (N/m).
+        """
 
 
 class HandConfigSection:
@@ -969,14 +1023,18 @@ class HandFrame:
     def __getstate__(self, /) -> Tuple[float, float, bool]: ...
     def __setstate__(self, arg0: Tuple[Any, ...]) -> None: ...
     @property
-    def spacing(self) -> float: ...
+    def spacing(self) -> float:
+        """Base spacing (m)."""
     @property
-    def base_height(self) -> float: ...
+    def base_height(self) -> float:
+        """Joint-1 height above the palm (m)."""
     @property
-    def elbows_out(self) -> bool: ...
+    def elbows_out(self) -> bool:
+        """True when each finger's X points away from the other finger."""
     def mirror(self, side: str) -> float:
         """The sign of finger X in hand X (-1 or +1)."""
-    def base(self, side: str) -> _FloatArray: ...
+    def base(self, side: str) -> _FloatArray:
+        """Joint-1 axis position (m, (2,)) of side "left"/"right" in the hand frame."""
     def to_hand(self, side: str, p_finger: ArrayLike) -> _FloatArray:
         """Points (m) from a finger frame to the hand frame."""
     def to_finger(self, side: str, p_hand: ArrayLike) -> _FloatArray:
@@ -1043,9 +1101,11 @@ class HandSim:
     def take_recording(self) -> Dict[str, _FloatArray]:
         """The rows since the last take (or start); recording goes on (streaming)."""
     @property
-    def recording(self) -> bool: ...
+    def recording(self) -> bool:
+        """True while recording."""
     @property
-    def rows(self) -> int: ...
+    def rows(self) -> int:
+        """Rows recorded so far."""
     @property
     def time(self) -> float:
         """Hand time (s)."""
@@ -1069,7 +1129,8 @@ class HandSim:
         """Torques on the rotors (N m), held."""
     def set_surface(self, side: int, point: ArrayLike, normal: ArrayLike) -> None:
         """A fixed surface through point (m) with outward normal, finger frame."""
-    def clear_surface(self, side: int) -> None: ...
+    def clear_surface(self, side: int) -> None:
+        """Removes the surface."""
 
 
 class HandTruth:
@@ -1087,18 +1148,20 @@ class HandTruth:
         """The plant's hand description (a copy)."""
     @plant.setter
     def plant(self, value: HandConfigBase) -> None: ...
-    def get(self, side: int, motor: int, name: str) -> float: ...
-    def set(self, side: int, motor: int, name: str, value: float) -> None: ...
+    def get(self, side: int, motor: int, name: str) -> float:
+        """One motor's field (its unit: fields())."""
+    def set(self, side: int, motor: int, name: str, value: float) -> None:
+        """Sets one motor's field; ValueError when its rule is broken."""
     def nominal(self, side: int, motor: int) -> bool:
         """True when that motor is as described."""
 
 
 class LinkError(ConnectionError):
-    ...
+    """A serial-link failure."""
 
 
 class LinkTimeoutError(LinkError, TimeoutError):
-    ...
+    """No answer within the allowed time."""
 
 
 class PiController:
@@ -1108,15 +1171,20 @@ class PiController:
         """kp (>= 0), ki (>= 0, per second), limit (> 0): |output| <= limit."""
     def step(self, error: float, dt: float) -> float:
         """One step; returns the limited output."""
-    def reset(self) -> None: ...
+    def reset(self) -> None:
+        """Zeroes the integrator."""
     @property
-    def integral(self) -> float: ...
+    def integral(self) -> float:
+        """The integral term (output units)."""
     @property
-    def kp(self) -> float: ...
+    def kp(self) -> float:
+        """Proportional gain (output per unit error)."""
     @property
-    def ki(self) -> float: ...
+    def ki(self) -> float:
+        """Integral gain (output per unit error per s)."""
     @property
-    def limit(self) -> float: ...
+    def limit(self) -> float:
+        """Output limit: |output| <= limit."""
     def __getstate__(self, /) -> Tuple[float, float, float, float]: ...
     def __setstate__(self, arg0: Tuple[Any, ...]) -> None: ...
 
@@ -1146,7 +1214,8 @@ class SerialFinger:
         hand description telemetry is rebuilt with (default: the thesis hand).
         """
     @property
-    def port(self) -> str: ...
+    def port(self) -> str:
+        """The port path."""
     @property
     def finger_port(self) -> FingerPort:
         """The finger's command port (_core.FingerPort): every command goes through it."""
@@ -1154,9 +1223,14 @@ class SerialFinger:
     def last_seq(self) -> int:
         """The seq of the last command sent through finger_port (wait_ack)."""
     @property
-    def connected(self) -> bool: ...
+    def connected(self) -> bool:
+        """True while the link is up."""
     @property
-    def device(self) -> Dict[str, Any]: ...
+    def device(self) -> Dict[str, Any]:
+        """What the device reported in the handshake (versions, finger_id, session_id,
+        register_count,
+        impedance_rate, config_hash).
+        """
     def set_config(self, config: HandConfigBase) -> None:
         """The hand description telemetry is rebuilt with."""
     @property
@@ -1218,19 +1292,24 @@ class SerialFinger:
         mode,
         flags, faults, trajectory_free (bytes as ints; docs/protocol.md).
         """
-    def wait_device_time(self, t: float, timeout: float) -> None: ...
+    def wait_device_time(self, t: float, timeout: float) -> None:
+        """Waits (timeout s) until the device clock passes t (s)."""
     def wait_ack(self, seq: int, timeout: float) -> FingerState:
         """Waits for telemetry whose ack_seq reached seq; returns that state."""
     def wait_applied(self, timeout: float) -> None:
         """Waits until telemetry reflects every command this client had applied (causality for
         step()).
         """
-    def start_recording(self) -> None: ...
+    def start_recording(self) -> None:
+        """Starts recording telemetry (the serial backend's columns)."""
     def stop_recording(self) -> Dict[str, _FloatArray]:
         """Stops recording; {'t': device time, column: values} for the serial columns."""
-    def set_heartbeat(self, on: bool) -> None: ...
-    def stats(self) -> Dict[str, Any]: ...
-    def close(self) -> None: ...
+    def set_heartbeat(self, on: bool) -> None:
+        """Turns the watchdog heartbeat on or off (off: fault-injection tests)."""
+    def stats(self) -> Dict[str, Any]:
+        """Link counters (bytes, frames, lost telemetry, re-sends, feeder)."""
+    def close(self) -> None:
+        """Sends idle (best effort) and closes the port."""
 
 
 class Transmission:
@@ -1240,9 +1319,11 @@ class Transmission:
     def __init__(self, n1: float = 2.57, n2: float = 1.0) -> None:
         """n1: belt reduction (> 0), n2: bevel ratio into joint 2 (> 0)."""
     @property
-    def n1(self) -> float: ...
+    def n1(self) -> float:
+        """Belt reduction motor -> differential input (dimensionless)."""
     @property
-    def n2(self) -> float: ...
+    def n2(self) -> float:
+        """Bevel-pair ratio into joint 2 (dimensionless)."""
     @property
     def G(self) -> _FloatArray:
         """G (2x2): joint angles from motor angles."""
@@ -1269,7 +1350,7 @@ class Transmission:
 
 
 class VersionMismatchError(LinkError):
-    ...
+    """The device speaks another protocol version."""
 
 
 class VirtualHand:
@@ -1290,12 +1371,15 @@ class VirtualHand:
         truth: Optional[HandTruth] = None,
         calibration_file: str = '',
     ) -> None: ...
-    def start(self) -> None: ...
+    def start(self) -> None:
+        """Starts both fingers."""
     def stop(self) -> None:
         """Stops both fingers and closes the ptys (a client sees the device vanish)."""
-    def ports(self) -> Tuple[str, str]: ...
+    def ports(self) -> Tuple[str, str]:
+        """(left, right) pseudo-terminal paths."""
     @property
-    def running(self) -> bool: ...
+    def running(self) -> bool:
+        """True between start() and stop()."""
     def set_external_force(self, side: _SideLike, force: ArrayLike) -> None:
         """External fingertip force (N, finger frame)."""
     def stats(self, side: _SideLike) -> Dict[str, Any]:
@@ -1311,8 +1395,8 @@ class WorldStepper:
 
     def __init__(
         self,
-        left: ArrayLike,
-        right: ArrayLike,
+        left: FingerDrive,
+        right: FingerDrive,
         model: int,
         data: int,
         mj_step: int,

@@ -28,12 +28,22 @@ import textwrap
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-__all__ = ["COMMAND", "STUB_PATH", "annotation", "generate", "main"]
+__all__ = ["COMMAND", "STUB_PATH", "annotation", "default_stub", "generate", "main"]
 
 #: The command that rewrites the stub (named in its first line and by the test).
 COMMAND = "python -m qddhand.tools.stubgen --write"
-#: The stub in this source tree.
+#: The stub beside this package (in a source tree, or as installed).
 STUB_PATH = Path(__file__).resolve().parents[1] / "_core.pyi"
+
+
+def default_stub() -> Path:
+    """The stub --write rewrites: the repository's python/qddhand/_core.pyi when run inside a
+    checkout (the working directory or one above it), else the one beside this package (an
+    installed package's stub lives in site-packages)."""
+    for up in [Path.cwd(), *Path.cwd().parents]:
+        if (up / "pyproject.toml").is_file() and (up / "python" / "qddhand").is_dir():
+            return up / "python" / "qddhand" / "_core.pyi"
+    return STUB_PATH
 
 _INDENT = "    "
 
@@ -102,6 +112,11 @@ PARAM_OVERRIDES: Dict[str, Dict[str, str]] = {
     "FingerPort.set_param": {"name": "Union[str, int]"},
     "SerialFinger.__init__": {"config": "Optional[HandConfigBase]"},
     "HandConfigSection.__setattr__": {"arg1": "float"},
+    "HandConfigBase.set": {"value": "float"},
+    # the impedance laws take the gains' diagonals, (2,) each (no scalar)
+    "joint_impedance_torque": {"stiffness": "ArrayLike", "damping": "ArrayLike"},
+    "cartesian_impedance_torque": {"stiffness": "ArrayLike", "damping": "ArrayLike"},
+    "WorldStepper.__init__": {"left": "FingerDrive", "right": "FingerDrive"},
     "FingerDrive.couple": {"qpos": "_FloatArray", "qvel": "_FloatArray",
                            "qfrc_applied": "_FloatArray"},
 }
@@ -115,6 +130,7 @@ RETURN_OVERRIDES: Dict[str, str] = {
     "SerialFinger.telemetry": "Optional[Dict[str, Any]]",
     "SerialFinger.lost": "Optional[str]",
     "SerialFinger.telemetry_columns": "List[str]",
+    "VirtualHand.ports": "Tuple[str, str]",
     "fault_names": "List[str]",
     "FingerState.fault_names": "List[str]",
     "serial_columns": "List[str]",
@@ -123,6 +139,7 @@ RETURN_OVERRIDES: Dict[str, str] = {
     "link_inertials": "Tuple[Dict[str, float], Dict[str, float]]",
     "FingerDrive.true_motors": "Tuple[Dict[str, float], Dict[str, float]]",
     "bench_core_steps": "Dict[str, float]",
+    "HandConfigBase.__getstate__": "Dict[str, float]",
     # recordings: {'t' or '<side>.<column>': the column's values}
     "serial_recording": "Dict[str, _FloatArray]",
     "serial_take_recording": "Dict[str, _FloatArray]",
@@ -156,6 +173,15 @@ ATTRIBUTE_DOCS = {
     "FAULT_SENSOR": "Fault bit: a NaN/inf current reading (latched).",
     "WORLD_STEPPER_MUJOCO_VERSION": "The MuJoCo version (mjVERSION_HEADER) WorldStepper was "
                                     "compiled against; 0 when built without MuJoCo's headers.",
+}
+
+#: Docstrings a binding lacks, "Class" or "Class.member" -> text, for the bindings this
+#: generator's author could not edit at the time (bind_record.cpp, bind_config.cpp); a
+#: docstring the binding gains takes precedence, and this entry can then go.
+DOC_FALLBACKS = {
+    "CommandRefusedError": "The firmware application refused a command; the message names it "
+                           "and the remedy.",
+    "HandConfigBase.copy": "An independent copy.",
 }
 
 #: Dunder methods a binding may define that belong in the stub.
@@ -335,7 +361,8 @@ def _def(name: str, params: List[str], ret: str, doc: str, indent: str,
 
 def _function(key: str, name: str, fn: Any, indent: str, method: bool, static: bool) -> List[str]:
     """A bound function or method (every overload) from its pybind11 signatures."""
-    sigs = _signatures(getattr(fn, "__doc__", "") or "")
+    sigs = [(sig, doc or DOC_FALLBACKS.get(key, ""))
+            for sig, doc in _signatures(getattr(fn, "__doc__", "") or "")]
     if not sigs and name == "__init__":  # a class Python cannot construct
         return []
     if not sigs:  # not a pybind11 function (e.g. an inherited slot): a loose signature
@@ -355,14 +382,15 @@ def _function(key: str, name: str, fn: Any, indent: str, method: bool, static: b
 
 
 def _property(key: str, name: str, prop: property, indent: str,
-              returns: Optional[str] = None) -> List[str]:
+              returns: Optional[str] = None, doc: Optional[str] = None) -> List[str]:
     """A property (with a setter when writable): its type from the getter's signature."""
     sigs = _signatures(getattr(prop.fget, "__doc__", "") or "")
     ret = returns or RETURN_OVERRIDES.get(key) or (
         annotation(sigs[0][0][2], param=False) if sigs else "Any")
-    doc = prop.__doc__ or ""
-    if sigs and doc.strip().startswith("(self"):  # the getter's signature, not a docstring
-        doc = sigs[0][1]
+    own = prop.__doc__ or ""
+    if sigs and own.strip().startswith("("):  # the getter's signature, not a docstring
+        own = sigs[0][1]
+    doc = own or doc or DOC_FALLBACKS.get(key, "")
     out = _def(name, ["self"], ret, doc, indent, ["property"])
     if prop.fset is not None:
         value = annotation(sigs[0][0][2], param=True) if sigs else "Any"
@@ -421,7 +449,7 @@ def _enum(name: str, cls: type) -> List[str]:
 def _exception(name: str, cls: type) -> List[str]:
     """An exception class the module registers, with its bases."""
     bases = ", ".join(b.__name__ for b in cls.__bases__)
-    body = _docstring(cls.__doc__ or "", _INDENT) or [f"{_INDENT}..."]
+    body = _docstring(cls.__doc__ or DOC_FALLBACKS.get(name, ""), _INDENT) or [f"{_INDENT}..."]
     return [f"class {name}({bases}):"] + body
 
 
@@ -441,7 +469,8 @@ def _member(cls_name: str, member: str, value: Any, extra: Dict[str, Any]) -> Li
     """One class member: a property, a static method, a method or a class attribute."""
     key = f"{cls_name}.{member}"
     if isinstance(value, property):
-        return _property(key, member, value, _INDENT, extra.get("returns", {}).get(member))
+        return _property(key, member, value, _INDENT, extra.get("returns", {}).get(member),
+                         extra.get("docs", {}).get(member))
     if isinstance(value, staticmethod):
         return _function(key, member, value.__func__, _INDENT, method=True, static=True)
     if callable(value):
@@ -539,10 +568,15 @@ def _wrap_comment(text: str, width: int = 100) -> List[str]:
 def _class_extras(core: Any) -> Dict[str, Dict[str, Any]]:
     """What the tables add to or change in the introspected classes."""
     schema_names = [c["name"] for c in core.SCHEMA]
-    sections = list(core.HandConfigBase.sections())
+    fields: Dict[str, List[str]] = {}
+    for dotted, unit, _ in core.HandConfigBase.fields():
+        section, _, field = dotted.partition(".")
+        fields.setdefault(section, []).append(f"{field} ({unit})" if unit else field)
     return {
         "FingerState": {"skip": schema_names, "append": _state_columns(core)},
-        "HandConfigBase": {"returns": {s: _section_class(s) for s in sections}},
+        "HandConfigBase": {"returns": {s: _section_class(s) for s in fields},
+                           "docs": {s: f"The {s} section: {', '.join(f)}."
+                                    for s, f in fields.items()}},
     }
 
 
@@ -599,13 +633,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """Prints the stub, or with --write rewrites python/qddhand/_core.pyi (or --file)."""
     parser = argparse.ArgumentParser(prog="python -m qddhand.tools.stubgen")
     parser.add_argument("--write", action="store_true", help="rewrite the stub")
-    parser.add_argument("--file", default=str(STUB_PATH), help="the stub (python/qddhand/_core.pyi)")
+    parser.add_argument("--file", default=None,
+                        help="the stub (default: python/qddhand/_core.pyi of the checkout the "
+                             "working directory is in, else the installed package's)")
     args = parser.parse_args(list(argv) if argv is not None else None)
     text = generate()
     if not args.write:
         sys.stdout.write(text)
         return 0
-    Path(args.file).write_text(text)
+    (Path(args.file) if args.file else default_stub()).write_text(text)
     return 0
 
 
