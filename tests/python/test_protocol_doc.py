@@ -25,3 +25,8 @@ def test_stated_sizes_are_the_protocol_headers():
     hz = 921600 / 10 / s["telemetry"]
     assert (f"| this protocol (binary) | {s['joint_impedance']} B | {s['ack']} B (Ack) | "
             f"{s['telemetry']} B | **{cycle} B** | {hz:.0f} Hz |") in text
+
+
+def test_the_first_line_says_which_parts_are_generated():
+    first = DOC.read_text().splitlines()[0]
+    assert first.startswith("<!-- Partly generated") and "python -m qddhand.protocol_doc --write" in first
