@@ -90,9 +90,11 @@ def test_every_public_name_and_member_of_core_is_in_the_stub() -> None:
             continue
         public = {m for m in vars(obj) if not m.startswith("_") and m not in _PYBIND_INTERNALS}
         missing += [f"{name}.{m}" for m in sorted(public - members.get(name, set()))]
-    assert not missing, f"the generated stub lacks: {', '.join(missing)}"
+    assert not missing, (f"python/qddhand/_core.pyi lacks: {', '.join(missing)} "
+                         f"(run `{stubgen.COMMAND}`)")
     extra = sorted(n for n in top if not n.startswith("_") and not hasattr(_core, n))
-    assert not extra, f"the stub declares names qddhand._core lacks: {', '.join(extra)}"
+    assert not extra, (f"python/qddhand/_core.pyi declares names qddhand._core lacks: "
+                       f"{', '.join(extra)} (run `{stubgen.COMMAND}`)")
 
 
 #: Calls the README, the examples and the package make on _core, typed. Each line marked

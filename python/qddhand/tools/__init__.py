@@ -1,7 +1,8 @@
 """The tools layer, the highest (the layers: :mod:`qddhand`): the command line
 (:mod:`.cli`), the terminal monitor (:mod:`.monitor`), the demo (:mod:`.demo`), what the
-notebooks share (:mod:`.notebook`), the pytest plugin (:mod:`.pytest_plugin`) and the
-generated tables of docs/protocol.md (:mod:`.protocol_doc`); below, what they share.
+notebooks share (:mod:`.notebook`), the pytest plugin (:mod:`.pytest_plugin`), the
+generated tables of docs/protocol.md (:mod:`.protocol_doc`) and the generated typed stub
+python/qddhand/_core.pyi (:mod:`.stubgen`); below, what they share.
 """
 
 from __future__ import annotations
