@@ -90,9 +90,8 @@ def cartesian_impedance_torque(
     tau_star: float = 0.03,
 ) -> Dict[str, Any]:
     """Cartesian impedance: F = Kx (x_d - x) - Bx x_dot clamped per axis to force_limit (N), tau =
-    J^T
-    F, and tau_2 = tau_star while theta2 < theta2_threshold. Returns a dict with tau_joint (N m),
-    force (N), special_case_active, force_limited.
+    J^T F, and tau_2 = tau_star while theta2 < theta2_threshold. Returns a dict with tau_joint (N
+    m), force (N), special_case_active, force_limited.
     """
 
 def clarke(abc: ArrayLike) -> _FloatArray:
@@ -153,8 +152,7 @@ def protocol_encode(type: int, seq: int, payload: bytes) -> bytes:
 
 def serial_columns(telemetry: Optional[Sequence[str]] = None) -> List[str]:
     """The state and recording columns a serial link produces with these telemetry columns (None:
-    the
-    default set): those whose telemetry columns are all carried.
+    the default set): those whose telemetry columns are all carried.
     """
 
 def serial_recording(left: SerialFinger, right: SerialFinger) -> Dict[str, _FloatArray]:
@@ -167,8 +165,7 @@ def serial_take_recording(left: SerialFinger, right: SerialFinger) -> Dict[str, 
 
 def svpwm(v_alpha_beta: ArrayLike, v_bus: float) -> _FloatArray:
     """Space-vector modulation: (..., 2) voltage vectors (V) on a v_bus (V) bus -> (..., 3) duties
-    in
-    [0, 1]. Vectors beyond v_bus/sqrt(3) are scaled onto that circle.
+    in [0, 1]. Vectors beyond v_bus/sqrt(3) are scaled onto that circle.
     """
 
 def svpwm_linear_limit(v_bus: float) -> float:
@@ -176,8 +173,7 @@ def svpwm_linear_limit(v_bus: float) -> float:
 
 def telemetry_capacity(baud: float = 921600.0, columns: Optional[Sequence[str]] = None) -> float:
     """Telemetry frames per second (Hz) 80 % of a line of this baud carries with these columns
-    (None:
-    the default set).
+    (None: the default set).
     """
 
 def telemetry_payload_size(columns: Optional[Sequence[str]] = None) -> int:
@@ -189,9 +185,8 @@ def telemetry_rate_for(
     columns: Optional[Sequence[str]] = None,
 ) -> float:
     """The telemetry rate (Hz) 'every tick' asks for with these columns (None: the default set):
-    every
-    impedance tick when the line carries it, else every n-th tick for the smallest n that fits in 80
-    % of it.
+    every impedance tick when the line carries it, else every n-th tick for the smallest n that fits
+    in 80 % of it.
     """
 
 def wire_bytes(payload: int) -> int:
@@ -228,8 +223,7 @@ class ControlMode:
 
 class DeviceRefusedError(LinkError, CommandRefusedError):
     """The device refused a command (validation, mode or latched fault); the message names the
-    command,
-    the register for parameters, and the remedy.
+    command, the register for parameters, and the remedy.
     """
 
 
@@ -248,8 +242,7 @@ class Finger2R:
         theta_max: Optional[ArrayLike] = None,
     ) -> None:
         """l1, l2: link lengths (m, > 0); theta_min/theta_max: joint limits (rad, (2,)), thesis
-        limits
-        by default.
+        limits by default.
         """
     @staticmethod
     def from_config(config: HandConfigBase) -> Finger2R:
@@ -274,8 +267,7 @@ class Finger2R:
         """J(theta) (m/rad, 2x2) with x_dot = J theta_dot."""
     def inverse(self, x: ArrayLike) -> _FloatArray:
         """Joint angles (rad) reaching x (m) inside the limits, theta2 > 0 preferred. ValueError
-        when x
-        is unreachable or only reachable outside the joint limits.
+        when x is unreachable or only reachable outside the joint limits.
         """
     def within_limits(self, theta: ArrayLike) -> bool:
         """True when theta (rad, (2,)) lies inside the joint limits (bounds included)."""
@@ -304,8 +296,7 @@ class FingerController:
         force_limit: Optional[_Gains] = None,
     ) -> None:
         """Cartesian impedance: x_d (m, finger frame), stiffness (N/m), damping (N s/m), force_limit
-        (N
-        per axis, None for none).
+        (N per axis, None for none).
         """
     def idle(self) -> None:
         """Zero current references (limp)."""
@@ -407,9 +398,8 @@ class FingerDrive:
     @staticmethod
     def step_pair(left: FingerDrive, right: FingerDrive, dt: float) -> int:
         """Both coupled drives advance dt (s) at the world's joint state and write their joint
-        torques
-        into qfrc_applied: the per-physics-step coupling in one call. Returns the impedance ticks
-        run (0 or 1).
+        torques into qfrc_applied: the per-physics-step coupling in one call. Returns the impedance
+        ticks run (0 or 1).
         """
     def set_contact_force(self, fx: float, fy: float) -> None:
         """Net contact force (N, finger frame) on the finger's links, recorded as truth."""
@@ -451,8 +441,7 @@ class FingerLostError(LinkError):
 
 class FingerPlant:
     """One simulated finger as hardware: sense() gives what the MCU reads (raw encoder counts,
-    measured
-    phase currents), apply() takes PWM duties, advance(dt) moves time on. Drive it with a
+    measured phase currents), apply() takes PWM duties, advance(dt) moves time on. Drive it with a
     FingerController tick by tick (HandSim does the same loop in C++).
     """
 
@@ -562,8 +551,7 @@ class FingerPort:
         loop: bool = False,
     ) -> None:
         """Plays an (N, 7) path (qddhand.paths) on the app's ring from the fingertip, the host
-        topping
-        the ring up as it plays; a looping path must fit the ring.
+        topping the ring up as it plays; a looping path must fit the ring.
         """
     def stop_trajectory(self) -> None:
         """Stops and empties the ring (the finger holds its last target)."""
@@ -586,9 +574,8 @@ class FingerPort:
 
 class FingerState:
     """One finger's state after the latest impedance tick, the same on every backend: SI units,
-    finger
-    frame (docs/state.md lists every attribute, its unit and which backends produce it). Vectors are
-    (2,) numpy arrays, flags floats 0/1.
+    finger frame (docs/state.md lists every attribute, its unit and which backends produce it).
+    Vectors are (2,) numpy arrays, flags floats 0/1.
     """
 
     @property
@@ -649,8 +636,7 @@ class FingerState:
     @property
     def safe_state(self) -> float:
         """1 in the damping-only safe state after a watchdog or joint-limit trip; backends:
-        internal,
-        mujoco, serial.
+        internal, mujoco, serial.
         """
     @property
     def q(self) -> _FloatArray:
@@ -660,8 +646,7 @@ class FingerState:
     @property
     def q_dot(self) -> _FloatArray:
         """motor velocities, filtered encoder differences over one impedance period (rad/s);
-        backends:
-        internal, mujoco, serial (serial with q_dot).
+        backends: internal, mujoco, serial (serial with q_dot).
         """
     @property
     def theta(self) -> _FloatArray:
@@ -710,8 +695,7 @@ class FingerState:
     @property
     def force(self) -> _FloatArray:
         """fingertip force the applied joint torques stand for, J^-T tau_joint (proprioception); NaN
-        at
-        a singular pose (N); backends: internal, mujoco, serial (serial with q, tau_joint).
+        at a singular pose (N); backends: internal, mujoco, serial (serial with q, tau_joint).
         """
     @property
     def force_command(self) -> _FloatArray:
@@ -754,8 +738,7 @@ class FingerState:
     @property
     def contact_force(self) -> _FloatArray:
         """contact force on the finger: the surface (internal) or every contact of the finger's
-        links
-        (MuJoCo), on the finger (N); backends: internal, mujoco.
+        links (MuJoCo), on the finger (N); backends: internal, mujoco.
         """
     @property
     def i_q_true(self) -> _FloatArray:
@@ -775,8 +758,7 @@ class FingerState:
 
 class HandConfigBase:
     """The hand description (SI units). Sections: finger, hand, transmission, motor, driver,
-    encoder,
-    control, contact; e.g. cfg.motor.kv. Defaults are the thesis values and the documented
+    encoder, control, contact; e.g. cfg.motor.kv. Defaults are the thesis values and the documented
     assumptions of docs/hand.md section 5.
     """
 
@@ -833,8 +815,7 @@ class HandConfigBase:
     @property
     def control(self) -> _ControlSection:
         """The control section: impedance_rate (Hz), foc_ratio, current_kp (V/A), current_ki (V/(A
-        s)),
-        id_control, velocity_filter (s), special_case, theta2_threshold (rad), tau_star (N m),
+        s)), id_control, velocity_filter (s), special_case, theta2_threshold (rad), tau_star (N m),
         watchdog_timeout (s), safe_damping (N m s/rad).
         """
     @property
@@ -1005,9 +986,8 @@ class _ContactSection(HandConfigSection):
 
 class HandFrame:
     """Hand frame: origin at the palm centre, X from left base to right base, Y away from the palm.
-    The
-    finger frames are mirror images; with elbows_out (the default) each finger's X points away from
-    the other finger, so theta2 > 0 bends the elbows outward.
+    The finger frames are mirror images; with elbows_out (the default) each finger's X points away
+    from the other finger, so theta2 > 0 bends the elbows outward.
     """
 
     def __init__(
@@ -1067,8 +1047,7 @@ class HandSim:
         """The finger's last calibration report (a dict; applied_steps: the record in use)."""
     def reboot(self, side: int) -> None:
         """Power-cycles a finger's app: the stored calibration is loaded, the pose taken for the
-        homing
-        pose (refined by a stored joint zero).
+        homing pose (refined by a stored joint zero).
         """
     def calibration_store(self, side: int) -> bytes:
         """The bytes the finger's store holds (empty: none)."""
@@ -1078,8 +1057,7 @@ class HandSim:
         """True motor angles (rad) of a finger's plant."""
     def finger_port(self, side: int) -> FingerPort:
         """The finger's command port (_core.FingerPort): the app's command API, paths fed from C++
-        each
-        impedance period.
+        each impedance period.
         """
     def path_pending(self, side: int) -> int:
         """Segments of the path not yet handed to the ring."""
@@ -1191,9 +1169,8 @@ class PiController:
 
 class SerialFinger:
     """One finger over its serial port (real or virtual): handshake, commands acknowledged by the
-    MCU,
-    telemetry decoded into the finger's report in a reader thread, heartbeat for the MCU watchdog,
-    the trajectory feeder (docs/protocol.md).
+    MCU, telemetry decoded into the finger's report in a reader thread, heartbeat for the MCU
+    watchdog, the trajectory feeder (docs/protocol.md).
     """
 
     def __init__(
@@ -1228,8 +1205,7 @@ class SerialFinger:
     @property
     def device(self) -> Dict[str, Any]:
         """What the device reported in the handshake (versions, finger_id, session_id,
-        register_count,
-        impedance_rate, config_hash).
+        register_count, impedance_rate, config_hash).
         """
     def set_config(self, config: HandConfigBase) -> None:
         """The hand description telemetry is rebuilt with."""
@@ -1244,9 +1220,8 @@ class SerialFinger:
         columns: Optional[Sequence[str]] = None,
     ) -> None:
         """Asks for telemetry at rate_hz (None: every tick the line carries) with these columns
-        (None:
-        the ones in use). A rate the line cannot carry is refused (DeviceRefusedError naming the
-        largest rate it carries).
+        (None: the ones in use). A rate the line cannot carry is refused (DeviceRefusedError naming
+        the largest rate it carries).
         """
     @property
     def telemetry_rate(self) -> float:
@@ -1259,8 +1234,7 @@ class SerialFinger:
         """Path segments the feeder has not sent yet."""
     def device_stats(self) -> Dict[str, Any]:
         """The MCU's achieved loop rates (Hz, measured on its clock over the last second) and its
-        link
-        and safety counters (GetStats, docs/protocol.md).
+        link and safety counters (GetStats, docs/protocol.md).
         """
     def ping(self) -> float:
         """Round trip of a ping (s)."""
@@ -1289,8 +1263,7 @@ class SerialFinger:
         """'left finger (port)' or the port"""
     def telemetry(self) -> Optional[Dict[str, Any]]:
         """Raw fields of the latest telemetry frame: t, host_time, seq, ack_seq, rx_ok, rx_bad,
-        mode,
-        flags, faults, trajectory_free (bytes as ints; docs/protocol.md).
+        mode, flags, faults, trajectory_free (bytes as ints; docs/protocol.md).
         """
     def wait_device_time(self, t: float, timeout: float) -> None:
         """Waits (timeout s) until the device clock passes t (s)."""
@@ -1388,9 +1361,8 @@ class VirtualHand:
 
 class WorldStepper:
     """The MuJoCo world's per-step work in C++ (both FingerDrives, mj_step, the hand pose, the
-    contact
-    scan): see python/qddhand/backends/mujoco.py. Refuses a MuJoCo library of another version than
-    the headers it was built with (WORLD_STEPPER_MUJOCO_VERSION).
+    contact scan): see python/qddhand/backends/mujoco.py. Refuses a MuJoCo library of another
+    version than the headers it was built with (WORLD_STEPPER_MUJOCO_VERSION).
     """
 
     def __init__(
@@ -1410,8 +1382,7 @@ class WorldStepper:
     ) -> None: ...
     def run(self, steps: int, contacts: bool) -> int:
         """Runs physics steps (drives, mj_step, pose, contacts when asked); returns the impedance
-        ticks
-        of the last step.
+        ticks of the last step.
         """
     @property
     def pose(self) -> _FloatArray:

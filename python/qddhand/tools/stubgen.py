@@ -332,15 +332,14 @@ def _docstring(text: str, indent: str) -> List[str]:
         return []
     width = 100 - len(indent)
     body: List[str] = []
-    for line in text.splitlines():
+    for i, line in enumerate(text.splitlines()):
+        lead = re.match(r"\s*", line).group(0)
         body += textwrap.wrap(line, width, break_on_hyphens=False,
-                              subsequent_indent=re.match(r"\s*", line).group(0)) or [""]
-    if len(body) == 1 and len(body[0]) + 6 <= width:
-        return [f'{indent}"""{body[0]}"""']
-    if len(body[0]) + 3 > width:  # the opening quotes need room
-        body = textwrap.wrap(body[0], width - 3, break_on_hyphens=False) + body[1:]
-    return [f'{indent}"""{body[0]}'] + [f"{indent}{b}" if b else "" for b in body[1:]] + [
-        f'{indent}"""']
+                              initial_indent='"""' if i == 0 else "",
+                              subsequent_indent=lead) or [""]
+    if len(body) == 1 and len(body[0]) + 3 <= width:
+        return [f'{indent}{body[0]}"""']
+    return [f"{indent}{b}" if b else "" for b in body] + [f'{indent}"""']
 
 
 def _def(name: str, params: List[str], ret: str, doc: str, indent: str,
