@@ -46,20 +46,24 @@ void bind_kinematics(py::module_& m) {
         py::arg("q"), "Joint angles (rad) from motor angles q (rad), shape (2,) or (N, 2).")
       .def("motor_angles", [](const Transmission<double>& t, const py::object& th) {
         return map_rows2(th, "theta", [&](const Vec2d& v) { return t.motor_angles(v); }); },
-        py::arg("theta"), "Motor angles (rad) from joint angles (rad).")
+        py::arg("theta"), "Motor angles (rad) from joint angles (rad), (2,) or (N, 2).")
       .def("joint_velocities", [](const Transmission<double>& t, const py::object& q_dot) {
         return map_rows2(q_dot, "q_dot", [&](const Vec2d& v) { return t.joint_velocities(v); }); },
-        py::arg("q_dot"), "Joint velocities (rad/s) from motor velocities (rad/s).")
+        py::arg("q_dot"), "Joint velocities (rad/s) from motor velocities (rad/s), (2,) or (N, 2).")
       .def("motor_velocities", [](const Transmission<double>& t, const py::object& th_dot) {
         return map_rows2(th_dot, "theta_dot",
                          [&](const Vec2d& v) { return t.motor_velocities(v); }); },
-        py::arg("theta_dot"), "Motor velocities (rad/s) from joint velocities (rad/s).")
+        py::arg("theta_dot"),
+        "Motor velocities (rad/s) from joint velocities (rad/s), (2,) or (N, 2).")
       .def("motor_torques", [](const Transmission<double>& t, const py::object& tau) {
         return map_rows2(tau, "tau_joint", [&](const Vec2d& v) { return t.motor_torques(v); }); },
-        py::arg("tau_joint"), "Motor torques (N m) giving joint torques tau_joint (N m): G^T tau.")
+        py::arg("tau_joint"),
+        "Motor torques (N m) giving joint torques tau_joint (N m): G^T tau, (2,) or "
+        "(N, 2).")
       .def("joint_torques", [](const Transmission<double>& t, const py::object& tau) {
         return map_rows2(tau, "tau_motor", [&](const Vec2d& v) { return t.joint_torques(v); }); },
-        py::arg("tau_motor"), "Joint torques (N m) from motor torques (N m): G^-T tau.")
+        py::arg("tau_motor"),
+        "Joint torques (N m) from motor torques (N m): G^-T tau, (2,) or (N, 2).")
       .def("reflected_inertia", [](const Transmission<double>& t, double j) {
         throw_if_error(check_positive(j), "rotor_inertia");
         return from_mat2(t.reflected_inertia(j)); }, py::arg("rotor_inertia"),
@@ -109,7 +113,7 @@ void bind_kinematics(py::module_& m) {
         py::arg("theta"), "Fingertip position (m) from joint angles (rad), (2,) or (N, 2).")
       .def("elbow", [](const Finger2R<double>& f, const py::object& th) {
         return map_rows2(th, "theta", [&](const Vec2d& v) { return f.elbow(v); }); },
-        py::arg("theta"), "Joint-2 position (m) from joint angles (rad).")
+        py::arg("theta"), "Joint-2 position (m) from joint angles (rad), (2,) or (N, 2).")
       .def("jacobian", [](const Finger2R<double>& f, const py::object& th) {
         return from_mat2(f.jacobian(to_vec2(th, "theta"))); }, py::arg("theta"),
         "J(theta) (m/rad, 2x2) with x_dot = J theta_dot.")
@@ -185,15 +189,19 @@ void bind_kinematics(py::module_& m) {
       .def("to_hand", [](const HandFrame<double>& h, const std::string& side, const py::object& p) {
         const Side s = side_from(side);
         return map_rows2(p, "p_finger", [&](const Vec2d& v) { return h.to_hand(s, v); }); },
-        py::arg("side"), py::arg("p_finger"), "Points (m) from a finger frame to the hand frame.")
+        py::arg("side"), py::arg("p_finger"),
+        "Points (m) from a finger frame to the hand frame, (2,) or (N, 2).")
       .def("to_finger", [](const HandFrame<double>& h, const std::string& side, const py::object& p) {
         const Side s = side_from(side);
         return map_rows2(p, "p_hand", [&](const Vec2d& v) { return h.to_finger(s, v); }); },
-        py::arg("side"), py::arg("p_hand"), "Points (m) from the hand frame to a finger frame.")
+        py::arg("side"), py::arg("p_hand"),
+        "Points (m) from the hand frame to a finger frame, (2,) or (N, 2).")
       .def("vector_to_hand", [](const HandFrame<double>& h, const std::string& side, const py::object& v) {
         const Side s = side_from(side);
         return map_rows2(v, "v", [&](const Vec2d& w) { return h.vector_to_hand(s, w); }); },
-        py::arg("side"), py::arg("v"), "Directions (forces, velocities) finger -> hand (self-inverse).");
+        py::arg("side"), py::arg("v"),
+        "Directions (forces N, velocities m/s) finger -> hand (self-inverse), (2,) or "
+        "(N, 2).");
 
   m.def("joint_impedance_torque",
         [](const py::object& theta_d, const py::object& stiffness, const py::object& damping,

@@ -71,8 +71,8 @@ void run(FingerPort& p, const char* command, F&& f) {
 
 void bind_port(py::module_& m) {
   py::class_<FingerPort>(m, "FingerPort",
-      "One finger's command port, the same on every backend (HandSim.port(side), "
-      "FingerDrive.port, SerialFinger.port): each command goes to the finger firmware "
+      "One finger's command port, the same on every backend (HandSim.finger_port(side), "
+      "FingerDrive.finger_port, SerialFinger.finger_port): each command goes to the finger firmware "
       "application (in process, or over the serial link) and raises CommandRefusedError when "
       "it refuses (over serial DeviceRefusedError naming the finger, and the LinkError "
       "subtypes when the link fails). SI units.")

@@ -262,7 +262,7 @@ class Finger2R:
     def forward(self, theta: ArrayLike) -> _FloatArray:
         """Fingertip position (m) from joint angles (rad), (2,) or (N, 2)."""
     def elbow(self, theta: ArrayLike) -> _FloatArray:
-        """Joint-2 position (m) from joint angles (rad)."""
+        """Joint-2 position (m) from joint angles (rad), (2,) or (N, 2)."""
     def jacobian(self, theta: ArrayLike) -> _FloatArray:
         """J(theta) (m/rad, 2x2) with x_dot = J theta_dot."""
     def inverse(self, x: ArrayLike) -> _FloatArray:
@@ -505,10 +505,11 @@ class FingerPlant:
 
 
 class FingerPort:
-    """One finger's command port, the same on every backend (HandSim.port(side), FingerDrive.port,
-    SerialFinger.port): each command goes to the finger firmware application (in process, or over
-    the serial link) and raises CommandRefusedError when it refuses (over serial DeviceRefusedError
-    naming the finger, and the LinkError subtypes when the link fails). SI units.
+    """One finger's command port, the same on every backend (HandSim.finger_port(side),
+    FingerDrive.finger_port, SerialFinger.finger_port): each command goes to the finger firmware
+    application (in process, or over the serial link) and raises CommandRefusedError when it refuses
+    (over serial DeviceRefusedError naming the finger, and the LinkError subtypes when the link
+    fails). SI units.
     """
 
     def set_idle(self) -> None:
@@ -1016,11 +1017,11 @@ class HandFrame:
     def base(self, side: str) -> _FloatArray:
         """Joint-1 axis position (m, (2,)) of side "left"/"right" in the hand frame."""
     def to_hand(self, side: str, p_finger: ArrayLike) -> _FloatArray:
-        """Points (m) from a finger frame to the hand frame."""
+        """Points (m) from a finger frame to the hand frame, (2,) or (N, 2)."""
     def to_finger(self, side: str, p_hand: ArrayLike) -> _FloatArray:
-        """Points (m) from the hand frame to a finger frame."""
+        """Points (m) from the hand frame to a finger frame, (2,) or (N, 2)."""
     def vector_to_hand(self, side: str, v: ArrayLike) -> _FloatArray:
-        """Directions (forces, velocities) finger -> hand (self-inverse)."""
+        """Directions (forces N, velocities m/s) finger -> hand (self-inverse), (2,) or (N, 2)."""
 
 
 class HandSim:
@@ -1306,15 +1307,15 @@ class Transmission:
     def joint_angles(self, q: ArrayLike) -> _FloatArray:
         """Joint angles (rad) from motor angles q (rad), shape (2,) or (N, 2)."""
     def motor_angles(self, theta: ArrayLike) -> _FloatArray:
-        """Motor angles (rad) from joint angles (rad)."""
+        """Motor angles (rad) from joint angles (rad), (2,) or (N, 2)."""
     def joint_velocities(self, q_dot: ArrayLike) -> _FloatArray:
-        """Joint velocities (rad/s) from motor velocities (rad/s)."""
+        """Joint velocities (rad/s) from motor velocities (rad/s), (2,) or (N, 2)."""
     def motor_velocities(self, theta_dot: ArrayLike) -> _FloatArray:
-        """Motor velocities (rad/s) from joint velocities (rad/s)."""
+        """Motor velocities (rad/s) from joint velocities (rad/s), (2,) or (N, 2)."""
     def motor_torques(self, tau_joint: ArrayLike) -> _FloatArray:
-        """Motor torques (N m) giving joint torques tau_joint (N m): G^T tau."""
+        """Motor torques (N m) giving joint torques tau_joint (N m): G^T tau, (2,) or (N, 2)."""
     def joint_torques(self, tau_motor: ArrayLike) -> _FloatArray:
-        """Joint torques (N m) from motor torques (N m): G^-T tau."""
+        """Joint torques (N m) from motor torques (N m): G^-T tau, (2,) or (N, 2)."""
     def reflected_inertia(self, rotor_inertia: float) -> _FloatArray:
         """Joint-space inertia (kg m^2, 2x2) of two rotors of the given inertia."""
     def __getstate__(self, /) -> Tuple[float, float]: ...
