@@ -10,7 +10,7 @@ attributes. pybind11's type names become Python annotations by :func:`annotation
 the binding takes a plain ``object`` (a gain, a side, an optional array) the small tables
 :data:`PARAM_TYPES`, :data:`PARAM_OVERRIDES` and :data:`RETURN_OVERRIDES` say what it accepts
 or returns, and :data:`ATTRIBUTE_DOCS` documents the module attributes (which carry no
-docstring of their own).
+docstring of their own); :data:`DOC_FALLBACKS` holds the two docstrings bindings still lack.
 
     python -m qddhand.tools.stubgen            # prints the stub
     python -m qddhand.tools.stubgen --write    # rewrites python/qddhand/_core.pyi
