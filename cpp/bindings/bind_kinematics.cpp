@@ -33,8 +33,10 @@ void bind_kinematics(py::module_& m) {
            }),
            py::arg("n1") = 2.57, py::arg("n2") = 1.0,
            "n1: belt reduction (> 0), n2: bevel ratio into joint 2 (> 0).")
-      .def_property_readonly("n1", &Transmission<double>::n1)
-      .def_property_readonly("n2", &Transmission<double>::n2)
+      .def_property_readonly("n1", &Transmission<double>::n1,
+                             "Belt reduction motor -> differential input (dimensionless).")
+      .def_property_readonly("n2", &Transmission<double>::n2,
+                             "Bevel-pair ratio into joint 2 (dimensionless).")
       .def_property_readonly("G", [](const Transmission<double>& t) {
         return from_mat2(t.joint_from_motor()); }, "G (2x2): joint angles from motor angles.")
       .def_property_readonly("G_inv", [](const Transmission<double>& t) {
@@ -44,20 +46,24 @@ void bind_kinematics(py::module_& m) {
         py::arg("q"), "Joint angles (rad) from motor angles q (rad), shape (2,) or (N, 2).")
       .def("motor_angles", [](const Transmission<double>& t, const py::object& th) {
         return map_rows2(th, "theta", [&](const Vec2d& v) { return t.motor_angles(v); }); },
-        py::arg("theta"), "Motor angles (rad) from joint angles (rad).")
+        py::arg("theta"), "Motor angles (rad) from joint angles (rad), (2,) or (N, 2).")
       .def("joint_velocities", [](const Transmission<double>& t, const py::object& q_dot) {
         return map_rows2(q_dot, "q_dot", [&](const Vec2d& v) { return t.joint_velocities(v); }); },
-        py::arg("q_dot"), "Joint velocities (rad/s) from motor velocities (rad/s).")
+        py::arg("q_dot"), "Joint velocities (rad/s) from motor velocities (rad/s), (2,) or (N, 2).")
       .def("motor_velocities", [](const Transmission<double>& t, const py::object& th_dot) {
         return map_rows2(th_dot, "theta_dot",
                          [&](const Vec2d& v) { return t.motor_velocities(v); }); },
-        py::arg("theta_dot"), "Motor velocities (rad/s) from joint velocities (rad/s).")
+        py::arg("theta_dot"),
+        "Motor velocities (rad/s) from joint velocities (rad/s), (2,) or (N, 2).")
       .def("motor_torques", [](const Transmission<double>& t, const py::object& tau) {
         return map_rows2(tau, "tau_joint", [&](const Vec2d& v) { return t.motor_torques(v); }); },
-        py::arg("tau_joint"), "Motor torques (N m) giving joint torques tau_joint (N m): G^T tau.")
+        py::arg("tau_joint"),
+        "Motor torques (N m) giving joint torques tau_joint (N m): G^T tau, (2,) or "
+        "(N, 2).")
       .def("joint_torques", [](const Transmission<double>& t, const py::object& tau) {
         return map_rows2(tau, "tau_motor", [&](const Vec2d& v) { return t.joint_torques(v); }); },
-        py::arg("tau_motor"), "Joint torques (N m) from motor torques (N m): G^-T tau.")
+        py::arg("tau_motor"),
+        "Joint torques (N m) from motor torques (N m): G^-T tau, (2,) or (N, 2).")
       .def("reflected_inertia", [](const Transmission<double>& t, double j) {
         throw_if_error(check_positive(j), "rotor_inertia");
         return from_mat2(t.reflected_inertia(j)); }, py::arg("rotor_inertia"),
@@ -96,16 +102,18 @@ void bind_kinematics(py::module_& m) {
              return f;
            }, py::arg("config"), "The finger of a hand description (finger.l1, l2 and the "
            "joint limits).")
-      .def_property_readonly("l1", &Finger2R<double>::l1)
-      .def_property_readonly("l2", &Finger2R<double>::l2)
-      .def_property_readonly("theta_min", [](const Finger2R<double>& f) { return from_vec2(f.limits().lower); })
-      .def_property_readonly("theta_max", [](const Finger2R<double>& f) { return from_vec2(f.limits().upper); })
+      .def_property_readonly("l1", &Finger2R<double>::l1, "Proximal link length (m).")
+      .def_property_readonly("l2", &Finger2R<double>::l2, "Distal link length (m).")
+      .def_property_readonly("theta_min", [](const Finger2R<double>& f) { return from_vec2(f.limits().lower); },
+                             "Lower joint limits (rad, (2,)).")
+      .def_property_readonly("theta_max", [](const Finger2R<double>& f) { return from_vec2(f.limits().upper); },
+                             "Upper joint limits (rad, (2,)).")
       .def("forward", [](const Finger2R<double>& f, const py::object& th) {
         return map_rows2(th, "theta", [&](const Vec2d& v) { return f.forward(v); }); },
         py::arg("theta"), "Fingertip position (m) from joint angles (rad), (2,) or (N, 2).")
       .def("elbow", [](const Finger2R<double>& f, const py::object& th) {
         return map_rows2(th, "theta", [&](const Vec2d& v) { return f.elbow(v); }); },
-        py::arg("theta"), "Joint-2 position (m) from joint angles (rad).")
+        py::arg("theta"), "Joint-2 position (m) from joint angles (rad), (2,) or (N, 2).")
       .def("jacobian", [](const Finger2R<double>& f, const py::object& th) {
         return from_mat2(f.jacobian(to_vec2(th, "theta"))); }, py::arg("theta"),
         "J(theta) (m/rad, 2x2) with x_dot = J theta_dot.")
@@ -117,7 +125,8 @@ void bind_kinematics(py::module_& m) {
         "Joint angles (rad) reaching x (m) inside the limits, theta2 > 0 preferred. "
         "ValueError when x is unreachable or only reachable outside the joint limits.")
       .def("within_limits", [](const Finger2R<double>& f, const py::object& th) {
-        return f.limits().contains(to_vec2(th, "theta")); }, py::arg("theta"))
+        return f.limits().contains(to_vec2(th, "theta")); }, py::arg("theta"),
+        "True when theta (rad, (2,)) lies inside the joint limits (bounds included).")
       .def("sample_workspace", [](const Finger2R<double>& f, std::size_t n1, std::size_t n2) {
         if (n1 < 2 || n2 < 2) throw py::value_error("n1, n2: need at least 2 samples per joint");
         Array out({static_cast<py::ssize_t>(n1 * n2), py::ssize_t(2)});
@@ -166,26 +175,33 @@ void bind_kinematics(py::module_& m) {
                            "pickled HandFrame");
             return h;
           }))
-      .def_property_readonly("spacing", &HandFrame<double>::spacing)
-      .def_property_readonly("base_height", &HandFrame<double>::base_height)
-      .def_property_readonly("elbows_out", &HandFrame<double>::elbows_out)
+      .def_property_readonly("spacing", &HandFrame<double>::spacing, "Base spacing (m).")
+      .def_property_readonly("base_height", &HandFrame<double>::base_height,
+                             "Joint-1 height above the palm (m).")
+      .def_property_readonly("elbows_out", &HandFrame<double>::elbows_out,
+                             "True when each finger's X points away from the other finger.")
       .def("mirror", [](const HandFrame<double>& h, const std::string& side) {
         return h.mirror(side_from(side)); }, py::arg("side"),
         "The sign of finger X in hand X (-1 or +1).")
       .def("base", [](const HandFrame<double>& h, const std::string& side) {
-        return from_vec2(h.base(side_from(side))); }, py::arg("side"))
+        return from_vec2(h.base(side_from(side))); }, py::arg("side"),
+        "Joint-1 axis position (m, (2,)) of side \"left\"/\"right\" in the hand frame.")
       .def("to_hand", [](const HandFrame<double>& h, const std::string& side, const py::object& p) {
         const Side s = side_from(side);
         return map_rows2(p, "p_finger", [&](const Vec2d& v) { return h.to_hand(s, v); }); },
-        py::arg("side"), py::arg("p_finger"), "Points (m) from a finger frame to the hand frame.")
+        py::arg("side"), py::arg("p_finger"),
+        "Points (m) from a finger frame to the hand frame, (2,) or (N, 2).")
       .def("to_finger", [](const HandFrame<double>& h, const std::string& side, const py::object& p) {
         const Side s = side_from(side);
         return map_rows2(p, "p_hand", [&](const Vec2d& v) { return h.to_finger(s, v); }); },
-        py::arg("side"), py::arg("p_hand"), "Points (m) from the hand frame to a finger frame.")
+        py::arg("side"), py::arg("p_hand"),
+        "Points (m) from the hand frame to a finger frame, (2,) or (N, 2).")
       .def("vector_to_hand", [](const HandFrame<double>& h, const std::string& side, const py::object& v) {
         const Side s = side_from(side);
         return map_rows2(v, "v", [&](const Vec2d& w) { return h.vector_to_hand(s, w); }); },
-        py::arg("side"), py::arg("v"), "Directions (forces, velocities) finger -> hand (self-inverse).");
+        py::arg("side"), py::arg("v"),
+        "Directions (forces N, velocities m/s) finger -> hand (self-inverse), (2,) or "
+        "(N, 2).");
 
   m.def("joint_impedance_torque",
         [](const py::object& theta_d, const py::object& stiffness, const py::object& damping,

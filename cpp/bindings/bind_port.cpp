@@ -71,8 +71,8 @@ void run(FingerPort& p, const char* command, F&& f) {
 
 void bind_port(py::module_& m) {
   py::class_<FingerPort>(m, "FingerPort",
-      "One finger's command port, the same on every backend (HandSim.port(side), "
-      "FingerDrive.port, SerialFinger.port): each command goes to the finger firmware "
+      "One finger's command port, the same on every backend (HandSim.finger_port(side), "
+      "FingerDrive.finger_port, SerialFinger.finger_port): each command goes to the finger firmware "
       "application (in process, or over the serial link) and raises CommandRefusedError when "
       "it refuses (over serial DeviceRefusedError naming the finger, and the LinkError "
       "subtypes when the link fails). SI units.")
@@ -109,7 +109,8 @@ void bind_port(py::module_& m) {
            "Smack-and-snatch: once the tip moved more than displacement (m), switch to this "
            "Cartesian command.")
       .def("disarm_trigger", [](FingerPort& p) {
-             run(p, "disarm_trigger", [&] { return p.disarm_trigger(); }); })
+             run(p, "disarm_trigger", [&] { return p.disarm_trigger(); }); },
+           "Disarms a waiting trigger.")
       .def("clear_faults", [](FingerPort& p) {
              run(p, "clear_faults", [&] { return p.clear_faults(); }); },
            "Clears latched controller and firmware faults (mode stays).")
