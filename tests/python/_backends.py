@@ -1,7 +1,7 @@
-"""The three backends every cross-backend test opens the same way (test_conformance.py,
-test_recording.py): the internal simulated hand, the MuJoCo world (no object) and the virtual
-hand (the firmware behind pseudo-terminals, over the serial link); gravity off, both fingers at
-rest at START."""
+"""The three backends every cross-backend test opens the same way (backends/test_conformance.py,
+recording/test_recording.py): the internal simulated hand, the MuJoCo world (no object) and the
+virtual hand (the firmware behind pseudo-terminals, over the serial link); gravity off, both
+fingers at rest at START."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ import pytest
 
 import qddhand as qh
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "my_hand.toml"
+EXAMPLE = Path(__file__).resolve().parents[3] / "examples" / "my_hand.toml"
 
 
 def test_thesis_defaults() -> None:

@@ -19,7 +19,7 @@ import pytest
 import qddhand as qh
 from qddhand.calibration import FingerCalibration
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 OUT = Path(os.environ.get("QDD_ESP32_HOST_OUT", ROOT / "build" / "esp32-host"))
 BINARIES = [OUT / f"esp32-virtual-finger-{side}" for side in ("left", "right")]
 

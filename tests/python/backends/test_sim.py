@@ -222,8 +222,8 @@ def test_windings_heat_and_the_estimate_trails_the_copper() -> None:
 
 def test_thermal_derating_keeps_a_stall_below_the_fault() -> None:
     # At motor.max_current the estimate would pass 80 C after ~2.6 min; the derating
-    # (tests/python/test_thermal.py) holds it below, so the fault never latches while the
-    # copper, hotter than the estimate (tempco), still stays under the limit + 5 K.
+    # (tests/python/backends/test_thermal.py) holds it below, so the fault never latches while
+    # the copper, hotter than the estimate (tempco), still stays under the limit + 5 K.
     be = _locked_at(8.0)
     for _ in range(40):
         be.step(5000)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from qddhand import _core, protocol_doc
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
+DOC = Path(__file__).resolve().parents[3] / "docs" / "protocol.md"
 
 
 def test_generated_tables_match_the_code():

@@ -10,7 +10,7 @@ import pytest
 from qddhand import schema
 from qddhand.hand import SCHEMA
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+ROOT = pathlib.Path(__file__).resolve().parents[3]
 
 
 def test_docs_state_md_is_generated_from_the_schema():

@@ -14,7 +14,7 @@ import pytest
 
 import qddhand
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 PAGES = ["index", "getting-started", "virtual-and-hardware", "tuning", "hil", "plots",
          "recordings", "state", "hand", "protocol", "hardware", "api", "notebooks"]
 # A notebook made here: had the build executed it, its code would fail the build; its saved

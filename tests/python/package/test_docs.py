@@ -13,7 +13,7 @@ import pytest
 
 from qddhand import HandConfig
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 HAND_MD = ROOT / "docs" / "hand.md"
 SOURCES = [p for d in ("python", "cpp", "firmware", "tests", "examples", "docs")
            for p in (ROOT / d).rglob("*")

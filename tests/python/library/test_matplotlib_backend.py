@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[2] / "python" / "qddhand"
+PACKAGE = Path(__file__).resolve().parents[3] / "python" / "qddhand"
 
 
 def test_no_module_of_the_package_switches_the_backend():

@@ -107,7 +107,7 @@ def test_paths_have_the_thesis_shapes() -> None:
     assert step.max() < 2.5 * np.median(step)  # constant speed, no jumps
 
 
-EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("single_finger_*.py"))
+EXAMPLES = sorted((Path(__file__).resolve().parents[3] / "examples").glob("single_finger_*.py"))
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=[p.stem for p in EXAMPLES])

@@ -24,7 +24,7 @@ def test_reproduce_all_full_runs_pass() -> None:
     assert out.returncode == 0, out.stderr
     # Numbers in docs come from code: README's table is what results_table writes from this
     # JSON (the runs are deterministic for their seeds), row for row.
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[3] / "README.md").read_text()
     want = results_table.render(got).splitlines()
     have = results_table.table_in(readme).splitlines()
     assert have == want, [(h, w) for h, w in zip(have, want) if h != w] or (len(have), len(want))

@@ -173,7 +173,7 @@ def a_path(draw):
 command = st.one_of(
     st.tuples(st.just("joint"), side, st.fixed_dictionaries({
         # Valid targets: the joint limits, and up to kJointLimitMargin (0.15 rad) past them
-        # (a push into a stop); farther is refused as joint_limit (test_bad_input.py).
+        # (a push into a stop); farther is refused as joint_limit (backends/test_bad_input.py).
         "theta_d": st.tuples(st.floats(CFG.finger.theta1_min - MARGIN, CFG.finger.theta1_max + MARGIN),
                              st.floats(CFG.finger.theta2_min - MARGIN, CFG.finger.theta2_max + MARGIN)).map(list),
         "stiffness": st.one_of(st.floats(0, 50), pair(0, 50)),  # N m/rad: saturates the clamp

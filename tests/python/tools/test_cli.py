@@ -24,7 +24,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 QDDHAND = str(Path(sys.executable).parent / "qddhand")
 MY_HAND = ROOT / "examples" / "my_hand.toml"
 

@@ -14,7 +14,7 @@ import pytest
 import qddhand as qh
 from qddhand import plot
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import textwrap
 from pathlib import Path
 from typing import Dict, List, Optional, Set
 
-PACKAGE_DIR = Path(__file__).resolve().parents[2] / "python" / "qddhand"
+PACKAGE_DIR = Path(__file__).resolve().parents[3] / "python" / "qddhand"
 
 #: Layer of each top-level part of the package, lowest first (a module's layer is its part's).
 LAYERS: Dict[str, int] = {

@@ -21,7 +21,7 @@ pytest.importorskip("bqplot")
 import qddhand  # noqa: E402
 from qddhand.notebook import QUICK_ENV  # noqa: E402
 
-NB_DIR = Path(__file__).resolve().parents[2] / "examples" / "notebooks"
+NB_DIR = Path(__file__).resolve().parents[3] / "examples" / "notebooks"
 NAMES = ("impedance_tuning", "current_loop_tuning", "grasp_design", "bring_up")
 
 

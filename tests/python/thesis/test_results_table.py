@@ -1,5 +1,5 @@
 """README's results table is written by qddhand.results_table from the results' JSON (the full
-comparison runs in tests/python/test_reproduce_all.py); here its parts, without the runs."""
+comparison runs in tests/python/thesis/test_reproduce_all.py); here its parts, without the runs."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from qddhand import results, results_table
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+README = Path(__file__).resolve().parents[3] / "README.md"
 
 
 def test_readme_holds_one_row_per_result_between_the_markers() -> None:

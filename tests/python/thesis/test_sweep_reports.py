@@ -73,7 +73,7 @@ def test_uart_exchange_time() -> None:
     n = core.PROTOCOL_WIRE_SIZES["motor_currents"] + core.PROTOCOL_WIRE_SIZES["telemetry"]
     assert n == 16 + 71
     assert stability.binary_cycle_s() == pytest.approx(n * 10 / 921600.0)
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "sweeps.md").read_text()
+    doc = (Path(__file__).resolve().parents[3] / "docs" / "sweeps.md").read_text()
     assert (f"{n} bytes at 921600 baud, {stability.binary_cycle_s() * 1e3:.2f} ms"
             in " ".join(doc.split()))
 
