@@ -3,7 +3,9 @@ read from its source with ast at any depth (inside functions too, but not under 
 TYPE_CHECKING:``), form a graph without loops in which no module imports from a layer above its
 own, and only the backends and the files of CORE_ALLOWED import the compiled ``_core``. The
 checker is tested on a small planted package too, so it cannot pass by finding nothing. Also
-the sizes: no file over 700 lines, no function over 60 lines without a ``# long:`` reason."""
+the sizes: no file over 700 lines, no function over 60 lines without a ``# long:`` reason. And
+the tests mirror the layers: every test file of tests/python sits in the folder of the part it
+exercises (TEST_FOLDERS), its file name unique among the tests (pytest imports them by name)."""
 
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Set
 
 PACKAGE_DIR = Path(__file__).resolve().parents[3] / "python" / "qddhand"
+TESTS_DIR = Path(__file__).resolve().parents[2]  # tests/python
 
 #: Layer of each top-level part of the package, lowest first (a module's layer is its part's).
 LAYERS: Dict[str, int] = {
@@ -35,6 +38,13 @@ CORE_ALLOWED: Dict[str, str] = {
     "qddhand.api.core": "the one gateway for the layers above: the core maths (kinematics, "
                         "transmission, impedance law, link inertials) and the C++ types the API names",
 }
+
+#: The folders of tests/python: each a part of LAYERS, named as the part is (a test goes with
+#: the part it exercises; one that checks a layer's behaviour on every backend goes with the
+#: backends), "core" for the compiled bindings (_core) and "package" for the package as a whole
+#: (its root "": the public names, the layering, the former paths, the documents and examples).
+TEST_FOLDERS: Dict[str, str] = {part: part for part in LAYERS if part and not part.startswith("_")}
+TEST_FOLDERS.update(core="_core", package="")
 
 MAX_FILE_LINES = 700
 MAX_FUNCTION_LINES = 60
@@ -259,3 +269,38 @@ def test_the_size_check_sees_a_long_function(tmp_path):
     reasoned = tmp_path / "reasoned.py"
     reasoned.write_text(f"def f():  # long: a planted reason\n{body}\n")
     assert _long_functions(plain) == ["plain.py:1 f"] and _long_functions(reasoned) == []
+
+
+def layout_problems(tests: Path, folders: Dict[str, str]) -> List[str]:
+    """Test files of ``tests``/python outside a folder of ``folders`` (or deeper), and test file
+    names used twice anywhere under ``tests`` (pytest's default import needs them unique)."""
+    out = []
+    seen: Dict[str, Path] = {}
+    for path in sorted(tests.rglob("test_*.py")):
+        rel = path.relative_to(tests)
+        if rel.parts[0] == "python" and (len(rel.parts) != 3 or rel.parts[1] not in folders):
+            out.append(f"{rel}: in no layer's folder of python/ ({', '.join(sorted(folders))})")
+        if path.name in seen:
+            out.append(f"{rel}: the same name as {seen[path.name]}")
+        seen.setdefault(path.name, rel)
+    return out
+
+
+def test_the_tests_mirror_the_layers():
+    assert all(part in ("", "_core") or (PACKAGE_DIR / part).is_dir()
+               for part in TEST_FOLDERS.values())
+    assert len(list(TESTS_DIR.rglob("test_*.py"))) > len(TEST_FOLDERS)
+    assert layout_problems(TESTS_DIR.parent, TEST_FOLDERS) == []
+
+
+def test_the_layout_check_finds_planted_misplacements(tmp_path):
+    for rel in ("python/api/test_a.py", "python/test_top.py", "python/misc/test_b.py",
+                "python/api/deep/test_c.py", "python/_helpers.py", "hil/test_a.py"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("")
+    rule = "in no layer's folder of python/ (api)"
+    assert layout_problems(tmp_path, {"api": "api"}) == [
+        f"python/api/deep/test_c.py: {rule}",
+        "python/api/test_a.py: the same name as hil/test_a.py",
+        f"python/misc/test_b.py: {rule}",
+        f"python/test_top.py: {rule}"]
