@@ -1,7 +1,7 @@
 // The plant against closed forms: the shorted winding of a motor turning at constant speed (its
 // steady d-q currents and its power balance), and stick-slip friction at a rotor and at the
 // fingertip (a load below breakaway holds, one above it slips against the kinetic friction). tests/cpp/test_plant.cpp has the locked-rotor RL step, the
-// co-energy torque and the lossless swing; tests/python/test_physics.py compares the plant with
+// co-energy torque and the lossless swing; tests/python/backends/test_physics.py compares the plant with
 // the MuJoCo world.
 #include <gtest/gtest.h>
 
