@@ -63,7 +63,9 @@ def test_installed_metadata_is_complete():
     classifiers = meta.get_all("Classifier")
     assert "License :: OSI Approved :: MIT License" in classifiers
     assert any(c.startswith("Programming Language :: Python :: 3.") for c in classifiers)
-    assert "qddhand demo --plot grasp.png" in meta.get_payload()  # the README is the description
+    # The README is the description: the body of the metadata, or its Description header where
+    # importlib_metadata (imported by Dask, as the sweep tests run it) answers for the stdlib.
+    assert "qddhand demo --plot grasp.png" in (meta.get_payload() or meta["Description"] or "")
 
 
 @pytest.mark.parametrize("command", sorted(_subparsers()))
