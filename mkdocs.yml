@@ -1,5 +1,5 @@
 # The user guide and API reference: `pip install '.[docs]'` then `mkdocs build --strict`
-# (into build/site; `mkdocs serve` to browse). tests/python/test_guide.py builds it.
+# (into build/site; `mkdocs serve` to browse). tests/python/package/test_guide.py builds it.
 site_name: qddhand
 site_description: Open software stack for impedance-controlled quasi-direct-drive robot hands
 docs_dir: docs

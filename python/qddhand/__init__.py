@@ -12,7 +12,7 @@ the Hand API, the configuration file format, the command line and the pytest plu
 
 The package is laid out by its layers, lowest first; a module imports only from its own
 layer or the ones below it, there is no import loop, and outside the backends only four
-files import ``_core`` (tests/python/test_layers.py checks all three):
+files import ``_core`` (tests/python/package/test_layers.py checks all three):
 
 1. ``api/`` -- the Hand and its fingers, the hand description, the schema, path segments,
    the exception classes, the Backend protocol and the row bus, the core maths as the layers

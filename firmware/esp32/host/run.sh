@@ -28,7 +28,7 @@ echo "third-party sources: $TP"
 t0=$SECONDS
 cmake -S "$HERE" -B "$OUT" -DCMAKE_BUILD_TYPE=Release -DQDD_THIRD_PARTY="$TP" >"$OUT.configure.log" 2>&1 \
   || { cat "$OUT.configure.log"; exit 1; }
-# The check, and the two virtual ESP32 fingers (hil.sh and tests/python/test_esp32_nvs.py).
+# The check, and the two virtual ESP32 fingers (hil.sh and tests/python/calibration/test_esp32_nvs.py).
 cmake --build "$OUT" --target esp32_host_check esp32-virtual-finger-left esp32-virtual-finger-right \
   -j "$JOBS" >"$OUT.build.log" 2>&1 \
   || { grep -E "error|warning" "$OUT.build.log" | head -40; tail -20 "$OUT.build.log"; exit 1; }

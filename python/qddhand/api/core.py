@@ -5,7 +5,7 @@ raise), the protocol version and the core-step benchmark.
 
 Only this module, :mod:`.config` (the description type is the C++ HandConfig), :mod:`.schema`
 (the schema is the C++ table) and ``qddhand/__init__.py`` (``qh.core``) import ``_core``
-outside the backends (tests/python/test_layers.py); the plant, the serial client, the MuJoCo
+outside the backends (tests/python/package/test_layers.py); the plant, the serial client, the MuJoCo
 finger drive and the virtual hand stay behind the backends.
 """
 

@@ -61,7 +61,7 @@ def bench_sim(seconds: float = 5.0, repeats: int = 3) -> Dict[str, Any]:
     """Real-time factor of the simulated hand, the Python overhead of ``hand.step()``, and the
     cost of reading a finger's state and sending it a Cartesian command."""
     # Before and after in one run: the plant split each FOC period into two electrical
-    # sub-steps until its integrator was shown exact for one (tests/python/test_physics.py).
+    # sub-steps until its integrator was shown exact for one (tests/python/backends/test_physics.py).
     best_two = np.inf
     for _ in range(repeats):
         two = _busy_hand(substeps=2, mechanical_ratio=2)

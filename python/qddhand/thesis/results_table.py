@@ -1,6 +1,6 @@
 """README's table of reproduced thesis results, written from the JSON of
 ``qddhand reproduce --all --json`` and nothing else: every measured figure in it comes from a
-result's metrics. ``tests/python/test_reproduce_all.py`` runs the full results and fails when
+result's metrics. ``tests/python/thesis/test_reproduce_all.py`` runs the full results and fails when
 README's table is not the one this module writes from them.
 
     qddhand reproduce --all --json > all.json

@@ -17,7 +17,7 @@ from .pytest_plugin import parse_target
 
 __all__ = ["open_hand", "quick", "run_realtime", "QUICK_ENV"]
 
-#: Set to 1 by tests/python/test_notebooks.py: the notebooks then run short versions.
+#: Set to 1 by tests/python/tools/test_notebooks.py: the notebooks then run short versions.
 QUICK_ENV = "QDDHAND_NOTEBOOK_QUICK"
 
 

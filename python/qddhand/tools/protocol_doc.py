@@ -8,7 +8,7 @@ in cpp/include/qdd/report.hpp, via ``_core.FAULTS``) and the telemetry flag bits
     python -m qddhand.protocol_doc            # prints the tables
     python -m qddhand.protocol_doc --write    # rewrites them in docs/protocol.md
 
-tests/python/test_protocol_doc.py fails when the document drifts from the code.
+tests/python/tools/test_protocol_doc.py fails when the document drifts from the code.
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ docstring of their own); :data:`DOC_FALLBACKS` holds the two docstrings bindings
     python -m qddhand.tools.stubgen            # prints the stub
     python -m qddhand.tools.stubgen --write    # rewrites python/qddhand/_core.pyi
 
-tests/python/test_stub.py fails when the committed stub differs from what this writes.
+tests/python/core/test_stub.py fails when the committed stub differs from what this writes.
 """
 
 from __future__ import annotations
