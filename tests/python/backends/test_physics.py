@@ -1,8 +1,8 @@
 """The plant against closed forms and against the MuJoCo world on the same parameters.
 
 The electrics (the RL step, the shorted winding's d-q currents and power balance, the sub-step's
-mean torque) and stick-slip friction are checked in C++ (tests/cpp/test_physics.cpp,
-tests/cpp/test_plant.cpp). Here: static deflection F/K under the firmware's Cartesian spring with
+mean torque) and stick-slip friction are checked in C++ (tests/cpp/plant/test_physics.cpp,
+tests/cpp/plant/test_plant.cpp). Here: static deflection F/K under the firmware's Cartesian spring with
 the losses off, at three stiffnesses; and the internal plant against the MuJoCo world -- the same
 firmware, the same motors, two integrators of the same link model -- on one free swing and one
 Cartesian circle, with the losses off so that what differs is the mechanics alone. The swing

@@ -43,6 +43,20 @@ def test_no_reference_to_a_document_users_do_not_have():
     assert not hits, hits
 
 
+# A test file named anywhere (tests/<folder>/.../<file>): the tests move with the layers, and a
+# docstring or document that names an old place sends the reader nowhere.
+TEST_PATH = re.compile(r"(?<![\w/])tests/[\w./-]*\w\.(?:py|cpp|hpp|sh|cmake|txt)\b")
+
+
+def test_every_test_file_named_exists():
+    named = [ROOT / "mkdocs.yml", ROOT / "pyproject.toml"] + SOURCES
+    missing = [f"{p.relative_to(ROOT)}:{n}: {m.group(0)}" for p in named
+               for n, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
+               for m in TEST_PATH.finditer(line) if not (ROOT / m.group(0)).exists()]
+    assert not missing, "\n".join(missing)
+    assert any(TEST_PATH.search(p.read_text(errors="replace")) for p in SOURCES)  # it finds some
+
+
 def test_every_docs_reference_exists():
     sections = {int(m.group(1)) for m in re.finditer(r"^## (\d+)\. ", HAND_MD.read_text(), re.M)}
     assert sections == set(range(1, 7))
