@@ -2,7 +2,6 @@
 // Python names, units and rules are the C++ ones (cfg.motor.kv, cfg.get("motor.kv")).
 #include <pybind11/stl.h>
 
-#include <cstring>
 #include <vector>
 
 #include "common.hpp"
@@ -47,8 +46,10 @@ const ConfigField<double>& field_or_throw(const std::string& name) {
 std::string bound_violation(const ConfigField<double>& f, double v) {
   const FieldBound<double>* b = find_config_bound<double>(f.name);
   if (b == nullptr || (v >= b->lo && v <= b->hi)) return std::string();
+  std::size_t n = 0;
+  const char* why = config_bound_text(static_cast<std::size_t>(b - config_bounds<double>(&n)));
   return "must be within [" + number_text(b->lo) + ", " + number_text(b->hi) + "] " + f.unit +
-         " (" + b->why + ")";
+         " (" + why + ")";
 }
 
 void set_field(Config& c, const std::string& name, const py::object& value) {
@@ -73,6 +74,41 @@ void set_field(Config& c, const std::string& name, const py::object& value) {
     throw py::value_error(name + " " + why + " (got " + number_text(v) + ")");
   f.ref(c) = v;
 }
+
+// " (finger.theta1_min = 3)": the values of the other fields a relation names.
+std::string relation_values(const ConfigRelation<double>& r, const Config& c) {
+  std::string out;
+  for (const char* name : {r.times, r.than}) {
+    if (name == nullptr) continue;
+    out += std::string(out.empty() ? "" : ", ") + name + " = " +
+           number_text(field_or_throw(name).ref(const_cast<Config&>(c)));
+  }
+  return out.empty() ? out : "; " + out;
+}
+
+}  // namespace
+
+// The core's validate, its failure mapped to a ValueError: the field, what it broke (its rule,
+// its bound or the relation's row), the value, and a relation's other fields.
+void check_config(const Config& c, const std::string& prefix) {
+  const char* bad = nullptr;
+  const ConfigRelation<double>* rel = nullptr;
+  const Status s = validate(c, &bad, &rel);
+  if (s == Status::kOk) return;
+  const ConfigField<double>& f = field_or_throw(bad);
+  const double v = f.ref(const_cast<Config&>(c));
+  std::string why = rule_text(f.rule), tail;
+  if (rel != nullptr) {
+    std::size_t n = 0;
+    why = config_relation_text(static_cast<std::size_t>(rel - config_relations<double>(&n)));
+    tail = relation_values(*rel, c);
+  } else if (check_field_value(f.rule, v) == Status::kOk) {
+    why = bound_violation(f, v);  // the rule holds: the bound broke
+  }
+  throw py::value_error(prefix + bad + " " + why + " (got " + number_text(v) + tail + ")");
+}
+
+namespace {
 
 std::vector<std::string> section_fields(const std::string& section) {
   std::size_t n = 0;
@@ -137,27 +173,7 @@ void bind_config(py::module_& m) {
            py::arg("name"), "Value of a dotted field, e.g. get('motor.kv').")
       .def("set", &set_field, py::arg("name"), py::arg("value"),
            "Sets a dotted field after checking its rule; ValueError naming the field otherwise.")
-      .def("validate", [](const Config& c) {
-        const char* bad = nullptr;
-        const Status s = validate(c, &bad);
-        if (s != Status::kOk) {
-          const ConfigField<double>* f = find_config_field<double>(bad);
-          std::string why = status_reason(s);
-          if (std::strcmp(bad, "finger.theta1_max") == 0) why = "must be greater than finger.theta1_min";
-          else if (std::strcmp(bad, "finger.theta2_max") == 0) why = "must be greater than finger.theta2_min";
-          else if (std::strcmp(bad, "motor.max_temperature") == 0) why = "must be above motor.ambient_temperature";
-          else if (s == Status::kOutOfRange && f &&
-                   !bound_violation(*f, f->ref(const_cast<Config&>(c))).empty())
-            why = bound_violation(*f, f->ref(const_cast<Config&>(c)));
-          else if (std::strcmp(bad, "control.impedance_rate") == 0)
-            why = "times control.foc_ratio must not exceed driver.pwm_frequency";
-          else if (std::strcmp(bad, "control.watchdog_timeout") == 0)
-            why = "must last at least 3 impedance periods (3 / control.impedance_rate)";
-          else if (f && s != Status::kOutOfRange) why = rule_text(f->rule);
-          else if (s == Status::kOutOfRange) why = "is out of its allowed range";
-          throw py::value_error(std::string("HandConfig.") + bad + " " + why +
-                                " (got " + number_text(f ? f->ref(const_cast<Config&>(c)) : 0.0) + ")");
-        } },
+      .def("validate", [](const Config& c) { check_config(c, "HandConfig."); },
            "Checks every field and the relations between them; ValueError naming the field.")
       .def("copy", [](const Config& c) { return Config(c); })
       .def_property_readonly("torque_constant", [](const Config& c) { return torque_constant(c); },

@@ -43,11 +43,8 @@ void bind_virtual(py::module_& m) {
                        double drop_rate, double corrupt_rate, double realtime_factor,
                        std::uint64_t seed, bool gravity, const py::object& truth,
                        const std::string& calibration_file) {
+        check_config(config);
         const char* bad = nullptr;
-        const Status s = validate(config, &bad);
-        if (s != Status::kOk)
-          throw py::value_error(std::string("config: ") + (bad ? bad : "?") + ": " +
-                                status_reason(s));
         VirtualOptions o;
         o.baud = checked(baud, "baud", 1200, 1e8);
         o.latency = checked(latency, "latency", 0, 1);

@@ -157,12 +157,6 @@ Side side_from(const std::string& side) {
   throw py::value_error("side: expected 'left' or 'right', got '" + side + "'");
 }
 
-void check_config(const HandConfig<double>& cfg) {
-  const char* bad = nullptr;
-  const Status s = validate(cfg, &bad);
-  if (s != Status::kOk) throw_if_error(s, std::string("config.") + (bad ? bad : "?"));
-}
-
 JointImpedanceCommand<double> joint_command(const py::object& theta_d, const py::object& k,
                                             const py::object& b) {
   JointImpedanceCommand<double> cmd{to_vec2(theta_d, "theta_d"), pair_from(k, "stiffness"),

@@ -42,8 +42,9 @@ Vec2d pair_from(const py::object& obj, const char* name);
 //! Side::kLeft / kRight from "left" / "right"; ValueError otherwise.
 Side side_from(const std::string& side);
 
-//! ValueError naming the first invalid field of a hand description.
-void check_config(const HandConfig<double>& cfg);
+//! ValueError naming the first invalid field of a hand description (after `prefix`), what it
+//! broke (its rule, its bound or a relation: the core's tables) and its value (bind_config.cpp).
+void check_config(const HandConfig<double>& cfg, const std::string& prefix = "config.");
 
 //! A validated joint impedance command (gains as scalars or pairs); ValueError naming the argument.
 JointImpedanceCommand<double> joint_command(const py::object& theta_d, const py::object& k,
@@ -124,7 +125,8 @@ void bind_calibration(py::module_& m);  //!< HandTruth, calibration texts (docs/
 //! any backend. Set up by bind_record; the serial DeviceRefusedError derives from it.
 PyObject* command_refused_error();
 //! What a refusal means for a command, with the remedy, e.g. "refused: fault (a latched fault
-//! blocks motion: watchdog; call clear_faults())". faults: the finger's latched fault byte.
+//! blocks motion: watchdog; call clear_faults())"; the reasons are port/refusals.hpp's rows.
+//! faults: the finger's latched fault byte.
 std::string refusal_message(const std::string& command, Status s, std::uint8_t faults);
 //! The serial link's exceptions (bind_serial): DeviceRefusedError, and the LinkError subtype of
 //! a port::Failure (kLost FingerLostError, kDisconnected DisconnectedError, kTimeout

@@ -41,7 +41,7 @@ namespace qdd {
   template const ConfigField<T>* config_fields<T>(std::size_t*);                               \
   template const ConfigField<T>* find_config_field<T>(const char*);                            \
   template Status check_field_value<T>(FieldRule, T);                                          \
-  template Status validate<T>(const HandConfig<T>&, const char**);                             \
+  template Status validate<T>(const HandConfig<T>&, const char**, const ConfigRelation<T>**);  \
   template T torque_constant<T>(const HandConfig<T>&);
 
 QDD_INSTANTIATE_CORE_FUNCTIONS(float)

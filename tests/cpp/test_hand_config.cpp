@@ -136,6 +136,75 @@ TYPED_TEST(HandConfigTest, RelationsBetweenFieldsAreChecked) {
   EXPECT_EQ(validate(c, nullptr), Status::kOutOfRange);  // bad_field is optional
 }
 
+// Breaks relation r in c through its blamed field; where that field's own bound forbids the
+// breaking value, the field sits at that bound's edge and the relation's factor breaks it.
+template <class T>
+void break_relation(const ConfigRelation<T>& r, HandConfig<T>* c) {
+  T& x = find_config_field<T>(r.field)->ref(*c);
+  T* factor = r.times ? &find_config_field<T>(r.times)->ref(*c) : nullptr;
+  const T right = r.than ? find_config_field<T>(r.than)->ref(*c) : r.bound;
+  T want = right / (factor ? *factor : T(1));  // equal: breaks "greater than"
+  if (r.op == RelationOp::kAtLeast) want = right > T(0) ? want / T(2) : want - T(1);
+  if (r.op == RelationOp::kAtMost) want = right > T(0) ? want * T(2) : want + T(1);
+  const FieldBound<T>* b = find_config_bound<T>(r.field);
+  if (b == nullptr || (want >= b->lo && want <= b->hi) || factor == nullptr) {
+    x = want;
+    return;
+  }
+  x = want < b->lo ? b->lo : b->hi;
+  *factor = r.op == RelationOp::kAtMost ? right / x * T(2) : right / x / T(2);
+}
+
+// Every relation row blames a field of the field table and names only fields it has; the
+// defaults keep it, and breaking it makes validate() name that row and its blamed field.
+TYPED_TEST(HandConfigTest, EveryRelationRowIsCheckedAndNamed) {
+  using T = TypeParam;
+  std::size_t n = 0;
+  const ConfigRelation<T>* rows = config_relations<T>(&n);
+  ASSERT_GE(n, 11u);
+  for (std::size_t i = 0; i < n; ++i) {
+    const ConfigRelation<T>& r = rows[i];
+    ASSERT_NE(find_config_field<T>(r.field), nullptr) << r.field;
+    ASSERT_TRUE(r.times == nullptr || find_config_field<T>(r.times) != nullptr) << r.times;
+    ASSERT_TRUE(r.than == nullptr || find_config_field<T>(r.than) != nullptr) << r.than;
+    EXPECT_GT(std::strlen(config_relation_text(i)), 10u) << r.field;
+    HandConfig<T> c;
+    EXPECT_TRUE(relation_holds(r, c)) << r.field << ": the defaults keep it";
+    break_relation(r, &c);
+    EXPECT_FALSE(relation_holds(r, c)) << r.field << " " << config_relation_text(i);
+    const char* bad = nullptr;
+    const ConfigRelation<T>* broken = nullptr;
+    EXPECT_EQ(validate(c, &bad, &broken), Status::kOutOfRange) << r.field;
+    EXPECT_EQ(broken, &r) << "row " << i << " (" << r.field << "): "
+                          << (broken ? broken->field : "no relation") << " named instead";
+    EXPECT_STREQ(bad, r.field);
+  }
+  EXPECT_STREQ(config_relation_text(n), "");
+  // A field's own rule or bound names no relation.
+  HandConfig<T> c;
+  c.motor.kv = T(1);
+  const ConfigRelation<T>* broken = &rows[0];
+  EXPECT_EQ(validate(c, nullptr, &broken), Status::kOutOfRange);
+  EXPECT_EQ(broken, nullptr);
+}
+
+// Every bound row names a field of the field table, holds its default and has its reason.
+TYPED_TEST(HandConfigTest, EveryBoundRowIsAFieldWithItsReason) {
+  using T = TypeParam;
+  std::size_t n = 0;
+  const FieldBound<T>* rows = config_bounds<T>(&n);
+  HandConfig<T> c;
+  for (std::size_t i = 0; i < n; ++i) {
+    const ConfigField<T>* f = find_config_field<T>(rows[i].name);
+    ASSERT_NE(f, nullptr) << rows[i].name;
+    EXPECT_LT(rows[i].lo, rows[i].hi) << rows[i].name;
+    EXPECT_TRUE(f->ref(c) >= rows[i].lo && f->ref(c) <= rows[i].hi) << rows[i].name;
+    EXPECT_EQ(find_config_bound<T>(rows[i].name), &rows[i]) << "one bound per field";
+    EXPECT_GT(std::strlen(config_bound_text(i)), 5u) << rows[i].name;
+  }
+  EXPECT_STREQ(config_bound_text(n), "");
+}
+
 TEST(HandConfigConvert, DoubleToFloatAndBack) {
   HandConfig<double> d;
   d.motor.kv = 420.5;

@@ -200,40 +200,60 @@ inline const ConfigField<T>* find_config_field(const char* name) {
 }
 
 //! A plausibility bound on a field: a value outside [lo, hi] is a unit mistake or beyond what
-//! this hardware can be (validate() refuses it with kOutOfRange, naming the field).
+//! this hardware can be (validate() refuses it with kOutOfRange, naming the field). The row is
+//! text-free (the firmware links it); its reason is config_bound_text() of its index.
 template <class T>
 struct FieldBound {
   const char* name;  //!< dotted field name
   T lo, hi;          //!< inclusive bounds, in the field's unit
-  const char* why;   //!< the reason, for the error message
 };
 
-//! The bounds (a field not listed has only its rule), in the scalar type of the description
-//! (constants: no double arithmetic on a float MCU).
+//! The bounds (a field not listed has only its rule), one X(name, lo, hi, why) row each, in the
+//! scalar type of the description (constants: no double arithmetic on a float MCU); `why` is
+//! the reason, for the error message.
+// long: the table itself, one row per bound
+#define QDD_CONFIG_BOUNDS(X)                                                                  \
+  X("finger.l1", 0, 0.5, "a link of a hand-sized finger; a value in mm or cm is a unit mistake") \
+  X("finger.l2", 0, 0.5, "a link of a hand-sized finger; a value in mm or cm is a unit mistake") \
+  X("finger.theta1_min", -6.2832, 6.2832, "a joint limit within one turn")                   \
+  X("finger.theta1_max", -6.2832, 6.2832, "a joint limit within one turn")                   \
+  X("finger.theta2_min", -6.2832, 6.2832, "a joint limit within one turn")                   \
+  X("finger.theta2_max", -6.2832, 6.2832, "a joint limit within one turn")                   \
+  X("finger.link1_mass", 0, 5, "a finger link's mass")                                        \
+  X("finger.link2_mass", 0, 5, "a finger link's mass")                                        \
+  X("hand.base_spacing", 0, 1, "the distance between the finger bases")                       \
+  X("hand.base_height", -1, 1, "the finger bases' height above the palm")                     \
+  X("motor.kv", 10, 5000, "a BLDC motor's KV rating")                                         \
+  X("motor.pole_pairs", 1, 64, "a BLDC motor's pole pairs")                                   \
+  X("motor.max_current", 0, 100, "a current a DRV8302 bridge can carry")                      \
+  X("motor.max_temperature", -40, 180, "a winding limit (insulation class H is 180 degC)")    \
+  X("driver.bus_voltage", 0, 60, "the DRV8302's supply range")                                \
+  X("driver.adc_bits", 1, 24, "an ADC's resolution")                                          \
+  X("encoder.counts_per_rev", 4, 16777216, "an encoder's resolution (2^24 counts at most)")   \
+  X("control.impedance_rate", 50, 20000, "an impedance loop an MCU can run")                  \
+  X("control.foc_ratio", 1, 100, "FOC steps per impedance step")                              \
+  X("control.watchdog_timeout", 0.005, 2,                                                     \
+    "the finger must fall safe within 2 s of losing its host, and under 5 ms ordinary "       \
+    "link jitter would trip it")
+
+#define QDD_BOUND_ROW(name, lo, hi, why) FieldBound<T>{name, T(lo), T(hi)},
+#define QDD_BOUND_TEXT(name, lo, hi, why) why,
+
+//! The bound rows (constant data: no code runs to build them).
+template <class T>
+inline constexpr FieldBound<T> kConfigBounds[] = {QDD_CONFIG_BOUNDS(QDD_BOUND_ROW)};
+
+//! Each bound's reason, by the row's index (host only: the firmware does not link it).
+inline constexpr const char* kConfigBoundTexts[] = {QDD_CONFIG_BOUNDS(QDD_BOUND_TEXT)};
+
+#undef QDD_BOUND_ROW
+#undef QDD_BOUND_TEXT
+
+//! The bound table and its length.
 template <class T>
 inline const FieldBound<T>* config_bounds(std::size_t* count) {
-  static const FieldBound<T> kBounds[] = {
-      {"finger.l1", T(0), T(0.5), "a link of a hand-sized finger; a value in mm or cm is a unit mistake"},
-      {"finger.l2", T(0), T(0.5), "a link of a hand-sized finger; a value in mm or cm is a unit mistake"},
-      {"finger.theta1_min", T(-6.2832), T(6.2832), "a joint limit within one turn"},
-      {"finger.theta1_max", T(-6.2832), T(6.2832), "a joint limit within one turn"},
-      {"finger.theta2_min", T(-6.2832), T(6.2832), "a joint limit within one turn"},
-      {"finger.theta2_max", T(-6.2832), T(6.2832), "a joint limit within one turn"},
-      {"finger.link1_mass", T(0), T(5), "a finger link's mass"},
-      {"finger.link2_mass", T(0), T(5), "a finger link's mass"},
-      {"hand.base_spacing", T(0), T(1), "the distance between the finger bases"},
-      {"hand.base_height", T(-1), T(1), "the finger bases' height above the palm"},
-      {"motor.kv", T(10), T(5000), "a BLDC motor's KV rating"},
-      {"motor.max_current", T(0), T(100), "a current a DRV8302 bridge can carry"},
-      {"motor.max_temperature", T(-40), T(180), "a winding limit (insulation class H is 180 degC)"},
-      {"driver.bus_voltage", T(0), T(60), "the DRV8302's supply range"},
-      {"control.impedance_rate", T(50), T(20000), "an impedance loop an MCU can run"},
-      {"control.watchdog_timeout", T(0.005), T(2),
-       "the finger must fall safe within 2 s of losing its host, and under 5 ms ordinary "
-       "link jitter would trip it"},
-  };
-  *count = sizeof(kBounds) / sizeof(kBounds[0]);
-  return kBounds;
+  *count = sizeof(kConfigBounds<T>) / sizeof(kConfigBounds<T>[0]);
+  return kConfigBounds<T>;
 }
 
 //! The bound of a field, or nullptr.
@@ -244,6 +264,12 @@ inline const FieldBound<T>* find_config_bound(const char* name) {
   for (std::size_t i = 0; i < n; ++i)
     if (std::strcmp(b[i].name, name) == 0) return &b[i];
   return nullptr;
+}
+
+//! Why bound `index` of config_bounds() holds ("a BLDC motor's KV rating"); "" past the end.
+inline const char* config_bound_text(std::size_t index) {
+  constexpr std::size_t n = sizeof(kConfigBoundTexts) / sizeof(kConfigBoundTexts[0]);
+  return index < n ? kConfigBoundTexts[index] : "";
 }
 
 //! Checks one value against a rule.
@@ -261,59 +287,140 @@ inline Status check_field_value(FieldRule rule, T v) {
   return Status::kOutOfRange;
 }
 
-//! Validates every field and the relations between fields. On error, *bad_field (if given)
-//! names the first offending field ("finger.theta1_max" when min >= max, and so on).
+//! How a relation compares its two sides (see ConfigRelation).
+enum class RelationOp : std::uint8_t {
+  kGreater,  //!< left > right
+  kAtLeast,  //!< left >= right
+  kAtMost,   //!< left <= right
+};
+
+//! A relation between fields: `field` (times `times`, when given) `op` `than` (or `bound`,
+//! when `than` is null). validate() checks them in table order, after every field's rule and
+//! bound, and blames `field`. The row is text-free (the firmware links it); what the relation
+//! says, for an error message, is config_relation_text() of its index.
 template <class T>
-inline Status validate(const HandConfig<T>& config, const char** bad_field) {
+struct ConfigRelation {
+  const char* field;  //!< the field it blames (dotted name)
+  const char* times;  //!< a field the left side is multiplied by, or nullptr
+  RelationOp op;
+  const char* than;   //!< the right side's field, or nullptr: then `bound`
+  T bound;            //!< the right side when `than` is null, in the left side's unit
+};
+
+//! The relations between fields, one X(field, times, op, than, bound, text) row each; `text`
+//! says the relation after the blamed field's name.
+// long: the table itself, one row per relation
+#define QDD_CONFIG_RELATIONS(X)                                                              \
+  X("finger.theta1_max", nullptr, kGreater, "finger.theta1_min", 0,                         \
+    "must be greater than finger.theta1_min")                                               \
+  X("finger.theta2_max", nullptr, kGreater, "finger.theta2_min", 0,                         \
+    "must be greater than finger.theta2_min")                                               \
+  /* The homing pose lies within the joint limits (the stops hold the finger there). */     \
+  X("hand.home_theta1", nullptr, kAtLeast, "finger.theta1_min", 0,                          \
+    "must be at least finger.theta1_min (the homing pose lies within the joint limits)")    \
+  X("hand.home_theta1", nullptr, kAtMost, "finger.theta1_max", 0,                           \
+    "must be at most finger.theta1_max (the homing pose lies within the joint limits)")     \
+  X("hand.home_theta2", nullptr, kAtLeast, "finger.theta2_min", 0,                          \
+    "must be at least finger.theta2_min (the homing pose lies within the joint limits)")    \
+  X("hand.home_theta2", nullptr, kAtMost, "finger.theta2_max", 0,                           \
+    "must be at most finger.theta2_max (the homing pose lies within the joint limits)")     \
+  X("motor.max_temperature", nullptr, kGreater, "motor.ambient_temperature", 0,             \
+    "must be above motor.ambient_temperature")                                              \
+  /* Stiction: what holds at rest is at least what drags while slipping. */                 \
+  X("motor.static_friction", nullptr, kAtLeast, "motor.coulomb_friction", 0,                \
+    "must be at least motor.coulomb_friction (breakaway holds at least what slipping "      \
+    "drags)")                                                                               \
+  X("contact.static_friction", nullptr, kAtLeast, "contact.friction", 0,                    \
+    "must be at least contact.friction (sticking holds at least what sliding drags)")       \
+  /* The FOC loop must run at most as fast as the PWM updates duties. */                    \
+  X("control.impedance_rate", "control.foc_ratio", kAtMost, "driver.pwm_frequency", 0,      \
+    "times control.foc_ratio must not exceed driver.pwm_frequency (the FOC loop runs at "   \
+    "most as fast as the PWM updates duties)")                                              \
+  /* The watchdog must outlast a few impedance periods (one late tick is no lost host). */  \
+  X("control.watchdog_timeout", "control.impedance_rate", kAtLeast, nullptr, 3,             \
+    "must last at least 3 impedance periods (3 / control.impedance_rate: one late tick is " \
+    "no lost host)")
+
+#define QDD_RELATION_ROW(field, times, op, than, bound, text) \
+  ConfigRelation<T>{field, times, RelationOp::op, than, T(bound)},
+#define QDD_RELATION_TEXT(field, times, op, than, bound, text) text,
+
+//! The relation rows (constant data: no code runs to build them).
+template <class T>
+inline constexpr ConfigRelation<T> kConfigRelations[] = {QDD_CONFIG_RELATIONS(QDD_RELATION_ROW)};
+
+//! What each relation says, by the row's index (host only: the firmware does not link it).
+inline constexpr const char* kConfigRelationTexts[] = {QDD_CONFIG_RELATIONS(QDD_RELATION_TEXT)};
+
+#undef QDD_RELATION_ROW
+#undef QDD_RELATION_TEXT
+
+//! The relation table and its length.
+template <class T>
+inline const ConfigRelation<T>* config_relations(std::size_t* count) {
+  *count = sizeof(kConfigRelations<T>) / sizeof(kConfigRelations<T>[0]);
+  return kConfigRelations<T>;
+}
+
+//! What relation `index` of config_relations() says ("must be greater than ..."); "" past the
+//! end.
+inline const char* config_relation_text(std::size_t index) {
+  constexpr std::size_t n = sizeof(kConfigRelationTexts) / sizeof(kConfigRelationTexts[0]);
+  return index < n ? kConfigRelationTexts[index] : "";
+}
+
+//! Whether config keeps relation r; false also when r names a field the table lacks.
+template <class T>
+inline bool relation_holds(const ConfigRelation<T>& r, const HandConfig<T>& config) {
+  HandConfig<T>& c = const_cast<HandConfig<T>&>(config);  // read only: ref() is shared
+  const ConfigField<T>* f = find_config_field<T>(r.field);
+  const ConfigField<T>* times = r.times ? find_config_field<T>(r.times) : nullptr;
+  const ConfigField<T>* than = r.than ? find_config_field<T>(r.than) : nullptr;
+  if (f == nullptr || (r.times && times == nullptr) || (r.than && than == nullptr)) return false;
+  const T left = times ? f->ref(c) * times->ref(c) : f->ref(c);
+  const T right = than ? than->ref(c) : r.bound;
+  switch (r.op) {
+    case RelationOp::kGreater: return left > right;
+    case RelationOp::kAtLeast: return left >= right;
+    case RelationOp::kAtMost: return left <= right;
+  }
+  return false;
+}
+
+//! Validates every field (its rule, then its bound) and the relations between fields. On
+//! error, *bad_field (if given) names the first offending field ("finger.theta1_max" when
+//! min >= max, and so on) and *relation (if given) is the relation it broke (nullptr when the
+//! field broke its own rule or bound).
+template <class T>
+inline Status validate(const HandConfig<T>& config, const char** bad_field,
+                       const ConfigRelation<T>** relation = nullptr) {
+  if (relation) *relation = nullptr;
+  auto fail = [&](const char* name, Status s) {
+    if (bad_field) *bad_field = name;
+    return s;
+  };
   std::size_t n = 0;
   const ConfigField<T>* fields = config_fields<T>(&n);
   HandConfig<T>& c = const_cast<HandConfig<T>&>(config);  // read only: ref() is shared
   for (std::size_t i = 0; i < n; ++i) {
     const Status s = check_field_value(fields[i].rule, fields[i].ref(c));
-    if (s != Status::kOk) {
-      if (bad_field) *bad_field = fields[i].name;
-      return s;
-    }
+    if (s != Status::kOk) return fail(fields[i].name, s);
   }
-  auto fail = [&](const char* name) {
-    if (bad_field) *bad_field = name;
-    return Status::kOutOfRange;
-  };
   std::size_t nb = 0;
   const FieldBound<T>* bounds = config_bounds<T>(&nb);
   for (std::size_t i = 0; i < nb; ++i) {
     const ConfigField<T>* f = find_config_field<T>(bounds[i].name);
     if (f == nullptr) continue;
     const T v = f->ref(c);
-    if (v < bounds[i].lo || v > bounds[i].hi) return fail(bounds[i].name);
+    if (v < bounds[i].lo || v > bounds[i].hi) return fail(bounds[i].name, Status::kOutOfRange);
   }
-  if (!(config.finger.theta1_min < config.finger.theta1_max)) return fail("finger.theta1_max");
-  if (!(config.finger.theta2_min < config.finger.theta2_max)) return fail("finger.theta2_max");
-  // The homing pose lies within the joint limits (the stops hold the finger there).
-  if (config.hand.home_theta1 < config.finger.theta1_min ||
-      config.hand.home_theta1 > config.finger.theta1_max)
-    return fail("hand.home_theta1");
-  if (config.hand.home_theta2 < config.finger.theta2_min ||
-      config.hand.home_theta2 > config.finger.theta2_max)
-    return fail("hand.home_theta2");
-  if (!(config.motor.ambient_temperature < config.motor.max_temperature))
-    return fail("motor.max_temperature");
-  // Stiction: what holds at rest is at least what drags while slipping.
-  if (config.motor.static_friction < config.motor.coulomb_friction)
-    return fail("motor.static_friction");
-  if (config.contact.static_friction < config.contact.friction)
-    return fail("contact.static_friction");
-  if (config.motor.pole_pairs > T(64)) return fail("motor.pole_pairs");
-  if (config.driver.adc_bits > T(24)) return fail("driver.adc_bits");
-  if (config.control.foc_ratio > T(100)) return fail("control.foc_ratio");
-  if (config.encoder.counts_per_rev < T(4) || config.encoder.counts_per_rev > T(1 << 24))
-    return fail("encoder.counts_per_rev");
-  // The FOC loop must run at most as fast as the PWM updates duties.
-  if (config.control.impedance_rate * config.control.foc_ratio > config.driver.pwm_frequency)
-    return fail("control.impedance_rate");
-  // The watchdog must outlast a few impedance periods (one late tick is no lost host).
-  if (config.control.watchdog_timeout * config.control.impedance_rate < T(3))
-    return fail("control.watchdog_timeout");
+  std::size_t nr = 0;
+  const ConfigRelation<T>* relations = config_relations<T>(&nr);
+  for (std::size_t i = 0; i < nr; ++i) {
+    if (relation_holds(relations[i], config)) continue;
+    if (relation) *relation = &relations[i];
+    return fail(relations[i].field, Status::kOutOfRange);
+  }
   return Status::kOk;
 }
 
