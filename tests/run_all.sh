@@ -82,8 +82,9 @@ SDIST=$(ls "$DIST"/qddhand-"$VERSION".tar.gz)
 WHEEL=$(ls "$DIST"/qddhand-"$VERSION"-*.whl)
 tar tzf "$SDIST" >"$DIST/sdist.txt"
 for f in pyproject.toml CMakeLists.txt README.md LICENSE cmake/FindEigenAnywhere.cmake \
-         cpp/include/qdd/controller.hpp cpp/bindings/module.cpp firmware/CMakeLists.txt \
-         firmware/app firmware/host python/qddhand/__init__.py docs/hand.md; do
+         cmake/mujoco_pin.py cpp/include/qdd/controller.hpp cpp/bindings/module.cpp \
+         firmware/CMakeLists.txt firmware/app firmware/host python/qddhand/__init__.py \
+         docs/hand.md; do
   grep -q "^qddhand-$VERSION/$f" "$DIST/sdist.txt" || { echo "FAIL: sdist lacks $f"; exit 1; }
 done
 if grep -E "^qddhand-$VERSION/(build|\.venv[^/]*|\.ci)/" "$DIST/sdist.txt"; then

@@ -98,7 +98,7 @@ Bound* bound_from(py::handle drive) {
   return b;
 }
 
-void bind_world_stepper(py::module_& m);  // bind_world.cpp (when built with MuJoCo's headers)
+void bind_world_stepper(py::module_& m);  // bind_world.cpp: the MuJoCo world's step
 
 // long: one pybind11 registration, a .def (with its docstring) per bound method
 void bind_finger_drive(py::module_& m) {

@@ -3,13 +3,11 @@
 // their peaks) -- so that a step costs little more than a bare mj_step (python/qddhand/world/
 // backend.py; `qddhand bench` reports world_step_cost_ratio). MuJoCo is not linked: its
 // functions come as addresses from the library the mujoco Python package has loaded, its
-// structs from the headers that package ships (QDD_MUJOCO_INCLUDE at build time); a runtime
-// library of another version is refused, and the backend then steps in Python.
+// structs from the headers that package ships (QDD_MUJOCO_INCLUDE at build time, required); a
+// runtime library of another version is refused (the backend says so first, with the fix:
+// python/qddhand/backends/mujoco.py). This is the world's only step: there is no other.
 #include <pybind11/stl.h>
 
-#include "common.hpp"
-
-#ifdef QDD_WITH_MUJOCO
 #include <mujoco/mujoco.h>
 
 #include <cmath>
@@ -17,8 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "common.hpp"
 #include "drive/finger_drive.hpp"
-#endif
 
 namespace qdd::py_bind {
 
@@ -31,7 +29,6 @@ void set_drive_contact_force(Bound& b, double fx, double fy);
 //! The Bound behind a Python FingerDrive (TypeError otherwise).
 Bound* bound_from(py::handle drive);
 
-#ifdef QDD_WITH_MUJOCO
 namespace {
 
 using StepFn = void (*)(const mjModel*, mjData*);
@@ -50,7 +47,8 @@ class WorldStepper {
     const int v = reinterpret_cast<VersionFn>(mj_version)();
     if (v != mjVERSION_HEADER)
       throw py::value_error("mj_version: the MuJoCo library is version " + std::to_string(v) +
-                            ", qddhand was built against " + std::to_string(mjVERSION_HEADER));
+                            ", qddhand was built against " + std::to_string(mjVERSION_HEADER) +
+                            " (mujoco " QDD_MUJOCO_RELEASE ")");
     if (hand_qadr.size() != 2 || pose0_.size() != 3 || mirror_.size() != 2 || objects < 0 ||
         !(dt > 0.0))
       throw py::value_error("hand_qadr (2), pose0 (3), mirror (2), objects >= 0, dt > 0 expected");
@@ -163,14 +161,13 @@ py::array view(std::vector<double>& v, std::vector<py::ssize_t> shape, py::handl
 }
 
 }  // namespace
-#endif
 
 void bind_world_stepper(py::module_& m) {
-#ifdef QDD_WITH_MUJOCO
   py::class_<WorldStepper>(m, "WorldStepper",
       "The MuJoCo world's per-step work in C++ (both FingerDrives, mj_step, the hand pose, the "
       "contact scan): see python/qddhand/backends/mujoco.py. Refuses a MuJoCo library of another "
-      "version than the headers it was built with (WORLD_STEPPER_MUJOCO_VERSION).")
+      "version than the headers it was built with (WORLD_STEPPER_MUJOCO_VERSION, from the "
+      "mujoco package WORLD_STEPPER_MUJOCO_RELEASE).")
       .def(py::init<py::object, py::object, std::uintptr_t, std::uintptr_t, std::uintptr_t,
                     std::uintptr_t, std::vector<int>, int, std::vector<int>, std::vector<double>,
                     std::vector<double>, double>(),
@@ -200,9 +197,7 @@ void bind_world_stepper(py::module_& m) {
              std::copy(w.tip_, w.tip_ + 4, a.mutable_data());
              return a; }, "Net contact force on each finger (N, hand frame), (2, 2).");
   m.attr("WORLD_STEPPER_MUJOCO_VERSION") = mjVERSION_HEADER;
-#else
-  (void)m;
-#endif
+  m.attr("WORLD_STEPPER_MUJOCO_RELEASE") = QDD_MUJOCO_RELEASE;
 }
 
 }  // namespace qdd::py_bind

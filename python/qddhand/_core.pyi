@@ -498,8 +498,8 @@ class FingerDrive:
 
 class WorldStepper:
     """The MuJoCo world's per-physics-step work in C++: both FingerDrives, mj_step (through the
-    loaded library's address), the hand pose, the contact scan (world/backend.py). Only built
-    with MuJoCo's headers; refuses a library of another version (ValueError)."""
+    loaded library's address), the hand pose, the contact scan (backends/mujoco.py): the
+    world's only step. Refuses a library of another version (ValueError naming both)."""
 
     def __init__(
         self, left: FingerDrive, right: FingerDrive, model: int, data: int, mj_step: int,
@@ -524,7 +524,8 @@ class WorldStepper:
     def tip_force(self) -> _FloatArray:
         """(2, 2) net contact force (N) on each finger, hand frame."""
 
-WORLD_STEPPER_MUJOCO_VERSION: int
+WORLD_STEPPER_MUJOCO_VERSION: int  #: mjVERSION_HEADER of the headers WorldStepper was built with
+WORLD_STEPPER_MUJOCO_RELEASE: str  #: that mujoco package's __version__ (the wheel requires it)
 
 def link_inertials(config: HandConfigBase) -> Tuple[Dict[str, float], Dict[str, float]]:
     """Both links' mass properties as the internal plant models them (uniform rods, the tip

@@ -1,5 +1,7 @@
 """The MuJoCo world: model generated from the hand description, frames, contacts, events."""
 
+import ctypes
+import importlib.metadata
 import math
 
 import mujoco
@@ -197,35 +199,40 @@ def test_fingertip_pushed_with_a_known_force_reports_it_in_the_finger_frame(side
     np.testing.assert_allclose(other.state.contact_force, 0.0, atol=1e-12)
 
 
-def test_the_cpp_world_step_and_the_python_one_are_the_same_step():
-    # The C++ WorldStepper (drives, mj_step, pose, contact scan) against the same work in
-    # Python: a squeeze on a ball with a lift, bit for bit.
-    if getattr(qh.core, "WorldStepper", None) is None:
-        pytest.skip("qddhand built without MuJoCo's headers: the world steps in Python only")
+def test_a_mujoco_library_of_another_version_is_refused_naming_both_versions(monkeypatch):
+    # The world's step exists once, in C++, compiled against one MuJoCo release: the stepper
+    # refuses another library (here a ctypes mj_version answering another number) ...
+    built = qh.core.WORLD_STEPPER_MUJOCO_VERSION
+    other = ctypes.CFUNCTYPE(ctypes.c_int)(lambda: built + 1)
+    addr = ctypes.cast(other, ctypes.c_void_p).value
+    with pytest.raises(ValueError, match=rf"mj_version: .* version {built + 1}, qddhand was "
+                                         rf"built against {built} \(mujoco "):
+        qh.core.WorldStepper(None, None, 1, 1, 1, addr, [], 0, [0, 1], [0.0, 0.0, 0.0],
+                             [1.0, 1.0], 1e-3)
+    # ... and the backend says so first, with both versions and the fix.
+    from qddhand.api.errors import MujocoVersionError
 
-    def run(python):
-        frame = qh.core.HandFrame.from_config(CFG)
-        hand = qh.Hand.simulated(world="mujoco", objects=[ball(0.02).at(0.0, 0.09)],
-                                 table=Table(0.0, -0.012, 0.012), hand_pose=(0.0, 0.11, math.pi))
-        assert hand.backend._stepper is not None
-        if python:
-            hand.backend._stepper = None
-            hand.backend._pose = hand.backend._pose.copy()
-            hand.backend._force = hand.backend._force.copy()
-            hand.backend._peak = hand.backend._peak.copy()
-            hand.backend._peak_finger = hand.backend._peak_finger.copy()
-        for f, sx in zip(hand.fingers, (-1, 1)):
-            f.cartesian_impedance(frame.to_finger(f.side, [sx * 0.016, 0.09]), 300, 6)
-        hand.run(0.3)
-        with hand.record() as rec:
-            hand.backend.move_hand(0.0, 0.01, 0.1)
-            hand.run(0.2)
-        return rec.data, hand.backend.peak_finger_force["ball"], hand.left.state.contact_force
+    release = qh.core.WORLD_STEPPER_MUJOCO_RELEASE
+    monkeypatch.setattr(mujoco, "mj_version", lambda: built + 1)
+    monkeypatch.setattr(mujoco, "__version__", "9.9.9")
+    with pytest.raises(MujocoVersionError) as e:
+        qh.Hand.simulated(world="mujoco")
+    msg = str(e.value)
+    assert isinstance(e.value, RuntimeError)
+    for part in (f"mujoco {release} (library version {built})",
+                 f"mujoco 9.9.9 (library version {built + 1})",
+                 f"pip install mujoco=={release}", "rebuild qddhand against the installed one"):
+        assert part in msg, (part, msg)
 
-    (a, pa, ca), (b, pb, cb) = run(False), run(True)
-    assert pa == pb > 1.0 and np.array_equal(ca, cb) and np.abs(ca).max() > 0.1
-    for k in ("left.theta", "left.contact_force", "ball.force", "ball.pose", "hand_pose"):
-        assert np.array_equal(a[k], b[k]), k
+
+def test_the_installed_qddhand_requires_the_mujoco_it_was_built_against():
+    # The wheel's dependency is the exact release its world step was compiled against
+    # (cmake/mujoco_pin.py), and that is the mujoco importable here.
+    requires = importlib.metadata.requires("qddhand") or []
+    pins = [r for r in requires if r.split(";")[0].strip().startswith("mujoco")]
+    assert pins == [f"mujoco=={mujoco.__version__}"], requires
+    assert qh.core.WORLD_STEPPER_MUJOCO_RELEASE == mujoco.__version__
+    assert qh.core.WORLD_STEPPER_MUJOCO_VERSION == mujoco.mj_version()
 
 
 def test_the_finger_api_runs_on_the_world_backend():

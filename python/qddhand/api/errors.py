@@ -13,7 +13,7 @@ from .schema import FAULTS
 
 __all__ = ["CommandRefusedError", "NotSupportedError", "FingerFaultError", "LinkError",
            "LinkTimeoutError", "FingerLostError", "DisconnectedError", "DeviceRefusedError",
-           "VersionMismatchError"]
+           "VersionMismatchError", "MujocoVersionError"]
 
 #: The firmware application refused a command (a latched fault, wrong mode, unreachable
 #: target...); the message names the command and the remedy. A ValueError.
@@ -22,6 +22,14 @@ CommandRefusedError = core.CommandRefusedError
 
 class NotSupportedError(NotImplementedError):
     """The backend cannot do this (see ``Backend.capabilities``), e.g. placing real fingers."""
+
+
+class MujocoVersionError(RuntimeError):
+    """The MuJoCo library loaded here is not the release qddhand's world step was compiled
+    against (its struct layouts differ): raised when a MuJoCo backend is created, naming both
+    versions and the fix (reinstall qddhand against the installed mujoco, or install the
+    mujoco release it was built with). A fresh install cannot hit it: the wheel requires that
+    exact release (cmake/mujoco_pin.py)."""
 
 
 class FingerFaultError(RuntimeError):

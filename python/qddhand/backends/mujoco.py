@@ -6,9 +6,12 @@ friction, contacts with the palm, table and objects); each finger is a C++
 over a world HAL with the finger's two motors, driver and sensors. Each physics step of ``dt``
 (a whole number of FOC periods, by default one impedance period) ``FingerDrive.step_pair`` hands
 both drives the joint state straight from ``MjData`` and writes the mean joint torques they
-return into ``qfrc_applied`` in one call; the backend then reads the contacts: the net contact
-force on each finger's links (its truth ``contact_force``, finger frame, mapped by the C++
-``HandFrame``), per-object forces, peaks and break events of fragile objects.
+return into ``qfrc_applied`` in one call; then the contacts are read: the net contact force on
+each finger's links (its truth ``contact_force``, finger frame, mapped by the C++
+``HandFrame``), per-object forces and peaks. That whole step is the C++ ``_core.WorldStepper``'s
+(its only implementation): the backend adds what happens between steps (moving the hand,
+wrenches, break events of fragile objects, recording rows). The stepper is compiled against
+one MuJoCo release; another one at run time is refused with :class:`MujocoVersionError`.
 
 Everything the Backend protocol (:class:`qddhand.hand.Backend`) asks is the application's: modes,
 the trajectory ring (with a host-side feeder in C++ topping it up), the trigger, limits, faults,
@@ -42,6 +45,7 @@ import numpy as np
 
 from .. import _core
 from .truth import as_truth
+from ..api.errors import MujocoVersionError
 from ..api.config import HandConfig, side_index as _side
 from ..world.model import HandPose, Table, build_mjcf, hand_to_world, world_to_hand
 from ..world.objects import WorldObject
@@ -62,6 +66,19 @@ CALIBRATION_POSE = (0.9, -0.6)
 
 _SIDES = ("left", "right")
 
+
+def _check_mujoco_version() -> None:
+    """MujocoVersionError unless the loaded MuJoCo library is the one the world step was built
+    against (the stepper reads MuJoCo's structs by the layout of its headers)."""
+    built, release = _core.WORLD_STEPPER_MUJOCO_VERSION, _core.WORLD_STEPPER_MUJOCO_RELEASE
+    loaded = int(mujoco.mj_version())
+    if loaded != built:
+        raise MujocoVersionError(
+            f"the MuJoCo world needs the MuJoCo library qddhand was built against, mujoco "
+            f"{release} (library version {built}), but mujoco {mujoco.__version__} (library "
+            f"version {loaded}) is installed: install that release (pip install "
+            f"mujoco=={release}), or rebuild qddhand against the installed one (pip install "
+            f"--no-build-isolation --no-deps --force-reinstall <qddhand's source tree or sdist>)")
 
 
 def _checked(config: Any, objects: List[Any], table: Any, hand_pose: Any, seed: Any,
@@ -176,28 +193,22 @@ class MujocoBackend:
         self._t = 0.0
         self._t_goal = 0.0  # hand time the periods asked for so far (s)
         self._stepper = self._make_stepper(owner)
-        if self._stepper is not None:  # the C++ step owns these; live views of its buffers
-            self._pose = self._stepper.pose
-            self._force = self._stepper.force
-            self._peak = self._stepper.peak_force
-            self._peak_finger = self._stepper.peak_finger_force
+        # The C++ step owns these: live views of its buffers.
+        self._pose = self._stepper.pose
+        self._force = self._stepper.force  # normal force on object k from owner j (N)
+        self._peak = self._stepper.peak_force  # peak normal force on each object (N)
+        self._peak_finger = self._stepper.peak_finger_force  # ... from a finger (N)
 
     # ---------------------------------------------------------------- construction helpers
     def _watch_objects(self, names: List[str]) -> np.ndarray:
-        """The objects' bookkeeping: geom owners, bodies, contact forces and peaks, breaks,
-        wrenches; returns the geom owners (:meth:`_geom_owners`)."""
+        """The objects' bookkeeping: geom owners, bodies, breaks, wrenches (their contact forces
+        and peaks are the stepper's); returns the geom owners (:meth:`_geom_owners`)."""
         m = self.model
         owner = self._geom_owners(names)
-        self._owner_list = owner.tolist()
         self._names = names
         self._obj_body = [m.body(n).id for n in names]
         self._turn_qadr = {n: m.jnt_qposadr[m.joint(f"{n}_turn").id] for n in names
                            if self._has_joint(f"{n}_turn")}
-        self._force = np.zeros((len(names), 5))  # current normal force on object k from owner j
-        self._tip_force = np.zeros((2, 2))  # net contact force on each finger, hand frame (N)
-        self._touching = False  # a finger had a contact in the latest step
-        self._peak = np.zeros(len(names))  # peak normal force on each object (N)
-        self._peak_finger = np.zeros(len(names))  # ... from a finger (N)
         self.events: List[Dict[str, Any]] = []  #: break events {t, object, kind, force, by}
         self._broken = {n: False for n in names}
         self._break = [self.objects[n].break_force for n in names]
@@ -224,23 +235,22 @@ class MujocoBackend:
                 owner[g] = 4 + names.index(body)
         return owner
 
-    def _make_stepper(self, owner: np.ndarray) -> Any:
-        """The C++ world step (``_core.WorldStepper``), or None where it is not built in (no
-        MuJoCo headers at build time) or MuJoCo's library is not the version it was built
-        for: the same step then runs in Python."""
-        cls = getattr(_core, "WorldStepper", None)
-        if cls is None:
-            return None
+    def _make_stepper(self, owner: np.ndarray) -> "_core.WorldStepper":
+        """The world's step (``_core.WorldStepper``: drives, mj_step, pose, contacts), on the
+        MuJoCo library the mujoco package has loaded; :class:`MujocoVersionError` when that is
+        not the release the stepper was compiled against."""
+        _check_mujoco_version()
+        path = os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}")
         try:
-            lib = ctypes.CDLL(os.path.join(os.path.dirname(mujoco.__file__),
-                                           f"libmujoco.so.{mujoco.__version__}"))
-            addr = [ctypes.cast(f, ctypes.c_void_p).value for f in (lib.mj_step, lib.mj_version)]
-            return cls(self._drives[0], self._drives[1], self.model._address, self.data._address,
-                       addr[0], addr[1], owner.tolist(), len(self._names),
-                       [int(q) for q in self._hand_q], self._pose0.tolist(), list(self._mirror),
-                       self.dt)
-        except (OSError, ValueError, AttributeError):
-            return None
+            lib = ctypes.CDLL(path)
+        except OSError as e:
+            raise RuntimeError(f"mujoco {mujoco.__version__}: cannot load its library {path} for "
+                               f"the world step ({e}); reinstall mujoco") from e
+        addr = [ctypes.cast(f, ctypes.c_void_p).value for f in (lib.mj_step, lib.mj_version)]
+        return _core.WorldStepper(
+            self._drives[0], self._drives[1], self.model._address, self.data._address, addr[0],
+            addr[1], owner.tolist(), len(self._names), [int(q) for q in self._hand_q],
+            self._pose0.tolist(), list(self._mirror), self.dt)
 
     def _has_joint(self, name: str) -> bool:
         try:
@@ -314,7 +324,7 @@ class MujocoBackend:
         self._t_goal += n * self.period
         steps = max(0, int(math.floor((self._t_goal - self._t) / dt + 0.5)))
         st = self._stepper
-        if (st is not None and self._motion is None and not self._wrenches and self._rows is None
+        if (self._motion is None and not self._wrenches and self._rows is None
                 and not self._watching_breaks()):
             st.run(steps, contacts)  # nothing to do in Python between steps
             for _ in range(steps):
@@ -325,24 +335,13 @@ class MujocoBackend:
                 self._move_base()
             if self._wrenches:
                 self._apply_wrenches()
-            ticks = st.run(1, contacts) if st is not None else self._python_step(contacts)
+            ticks = st.run(1, contacts)
             self._t += dt
             if contacts and self._watching_breaks():
                 self._check_breaks()
             if ticks and self._rows is not None:
                 row = self._row()
                 self._rows.extend([row] * int(ticks))  # one per impedance tick in the step
-
-    def _python_step(self, contacts: bool) -> int:
-        """One physics step without the C++ WorldStepper (the same work)."""
-        d = self.data
-        ticks = _core.FingerDrive.step_pair(self._drives[0], self._drives[1], self.dt)
-        mujoco.mj_step(self.model, d)
-        self._pose[0] = self._pose0[0] + d.qpos[self._hand_q[0]]
-        self._pose[1] = self._pose0[1] + d.qpos[self._hand_q[1]]
-        if contacts:
-            self._read_contacts()
-        return ticks
 
     def state(self, side: int) -> "_core.FingerState":
         return self._drives[side].state(self._t)
@@ -504,62 +503,6 @@ class MujocoBackend:
                 xf[self._obj_body[k]] += w
                 keep.append((k, t0, t1, w))
         self._wrenches = keep
-
-    def _read_contacts(self) -> None:
-        # Plain Python over a handful of contacts: cheaper than numpy on arrays this small.
-        d = self.data
-        force, tip = self._force, self._tip_force
-        n = d.ncon
-        force.fill(0.0)
-        if n == 0:
-            if self._touching:
-                self._touching = False
-                tip.fill(0.0)
-                for drive in self._drives:
-                    drive.set_contact_force(0.0, 0.0)
-            return
-        tip.fill(0.0)
-        con = d.contact
-        owner = self._owner_list
-        geoms = con.geom[:n].tolist()
-        adrs = con.efc_address[:n].tolist()
-        efc = d.efc_force
-        frames = None
-        c, s_ = math.cos(self._pose[2]), math.sin(self._pose[2])
-        for i in range(n):
-            g1, g2 = geoms[i]
-            a, b = owner[g1], owner[g2]
-            adr = adrs[i]
-            if adr < 0 or not (a <= 1 or b <= 1 or a >= 4 or b >= 4):
-                continue
-            fn = float(efc[adr])
-            if a >= 4:
-                force[a - 4, b if b < 4 else 4] += fn
-            if b >= 4:
-                force[b - 4, a if a < 4 else 4] += fn
-            if a <= 1 or b <= 1:
-                if frames is None:
-                    frames = con.frame[:n]
-                fr = frames[i]
-                t1, t2 = float(efc[adr + 1]), float(efc[adr + 2])
-                fx = fn * fr[0] + t1 * fr[3] + t2 * fr[6]  # force on geom2, world x
-                fz = fn * fr[2] + t1 * fr[5] + t2 * fr[8]  # world z
-                hx, hy = c * fx - s_ * fz, s_ * fx + c * fz
-                if a <= 1:
-                    tip[a, 0] -= hx
-                    tip[a, 1] -= hy
-                if b <= 1:
-                    tip[b, 0] += hx
-                    tip[b, 1] += hy
-        # The truth's contact_force: each finger's net contact force in its own frame.
-        mirror = self._mirror
-        for k in (0, 1):
-            self._drives[k].set_contact_force(mirror[k] * tip[k, 0], tip[k, 1])
-        self._touching = True
-        for k in range(len(self._names)):
-            row = force[k]
-            self._peak[k] = max(self._peak[k], float(row.max()))
-            self._peak_finger[k] = max(self._peak_finger[k], float(max(row[0], row[1])))
 
     def _watching_breaks(self) -> bool:
         """An object can still break, or broke within the last 50 ms (its event's peak)."""
