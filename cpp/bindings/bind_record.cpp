@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common.hpp"
+#include "port/refusals.hpp"
 
 namespace qdd::py_bind {
 
@@ -81,36 +82,23 @@ std::string float_text(float v) {
 PyObject* command_refused_error() { return g_refused; }
 
 std::string refusal_message(const std::string& command, Status s, std::uint8_t faults) {
-  std::string why;
-  switch (s) {
-    case Status::kFault: {
-      char names[96];
-      record::fault_names(faults, names, sizeof(names));
-      why = std::string("a latched fault blocks motion: ") + (names[0] ? names : "?") +
-            "; call clear_faults()";
-      break;
+  const port::Refusal* r = port::find_refusal(command.c_str(), s);
+  std::string why = r ? r->before : "an argument " + status_reason(s);
+  if (r != nullptr) {
+    switch (r->detail) {
+      case port::RefusalDetail::kNone: break;
+      case port::RefusalDetail::kFaultNames: {
+        char names[96];
+        record::fault_names(faults, names, sizeof(names));
+        why += names[0] ? names : "?";
+        break;
+      }
+      case port::RefusalDetail::kJointLimitMargin: why += float_text(kJointLimitMargin); break;
+      case port::RefusalDetail::kTrajectoryCapacity:
+        why += std::to_string(firmware::kTrajectoryCapacity);
+        break;
     }
-    case Status::kWrongMode:
-      why = "not in this mode: parameters change only while the finger is idle and no "
-            "trajectory runs (call idle() first); a looping trajectory takes no segments";
-      break;
-    case Status::kUnreachable: why = "the target lies beyond the finger's reach l1 + l2"; break;
-    case Status::kJointLimit:
-      why = "theta_d lies more than kJointLimitMargin (" + float_text(kJointLimitMargin) +
-            " rad) outside the joint limits "
-            "(finger.theta1_min..theta1_max, finger.theta2_min..theta2_max)";
-      break;
-    case Status::kBufferTooSmall:
-      why = "the trajectory ring is full: a looping path must fit its " +
-            std::to_string(firmware::kTrajectoryCapacity) + " segments";
-      break;
-    case Status::kUnknownField: why = "no such parameter register"; break;
-    case Status::kOutOfRange:
-      why = command == "motor_currents"
-                ? "i_q: each motor's current must lie within +-motor.max_current (A)"
-                : "an argument " + status_reason(s);
-      break;
-    default: why = "an argument " + status_reason(s); break;
+    why += r->after;
   }
   return command + ": refused: " + status_name(s) + " (" + why + ")";
 }
