@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -39,7 +40,12 @@ StateView view_of(const serial::FingerSample& s) {
   return v;
 }
 
-constexpr double kMaxTimeout = 60.0;  // s: longer than any answer a live finger takes
+// A limit as the messages quote it: 60, 0.001 (not number_text's 60.0).
+std::string short_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
 
 py::dict recorder_dict(const record::FingerRecorder& r) {
   py::dict d;
@@ -63,11 +69,13 @@ class SerialFinger {
   SerialFinger(const std::string& port, double baud, double timeout, double heartbeat,
                const py::object& telemetry_rate, std::uint32_t session_id, int retries,
                const py::object& config, const py::object& telemetry) {
-    if (retries < 0 || retries > 50)
-      throw py::value_error("retries: expected 0..50, got " + std::to_string(retries));
-    if (!(timeout > 0) || !(timeout <= kMaxTimeout))
-      throw py::value_error("timeout: expected more than 0 and at most 60 s (a bound on one "
-                            "answer), got " + number_text(timeout));
+    if (retries < 0 || retries > serial::kMaxRetries)
+      throw py::value_error("retries: expected 0.." + std::to_string(serial::kMaxRetries) +
+                            ", got " + std::to_string(retries));
+    if (!(timeout > 0) || !(timeout <= serial::kMaxTimeout))
+      throw py::value_error("timeout: expected more than 0 and at most " +
+                            short_text(serial::kMaxTimeout) + " s (a bound on one answer), got " +
+                            number_text(timeout));
     if (!serial::baud_supported(baud))
       throw py::value_error("baud: " + number_text(baud) + " is not a rate the port can be set "
                             "to; use " + serial::supported_bauds());
@@ -88,13 +96,13 @@ class SerialFinger {
     HandConfig<double> cfg{};
     if (!config.is_none()) cfg = config.cast<HandConfig<double>>();
     check_config(cfg);
-    // The heartbeat must feed the watchdog at least twice per watchdog period, so that one
-    // lost ping never trips it.
     const double watchdog = cfg.control.watchdog_timeout;
-    if (heartbeat != 0.0 && !(heartbeat >= 1e-3 && heartbeat <= watchdog / 2))
-      throw py::value_error("heartbeat: expected 0 (off) or 0.001 s to half the watchdog period "
-                            "(control.watchdog_timeout / 2 = " + number_text(watchdog / 2) +
-                            " s), got " + number_text(heartbeat));
+    static_assert(serial::kHeartbeatsPerWatchdog == 2.0, "the message below says half");
+    if (!serial::heartbeat_fits(heartbeat, watchdog))  // one lost ping never trips the watchdog
+      throw py::value_error("heartbeat: expected 0 (off) or " + short_text(serial::kMinHeartbeat) +
+                            " s to half the watchdog period (control.watchdog_timeout / 2 = " +
+                            number_text(watchdog / serial::kHeartbeatsPerWatchdog) + " s), got " +
+                            number_text(heartbeat));
     std::string error;
     LinkStatus s;
     {

@@ -80,6 +80,21 @@ bool baud_supported(double baud);
 //! The supported rates as one line of text, for error messages.
 const char* supported_bauds();
 
+//! The limits of LinkOptions (the link clamps to them; the bindings refuse beyond them and
+//! quote them).
+constexpr int kMaxRetries = 50;        //!< re-sends of one command
+constexpr double kMaxTimeout = 60.0;   //!< s: longer than any answer a live finger takes
+constexpr double kMinHeartbeat = 1e-3; //!< s: the shortest ping period (0 turns it off)
+//! Pings per watchdog period at least, so that one lost ping never trips the watchdog.
+constexpr double kHeartbeatsPerWatchdog = 2.0;
+
+//! True when `heartbeat` (s) is 0 (off) or feeds a watchdog of `watchdog_timeout` (s) often
+//! enough: kMinHeartbeat to watchdog_timeout / kHeartbeatsPerWatchdog.
+inline bool heartbeat_fits(double heartbeat, double watchdog_timeout) {
+  return heartbeat == 0.0 ||
+         (heartbeat >= kMinHeartbeat && heartbeat <= watchdog_timeout / kHeartbeatsPerWatchdog);
+}
+
 //! Link settings.
 struct LinkOptions {
   double baud = 921600;            //!< bits/s (the pty ignores it; a USB-UART bridge does not)
@@ -91,7 +106,7 @@ struct LinkOptions {
   double telemetry_rate = kTelemetryEveryTick;
   //! Telemetry columns (protocol::TelemetryColumn bits); the rest are absent over this link.
   std::uint32_t telemetry_columns = protocol::kDefaultTelemetryColumns;
-  int retries = 10;                //!< re-sends of a command within the timeout (0..50)
+  int retries = 10;                //!< re-sends of a command within the timeout (0..kMaxRetries)
   std::uint32_t session_id = 0;    //!< 0: derived from the clock
 };
 

@@ -198,7 +198,7 @@ LinkStatus FingerLink::request(p::MsgType type, const std::uint8_t* payload, std
                                p::Frame* reply, Status* device_status, std::string* error,
                                std::uint16_t* seq, double timeout) {
   if (timeout < 0) timeout = options_.timeout;
-  const int retries = options_.retries < 0 ? 0 : (options_.retries > 50 ? 50 : options_.retries);
+  const int retries = std::clamp(options_.retries, 0, kMaxRetries);
   return request_sends(type, payload, n, reply, device_status, error, seq, timeout,
                        1 + retries);
 }
