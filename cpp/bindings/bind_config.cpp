@@ -48,7 +48,8 @@ std::string bound_violation(const ConfigField<double>& f, double v) {
   if (b == nullptr || (v >= b->lo && v <= b->hi)) return std::string();
   std::size_t n = 0;
   const char* why = config_bound_text(static_cast<std::size_t>(b - config_bounds<double>(&n)));
-  return "must be within [" + number_text(b->lo) + ", " + number_text(b->hi) + "] " + f.unit +
+  const std::string unit = f.unit[0] ? std::string(" ") + f.unit : std::string();
+  return "must be within [" + number_text(b->lo) + ", " + number_text(b->hi) + "]" + unit +
          " (" + why + ")";
 }
 

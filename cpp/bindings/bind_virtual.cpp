@@ -2,6 +2,8 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "common.hpp"
 #include "virtual_hand.hpp"
@@ -12,11 +14,16 @@ namespace {
 
 using virtual_hand::VirtualHand;
 using virtual_hand::VirtualOptions;
+using virtual_hand::VirtualOptionRange;
+using virtual_hand::find_virtual_option_range;
 
-double checked(double v, const char* name, double lo, double hi) {
-  if (!std::isfinite(v) || v < lo || v > hi)
-    throw py::value_error(std::string(name) + ": must be within [" + std::to_string(lo) + ", " +
-                          std::to_string(hi) + "], got " + std::to_string(v));
+// v when it lies within option `name`'s range (kVirtualOptionRanges), else ValueError.
+double checked(double v, const char* name) {
+  const VirtualOptionRange* r = find_virtual_option_range(name);
+  if (r == nullptr) throw std::logic_error(std::string("no range for option ") + name);
+  if (!std::isfinite(v) || v < r->lo || v > r->hi)
+    throw py::value_error(std::string(name) + ": must be within [" + number_text(r->lo) + ", " +
+                          number_text(r->hi) + "], got " + number_text(v));
   return v;
 }
 
@@ -46,11 +53,11 @@ void bind_virtual(py::module_& m) {
         check_config(config);
         const char* bad = nullptr;
         VirtualOptions o;
-        o.baud = checked(baud, "baud", 1200, 1e8);
-        o.latency = checked(latency, "latency", 0, 1);
-        o.drop_rate = checked(drop_rate, "drop_rate", 0, 1);
-        o.corrupt_rate = checked(corrupt_rate, "corrupt_rate", 0, 1);
-        o.realtime_factor = checked(realtime_factor, "realtime_factor", 1e-3, 100);
+        o.baud = checked(baud, "baud");
+        o.latency = checked(latency, "latency");
+        o.drop_rate = checked(drop_rate, "drop_rate");
+        o.corrupt_rate = checked(corrupt_rate, "corrupt_rate");
+        o.realtime_factor = checked(realtime_factor, "realtime_factor");
         o.seed = seed;
         o.plant.gravity = gravity;
         if (!truth.is_none()) {

@@ -38,6 +38,27 @@ struct VirtualOptions {
   std::string calibration_file;
 };
 
+//! The range each of VirtualOptions' link values may take (the bindings refuse others, naming
+//! the option and quoting its range).
+struct VirtualOptionRange {
+  const char* name;  //!< the VirtualOptions member (and the Python argument)
+  double lo, hi;     //!< inclusive, in the member's unit
+};
+inline constexpr VirtualOptionRange kVirtualOptionRanges[] = {
+    {"baud", 1200, 1e8},            // bits/s: slower than any UART in use to far past USB
+    {"latency", 0, 1},              // s per byte
+    {"drop_rate", 0, 1},            // probabilities
+    {"corrupt_rate", 0, 1},
+    {"realtime_factor", 1e-3, 100},  // simulated s per wall s
+};
+
+//! The range of option `name`, or nullptr.
+inline const VirtualOptionRange* find_virtual_option_range(const std::string& name) {
+  for (const VirtualOptionRange& r : kVirtualOptionRanges)
+    if (name == r.name) return &r;
+  return nullptr;
+}
+
 //! What one virtual finger has seen (firmware counters + link counters).
 struct VirtualStats {
   firmware::AppCounters app{};      //!< firmware counters
