@@ -1,11 +1,11 @@
 // WorldStepper: the MuJoCo world's per-physics-step work in C++ -- both FingerDrives, mj_step,
 // the hand pose, and the contact scan (net force on each finger, normal forces on each object,
-// their peaks) -- so that a step costs little more than a bare mj_step (python/qddhand/world/
-// backend.py; `qddhand bench` reports world_step_cost_ratio). MuJoCo is not linked: its
-// functions come as addresses from the library the mujoco Python package has loaded, its
-// structs from the headers that package ships (QDD_MUJOCO_INCLUDE at build time, required); a
-// runtime library of another version is refused (the backend says so first, with the fix:
-// python/qddhand/backends/mujoco.py). This is the world's only step: there is no other.
+// their peaks) -- so that a step costs little more than a bare mj_step (its user:
+// python/qddhand/backends/mujoco.py; `qddhand bench` reports world_step_cost_ratio). It is the
+// world's only step. MuJoCo is not linked: its functions come as addresses from the library the
+// mujoco Python package has loaded, its structs from the headers that package ships
+// (QDD_MUJOCO_INCLUDE at build time, required); a runtime library of another version is refused
+// (the backend says so first, naming the fix).
 #include <pybind11/stl.h>
 
 #include <mujoco/mujoco.h>
