@@ -57,6 +57,7 @@ SCHEMA: Tuple[Dict[str, Any], ...]
 TELEMETRY_COLUMNS: Tuple[Dict[str, Any], ...]
 #: Bytes of a telemetry frame's fixed header. Now 11.
 TELEMETRY_HEADER_SIZE: int
+WORLD_STEPPER_MUJOCO_RELEASE: str
 #: The MuJoCo version (mjVERSION_HEADER) WorldStepper was compiled against; 0 when built without
 #: MuJoCo's headers.
 WORLD_STEPPER_MUJOCO_VERSION: int
@@ -1363,7 +1364,8 @@ class VirtualHand:
 class WorldStepper:
     """The MuJoCo world's per-step work in C++ (both FingerDrives, mj_step, the hand pose, the
     contact scan): see python/qddhand/backends/mujoco.py. Refuses a MuJoCo library of another
-    version than the headers it was built with (WORLD_STEPPER_MUJOCO_VERSION).
+    version than the headers it was built with (WORLD_STEPPER_MUJOCO_VERSION, from the mujoco
+    package WORLD_STEPPER_MUJOCO_RELEASE).
     """
 
     def __init__(
