@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "finger_app.hpp"
+#include "firmware_testing.hpp"
 #include "qdd/controller.hpp"
 #include "qdd/protocol.hpp"
 
@@ -40,30 +41,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 
 // ---- A firmware app driven with bytes (the approach of test_firmware_*.cpp) ----------------
 
-// A motionless finger: fixed encoder counts, zero currents; the clock is set by the test.
-class ScriptedHal : public qdd::firmware::Hal {
- public:
-  std::uint32_t now_us = 0;
-  Bytes out, in;
-  std::uint32_t raw[2] = {1000, 2000};
-  std::uint32_t micros() override { return now_us; }
-  void read_sensors(qdd::FingerSensors<float>* s) override {
-    s->encoder_raw[0] = raw[0];
-    s->encoder_raw[1] = raw[1];
-    for (auto& c : s->currents) c = {0.0f, 0.0f, 0.0f};
-  }
-  void write_duties(const qdd::FingerDuties<float>&) override {}
-  std::size_t serial_read(std::uint8_t* buf, std::size_t cap) override {
-    const std::size_t n = in.size() < cap ? in.size() : cap;
-    std::copy(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(n), buf);
-    in.erase(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(n));
-    return n;
-  }
-  std::size_t serial_write(const std::uint8_t* buf, std::size_t n) override {
-    out.insert(out.end(), buf, buf + n);
-    return n;
-  }
-};
+using qdd::firmware_testing::ScriptedHal;  // a motionless finger whose clock the test sets
 
 // Everything a refused command must leave as it was.
 struct Snapshot {
