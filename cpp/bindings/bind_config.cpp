@@ -2,6 +2,7 @@
 // Python names, units and rules are the C++ ones (cfg.motor.kv, cfg.get("motor.kv")).
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "common.hpp"
@@ -130,7 +131,8 @@ std::vector<std::string> sections() {
   for (std::size_t i = 0; i < n; ++i) {
     const std::string full = fields[i].name;
     const std::string sec = full.substr(0, full.find('.'));
-    if (out.empty() || out.back() != sec) out.push_back(sec);
+    // The table is not grouped by section (rows added later sit at its end): each once.
+    if (std::find(out.begin(), out.end(), sec) == out.end()) out.push_back(sec);
   }
   return out;
 }

@@ -522,7 +522,7 @@ def _config_sections(core: Any) -> List[str]:
         section, _, field = dotted.partition(".")
         by_section.setdefault(section, []).append((field, unit, rule))
     lines: List[str] = []
-    for section in dict.fromkeys(core.HandConfigBase.sections()):  # it lists some twice
+    for section in core.HandConfigBase.sections():
         lines += [f"class {_section_class(section)}(HandConfigSection):",
                   f'{_INDENT}"""The {section} section of a HandConfig (the config field table)."""',
                   ""]

@@ -35,6 +35,9 @@ def test_field_table_matches_sections() -> None:
     names = [n for n, _, _ in qh.HandConfig.fields()]
     assert len(names) == len(set(names))
     assert {n.split(".")[0] for n in names} == set(qh.HandConfig.sections())
+    # each once, in the order the table first names it (it once listed hand, motor and
+    # contact twice: the table is not grouped by section)
+    assert qh.HandConfig.sections() == list(dict.fromkeys(n.split(".")[0] for n in names))
     for name, unit, rule in qh.HandConfig.fields():
         assert rule in {"finite", "non_negative", "positive", "count", "switch"}
         assert isinstance(unit, str)
