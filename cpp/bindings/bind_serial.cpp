@@ -366,8 +366,11 @@ void bind_serial(py::module_& m) {
         r.record.steps = m.steps;
         r.record.motor[0] = m.motors[0];
         r.record.motor[1] = m.motors[1];
-        return calibration_dict(r);
-      }, "The finger's calibration report (GetCalibration, docs/protocol.md).")
+        py::dict d = calibration_dict(r);
+        d["applied_steps"] = static_cast<int>(m.applied_steps);  // as app_calibration_dict
+        return d;
+      }, "The finger's calibration report (GetCalibration, docs/protocol.md; applied_steps: the "
+         "record in use).")
       .def("set_telemetry", [](SerialFinger& f, const py::object& rate, const py::object& columns) {
         double r = serial::kTelemetryEveryTick;
         if (!rate.is_none()) {

@@ -510,6 +510,7 @@ void FingerApp::on_get_calibration(const p::Frame& frame) {
   msg.motor = r.motor;
   msg.stored = r.stored ? 1 : 0;
   msg.steps = r.record.steps;
+  msg.applied_steps = cal_record_.steps;
   msg.value = r.value;
   msg.reference = r.reference;
   msg.motors[0] = r.record.motor[0];

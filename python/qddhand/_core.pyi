@@ -40,7 +40,7 @@ JOINT_LIMIT_MARGIN: float
 #: The interface table's messages (cpp/include/qdd/interface.hpp): name, id, payload, size, answer,
 #: rules, meaning, fields (name, type, count, bytes, unit, bound, meaning, fields).
 MESSAGES: Tuple[Dict[str, Any], ...]
-#: Protocol version spoken by this build (checked in the handshake). Now 4.
+#: Protocol version spoken by this build (checked in the handshake). Now 5.
 PROTOCOL_VERSION: int
 #: Bytes on the wire per message type. Now: telemetry 71, telemetry_full 87, hello 14, set_param 14,
 #: joint_impedance 32, cartesian_impedance 40, motor_currents 16, ack 11, ping 8, trajectory_segment
@@ -1215,7 +1215,9 @@ class SerialFinger:
     def config(self) -> HandConfigBase:
         """The description in use here (follows every applied set_param)."""
     def calibration(self) -> Dict[str, Any]:
-        """The finger's calibration report (GetCalibration, docs/protocol.md)."""
+        """The finger's calibration report (GetCalibration, docs/protocol.md; applied_steps: the
+        record in use).
+        """
     def set_telemetry(
         self,
         rate_hz: Optional[float] = None,

@@ -131,6 +131,7 @@ namespace qdd::protocol {
   F(std::int8_t, motor, 1, -1, "", kAny, "the motor an error concerns (-1: the finger)")           \
   F(std::uint8_t, stored, 1, 0, "", kAny, "1: the record was stored")                              \
   F(std::uint8_t, steps, 1, 0, "", kAny, "steps the record holds")                                 \
+  F(std::uint8_t, applied_steps, 1, 0, "", kAny, "steps of the record in use (0: none)")           \
   F(float, value, 1, 0, "", kAny, "the value seen")                                                \
   F(float, reference, 1, 0, "", kAny, "the reference expected")                                    \
   F(MotorCalibration, motors, 2, , "", kAny, "each motor's findings")

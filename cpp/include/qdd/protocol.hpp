@@ -26,8 +26,9 @@ namespace qdd::protocol {
 
 //! Bumped on any incompatible change. 4: telemetry columns chosen by the client (SetTelemetry
 //! carries a column mask and a layout tag each frame echoes); GetParam has its own 2-byte
-//! payload; a version mismatch names the device's version in the Error's detail.
-constexpr std::uint16_t kProtocolVersion = 4;
+//! payload; a version mismatch names the device's version in the Error's detail. 5:
+//! CalibrationResult says which record is in use (applied_steps).
+constexpr std::uint16_t kProtocolVersion = 5;
 constexpr std::size_t kHeaderSize = 3;             //!< type + seq
 constexpr std::size_t kCrcSize = 2;                //!< CRC-16
 constexpr std::size_t kMaxPayload = 96;            //!< largest payload of any message
@@ -467,7 +468,7 @@ inline bool answered_by_ack(MsgType type) {
 //! True for a command that changes nothing (never moves ack_seq; a re-send is served again).
 inline bool read_only(MsgType type) { return (message_rules(type) & kReadOnly) != 0; }
 
-//! Payload sizes (bytes), from the table (protocol version 4).
+//! Payload sizes (bytes), from the table.
 constexpr std::size_t kHelloSize = Hello::kSize, kHelloReplySize = HelloReply::kSize,
                       kJointSize = JointImpedanceMsg::kSize,
                       kCartesianSize = CartesianImpedanceMsg::kSize,

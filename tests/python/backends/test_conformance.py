@@ -347,3 +347,20 @@ def test_the_description_follows_set_param_and_a_recording_says_so(hand):
         hand.run(0.01)
     assert rec.metadata["backend"] == hand.kind
     assert rec.metadata["hand"]["control"]["safe_damping"] == held
+
+
+# ---- the calibration report -------------------------------------------------------------------
+
+CALIBRATION_KEYS = {"state", "phase", "error", "motor", "value", "reference", "message", "stored",
+                    "steps", "motors", "applied_steps"}
+
+
+def test_the_calibration_report_says_the_same_on_every_backend(hand):
+    """One report, every backend (docs/calibration.md): the serial link once left out
+    ``applied_steps``, the record in use, which CalibrationResult did not carry. A hand that
+    has never calibrated and has nothing stored uses no record."""
+    for side in (0, 1):
+        rep = hand.backend.calibration(side)
+        assert set(rep) == CALIBRATION_KEYS, set(rep) ^ CALIBRATION_KEYS
+        assert rep["state"] == "none" and rep["applied_steps"] == 0 and rep["stored"] is False
+        assert len(rep["motors"]) == 2
