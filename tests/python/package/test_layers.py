@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Set
 
 PACKAGE_DIR = Path(__file__).resolve().parents[3] / "python" / "qddhand"
-TESTS_DIR = Path(__file__).resolve().parents[2]  # tests/python
+TESTS_DIR = Path(__file__).resolve().parents[1]  # tests/python
 
 #: Layer of each top-level part of the package, lowest first (a module's layer is its part's).
 LAYERS: Dict[str, int] = {
